@@ -1,0 +1,109 @@
+// saddle — a uniform grid of samples, kept in its own scalar type.
+//
+// A volume is dims (each >= 2), spacing (finite, > 0), origin, an orientation matrix, and
+// nx*ny*nz samples stored x fastest, then y, then z. Samples stay in the type they were read
+// in (a 2 GB uint16 CT stays 2 GB); kernels are instantiated per type.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace saddle {
+
+enum class ScalarType : std::uint8_t { u8, i8, u16, i16, u32, i32, f32, f64 };
+
+constexpr std::size_t scalar_size(ScalarType t) {
+  switch (t) {
+    case ScalarType::u8: case ScalarType::i8: return 1;
+    case ScalarType::u16: case ScalarType::i16: return 2;
+    case ScalarType::u32: case ScalarType::i32: case ScalarType::f32: return 4;
+    case ScalarType::f64: return 8;
+  }
+  return 0;
+}
+constexpr bool is_floating(ScalarType t) { return t == ScalarType::f32 || t == ScalarType::f64; }
+
+// "uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64".
+std::string_view scalar_name(ScalarType t);
+// Accepts the names above and common aliases (uchar, char, ushort, short, uint, int, float,
+// double, u8, f32, ...). Returns nullopt for anything else.
+std::optional<ScalarType> parse_scalar_type(std::string_view name);
+
+using Index3 = std::array<std::int64_t, 3>;
+using Vec3d = std::array<double, 3>;
+
+class Volume {
+ public:
+  Volume() = default;
+  // Allocates nx*ny*nz samples of `type` (uninitialised). Throws Error(bad_input) when a
+  // dimension is < 2 and Error(too_large) when the byte count overflows 64 bits.
+  // `context` names the source (a path) in those messages.
+  Volume(Index3 dims, ScalarType type, std::string_view context = "volume");
+
+  const Index3& dims() const noexcept { return dims_; }
+  ScalarType type() const noexcept { return type_; }
+  std::uint64_t sample_count() const noexcept;
+  std::uint64_t byte_count() const noexcept { return sample_count() * scalar_size(type_); }
+
+  const Vec3d& spacing() const noexcept { return spacing_; }
+  const Vec3d& origin() const noexcept { return origin_; }
+  // Row-major 3x3 matrix whose columns are the world directions of the x, y, z index axes.
+  // Identity unless the file said otherwise; extraction works in the axis-aligned frame
+  // origin + index * spacing and leaves the rotation to the caller (see docs/formats.md).
+  const std::array<double, 9>& direction() const noexcept { return direction_; }
+  bool axis_aligned() const noexcept;
+
+  // Throw Error(bad_input) unless every component is finite and (spacing) > 0.
+  void set_spacing(const Vec3d& s, std::string_view context = "volume");
+  void set_origin(const Vec3d& o, std::string_view context = "volume");
+  void set_direction(const std::array<double, 9>& d) { direction_ = d; }
+
+  std::byte* bytes() noexcept { return data_.get(); }
+  const std::byte* bytes() const noexcept { return data_.get(); }
+  template <class T> T* data() noexcept { return reinterpret_cast<T*>(data_.get()); }
+  template <class T> const T* data() const noexcept { return reinterpret_cast<const T*>(data_.get()); }
+
+  std::uint64_t linear_index(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
+    return static_cast<std::uint64_t>(i + dims_[0] * (j + dims_[1] * k));
+  }
+  // Slow, type-dispatched access for tests and tools; kernels use data<T>().
+  double value(std::uint64_t linear) const noexcept;
+  double value(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
+    return value(linear_index(i, j, k));
+  }
+  void set_value(std::uint64_t linear, double v) noexcept;  // converts to the sample type
+
+ private:
+  struct FreeBytes { void operator()(std::byte* p) const noexcept; };
+  Index3 dims_{0, 0, 0};
+  ScalarType type_ = ScalarType::f32;
+  Vec3d spacing_{1.0, 1.0, 1.0};
+  Vec3d origin_{0.0, 0.0, 0.0};
+  std::array<double, 9> direction_{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::unique_ptr<std::byte[], FreeBytes> data_;
+};
+
+// One pass over the samples.
+struct VolumeStats {
+  double min = 0.0, max = 0.0;            // over finite samples
+  std::uint64_t nan_count = 0, inf_count = 0;
+  std::optional<std::uint64_t> first_nonfinite;  // linear index
+  std::vector<std::uint64_t> histogram;   // `bins` equal bins over [min, max]
+};
+VolumeStats compute_stats(const Volume& v, int bins = 16);
+
+// Throws Error(bad_input) naming `context` and the first NaN/Inf sample (as i j k) if any.
+// Integer volumes pass without a scan.
+void require_finite(const Volume& v, std::string_view context);
+
+// Built-in default volume for `saddle extract` with no input: a procedural field with
+// interesting topology (a gyroid blended with a sphere, plus a few ambiguous features).
+Volume make_demo_volume(std::int64_t n = 64);
+
+}  // namespace saddle

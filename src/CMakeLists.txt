@@ -1,0 +1,21 @@
+# The library: one target built from every module's sources. Each module lists its own
+# sources in <module>/sources.cmake (explicit lists, no globbing).
+set(SADDLE_SOURCES)
+foreach(module core io cases topology assembly accel extract verify)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${module}/sources.cmake)
+  foreach(src IN LISTS ${module}_SOURCES)
+    list(APPEND SADDLE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${module}/${src})
+  endforeach()
+endforeach()
+
+add_library(saddle ${SADDLE_SOURCES})
+add_library(saddle::saddle ALIAS saddle)
+saddle_warnings(saddle)
+target_include_directories(saddle
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src ${NIFTI1_INCLUDE_DIR})
+target_compile_definitions(saddle PUBLIC SADDLE_VERSION_STRING="${PROJECT_VERSION}")
+target_link_libraries(saddle
+  PUBLIC Threads::Threads
+  PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json)
+set_target_properties(saddle PROPERTIES POSITION_INDEPENDENT_CODE ON)

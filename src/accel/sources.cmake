@@ -1,0 +1,1 @@
+set(accel_SOURCES minmax_octree.cpp)

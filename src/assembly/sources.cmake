@@ -1,0 +1,1 @@
+set(assembly_SOURCES)

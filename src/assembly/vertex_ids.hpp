@@ -1,0 +1,41 @@
+// Vertex ownership and numbering, so that every vertex is computed once and no merging pass
+// is needed (the scheme of VTK's Flying Edges: count, prefix sum, fill).
+//
+// Every grid edge is owned by its lower sample point: point (i, j, k) owns the edges to
+// (i+1, j, k), (i, j+1, k) and (i, j, k+1) when they exist. Vertices are numbered in one
+// global order that no decomposition can change:
+//   point layer k = 0 .. nz-1, then within it rows j, points i, axes x, y, z
+//   (only edges that are crossed get a number), followed by the interior vertices of cell
+//   layer k in cell order.
+// A worker that meshes cell layer k numbers the edges of point layers k and k+1 itself, from
+// the per-layer counts of the first pass, so two workers always agree on a shared layer.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace saddle::assembly {
+
+constexpr std::uint32_t kNoVertex = 0xFFFFFFFFu;
+
+// Vertex ids of the three owned edges of every point in one point layer.
+class LayerIds {
+ public:
+  void reset(std::int64_t nx, std::int64_t ny) {
+    nx_ = nx;
+    const auto n = static_cast<std::size_t>(3 * nx * ny);
+    if (ids_.size() < n) ids_.resize(n);
+  }
+  std::uint32_t& at(std::int64_t i, std::int64_t j, int axis) {
+    return ids_[static_cast<std::size_t>(3 * (i + nx_ * j) + axis)];
+  }
+  std::uint32_t at(std::int64_t i, std::int64_t j, int axis) const {
+    return ids_[static_cast<std::size_t>(3 * (i + nx_ * j) + axis)];
+  }
+
+ private:
+  std::int64_t nx_ = 0;
+  std::vector<std::uint32_t> ids_;
+};
+
+}  // namespace saddle::assembly

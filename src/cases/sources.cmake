@@ -1,0 +1,1 @@
+set(cases_SOURCES triangulation.cpp)

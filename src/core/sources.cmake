@@ -1,0 +1,1 @@
+set(core_SOURCES error.cpp volume.cpp demo_volume.cpp)

@@ -1,0 +1,192 @@
+// Volume storage, validation at the boundary (spacing, origin, NaN/Inf) and statistics.
+#include "saddle/volume.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <new>
+
+#include "saddle/error.hpp"
+#include "core/dispatch.hpp"
+
+namespace saddle {
+
+std::string_view scalar_name(ScalarType t) {
+  switch (t) {
+    case ScalarType::u8: return "uint8";
+    case ScalarType::i8: return "int8";
+    case ScalarType::u16: return "uint16";
+    case ScalarType::i16: return "int16";
+    case ScalarType::u32: return "uint32";
+    case ScalarType::i32: return "int32";
+    case ScalarType::f32: return "float32";
+    case ScalarType::f64: return "float64";
+  }
+  return "unknown";
+}
+
+std::optional<ScalarType> parse_scalar_type(std::string_view name) {
+  struct Alias { std::string_view name; ScalarType type; };
+  static constexpr Alias aliases[] = {
+      {"uint8", ScalarType::u8},    {"u8", ScalarType::u8},      {"uchar", ScalarType::u8},
+      {"unsigned char", ScalarType::u8},
+      {"int8", ScalarType::i8},     {"i8", ScalarType::i8},      {"char", ScalarType::i8},
+      {"signed char", ScalarType::i8},
+      {"uint16", ScalarType::u16},  {"u16", ScalarType::u16},    {"ushort", ScalarType::u16},
+      {"unsigned short", ScalarType::u16},
+      {"int16", ScalarType::i16},   {"i16", ScalarType::i16},    {"short", ScalarType::i16},
+      {"uint32", ScalarType::u32},  {"u32", ScalarType::u32},    {"uint", ScalarType::u32},
+      {"unsigned int", ScalarType::u32},
+      {"int32", ScalarType::i32},   {"i32", ScalarType::i32},    {"int", ScalarType::i32},
+      {"float32", ScalarType::f32}, {"f32", ScalarType::f32},    {"float", ScalarType::f32},
+      {"float64", ScalarType::f64}, {"f64", ScalarType::f64},    {"double", ScalarType::f64},
+  };
+  for (const auto& a : aliases)
+    if (a.name == name) return a.type;
+  return std::nullopt;
+}
+
+void Volume::FreeBytes::operator()(std::byte* p) const noexcept { ::operator delete[](p, std::align_val_t{64}); }
+
+Volume::Volume(Index3 dims, ScalarType type, std::string_view context) : dims_(dims), type_(type) {
+  for (int a = 0; a < 3; ++a) {
+    if (dims[a] < 2)
+      throw Error(ErrorCode::bad_input, std::string(context),
+                  fmt::format("dimension {} is {}; every dimension must be at least 2", "xyz"[a], dims[a]));
+  }
+  // 2^62 bytes is far beyond any machine; the point is to refuse sizes whose product wraps.
+  constexpr std::uint64_t limit = std::uint64_t{1} << 62;
+  std::uint64_t n = 1;
+  for (int a = 0; a < 3; ++a) {
+    const auto d = static_cast<std::uint64_t>(dims[a]);
+    if (n > limit / d)
+      throw Error(ErrorCode::too_large, std::string(context),
+                  fmt::format("dimensions {} x {} x {} overflow a 64-bit sample count", dims[0], dims[1], dims[2]));
+    n *= d;
+  }
+  if (n > limit / scalar_size(type))
+    throw Error(ErrorCode::too_large, std::string(context),
+                fmt::format("{} samples of {} overflow a 64-bit byte count", n, scalar_name(type)));
+  try {
+    data_.reset(static_cast<std::byte*>(::operator new[](n * scalar_size(type), std::align_val_t{64})));
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::too_large, std::string(context),
+                fmt::format("cannot allocate {} bytes for {} x {} x {} {} samples", n * scalar_size(type),
+                            dims[0], dims[1], dims[2], scalar_name(type)));
+  }
+}
+
+std::uint64_t Volume::sample_count() const noexcept {
+  return static_cast<std::uint64_t>(dims_[0]) * static_cast<std::uint64_t>(dims_[1]) *
+         static_cast<std::uint64_t>(dims_[2]);
+}
+
+bool Volume::axis_aligned() const noexcept {
+  // Each column has exactly one non-zero entry.
+  for (int c = 0; c < 3; ++c) {
+    int nonzero = 0;
+    for (int r = 0; r < 3; ++r) nonzero += direction_[static_cast<std::size_t>(3 * r + c)] != 0.0;
+    if (nonzero != 1) return false;
+  }
+  return true;
+}
+
+void Volume::set_spacing(const Vec3d& s, std::string_view context) {
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(s[static_cast<std::size_t>(a)]) || !(s[static_cast<std::size_t>(a)] > 0.0))
+      throw Error(ErrorCode::bad_input, std::string(context),
+                  fmt::format("spacing {} {} {} is invalid; each spacing must be finite and > 0", s[0], s[1], s[2]));
+  spacing_ = s;
+}
+
+void Volume::set_origin(const Vec3d& o, std::string_view context) {
+  for (double c : o)
+    if (!std::isfinite(c))
+      throw Error(ErrorCode::bad_input, std::string(context),
+                  fmt::format("origin {} {} {} is not finite", o[0], o[1], o[2]));
+  origin_ = o;
+}
+
+double Volume::value(std::uint64_t linear) const noexcept {
+  return dispatch_scalar(type_, [&](auto tag) -> double {
+    using T = typename decltype(tag)::type;
+    return static_cast<double>(data<T>()[linear]);
+  });
+}
+
+void Volume::set_value(std::uint64_t linear, double v) noexcept {
+  dispatch_scalar(type_, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    data<T>()[linear] = static_cast<T>(v);
+  });
+}
+
+VolumeStats compute_stats(const Volume& v, int bins) {
+  VolumeStats s;
+  if (v.sample_count() == 0) return s;
+  const std::uint64_t n = v.sample_count();
+  dispatch_scalar(v.type(), [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    const T* p = v.data<T>();
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::uint64_t i = 0; i < n; ++i) {
+      const double x = static_cast<double>(p[i]);
+      if constexpr (std::is_floating_point_v<T>) {
+        if (!std::isfinite(x)) {
+          if (std::isnan(x)) ++s.nan_count; else ++s.inf_count;
+          if (!s.first_nonfinite) s.first_nonfinite = i;
+          continue;
+        }
+      }
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+    if (lo > hi) { lo = hi = 0.0; }
+    s.min = lo;
+    s.max = hi;
+    if (bins > 0) {
+      s.histogram.assign(static_cast<std::size_t>(bins), 0);
+      const double width = (hi - lo) / bins;
+      for (std::uint64_t i = 0; i < n; ++i) {
+        const double x = static_cast<double>(p[i]);
+        if (!std::isfinite(x)) continue;
+        auto b = width > 0 ? static_cast<std::int64_t>((x - lo) / width) : 0;
+        b = std::clamp<std::int64_t>(b, 0, bins - 1);
+        ++s.histogram[static_cast<std::size_t>(b)];
+      }
+    }
+  });
+  return s;
+}
+
+void require_finite(const Volume& v, std::string_view context) {
+  if (!is_floating(v.type())) return;
+  const std::uint64_t n = v.sample_count();
+  dispatch_scalar(v.type(), [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    if constexpr (std::is_floating_point_v<T>) {
+      const T* p = v.data<T>();
+      // Blocked scan: the common case (all finite) costs one vectorisable pass.
+      constexpr std::uint64_t block = 4096;
+      for (std::uint64_t b = 0; b < n; b += block) {
+        const std::uint64_t e = std::min(n, b + block);
+        bool bad = false;
+        for (std::uint64_t i = b; i < e; ++i) bad |= !(std::abs(p[i]) <= std::numeric_limits<T>::max());
+        if (!bad) continue;
+        for (std::uint64_t i = b; i < e; ++i) {
+          if (std::isfinite(p[i])) continue;
+          const auto nx = static_cast<std::uint64_t>(v.dims()[0]), ny = static_cast<std::uint64_t>(v.dims()[1]);
+          throw Error(ErrorCode::bad_input, std::string(context),
+                      fmt::format("sample {} at index (i={}, j={}, k={}) is {}; isosurfaces need finite samples",
+                                  i, i % nx, (i / nx) % ny, i / (nx * ny), std::isnan(p[i]) ? "NaN" : "infinite"),
+                      "replace non-finite values (e.g. with the background value) before extracting");
+        }
+      }
+    }
+  });
+}
+
+}  // namespace saddle

@@ -1,0 +1,59 @@
+// Public entry points: one-shot extraction (plain scan) and the Extractor, which keeps a
+// min-max octree so that each further threshold visits only the crossed bricks.
+#include "saddle/extract.hpp"
+
+#include <chrono>
+
+#include "accel/minmax_octree.hpp"
+#include "extract/pipeline.hpp"
+
+namespace saddle {
+
+std::string_view method_name(Method m) {
+  switch (m) {
+    case Method::mc: return "mc";
+    case Method::greedy: return "greedy";
+    case Method::saddle: return "saddle";
+  }
+  return "saddle";
+}
+
+std::optional<Method> parse_method(std::string_view name) {
+  if (name == "mc") return Method::mc;
+  if (name == "greedy") return Method::greedy;
+  if (name == "saddle") return Method::saddle;
+  return std::nullopt;
+}
+
+Mesh extract(const Volume& volume, double iso, const ExtractOptions& options, ExtractStats* stats) {
+  require_finite(volume, "volume");
+  // One threshold: building the octree costs a full pass, as much as the scan it would save.
+  return pipeline::run(volume, iso, options, nullptr, stats);
+}
+
+struct Extractor::Impl {
+  const Volume& volume;
+  accel::MinMaxOctree octree;
+  double build_seconds = 0.0;
+};
+
+Extractor::Extractor(const Volume& volume, int threads) {
+  require_finite(volume, "volume");
+  const auto start = std::chrono::steady_clock::now();
+  accel::MinMaxOctree octree(volume, threads);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  impl_ = std::make_unique<Impl>(Impl{volume, std::move(octree), seconds});
+}
+
+Extractor::~Extractor() = default;
+
+Mesh Extractor::extract(double iso, const ExtractOptions& options, ExtractStats* stats) const {
+  std::vector<std::uint8_t> active;
+  impl_->octree.query(iso, active);
+  return pipeline::run(impl_->volume, iso, options, &active, stats);
+}
+
+double Extractor::octree_build_seconds() const noexcept { return impl_->build_seconds; }
+std::uint64_t Extractor::octree_bytes() const noexcept { return impl_->octree.bytes(); }
+
+}  // namespace saddle

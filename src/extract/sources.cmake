@@ -1,0 +1,1 @@
+set(extract_SOURCES pipeline.cpp extract.cpp)

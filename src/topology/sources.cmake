@@ -1,0 +1,1 @@
+set(topology_SOURCES)

@@ -1,0 +1,1 @@
+set(verify_SOURCES)

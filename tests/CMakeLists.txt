@@ -1,0 +1,26 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Where the tests find the shared volumes and test vectors (read-only).
+get_filename_component(SADDLE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+set(SADDLE_SHARED_DIR "${SADDLE_SHARED_DIR}" CACHE PATH "The shared/ folder with data/ and cases/")
+
+# saddle_add_test(NAME src...) — one GoogleTest executable, registered with ctest.
+function(saddle_add_test name)
+  add_executable(${name} ${ARGN})
+  saddle_warnings(${name})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(${name} PRIVATE saddle::saddle GTest::gtest GTest::gtest_main fmt::fmt
+                                        nlohmann_json::nlohmann_json)
+  target_compile_definitions(${name} PRIVATE
+    SADDLE_SHARED_DIR="${SADDLE_SHARED_DIR}"
+    SADDLE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
+    SADDLE_CLI_PATH="$<TARGET_FILE:saddle_cli>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+foreach(suite core io topology extract verify cli package)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
+    add_subdirectory(${suite})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+saddle_add_test(test_extract_cells test_published_cells.cpp)
