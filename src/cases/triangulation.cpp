@@ -37,16 +37,37 @@ bool is_black(unsigned mask, int c) { return (mask >> c) & 1u; }
 
 // Nominal vertex positions (edge midpoints) used only to choose among combinatorially
 // equivalent triangulations; the tables must not depend on values.
-std::array<double, 3> midpoint(int e) {
+// Local ids >= kInterior name interior vertices; their nominal position is the centroid of
+// their mask's edge midpoints (the masks of the configuration being built).
+thread_local const std::vector<std::uint16_t>* g_interior = nullptr;
+
+std::array<double, 3> edge_midpoint(int e) {
   const auto c = cube::edge_corners(e);
   const auto p = cube::corner_position(c[0]), q = cube::corner_position(c[1]);
   return {0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])};
+}
+std::array<double, 3> midpoint(int v) {
+  if (v < kInterior) return edge_midpoint(v);
+  const std::uint16_t mask = (*g_interior)[static_cast<std::size_t>(v - kInterior)];
+  std::array<double, 3> p{0, 0, 0};
+  int n = 0;
+  for (int e = 0; e < 12; ++e)
+    if ((mask >> e) & 1u) {
+      const auto q = edge_midpoint(e);
+      for (int a = 0; a < 3; ++a) p[static_cast<std::size_t>(a)] += q[static_cast<std::size_t>(a)];
+      ++n;
+    }
+  for (auto& c : p) c /= n;
+  return p;
 }
 double dist2(int e0, int e1) {
   const auto a = midpoint(e0), b = midpoint(e1);
   return (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]);
 }
-bool flat(int a, int b, int c) { return cube::edges_share_face(a, b, c); }
+// Two vertices on one face that are not joined by a contour segment: an edge between them
+// would lie in the face, where the neighbouring cell may use the same edge (a non-manifold
+// edge) or overlap it. Triangulations use no such chord.
+bool chord(int a, int b) { return a < kInterior && b < kInterior && cube::edges_share_face2(a, b); }
 
 using Tri = std::array<std::uint8_t, 3>;
 Tri tri(int a, int b, int c) {
@@ -55,7 +76,7 @@ Tri tri(int a, int b, int c) {
 
 // Loop vertices are in loop order (black on the left seen from outside); a triangle
 // (v0, v[k+1], v[k]) then faces from black toward white.
-bool triangulate_disc(const std::vector<int>& v, std::vector<Tri>& out, std::uint16_t& centre) {
+bool triangulate_disc(const std::vector<int>& v, std::vector<Tri>& out, std::vector<std::uint16_t>& interior) {
   const int n = static_cast<int>(v.size());
   auto at = [&](int i) { return v[static_cast<std::size_t>(((i % n) + n) % n)]; };
   if (n == 3) {
@@ -68,7 +89,7 @@ bool triangulate_disc(const std::vector<int>& v, std::vector<Tri>& out, std::uin
     for (int a = 0; a < n; ++a) {
       bool ok = true;
       double score = 0;
-      for (int k = 1; k + 1 < n && ok; ++k) ok = !flat(at(a), at(a + k), at(a + k + 1));
+      for (int k = 2; k + 1 < n && ok; ++k) ok = !chord(at(a), at(a + k));
       for (int k = 2; k + 1 < n; ++k) score += dist2(at(a), at(a + k));
       if (ok && score < best_score - 1e-12) {
         best = a;
@@ -81,26 +102,33 @@ bool triangulate_disc(const std::vector<int>& v, std::vector<Tri>& out, std::uin
     return true;
   }
   // A centre vertex: needed by MC33's 6.2, 7.3, 10.2, 12.2, 12.3, 13.3, 13.4, and the fallback
-  // whenever every fan would put a triangle flat on a face.
-  if (centre != 0) return false;  // at most one loop per cell has 7+ vertices (12 edges)
+  // whenever every fan would need a chord of a face.
+  if (interior.size() >= kMaxInterior) return false;
+  const int c = kInterior + static_cast<int>(interior.size());
+  std::uint16_t mask = 0;
   for (int k = 0; k < n; ++k) {
-    out.push_back(tri(kCentre, at(k + 1), at(k)));
-    centre = static_cast<std::uint16_t>(centre | (1u << at(k)));
+    out.push_back(tri(c, at(k + 1), at(k)));
+    mask = static_cast<std::uint16_t>(mask | (1u << at(k)));
   }
+  interior.push_back(mask);
   return true;
 }
 
 // Zips an annulus between loops a and b. Loop a is walked forward, loop b backward; at state
 // (i, j) the diagonal a[i]-b[j] is open; an a-step emits (a[i+1], a[i], b[j]) and a b-step
 // (b[j], b[j-1], a[i]). Every interior diagonal is then used once in each direction. Among
-// all starts and step orders without a flat triangle (at most 12 steps: an exhaustive search
+// all starts and step orders whose diagonals are no face chords (at most 12 steps: an exhaustive search
 // at table-build time), the one with the shortest diagonals wins.
-bool triangulate_tube(const std::vector<int>& a, const std::vector<int>& b, std::vector<Tri>& out) {
+bool zip(const std::vector<int>& a, const std::vector<int>& b, std::vector<Tri>& out) {
   const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
   auto A = [&](int i) { return a[static_cast<std::size_t>(((i % na) + na) % na)]; };
   auto B = [&](int j) { return b[static_cast<std::size_t>(((j % nb) + nb) % nb)]; };
   std::vector<Tri> best, path;
   double best_score = std::numeric_limits<double>::infinity();
+  // A diagonal may be opened only once: walking all of one loop around a single vertex of
+  // the other would reopen a diagonal and give its edge four triangles.
+  std::vector<bool> open_before(static_cast<std::size_t>(na * nb), false);
+  auto diag = [&](int i, int j) { return static_cast<std::size_t>((((i % na) + na) % na) * nb + (((j % nb) + nb) % nb)); };
   std::function<void(int, int, int, int, double)> search = [&](int i, int j, int sa, int sb, double score) {
     if (score >= best_score - 1e-12) return;
     if (sa == na && sb == nb) {
@@ -108,21 +136,62 @@ bool triangulate_tube(const std::vector<int>& a, const std::vector<int>& b, std:
       best_score = score;
       return;
     }
-    if (sa < na && !flat(A(i + 1), A(i), B(j))) {
+    const bool last = sa + sb + 1 == na + nb;  // the last step closes onto the first diagonal
+    if (sa < na && (last || (!chord(A(i + 1), B(j)) && !open_before[diag(i + 1, j)]))) {
       path.push_back(tri(A(i + 1), A(i), B(j)));
+      open_before[diag(i + 1, j)] = true;
       search(i + 1, j, sa + 1, sb, score + dist2(A(i + 1), B(j)));
+      if (!last) open_before[diag(i + 1, j)] = false;
       path.pop_back();
     }
-    if (sb < nb && !flat(B(j), B(j - 1), A(i))) {
+    if (sb < nb && (last || (!chord(A(i), B(j - 1)) && !open_before[diag(i, j - 1)]))) {
       path.push_back(tri(B(j), B(j - 1), A(i)));
+      open_before[diag(i, j - 1)] = true;
       search(i, j - 1, sa, sb + 1, score + dist2(A(i), B(j - 1)));
+      if (!last) open_before[diag(i, j - 1)] = false;
       path.pop_back();
     }
   };
   for (int i = 0; i < na; ++i)
-    for (int j = 0; j < nb; ++j) search(i, j, 0, 0, dist2(A(i), B(j)));
+    for (int j = 0; j < nb; ++j)
+      if (!chord(A(i), B(j))) {
+        std::fill(open_before.begin(), open_before.end(), false);
+        open_before[diag(i, j)] = true;
+        search(i, j, 0, 0, dist2(A(i), B(j)));
+      }
   if (best.empty()) return false;
   out.insert(out.end(), best.begin(), best.end());
+  return true;
+}
+
+bool triangulate_tube(const std::vector<int>& a0, const std::vector<int>& b0, std::vector<Tri>& out,
+                      std::vector<std::uint16_t>& interior) {
+  if (zip(a0, b0, out)) return true;
+  // A ring of interior vertices, one per vertex of the shorter loop, each halfway between
+  // that vertex and the nearest vertex of the other loop. Ring ids are interior vertices, so
+  // no edge to them is a chord.
+  const bool swap = a0.size() > b0.size();
+  const std::vector<int>& a = swap ? b0 : a0;
+  const std::vector<int>& b = swap ? a0 : b0;
+  const int n = static_cast<int>(a.size());
+  if (interior.size() + a.size() > kMaxInterior) return false;
+  std::vector<int> ring_forward;  // ring vertex of a[k], in a's order
+  for (int k = 0; k < n; ++k) {
+    int nearest = b[0];
+    for (int e : b)
+      if (dist2(a[static_cast<std::size_t>(k)], e) < dist2(a[static_cast<std::size_t>(k)], nearest) - 1e-12) nearest = e;
+    ring_forward.push_back(kInterior + static_cast<int>(interior.size()));
+    interior.push_back(static_cast<std::uint16_t>((1u << a[static_cast<std::size_t>(k)]) | (1u << nearest)));
+  }
+  // zip(a, ring) walks the ring backward, so it gets the ring in reverse order;
+  // zip(ring, b) walks it forward.
+  std::vector<int> ring_backward(ring_forward.rbegin(), ring_forward.rend());
+  std::rotate(ring_backward.begin(), ring_backward.end() - 1, ring_backward.end());
+  std::vector<Tri> tris;
+  // Orientation: a tube zipped as (a, b) and as (b, a) faces the same way, so the swap of the
+  // two loops needs no care.
+  if (!zip(a, ring_backward, tris) || !zip(ring_forward, b, tris)) return false;
+  out.insert(out.end(), tris.begin(), tris.end());
   return true;
 }
 
@@ -252,9 +321,11 @@ Analysis analyse(unsigned black_mask, unsigned face_join_black, unsigned interio
   }
 
   // 4. Triangles.
+  g_interior = &r.interior;
   for (const auto& comp : r.components) {
-    bool ok = comp.size() == 1 ? triangulate_disc(r.loops[static_cast<std::size_t>(comp[0])], r.triangles, r.centre)
-                               : triangulate_tube(r.loops[static_cast<std::size_t>(comp[0])], r.loops[static_cast<std::size_t>(comp[1])], r.triangles);
+    const auto& first = r.loops[static_cast<std::size_t>(comp[0])];
+    bool ok = comp.size() == 1 ? triangulate_disc(first, r.triangles, r.interior)
+                               : triangulate_tube(first, r.loops[static_cast<std::size_t>(comp[1])], r.triangles, r.interior);
     if (!ok) return r;
   }
   r.valid = true;
@@ -271,7 +342,9 @@ Tables::Tables() {
     Entry e;
     e.first = static_cast<std::uint32_t>(pool_.size() / 3);
     e.count = static_cast<std::uint8_t>(a.triangles.size());
-    e.centre = a.centre;
+    e.interior_count = static_cast<std::uint8_t>(a.interior.size());
+    e.interior_first = static_cast<std::uint32_t>(masks_.size());
+    masks_.insert(masks_.end(), a.interior.begin(), a.interior.end());
     for (const auto& t : a.triangles) pool_.insert(pool_.end(), t.begin(), t.end());
     entries_.push_back(e);
   };

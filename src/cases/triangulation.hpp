@@ -15,9 +15,13 @@
 //      regions form a tree, the loops sharing the same (black, white) pair of regions are the
 //      boundary of one component. A configuration is valid when the regions and components
 //      form that tree (|components| = |regions| - 1) and no component has more than two loops.
-//   4. triangles: a disc of 3..6 vertices is fanned from the apex that avoids flat triangles
-//      (three vertices on one face) with the shortest diagonals; larger discs get a centre
-//      vertex; a tube is zipped between its two loops.
+//   4. triangles: no edge of a triangulation may be a chord of a face (two vertices on one
+//      face not joined by a contour segment), so that no triangle lies in a face and
+//      neighbouring cells never share an edge they did not both get from the face. A disc of
+//      3..6 vertices is fanned from the apex with the shortest diagonals; larger discs, and
+//      discs where every fan needs a chord, get a centre vertex. A tube is zipped between its
+//      two loops; where every zip needs a chord (MC33 10.1.2, for instance), a ring of
+//      interior vertices halfway between the loops is zipped to each.
 #pragma once
 
 #include <array>
@@ -35,13 +39,17 @@ enum InteriorBit : unsigned {
   kWhiteDiag12 = 8u,
 };
 
-// Local vertex ids in triangles: 0..11 are the edge vertices, kCentre the centre vertex.
-constexpr std::uint8_t kCentre = 12;
+// Local vertex ids in triangles: 0..11 are the edge vertices, kInterior + k the k-th interior
+// vertex of the entry. An interior vertex is described by a mask of edges: it starts at the
+// centroid of those edges' vertices and is then moved onto the isosurface.
+constexpr std::uint8_t kInterior = 12;
+constexpr int kMaxInterior = 8;
 
 struct Entry {
-  std::uint32_t first = 0;   // first triangle in the pool
-  std::uint8_t count = 0;    // triangles
-  std::uint16_t centre = 0;  // edges of the loop that gets a centre vertex (0: none)
+  std::uint32_t first = 0;           // first triangle in the pool
+  std::uint8_t count = 0;            // triangles
+  std::uint8_t interior_count = 0;   // interior vertices
+  std::uint32_t interior_first = 0;  // first interior-vertex mask in the mask pool
 };
 
 struct CaseInfo {
@@ -59,7 +67,7 @@ struct Analysis {
   int black_regions = 0, white_regions = 0;
   std::vector<std::vector<int>> components;            // loop indices per component
   std::vector<std::array<std::uint8_t, 3>> triangles;  // local vertex ids
-  std::uint16_t centre = 0;
+  std::vector<std::uint16_t> interior;                 // edge mask of each interior vertex
 };
 
 // `face_join_black`: bit f set when ambiguous face f joins its black diagonal (ignored for
@@ -80,6 +88,7 @@ class Tables {
   const Entry& entry_at(std::uint32_t index) const { return entries_[index]; }
   std::size_t entry_count() const { return entries_.size(); }
   const std::uint8_t* triangles(const Entry& e) const { return pool_.data() + 3 * std::size_t{e.first}; }
+  const std::uint16_t* interior(const Entry& e) const { return masks_.data() + e.interior_first; }
 
   // Fixed per-colouring entries of the methods that need no values: classic marching cubes
   // (the minority colour is separated on ambiguous faces; black counts as the minority at
@@ -96,6 +105,7 @@ class Tables {
   std::array<CaseInfo, 256> info_{};
   std::vector<Entry> entries_;
   std::vector<std::uint8_t> pool_;
+  std::vector<std::uint16_t> masks_;
   std::array<std::uint32_t, 256> mc_{}, greedy_{};
   std::size_t fallbacks_ = 0;
 };

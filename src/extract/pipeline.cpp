@@ -97,7 +97,7 @@ class Kernel {
         ++out.crossed;
         out.ambiguous += ambiguous;
         out.triangles += e.count;
-        out.interior_vertices += e.centre != 0;
+        out.interior_vertices += e.interior_count;
         out.max_triangles = std::max<std::uint32_t>(out.max_triangles, e.count);
       });
   }
@@ -264,9 +264,10 @@ class Kernel {
     return f;
   }
 
-  // The centre vertex of a large disc: the centroid of its edge vertices, moved onto the
-  // isosurface by a few damped Newton steps along the gradient, and kept inside the cell.
-  void write_centre(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, std::uint16_t edges,
+  // An interior vertex (the centre of a large disc, or a ring vertex of a tube): the centroid
+  // of the edge vertices in its mask, moved onto the isosurface by a few Newton steps along
+  // the gradient, and kept inside the cell.
+  void write_interior(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, std::uint16_t edges,
                     std::uint32_t id, Mesh& mesh) const {
     double p[3] = {0, 0, 0};
     int n = 0;
@@ -305,16 +306,17 @@ class Kernel {
         if (c == 0 || c == 255) return;
         bool ambiguous = false;
         const Entry& e = entry(c, s, ambiguous);
-        std::uint32_t local[13];
+        std::uint32_t local[cases::kInterior + cases::kMaxInterior];
         for (int edge = 0; edge < 12; ++edge) {
           if (!cube::edge_crossed(c, edge)) continue;
           const auto c0 = cube::corner_position(cube::edge_corners(edge)[0]);
           const LayerIds& ids = c0[2] ? upper : lower;
           local[edge] = ids.at(i + c0[0], j + c0[1], cube::edge_axis(edge));
         }
-        if (e.centre) {
-          local[cases::kCentre] = static_cast<std::uint32_t>(next_interior++);
-          write_centre(i, j, k, s, e.centre, local[cases::kCentre], mesh);
+        const std::uint16_t* masks = tables_.interior(e);
+        for (unsigned n = 0; n < e.interior_count; ++n) {
+          local[cases::kInterior + n] = static_cast<std::uint32_t>(next_interior++);
+          write_interior(i, j, k, s, masks[n], local[cases::kInterior + n], mesh);
         }
         const std::uint8_t* t = tables_.triangles(e);
         for (unsigned n = 0; n < e.count; ++n, t += 3)

@@ -1,1 +1,2 @@
 saddle_add_test(test_extract_cells test_published_cells.cpp)
+saddle_add_test(test_extract_volumes test_volumes.cpp)
