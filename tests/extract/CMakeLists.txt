@@ -1,2 +1,3 @@
 saddle_add_test(test_extract_cells test_published_cells.cpp)
 saddle_add_test(test_extract_volumes test_volumes.cpp)
+saddle_add_test(test_extract_ties test_ties.cpp)
