@@ -8,12 +8,21 @@ foreach(module core io cases topology assembly accel extract verify)
   endforeach()
 endforeach()
 
-add_library(saddle ${SADDLE_SOURCES})
+# The case tables are derived by code at build time (src/cases/triangulation.cpp).
+add_executable(saddle_gen_tables cases/gen_tables.cpp cases/triangulation.cpp)
+target_include_directories(saddle_gen_tables PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/include)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/case_tables.inc
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/generated
+  COMMAND saddle_gen_tables ${CMAKE_CURRENT_BINARY_DIR}/generated/case_tables.inc
+  DEPENDS saddle_gen_tables
+  COMMENT "Generating the case tables")
+
+add_library(saddle ${SADDLE_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/generated/case_tables.inc)
 add_library(saddle::saddle ALIAS saddle)
 saddle_warnings(saddle)
 target_include_directories(saddle
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  PRIVATE ${PROJECT_SOURCE_DIR}/src ${NIFTI1_INCLUDE_DIR})
+  PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_BINARY_DIR}/generated ${NIFTI1_INCLUDE_DIR})
 target_compile_definitions(saddle PUBLIC SADDLE_VERSION_STRING="${PROJECT_VERSION}")
 target_link_libraries(saddle
   PUBLIC Threads::Threads

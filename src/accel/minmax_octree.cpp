@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "core/dispatch.hpp"
+#include "extract/pipeline.hpp"
 
 namespace saddle::accel {
 
@@ -35,7 +36,7 @@ MinMaxOctree::MinMaxOctree(const Volume& volume, int threads) {
   const auto nb = static_cast<std::size_t>(bricks_[0] * bricks_[1] * bricks_[2]);
   base.lo.assign(nb, 0.0);
   base.hi.assign(nb, 0.0);
-  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(pipeline::worker_count(threads));
   dispatch_scalar(volume.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;
     const T* data = volume.data<T>();

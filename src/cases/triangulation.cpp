@@ -332,12 +332,15 @@ Analysis analyse(unsigned black_mask, unsigned face_join_black, unsigned interio
   return r;
 }
 
-const Tables& Tables::get() {
-  static const Tables tables;
-  return tables;
-}
-
-Tables::Tables() {
+TableData generate_tables() {
+  TableData t;
+  auto& info_ = t.info;
+  auto& entries_ = t.entries;
+  auto& pool_ = t.pool;
+  auto& masks_ = t.masks;
+  auto& mc_ = t.mc;
+  auto& greedy_ = t.greedy;
+  auto& fallbacks_ = t.fallbacks;
   auto store = [&](const Analysis& a) {
     Entry e;
     e.first = static_cast<std::uint32_t>(pool_.size() / 3);
@@ -383,6 +386,7 @@ Tables::Tables() {
     mc_[c] = ci.base + (ci.needs_interior ? pack_faces(ci, mc_faces) << 4 : pack_faces(ci, mc_faces));
     greedy_[c] = ci.base + (ci.needs_interior ? pack_faces(ci, 0u) << 4 : pack_faces(ci, 0u));
   }
+  return t;
 }
 
 }  // namespace saddle::cases

@@ -12,6 +12,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/info.h>
 #include <tbb/task_arena.h>
 
 #include <fmt/format.h>
@@ -337,6 +338,13 @@ class Kernel {
 
 }  // namespace
 
+int worker_count(int requested) {
+  // More workers than hardware threads gain nothing; TBB would cap them anyway (and say so
+  // on stderr). The mesh does not depend on the count.
+  const int hw = tbb::info::default_concurrency();
+  return requested > 0 ? std::min(requested, hw) : hw;
+}
+
 Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
          ExtractStats* stats) {
   const auto start = std::chrono::steady_clock::now();
@@ -366,7 +374,7 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
   // brick is crossed), but its brick row for points is clamped at the top; bricks at the last
   // row/layer also cover the last point row/layer, handled by for_points.
 
-  tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+  tbb::task_arena arena(worker_count(options.threads));
   Mesh mesh;
   dispatch_scalar(volume.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Installs everything saddle needs to build and test on Debian 12 (bookworm).
+# Usage: scripts/install-deps.sh [--bench]   (--bench adds VTK for the peer benchmarks)
+set -euo pipefail
+packages=(
+  cmake ninja-build g++ pkg-config
+  libtbb-dev libfmt-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libpugixml-dev libnifti2-dev
+  libgtest-dev libbenchmark-dev
+)
+if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev); fi
+SUDO=""
+if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update
+$SUDO apt-get install -y --no-install-recommends "${packages[@]}"

@@ -1,0 +1,1 @@
+saddle_add_test(test_topology_exhaustive test_exhaustive.cpp)
