@@ -1,14 +1,15 @@
 // Vertex ownership and numbering, so that every vertex is computed once and no merging pass
 // is needed (the scheme of VTK's Flying Edges: count, prefix sum, fill).
 //
-// Every grid edge is owned by its lower sample point: point (i, j, k) owns the edges to
-// (i+1, j, k), (i, j+1, k) and (i, j, k+1) when they exist. Vertices are numbered in one
-// global order that no decomposition can change:
-//   point layer k = 0 .. nz-1, then within it rows j, points i, axes x, y, z
-//   (only edges that are crossed get a number), followed by the interior vertices of cell
-//   layer k in cell order.
-// A worker that meshes cell layer k numbers the edges of point layers k and k+1 itself, from
-// the per-layer counts of the first pass, so two workers always agree on a shared layer.
+// Every grid edge is owned by exactly one cell that contains it: cell (i, j, k) owns the three
+// edges leaving its corner 0, and the cells on the upper faces of the grid also own the edges
+// of the last sample row, column and layer. Vertices are numbered in one global order that no
+// decomposition can change:
+//   cell layer k = 0 .. nz-2, then within it rows j, cells i, edges by id (only crossed
+//   edges get a number), followed by the interior vertices of the layer's cells in cell order.
+// A worker that meshes cell layer k numbers the edges of layers k and k+1 itself, from the
+// per-layer counts of the first pass, so two workers always agree on a shared layer. Ids are
+// kept per point and axis (the owning sample point of each grid edge).
 #pragma once
 
 #include <cstdint>

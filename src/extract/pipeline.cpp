@@ -19,8 +19,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
+#include <limits>
+#include <type_traits>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <thread>
 
 #include "accel/minmax_octree.hpp"
@@ -50,12 +54,81 @@ struct Span {
 };
 
 struct LayerCounts {
-  std::uint64_t edge_vertices = 0;      // owned by points of this point layer
-  std::uint64_t interior_vertices = 0;  // in cells of this cell layer
+  std::uint64_t edge_vertices = 0;      // crossed edges owned by the cells of this layer
+  std::uint64_t interior_vertices = 0;  // in cells of this layer
   std::uint64_t triangles = 0;
   std::uint64_t crossed = 0, ambiguous = 0;
   std::uint32_t max_triangles = 0;
 };
+
+// Threshold test in the sample type: black(v) <=> double(v) >= t, exactly, without
+// converting every sample to double.
+template <class T>
+struct BlackTest {
+  explicit BlackTest(double t) {
+    if constexpr (std::is_integral_v<T>) {
+      const double c = std::ceil(t);
+      lo = c <= -9.2e18 ? std::numeric_limits<std::int64_t>::min()
+                        : c >= 9.2e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(c);
+    } else if constexpr (std::is_same_v<T, float>) {
+      // The smallest float >= t.
+      float f = static_cast<float>(t);
+      if (static_cast<double>(f) < t) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+      flo = f;
+    } else {
+      dlo = t;
+    }
+  }
+  bool operator()(T v) const {
+    if constexpr (std::is_integral_v<T>) return static_cast<std::int64_t>(v) >= lo;
+    else if constexpr (std::is_same_v<T, float>) return v >= flo;
+    else return v >= dlo;
+  }
+  std::int64_t lo = 0;
+  float flo = 0;
+  double dlo = 0;
+};
+
+// Crossed cell edges of each colouring.
+constexpr std::array<std::uint16_t, 256> make_crossed() {
+  std::array<std::uint16_t, 256> m{};
+  for (unsigned c = 0; c < 256; ++c)
+    for (int e = 0; e < 12; ++e)
+      if (cube::edge_crossed(c, e)) m[c] = static_cast<std::uint16_t>(m[c] | (1u << e));
+  return m;
+}
+constexpr auto kCrossed = make_crossed();
+
+// Where each cell edge's vertex id is kept: the point that owns it, relative to corner 0,
+// and the axis.
+struct EdgeSlot {
+  int dx, dy, dz, axis;
+};
+constexpr std::array<EdgeSlot, 12> make_slots() {
+  std::array<EdgeSlot, 12> s{};
+  for (int e = 0; e < 12; ++e) {
+    const auto p = cube::corner_position(cube::edge_corners(e)[0]);
+    s[static_cast<std::size_t>(e)] = {p[0], p[1], p[2], cube::edge_axis(e)};
+  }
+  return s;
+}
+constexpr auto kSlots = make_slots();
+
+// Edges a cell owns. Every grid edge belongs to exactly one cell: cell (i,j,k) owns the
+// three edges of its corner 0, and cells on the upper faces of the grid also own the edges of
+// the last sample row/column/layer. Vertices are numbered in cell order (layer, row, cell),
+// within a cell by edge id: the order is fixed by the grid, not by the decomposition.
+constexpr unsigned edge_bit(int e) { return 1u << e; }
+constexpr unsigned kOwnBase = edge_bit(0) | edge_bit(4) | edge_bit(8);
+
+// Bits set in a 12-bit mask (a table: the portable x86-64 target has no popcnt instruction).
+constexpr std::array<std::uint8_t, 4096> make_bit_counts() {
+  std::array<std::uint8_t, 4096> n{};
+  for (unsigned m = 0; m < 4096; ++m) n[m] = static_cast<std::uint8_t>(std::popcount(m));
+  return n;
+}
+constexpr auto kBitCounts = make_bit_counts();
+inline std::uint64_t bit_count(unsigned mask12) { return kBitCounts[mask12]; }
 
 template <class T>
 class Kernel {
@@ -67,6 +140,7 @@ class Kernel {
         ny_(v.dims()[1]),
         nz_(v.dims()[2]),
         t_(iso),
+        black_(iso),
         origin_(v.origin()),
         spacing_(v.spacing()),
         opt_(o),
@@ -79,112 +153,158 @@ class Kernel {
     }
   }
 
-  std::int64_t nz() const { return nz_; }
+  std::int64_t cell_layers() const { return nz_ - 1; }
 
-  // ---- pass 1: counting -------------------------------------------------------------
-  void count_layer(std::int64_t k, LayerCounts& out) const {
-    out = {};
-    // Owned edges of point layer k.
-    for (std::int64_t j = 0; j < ny_; ++j)
-      for_points(j, k, [&](std::int64_t i) { out.edge_vertices += static_cast<std::uint64_t>(__builtin_popcount(owned_crossings(i, j, k))); });
-    if (k >= nz_ - 1) return;
-    for (std::int64_t j = 0; j + 1 < ny_; ++j)
-      for_cells(j, k, [&](std::int64_t i) {
-        double s[8];
-        const unsigned c = load(i, j, k, s);
-        if (c == 0 || c == 255) return;
-        bool ambiguous = false;
-        const Entry& e = entry(c, s, ambiguous);
-        ++out.crossed;
-        out.ambiguous += ambiguous;
-        out.triangles += e.count;
-        out.interior_vertices += e.interior_count;
-        out.max_triangles = std::max<std::uint32_t>(out.max_triangles, e.count);
-      });
-  }
-
-  // ---- pass 2: filling --------------------------------------------------------------
+  // Per-worker buffers, reused across layers and slabs: O(slice) memory.
   struct Scratch {
-    LayerIds lower, upper;
+    LayerIds ids[3];
+    std::vector<std::uint8_t> cases[2];
+    std::vector<std::uint8_t> colour;
+    void prepare(std::int64_t nx, std::int64_t ny) {
+      for (auto& c : cases) c.resize(static_cast<std::size_t>(nx * ny));
+      colour.resize(static_cast<std::size_t>(4 * nx));
+    }
   };
 
-  // Meshes cell layers [k0, k1). vbase/tbase: first vertex / triangle of every layer.
+  // ---- pass 1: counting -------------------------------------------------------------
+  void count_layer(std::int64_t k, LayerCounts& out, std::vector<std::uint32_t>& decided, Scratch& scratch) const {
+    out = {};
+    decided.clear();
+    scratch.prepare(nx_, ny_);
+    for_cells(k, scratch.cases[0].data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c, unsigned owned) {
+      out.edge_vertices += bit_count(kCrossed[c] & owned);
+      ++out.crossed;
+      const Entry* e = fixed_entry(c);
+      if (!e) {
+        double s[8];
+        load(i, j, k, s);
+        const std::uint32_t index = decide(c, s);
+        decided.push_back(index);
+        e = &tables_.entry_at(index);
+        ++out.ambiguous;
+      } else if (is_ambiguous(c)) {  // mc and greedy: what saddle would have decided
+        ++out.ambiguous;
+      }
+      out.triangles += e->count;
+      out.interior_vertices += e->interior_count;
+      out.max_triangles = std::max<std::uint32_t>(out.max_triangles, e->count);
+    });
+  }
+
+  // Meshes cell layers [k0, k1). vbase/tbase: first vertex / triangle of every cell layer.
   void fill_slab(std::int64_t k0, std::int64_t k1, const std::vector<std::uint64_t>& vbase,
-                 const std::vector<std::uint64_t>& tbase, const std::vector<LayerCounts>& counts, Mesh& mesh,
-                 Scratch& scratch) const {
-    scratch.lower.reset(nx_, ny_);
-    scratch.upper.reset(nx_, ny_);
-    LayerIds* lower = &scratch.lower;
-    LayerIds* upper = &scratch.upper;
-    number_layer(k0, vbase[static_cast<std::size_t>(k0)], *lower, &mesh);
+                 const std::vector<std::uint64_t>& tbase, const std::vector<LayerCounts>& counts,
+                 const std::vector<std::vector<std::uint32_t>>& decided, Mesh& mesh, Scratch& scratch) const {
+    for (auto& ids : scratch.ids) ids.reset(nx_, ny_);
+    scratch.prepare(nx_, ny_);
+    LayerIds* lower = &scratch.ids[0];
+    LayerIds* upper = &scratch.ids[1];
+    LayerIds* top = &scratch.ids[2];
+    std::uint8_t* cases_here = scratch.cases[0].data();
+    std::uint8_t* cases_next = scratch.cases[1].data();
+    // Layer k's owned edges land in point layers k and, for the last cell layer, k+1.
+    std::uint8_t* colour = scratch.colour.data();
+    number_layer(k0, vbase[static_cast<std::size_t>(k0)], *lower, *upper, cases_here, colour, &mesh);
     for (std::int64_t k = k0; k < k1; ++k) {
-      // The top point layer is written by whoever owns it: the next slab, or this one at the
-      // top of the volume.
-      const bool own_upper = k + 1 < k1 || k + 1 == nz_ - 1;
-      number_layer(k + 1, vbase[static_cast<std::size_t>(k + 1)], *upper, own_upper ? &mesh : nullptr);
-      fill_cells(k, *lower, *upper, vbase[static_cast<std::size_t>(k)] + counts[static_cast<std::size_t>(k)].edge_vertices,
-                 tbase[static_cast<std::size_t>(k)], mesh);
+      if (k + 1 < cell_layers()) {
+        // The next layer's numbers are needed for this layer's top face; its vertices are
+        // written by whoever owns it.
+        number_layer(k + 1, vbase[static_cast<std::size_t>(k + 1)], *upper, *top, cases_next, colour,
+                     k + 1 < k1 ? &mesh : nullptr);
+      }
+      fill_cells(k, *lower, *upper, cases_here, vbase[static_cast<std::size_t>(k)] + counts[static_cast<std::size_t>(k)].edge_vertices,
+                 tbase[static_cast<std::size_t>(k)], decided[static_cast<std::size_t>(k)], mesh);
       std::swap(lower, upper);
+      std::swap(upper, top);
+      std::swap(cases_here, cases_next);
     }
   }
 
  private:
-  // Brick x spans active in the brick row of point/cell row j, layer k.
-  const std::vector<Span>& spans_for(std::int64_t by, std::int64_t bz) const {
-    return spans_[static_cast<std::size_t>(by + bricks_[1] * bz)];
-  }
-  template <class F>
-  void for_points(std::int64_t j, std::int64_t k, F&& f) const {
-    const std::int64_t by = std::min(j / accel::kBrick, bricks_[1] - 1), bz = std::min(k / accel::kBrick, bricks_[2] - 1);
-    for (const Span& s : spans_for(by, bz)) {
-      const std::int64_t i0 = s.begin * accel::kBrick, i1 = s.end >= bricks_[0] ? nx_ : s.end * accel::kBrick;
-      for (std::int64_t i = i0; i < i1; ++i) f(i);
-    }
-  }
-  template <class F>
-  void for_cells(std::int64_t j, std::int64_t k, F&& f) const {
-    for (const Span& s : spans_for(j / accel::kBrick, k / accel::kBrick)) {
-      const std::int64_t i0 = s.begin * accel::kBrick, i1 = std::min(s.end * accel::kBrick, nx_ - 1);
-      for (std::int64_t i = i0; i < i1; ++i) f(i);
-    }
-  }
-
   std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
-  bool black(std::int64_t idx) const { return static_cast<double>(data_[idx]) >= t_; }
 
-  // Bit a set when the owned edge along axis a of point (i,j,k) is crossed.
-  unsigned owned_crossings(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    const std::int64_t idx = index(i, j, k);
-    const bool b = black(idx);
-    unsigned bits = 0;
-    if (i + 1 < nx_ && black(idx + 1) != b) bits |= 1u;
-    if (j + 1 < ny_ && black(idx + nx_) != b) bits |= 2u;
-    if (k + 1 < nz_ && black(idx + nx_ * ny_) != b) bits |= 4u;
-    return bits;
-  }
-
-  unsigned load(std::int64_t i, std::int64_t j, std::int64_t k, double* s) const {
-    const T* p = data_ + index(i, j, k);
-    unsigned c = 0;
-    for (int n = 0; n < 8; ++n) {
-      s[n] = static_cast<double>(p[corner_offset_[n]]) - t_;
-      c |= static_cast<unsigned>(s[n] >= 0.0) << n;
+  // Visits the crossed cells of layer k in the active bricks, row by row, with their
+  // colouring and the mask of edges they own; stores every visited cell's colouring in
+  // `cases` (nx * ny bytes, x fastest). Colourings are computed a row at a time in loops the
+  // compiler vectorises: the colours of the four sample rows, then the eight corner bits of
+  // every cell from them. Runs of eight empty or full cells are skipped a word at a time (a
+  // colouring 0 next to 255 is impossible: neighbours share four corners).
+  template <class F>
+  void for_cells(std::int64_t k, std::uint8_t* cases, std::uint8_t* colour, F&& f) const {
+    const std::int64_t bz = k / accel::kBrick;
+    const std::int64_t plane = nx_ * ny_;
+    std::uint8_t* b0 = colour;
+    std::uint8_t* b1 = colour + nx_;
+    std::uint8_t* b2 = colour + 2 * nx_;
+    std::uint8_t* b3 = colour + 3 * nx_;
+    for (std::int64_t j = 0; j + 1 < ny_; ++j) {
+      unsigned row_owned = kOwnBase;
+      const bool last_row = j + 2 == ny_, last_layer = k + 2 == nz_;
+      if (last_row) row_owned |= edge_bit(1) | edge_bit(10);
+      if (last_layer) row_owned |= edge_bit(2) | edge_bit(6) | (last_row ? edge_bit(3) : 0u);
+      const unsigned last_owned = row_owned | edge_bit(5) | edge_bit(9) | (last_row ? edge_bit(11) : 0u) |
+                                  (last_layer ? edge_bit(7) : 0u);
+      const T* r00 = data_ + index(0, j, k);
+      const T* r10 = r00 + nx_;
+      const T* r01 = r00 + plane;
+      const T* r11 = r01 + nx_;
+      std::uint8_t* out = cases + nx_ * j;
+      for (const Span& s : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
+        const std::int64_t i0 = s.begin * accel::kBrick, i1 = std::min(s.end * accel::kBrick, nx_ - 1);
+        for (std::int64_t i = i0; i <= i1; ++i) {
+          b0[i] = black_(r00[i]);
+          b1[i] = black_(r10[i]);
+          b2[i] = black_(r01[i]);
+          b3[i] = black_(r11[i]);
+        }
+        for (std::int64_t i = i0; i < i1; ++i)
+          out[i] = static_cast<std::uint8_t>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
+                                             b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
+        for (std::int64_t i = i0; i < i1;) {
+          if (i + 8 <= i1) {
+            std::uint64_t w;
+            std::memcpy(&w, out + i, 8);
+            if (w == 0 || w == ~std::uint64_t{0}) {
+              i += 8;
+              continue;
+            }
+          }
+          const unsigned c = out[i];
+          if (c != 0 && c != 255) f(i, j, c, i + 2 == nx_ ? last_owned : row_owned);
+          ++i;
+        }
+      }
     }
-    return c;
   }
 
-  const Entry& entry(unsigned c, const double* s, bool& ambiguous) const {
+  void load(std::int64_t i, std::int64_t j, std::int64_t k, double* s) const {
+    const T* p = data_ + index(i, j, k);
+    for (int n = 0; n < 8; ++n) s[n] = static_cast<double>(p[corner_offset_[n]]) - t_;
+  }
+
+  bool is_ambiguous(unsigned c) const {
     const cases::CaseInfo& ci = tables_.info(c);
-    ambiguous = ci.ambiguous != 0 || ci.needs_interior;
+    return ci.ambiguous != 0 || ci.needs_interior;
+  }
+
+  // The entry when no value is needed to choose it; nullptr when saddle must decide.
+  const Entry* fixed_entry(unsigned c) const {
     switch (opt_.method) {
-      case Method::mc: return tables_.mc(c);
-      case Method::greedy: return tables_.greedy(c);
+      case Method::mc: return &tables_.mc(c);
+      case Method::greedy: return &tables_.greedy(c);
       case Method::saddle: break;
     }
-    if (!ambiguous) return tables_.entry_at(ci.base);
+    const cases::CaseInfo& ci = tables_.info(c);
+    if (ci.ambiguous == 0 && !ci.needs_interior) return &tables_.entry_at(ci.base);
+    return nullptr;
+  }
+
+  // Face and interior decisions of a cell saddle must decide: the entry's index.
+  std::uint32_t decide(unsigned c, const double* s) const {
+    const cases::CaseInfo& ci = tables_.info(c);
     const unsigned faces = topology::packed_face_decisions(s, ci);
     const unsigned interior = ci.needs_interior ? topology::interior_connections(s) : 0u;
-    return tables_.entry(c, faces, interior);
+    return ci.base + (ci.needs_interior ? (faces << 4 | interior) : faces);
   }
 
   // Index-space gradient at a sample point (central differences, one-sided at the border).
@@ -218,20 +338,23 @@ class Kernel {
             static_cast<float>(origin_[2] + z * spacing_[2])};
   }
 
-  // Numbers the crossed owned edges of point layer k from `base`; writes their vertices into
-  // `mesh` when given (the layer's owner).
-  void number_layer(std::int64_t k, std::uint64_t base, LayerIds& ids, Mesh* mesh) const {
+  // Numbers the crossed edges owned by cell layer k, from `base`, into point layers k
+  // (`ids`) and k+1 (`ids_above`, used by the last cell layer only); records the layer's
+  // colourings; writes the vertices into `mesh` when given (the layer's owner).
+  void number_layer(std::int64_t k, std::uint64_t base, LayerIds& ids, LayerIds& ids_above, std::uint8_t* cases,
+                    std::uint8_t* colour, Mesh* mesh) const {
     std::uint64_t next = base;
-    for (std::int64_t j = 0; j < ny_; ++j)
-      for_points(j, k, [&](std::int64_t i) {
-        const unsigned bits = owned_crossings(i, j, k);
-        for (int a = 0; a < 3; ++a) {
-          if (!((bits >> a) & 1u)) continue;
-          const auto id = static_cast<std::uint32_t>(next++);
-          ids.at(i, j, a) = id;
-          if (mesh) write_edge_vertex(i, j, k, a, id, *mesh);
-        }
-      });
+    for_cells(k, cases, colour, [&](std::int64_t i, std::int64_t j, unsigned c, unsigned owned) {
+      unsigned bits = kCrossed[c] & owned;
+      while (bits) {
+        const int e = std::countr_zero(bits);
+        bits &= bits - 1;
+        const EdgeSlot& slot = kSlots[static_cast<std::size_t>(e)];
+        const auto id = static_cast<std::uint32_t>(next++);
+        (slot.dz ? ids_above : ids).at(i + slot.dx, j + slot.dy, slot.axis) = id;
+        if (mesh) write_edge_vertex(i + slot.dx, j + slot.dy, k + slot.dz, slot.axis, id, *mesh);
+      }
+    });
   }
 
   void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, std::uint32_t id, Mesh& mesh) const {
@@ -269,7 +392,7 @@ class Kernel {
   // of the edge vertices in its mask, moved onto the isosurface by a few Newton steps along
   // the gradient, and kept inside the cell.
   void write_interior(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, std::uint16_t edges,
-                    std::uint32_t id, Mesh& mesh) const {
+                      std::uint32_t id, Mesh& mesh) const {
     double p[3] = {0, 0, 0};
     int n = 0;
     for (int e = 0; e < 12; ++e) {
@@ -296,38 +419,49 @@ class Kernel {
     }
   }
 
-  void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, std::uint64_t interior_base,
-                  std::uint64_t tri_base, Mesh& mesh) const {
-    if (k >= nz_ - 1) return;
+  void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, const std::uint8_t* cases,
+                  std::uint64_t interior_base, std::uint64_t tri_base, const std::vector<std::uint32_t>& decided,
+                  Mesh& mesh) const {
     std::uint64_t next_interior = interior_base, next_tri = tri_base;
+    std::size_t next_decided = 0;
+    const std::int64_t bz = k / accel::kBrick;
     for (std::int64_t j = 0; j + 1 < ny_; ++j)
-      for_cells(j, k, [&](std::int64_t i) {
-        double s[8];
-        const unsigned c = load(i, j, k, s);
-        if (c == 0 || c == 255) return;
-        bool ambiguous = false;
-        const Entry& e = entry(c, s, ambiguous);
-        std::uint32_t local[cases::kInterior + cases::kMaxInterior];
-        for (int edge = 0; edge < 12; ++edge) {
-          if (!cube::edge_crossed(c, edge)) continue;
-          const auto c0 = cube::corner_position(cube::edge_corners(edge)[0]);
-          const LayerIds& ids = c0[2] ? upper : lower;
-          local[edge] = ids.at(i + c0[0], j + c0[1], cube::edge_axis(edge));
+      for (const Span& sp : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
+        const std::int64_t i0 = sp.begin * accel::kBrick, i1 = std::min(sp.end * accel::kBrick, nx_ - 1);
+        for (std::int64_t i = i0; i < i1; ++i) {
+          const unsigned c = cases[i + nx_ * j];
+          if (c == 0 || c == 255) continue;
+          const Entry* e = fixed_entry(c);
+          if (!e) e = &tables_.entry_at(decided[next_decided++]);
+          std::uint32_t local[cases::kInterior + cases::kMaxInterior];
+          unsigned bits = kCrossed[c];
+          while (bits) {
+            const int edge = std::countr_zero(bits);
+            bits &= bits - 1;
+            const EdgeSlot& slot = kSlots[static_cast<std::size_t>(edge)];
+            local[edge] = (slot.dz ? upper : lower).at(i + slot.dx, j + slot.dy, slot.axis);
+          }
+          if (e->interior_count) {
+            double s[8];
+            load(i, j, k, s);
+            const std::uint16_t* masks = tables_.interior(*e);
+            for (unsigned n = 0; n < e->interior_count; ++n) {
+              local[cases::kInterior + n] = static_cast<std::uint32_t>(next_interior++);
+              write_interior(i, j, k, s, masks[n], local[cases::kInterior + n], mesh);
+            }
+          }
+          const std::uint8_t* t = tables_.triangles(*e);
+          Triangle* out = mesh.triangles.data() + next_tri;
+          for (unsigned n = 0; n < e->count; ++n, t += 3) out[n] = {local[t[0]], local[t[1]], local[t[2]]};
+          next_tri += e->count;
         }
-        const std::uint16_t* masks = tables_.interior(e);
-        for (unsigned n = 0; n < e.interior_count; ++n) {
-          local[cases::kInterior + n] = static_cast<std::uint32_t>(next_interior++);
-          write_interior(i, j, k, s, masks[n], local[cases::kInterior + n], mesh);
-        }
-        const std::uint8_t* t = tables_.triangles(e);
-        for (unsigned n = 0; n < e.count; ++n, t += 3)
-          mesh.triangles[next_tri++] = {local[t[0]], local[t[1]], local[t[2]]};
-      });
+      }
   }
 
   const T* data_;
   std::int64_t nx_, ny_, nz_;
   double t_;
+  BlackTest<T> black_;
   Vec3d origin_, spacing_;
   const ExtractOptions& opt_;
   const std::vector<std::vector<Span>>& spans_;
@@ -370,17 +504,19 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
         else row.push_back({bx, bx + 1});
       }
     }
-  // A point owning a crossed edge always lies in an active brick (its cell in the same
-  // brick is crossed), but its brick row for points is clamped at the top; bricks at the last
-  // row/layer also cover the last point row/layer, handled by for_points.
+  // Every crossed edge is owned by a cell that contains it, which is then crossed and lies
+  // in an active brick: skipping inactive bricks loses no vertex.
 
   tbb::task_arena arena(worker_count(options.threads));
   Mesh mesh;
   dispatch_scalar(volume.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;
     Kernel<T> kernel(volume, iso, options, spans, bricks);
-    const std::int64_t nz = kernel.nz();
-    std::vector<LayerCounts> counts(static_cast<std::size_t>(nz));
+    const std::int64_t layers = kernel.cell_layers();
+    std::vector<LayerCounts> counts(static_cast<std::size_t>(layers));
+    std::vector<std::vector<std::uint32_t>> decided(static_cast<std::size_t>(layers));
+    using Scratch = typename Kernel<T>::Scratch;
+    tbb::enumerable_thread_specific<Scratch> scratch;
     const auto caller = std::this_thread::get_id();
     std::atomic<std::int64_t> done{0};
     auto report = [&](double base, double weight, std::int64_t total) {
@@ -388,14 +524,15 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
         options.progress(base + weight * static_cast<double>(done.load()) / static_cast<double>(total));
     };
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nz, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
-        for (std::int64_t k = r.begin(); k < r.end(); ++k) kernel.count_layer(k, counts[static_cast<std::size_t>(k)]);
+      tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, layers, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
+        for (std::int64_t k = r.begin(); k < r.end(); ++k)
+          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], decided[static_cast<std::size_t>(k)], scratch.local());
         done += r.size();
-        report(0.0, 0.4, nz);
+        report(0.0, 0.4, layers);
       });
     });
     // Prefix sums.
-    std::vector<std::uint64_t> vbase(static_cast<std::size_t>(nz) + 1), tbase(static_cast<std::size_t>(nz) + 1);
+    std::vector<std::uint64_t> vbase(static_cast<std::size_t>(layers) + 1), tbase(static_cast<std::size_t>(layers) + 1);
     ExtractStats st;
     for (std::size_t k = 0; k < counts.size(); ++k) {
       vbase[k + 1] = vbase[k] + counts[k].edge_vertices + counts[k].interior_vertices;
@@ -419,15 +556,12 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
       throw Error(ErrorCode::too_large, "extract",
                   fmt::format("cannot allocate a mesh of {} vertices and {} triangles", nv, nt));
     }
-    using Scratch = typename Kernel<T>::Scratch;
-    tbb::enumerable_thread_specific<Scratch> scratch;
     done = 0;
-    const std::int64_t cell_layers = nz - 1;
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, cell_layers, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
-        kernel.fill_slab(r.begin(), r.end(), vbase, tbase, counts, mesh, scratch.local());
+      tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, layers, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
+        kernel.fill_slab(r.begin(), r.end(), vbase, tbase, counts, decided, mesh, scratch.local());
         done += r.size();
-        report(0.4, 0.6, cell_layers);
+        report(0.4, 0.6, layers);
       });
     });
     st.visited_bricks = visited;

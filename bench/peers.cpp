@@ -1,0 +1,130 @@
+// saddle_bench: one extraction configuration per invocation, timed in-process, printed as a
+// JSON line. The driver (run_bench.py) runs the matrix in fresh processes so that the first
+// run of each is a cold run and peak memory belongs to one method.
+//
+//   saddle_bench --volume gyroid|sphere|marschner-lobb|smoothed-noise|white-noise|FILE
+//                [--n 256] [--iso T] --method saddle|greedy|mc|vtk-flying-edges|vtk-marching-cubes
+//                [--threads 1] [--repeat 5] [--octree]
+//
+// Times cover extraction only (the volume is built or read first). Peer filters get the
+// samples without a copy.
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "extract/volumes.hpp"
+#include "saddle/extract.hpp"
+#include "saddle/io.hpp"
+
+#include "vtk_peers.hpp"
+
+namespace {
+
+std::uint64_t peak_rss_bytes() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+  return 0;
+}
+std::uint64_t rss_bytes() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+  return 0;
+}
+
+saddle::Volume make(const std::string& name, std::int64_t n) {
+  using namespace saddle::testing;
+  if (name == "gyroid") return gyroid(n, 8.0 * static_cast<double>(n) / 256.0);
+  if (name == "sphere") return sphere(n, 0.4 * static_cast<double>(n));
+  if (name == "marschner-lobb") return marschner_lobb(n);
+  if (name == "smoothed-noise") return smoothed_noise(n);
+  if (name == "white-noise") return white_noise(n);
+  return saddle::read_volume(name);
+}
+
+double default_iso(const std::string& name) { return name == "marschner-lobb" ? 0.5 : 0.0; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"saddle_bench: time one isosurface extraction"};
+  std::string volume = "gyroid", method = "saddle";
+  std::int64_t n = 256;
+  std::optional<double> iso;
+  int threads = 1, repeat = 5;
+  bool octree = false;
+  app.add_option("--volume", volume);
+  app.add_option("--n", n);
+  app.add_option("--iso", iso);
+  app.add_option("--method", method);
+  app.add_option("--threads", threads);
+  app.add_option("--repeat", repeat);
+  app.add_flag("--octree", octree, "use an Extractor (octree built once, not timed)");
+  CLI11_PARSE(app, argc, argv);
+
+  const saddle::Volume v = make(volume, n);
+  const double t = iso.value_or(default_iso(volume));
+  const std::uint64_t rss_before = rss_bytes();
+  std::vector<double> times;
+  std::uint64_t triangles = 0, vertices = 0;
+  double octree_seconds = 0.0;
+  using clock = std::chrono::steady_clock;
+
+  if (method == "saddle" || method == "greedy" || method == "mc") {
+    saddle::ExtractOptions o;
+    o.method = *saddle::parse_method(method);
+    o.threads = threads;
+    std::optional<saddle::Extractor> ex;
+    if (octree) {
+      ex.emplace(v, threads);
+      octree_seconds = ex->octree_build_seconds();
+    }
+    for (int r = 0; r < repeat; ++r) {
+      const auto a = clock::now();
+      saddle::Mesh m = ex ? ex->extract(t, o) : saddle::extract(v, t, o);
+      times.push_back(std::chrono::duration<double>(clock::now() - a).count());
+      triangles = m.triangle_count();
+      vertices = m.vertex_count();
+    }
+  } else {
+#ifdef SADDLE_BENCH_HAVE_VTK
+    if (v.type() != saddle::ScalarType::f32) {
+      std::fprintf(stderr, "saddle_bench: VTK runs take float32 volumes only\n");
+      return 2;
+    }
+    const auto r = run_vtk(method, v.data<float>(), v.dims(), v.spacing(), v.origin(), t, threads, repeat);
+    if (r.times.empty()) {
+      std::fprintf(stderr, "saddle_bench: unknown method %s\n", method.c_str());
+      return 1;
+    }
+    times = r.times;
+    triangles = r.triangles;
+    vertices = r.vertices;
+#else
+    std::fprintf(stderr, "saddle_bench: built without VTK (install libvtk9-dev and reconfigure)\n");
+    return 3;
+#endif
+  }
+  std::vector<double> warm(times.begin() + (times.size() > 1 ? 1 : 0), times.end());
+  std::sort(warm.begin(), warm.end());
+  const double median = warm[warm.size() / 2];
+  std::printf("%s\n", fmt::format(R"({{"volume":"{}","n":{},"iso":{},"method":"{}","threads":{},"octree":{},)"
+                                  R"("cold_seconds":{:.6f},"median_seconds":{:.6f},"min_seconds":{:.6f},"triangles":{},)"
+                                  R"("vertices":{},"peak_rss_bytes":{},"rss_before_bytes":{},"volume_bytes":{},"octree_seconds":{:.6f}}})",
+                                  volume, n, t, method, threads, octree, times.front(), median, warm.front(), triangles,
+                                  vertices, peak_rss_bytes(), rss_before, v.byte_count(), octree_seconds)
+                          .c_str());
+  return 0;
+}
