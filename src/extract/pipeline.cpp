@@ -229,6 +229,20 @@ class Kernel {
   // compiler vectorises: the colours of the four sample rows, then the eight corner bits of
   // every cell from them. Runs of eight empty or full cells are skipped a word at a time (a
   // colouring 0 next to 255 is impossible: neighbours share four corners).
+  // 1 where a sample is black, for samples [i0, i1) of a row. The threshold is copied to a
+  // local so that the byte stores cannot alias it and the loop vectorises.
+  void colour_row(const T* __restrict row, std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) const {
+    const BlackTest<T> black = black_;
+    for (std::int64_t i = i0; i < i1; ++i) out[i] = black(row[i]);
+  }
+  static void pack_cases(const std::uint8_t* __restrict b0, const std::uint8_t* __restrict b1,
+                         const std::uint8_t* __restrict b2, const std::uint8_t* __restrict b3,
+                         std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) {
+    for (std::int64_t i = i0; i < i1; ++i)
+      out[i] = static_cast<std::uint8_t>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
+                                         b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
+  }
+
   template <class F>
   void for_cells(std::int64_t k, std::uint8_t* cases, std::uint8_t* colour, F&& f) const {
     const std::int64_t bz = k / accel::kBrick;
@@ -251,15 +265,11 @@ class Kernel {
       std::uint8_t* out = cases + nx_ * j;
       for (const Span& s : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
         const std::int64_t i0 = s.begin * accel::kBrick, i1 = std::min(s.end * accel::kBrick, nx_ - 1);
-        for (std::int64_t i = i0; i <= i1; ++i) {
-          b0[i] = black_(r00[i]);
-          b1[i] = black_(r10[i]);
-          b2[i] = black_(r01[i]);
-          b3[i] = black_(r11[i]);
-        }
-        for (std::int64_t i = i0; i < i1; ++i)
-          out[i] = static_cast<std::uint8_t>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
-                                             b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
+        colour_row(r00, b0, i0, i1 + 1);
+        colour_row(r10, b1, i0, i1 + 1);
+        colour_row(r01, b2, i0, i1 + 1);
+        colour_row(r11, b3, i0, i1 + 1);
+        pack_cases(b0, b1, b2, b3, out, i0, i1);
         for (std::int64_t i = i0; i < i1;) {
           if (i + 8 <= i1) {
             std::uint64_t w;
@@ -428,8 +438,17 @@ class Kernel {
     for (std::int64_t j = 0; j + 1 < ny_; ++j)
       for (const Span& sp : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
         const std::int64_t i0 = sp.begin * accel::kBrick, i1 = std::min(sp.end * accel::kBrick, nx_ - 1);
+        const std::uint8_t* row = cases + nx_ * j;
         for (std::int64_t i = i0; i < i1; ++i) {
-          const unsigned c = cases[i + nx_ * j];
+          if (i + 8 <= i1) {
+            std::uint64_t w;
+            std::memcpy(&w, row + i, 8);
+            if (w == 0 || w == ~std::uint64_t{0}) {
+              i += 7;
+              continue;
+            }
+          }
+          const unsigned c = row[i];
           if (c == 0 || c == 255) continue;
           const Entry* e = fixed_entry(c);
           if (!e) e = &tables_.entry_at(decided[next_decided++]);
