@@ -45,9 +45,12 @@ using cases::Tables;
 
 // An edge parameter of exactly 0 or 1 would put a vertex on a sample point, where the
 // vertices of several edges (and so triangles) would collapse. Parameters are clamped into
-// [kEdgeClamp, 1 - kEdgeClamp]: the vertex moves by at most 1/1024 of a cell, stays on its
-// edge, and keeps the side of the sample it belongs to (docs/algorithms.md, "Ties").
-constexpr double kEdgeClamp = 1.0 / 1024.0;
+// [kEdgeClamp, 1 - kEdgeClamp]: the vertex moves by at most 1/256 of a cell, stays on its
+// edge, and keeps the side of the sample it belongs to (docs/algorithms.md, "Ties"). 1/256
+// keeps a clamped vertex clearly off the other edges of that sample (farther than verify's
+// 1e-3 matching tolerance) and distinct in float32 up to 2^15 cells per axis. Interior
+// vertices are kept the same distance inside their cell.
+constexpr double kEdgeClamp = 1.0 / 256.0;
 
 struct Span {
   std::int64_t begin, end;  // brick x range [begin, end)
@@ -471,7 +474,10 @@ class Kernel {
           }
           const std::uint8_t* t = tables_.triangles(*e);
           Triangle* out = mesh.triangles.data() + next_tri;
-          for (unsigned n = 0; n < e->count; ++n, t += 3) out[n] = {local[t[0]], local[t[1]], local[t[2]]};
+          if (opt_.flip)
+            for (unsigned n = 0; n < e->count; ++n, t += 3) out[n] = {local[t[0]], local[t[2]], local[t[1]]};
+          else
+            for (unsigned n = 0; n < e->count; ++n, t += 3) out[n] = {local[t[0]], local[t[1]], local[t[2]]};
           next_tri += e->count;
         }
       }

@@ -132,6 +132,10 @@ TEST(Volumes, NormalsFollowTheWorldGradientUnderAnisotropicSpacing) {
   o.flip = true;
   const Mesh f = extract(v, 10.0, o);
   EXPECT_NEAR(f.normals[0][0], 2.0 / len, 1e-5);
+  // --flip reverses the winding too.
+  ASSERT_EQ(f.triangles.size(), m.triangles.size());
+  for (std::size_t i = 0; i < m.triangles.size(); ++i)
+    EXPECT_EQ(f.triangles[i], (Triangle{m.triangles[i][0], m.triangles[i][2], m.triangles[i][1]}));
   // Triangle winding agrees with the normals.
   for (const auto& t : m.triangles) {
     const auto &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];

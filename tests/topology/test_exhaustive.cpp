@@ -154,9 +154,10 @@ TEST(Exhaustive, NearDegenerateCellsMatchTheOracle) {
   std::cout << fmt::format("near-degenerate: {} cells, topology wrong {}, partition wrong {}, invalid meshes {}\n",
                            tally.cells, tally.topology_wrong, tally.partition_wrong, tally.mesh_invalid);
   EXPECT_EQ(tally.mesh_invalid, 0u) << first;
-  // Near-degenerate cells are decided in floating point by two independent procedures; a
-  // disagreement here is a rounding difference at 1e-6 of the range, reported, and bounded.
-  EXPECT_LE(tally.topology_wrong + tally.partition_wrong, tally.cells / 10000) << first;
+  // Two independent floating-point procedures agree even at 1e-6 of the range; they can
+  // only part within rounding (~1e-12) of a topology change.
+  EXPECT_EQ(tally.topology_wrong, 0u) << first;
+  EXPECT_EQ(tally.partition_wrong, 0u) << first;
 }
 
 }  // namespace

@@ -1,0 +1,52 @@
+// Runs the built saddle program the way a user's shell would, and collects what it did.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace saddle::test {
+
+struct CliResult {
+  int status = -1;  // exit status; 128 + signal number when killed by a signal
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+// Runs SADDLE_CLI_PATH with `args` in `cwd`. stdin is a pipe that stays open and empty until the
+// program exits, so a program that read stdin would hang and be killed after the timeout,
+// failing the test instead of blocking it.
+CliResult run_cli(const std::vector<std::string>& args, const std::filesystem::path& cwd);
+
+// A fresh directory per test, removed afterwards; every run happens inside it.
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override;
+  void TearDown() override;
+
+  CliResult run(const std::vector<std::string>& args) const { return run_cli(args, dir_); }
+  std::filesystem::path path(const std::string& name) const { return dir_ / name; }
+  // Names of the files in the test directory (to prove that nothing was left behind).
+  std::vector<std::string> files() const;
+
+  std::filesystem::path dir_;
+};
+
+struct PlyHeader {
+  bool ascii = false;
+  std::size_t vertices = 0;
+  std::size_t faces = 0;
+  std::vector<std::string> vertex_properties;
+};
+// Parses the header of a PLY file; fails the calling test on anything unexpected.
+PlyHeader read_ply_header(const std::filesystem::path& path);
+
+std::string read_file(const std::filesystem::path& path);
+void write_file(const std::filesystem::path& path, const std::string& bytes);
+
+// Lines of `text` without their terminators.
+std::vector<std::string> lines(const std::string& text);
+
+}  // namespace saddle::test

@@ -1,0 +1,47 @@
+# cmake -DBIN=<build tree> -DSRC=<consumer sources> -DPREFIX=<install prefix> -DWORK=<scratch>
+#       [-DCONFIG=..] [-DGENERATOR=..] [-DCXX=..] [-DSANITIZE=..] -P run_consumer.cmake
+#
+# 1. installs BIN into a fresh PREFIX, 2. configures and builds the consumer against PREFIX
+# only, 3. runs the consumer and the installed saddle program. Any failing step fails the test.
+foreach(var BIN SRC PREFIX WORK)
+  if(NOT DEFINED ${var})
+    message(FATAL_ERROR "run_consumer.cmake: -D${var}=... is required")
+  endif()
+endforeach()
+if(NOT CONFIG)
+  set(CONFIG Release)
+endif()
+
+function(run_step what)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE out)
+  if(NOT status EQUAL 0)
+    message(FATAL_ERROR "${what} failed (${status}):\n${out}")
+  endif()
+  message(STATUS "${what}: ok")
+endfunction()
+
+# A stale prefix could hide a file the install rules forgot.
+file(REMOVE_RECURSE "${PREFIX}" "${WORK}")
+run_step("install" ${CMAKE_COMMAND} --install "${BIN}" --prefix "${PREFIX}" --config "${CONFIG}")
+
+set(configure_args -S "${SRC}" -B "${WORK}" "-DCMAKE_PREFIX_PATH=${PREFIX}"
+                   "-DCMAKE_BUILD_TYPE=${CONFIG}")
+if(GENERATOR)
+  list(APPEND configure_args -G "${GENERATOR}")
+endif()
+if(CXX)
+  list(APPEND configure_args "-DCMAKE_CXX_COMPILER=${CXX}")
+endif()
+# A sanitized static library needs the sanitizer runtime at link time.
+if(SANITIZE)
+  list(APPEND configure_args "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=${SANITIZE}")
+endif()
+run_step("configure consumer" ${CMAKE_COMMAND} ${configure_args})
+run_step("build consumer" ${CMAKE_COMMAND} --build "${WORK}" --config "${CONFIG}")
+
+find_program(consumer NAMES saddle_consumer PATHS "${WORK}" "${WORK}/${CONFIG}" NO_DEFAULT_PATH)
+if(NOT consumer)
+  message(FATAL_ERROR "the consumer was built but saddle_consumer is not in ${WORK}")
+endif()
+run_step("run consumer" "${consumer}")
+run_step("run installed saddle --version" "${PREFIX}/bin/saddle" --version)

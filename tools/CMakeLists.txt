@@ -1,0 +1,10 @@
+add_executable(saddle_cli
+  main.cpp
+  cli_common.cpp
+  cli_extract.cpp
+  cli_info.cpp
+  cli_verify.cpp
+  progress.cpp)
+set_target_properties(saddle_cli PROPERTIES OUTPUT_NAME saddle)
+saddle_warnings(saddle_cli)
+target_link_libraries(saddle_cli PRIVATE saddle::saddle fmt::fmt CLI11::CLI11 nlohmann_json::nlohmann_json)

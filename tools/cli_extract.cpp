@@ -1,0 +1,282 @@
+// saddle extract — volume in, one mesh file per threshold out.
+//
+// Order of work is chosen so that nothing is written unless it can be written whole: first
+// every option is checked (thresholds, method, output names and directories), then the volume
+// is read and scanned for NaN/Inf (by the Extractor), and only then are meshes extracted and
+// written, each atomically by saddle::write_mesh.
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "progress.hpp"
+#include "saddle/error.hpp"
+#include "saddle/extract.hpp"
+#include "saddle/io.hpp"
+#include "saddle/verify.hpp"
+#include "saddle/volume.hpp"
+
+namespace saddle::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The demo field is designed around this level (see make_demo_volume).
+constexpr double kDemoThreshold = 0.0;
+constexpr const char* kIsoPlaceholder = "{iso}";
+
+// "{iso}" in the pattern is replaced by the threshold; otherwise, when there are several
+// thresholds, "-iso<T>" goes before the extension (surface.ply -> surface-iso100.ply).
+fs::path output_for(const std::string& pattern, double iso, bool several) {
+  const std::string value = format_number(iso);
+  std::string name = pattern;
+  bool replaced = false;
+  for (std::size_t at = name.find(kIsoPlaceholder); at != std::string::npos;
+       at = name.find(kIsoPlaceholder, at + value.size())) {
+    name.replace(at, std::string_view(kIsoPlaceholder).size(), value);
+    replaced = true;
+  }
+  if (replaced || !several) return name;
+  const fs::path path(name);
+  return path.parent_path() / (path.stem().string() + "-iso" + value + path.extension().string());
+}
+
+bool layout_given(const LayoutArgs& layout) {
+  for (const CLI::Option* option :
+       {layout.dims_option, layout.type_option, layout.endian_option, layout.header_skip_option,
+        layout.spacing_option, layout.origin_option}) {
+    if (option->count() > 0) return true;
+  }
+  return false;
+}
+
+std::vector<double> thresholds(const ExtractArgs& args) {
+  std::vector<double> isos = args.isos;
+  if (isos.empty()) {
+    if (!args.input.empty()) {
+      throw Error(ErrorCode::usage, "--iso", "a threshold is required when extracting from a file",
+                  fmt::format("add --iso T; 'saddle info {}' shows the value range", args.input));
+    }
+    isos.push_back(kDemoThreshold);
+  }
+  for (double iso : isos) require_finite_threshold(iso);
+  std::vector<double> sorted = isos;
+  std::sort(sorted.begin(), sorted.end());
+  if (auto dup = std::adjacent_find(sorted.begin(), sorted.end()); dup != sorted.end()) {
+    throw Error(ErrorCode::usage, "--iso",
+                fmt::format("threshold {} is given more than once", format_number(*dup)));
+  }
+  return isos;
+}
+
+MeshWriteOptions write_options(const ExtractArgs& args) {
+  const std::optional<MeshFormat> format = mesh_format_from_path(args.output);
+  if (!format) {
+    throw Error(ErrorCode::usage, args.output, "cannot tell the mesh format from the file name",
+                "end it in .ply, .obj, .stl or .off");
+  }
+  if (args.ascii && *format == MeshFormat::stl) {
+    throw Error(ErrorCode::usage, "--ascii", "applies to PLY output only",
+                "drop --ascii, or write .ply, .obj or .off (OBJ and OFF are always text)");
+  }
+  MeshWriteOptions options;
+  options.format = format;
+  options.ascii = args.ascii && *format == MeshFormat::ply;
+  return options;
+}
+
+Volume read_input(const ExtractArgs& args) {
+  if (args.input.empty()) return make_demo_volume();
+  Volume volume = read_volume(args.input, to_layout(args.layout));
+  // Extraction works in the axis-aligned frame; a rotated scan would otherwise come out
+  // silently misplaced in world space.
+  if (!volume.axis_aligned() && !args.quiet) {
+    fmt::print(stderr,
+               "saddle: warning: {} has an oblique orientation; meshes are written in the "
+               "axis-aligned frame origin + index * spacing (see 'saddle info')\n",
+               args.input);
+  }
+  return volume;
+}
+
+int resolved_threads(int requested) {
+  if (requested > 0) return requested;
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+}  // namespace
+
+CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
+  CLI::App* command = app.add_subcommand(
+      "extract",
+      "Extract isosurfaces from a volume (without INPUT: from the built-in demo volume)");
+  command
+      ->add_option("INPUT", args.input,
+                   "Volume: raw (needs --dims and --type), .nrrd/.nhdr, .mha/.mhd, .vtk, .vti, "
+                   ".nii/.nii.gz")
+      ->type_name("");
+  add_layout_options(*command, args.layout);
+  command
+      ->add_option("--iso", args.isos,
+                   "Threshold; repeat for several surfaces (required with INPUT; demo: 0)")
+      ->type_name("T")
+      ->allow_extra_args(false);
+  command
+      ->add_option("-o,--output", args.output,
+                   "Mesh file (.ply .obj .stl .off); with several --iso put {iso} in the name, "
+                   "or -iso<T> is inserted before the extension")
+      ->type_name("OUT")
+      ->capture_default_str();
+  command->add_option("--method", args.method, "mc, greedy or saddle (topologically correct)")
+      ->type_name("M")
+      ->check(method_validator())
+      ->capture_default_str();
+  command->add_flag("--normals", args.normals, "Write per-vertex normals (from the gradient)");
+  command->add_flag("--values", args.values, "Write per-vertex sample values");
+  command->add_flag("--flip", args.flip, "Reverse orientation: normals toward increasing values");
+  command->add_flag("--ascii", args.ascii, "ASCII PLY instead of binary little-endian");
+  command->add_option("--threads", args.threads, "Worker threads (0: all hardware threads)")
+      ->type_name("N")
+      ->check(at_least(0))
+      ->capture_default_str();
+  command->add_flag("-q,--quiet", args.quiet, "No progress bar and no summary line");
+  command->add_flag("--verify", args.verify,
+                    "Check each mesh with saddle's independent verifier; exit 1 if one fails");
+  command
+      ->add_option("--stats", args.stats_path,
+                   "Write timings and counts as JSON (an array when several --iso)")
+      ->type_name("FILE");
+  command->footer(exit_code_footer());
+  return command;
+}
+
+int run_extract(const ExtractArgs& args) {
+  // Everything that can be checked without the volume is checked before reading it.
+  const std::vector<double> isos = thresholds(args);
+  if (args.input.empty() && layout_given(args.layout)) {
+    throw Error(ErrorCode::usage, "extract",
+                "layout flags describe an INPUT file, but none is given",
+                "name the volume file, or drop the layout flags to use the demo volume");
+  }
+  const Method method = *parse_method(args.method);
+  const MeshWriteOptions mesh_options = write_options(args);
+  const bool several = isos.size() > 1;
+  std::vector<fs::path> outputs;
+  for (double iso : isos) {
+    outputs.push_back(output_for(args.output, iso, several));
+    require_output_directory(outputs.back());
+  }
+  if (!args.stats_path.empty()) require_output_directory(args.stats_path);
+
+  const Stopwatch read_clock;
+  const Volume volume = read_input(args);
+  const double read_seconds = read_clock.seconds();
+
+  // One octree for all thresholds; building it also rejects NaN/Inf samples.
+  std::optional<Extractor> extractor;
+  try {
+    extractor.emplace(volume, args.threads);
+  } catch (const Error& e) {
+    // The library only knows the volume, the user knows the file: name it.
+    if (args.input.empty() || e.context() == args.input) throw;
+    throw Error(e.code(), args.input,
+                e.context().empty() || e.context() == "volume" ? e.problem()
+                                                               : e.context() + ": " + e.problem(),
+                e.hint());
+  }
+
+  nlohmann::ordered_json stats_list = nlohmann::ordered_json::array();
+  bool all_passed = true;
+  for (std::size_t i = 0; i < isos.size(); ++i) {
+    const double iso = isos[i];
+    ExtractOptions options;
+    options.method = method;
+    options.normals = args.normals;
+    options.values = args.values;
+    options.flip = args.flip;
+    options.threads = args.threads;
+    ProgressBar bar(fmt::format("saddle: iso {}", format_number(iso)), !args.quiet);
+    options.progress = [&bar](double fraction) { bar.update(fraction); };
+
+    ExtractStats stats;
+    const Stopwatch extract_clock;
+    const Mesh mesh = extractor->extract(iso, options, &stats);
+    const double extract_seconds = extract_clock.seconds();
+    bar.finish();
+
+    const Stopwatch write_clock;
+    write_mesh(mesh, outputs[i], mesh_options);
+    const double write_seconds = write_clock.seconds();
+
+    nlohmann::ordered_json entry = {
+        {"input", args.input.empty() ? "(demo)" : args.input},
+        {"output", outputs[i].string()},
+        {"method", std::string(method_name(method))},
+        {"iso", iso},
+        {"threads", resolved_threads(args.threads)},
+        {"dims", volume.dims()},
+        {"type", std::string(scalar_name(volume.type()))},
+        {"read_seconds", read_seconds},
+        {"octree_build_seconds", extractor->octree_build_seconds()},
+        {"octree_bytes", extractor->octree_bytes()},
+        {"extract_seconds", extract_seconds},
+        {"write_seconds", write_seconds},
+        {"vertices", mesh.vertex_count()},
+        {"triangles", mesh.triangle_count()},
+        {"crossed_cells", stats.crossed_cells},
+        {"ambiguous_cells", stats.ambiguous_cells},
+        {"interior_vertices", stats.interior_vertices},
+        {"max_triangles_per_cell", stats.max_triangles_per_cell},
+        {"visited_bricks", stats.visited_bricks},
+        {"total_bricks", stats.total_bricks},
+    };
+
+    std::string verdict;
+    if (args.verify) {
+      VerifyOptions verify_options;
+      verify_options.threads = args.threads;
+      verify_options.normals =
+          args.flip ? NormalDirection::toward_increasing : NormalDirection::toward_decreasing;
+      const Stopwatch verify_clock;
+      const VerifyReport report = verify_mesh(volume, iso, mesh, verify_options);
+      entry["verify_seconds"] = verify_clock.seconds();
+      entry["verify_passed"] = report.passed();
+      verdict = report.passed() ? ", verified" : ", VERIFY FAILED";
+      if (!report.passed()) {
+        all_passed = false;
+        // The failure report is the reason for the exit status, so --quiet does not hide it.
+        fmt::print(stderr, "saddle: verify failed for iso {} ({}):\n{}\n", format_number(iso),
+                   outputs[i].string(), report.text());
+      }
+    }
+    entry["peak_rss_bytes"] = peak_rss_bytes();
+    stats_list.push_back(std::move(entry));
+
+    if (!args.quiet) {
+      fmt::print(stderr, "saddle: {} vertices, {} triangles in {:.3f} s ({}, iso {}){} -> {}\n",
+                 group_digits(mesh.vertex_count()), group_digits(mesh.triangle_count()),
+                 extract_seconds, method_name(method), format_number(iso), verdict,
+                 outputs[i].string());
+      if (mesh.triangle_count() == 0) {
+        fmt::print(stderr,
+                   "saddle: warning: no surface at iso {}; the threshold may lie outside "
+                   "the value range (see 'saddle info')\n",
+                   format_number(iso));
+      }
+    }
+  }
+
+  if (!args.stats_path.empty()) {
+    const nlohmann::ordered_json& document = several ? stats_list : stats_list.front();
+    write_text_atomic(args.stats_path, document.dump(2) + "\n");
+  }
+  return all_passed ? 0 : 1;
+}
+
+}  // namespace saddle::cli

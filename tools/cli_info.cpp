@@ -1,0 +1,173 @@
+// saddle info — what a volume file holds, before choosing a threshold.
+#include <algorithm>
+#include <cstdio>
+#include <string>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "saddle/io.hpp"
+#include "saddle/volume.hpp"
+
+namespace saddle::cli {
+
+namespace {
+
+constexpr int kHistogramWidth = 40;  // characters of the longest histogram bar
+
+bool is_identity(const std::array<double, 9>& d) {
+  return d == std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};
+}
+
+// Column `axis` of the row-major direction matrix: the world direction of that index axis.
+Vec3d axis_direction(const std::array<double, 9>& d, int axis) {
+  return {d[static_cast<std::size_t>(axis)], d[static_cast<std::size_t>(3 + axis)],
+          d[static_cast<std::size_t>(6 + axis)]};
+}
+
+std::string format_vec(const Vec3d& v) {
+  return fmt::format("{} {} {}", format_number(v[0]), format_number(v[1]), format_number(v[2]));
+}
+
+std::string describe_direction(const Volume& volume) {
+  const auto& d = volume.direction();
+  if (is_identity(d)) return "identity (index axes are the world axes)";
+  std::string axes;
+  const char* names[] = {"i", "j", "k"};
+  for (int axis = 0; axis < 3; ++axis) {
+    axes += fmt::format("{}{} -> ({})", axis > 0 ? ", " : "", names[axis],
+                        format_vec(axis_direction(d, axis)));
+  }
+  if (volume.axis_aligned()) return "axis-aligned with flipped or permuted axes: " + axes;
+  return "OBLIQUE: " + axes +
+         "\n             meshes are written in the axis-aligned frame origin + index * spacing;"
+         " apply this rotation to them yourself";
+}
+
+Index3 index3(const Volume& volume, std::uint64_t linear) {
+  const auto nx = static_cast<std::uint64_t>(volume.dims()[0]);
+  const auto ny = static_cast<std::uint64_t>(volume.dims()[1]);
+  return {static_cast<std::int64_t>(linear % nx), static_cast<std::int64_t>((linear / nx) % ny),
+          static_cast<std::int64_t>(linear / (nx * ny))};
+}
+
+std::string human_bytes(std::uint64_t bytes) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
+  double value = static_cast<double>(bytes);
+  int unit = 0;
+  while (value >= 1024.0 && unit < 4) {
+    value /= 1024.0;
+    ++unit;
+  }
+  return unit == 0 ? fmt::format("{} B", bytes) : fmt::format("{:.1f} {}", value, units[unit]);
+}
+
+bool has_finite_samples(const Volume& volume, const VolumeStats& stats) {
+  return stats.nan_count + stats.inf_count < volume.sample_count();
+}
+
+void print_text(const InfoArgs& args, const Volume& volume, const VolumeInfo& info,
+                const VolumeStats& stats) {
+  const Index3& dims = volume.dims();
+  fmt::print("file:        {}\n", args.input);
+  fmt::print("format:      {}, {} encoding\n", volume_format_name(info.format),
+             info.encoding.empty() ? "raw" : info.encoding);
+  fmt::print("dims:        {} x {} x {} ({} samples, {})\n", dims[0], dims[1], dims[2],
+             group_digits(volume.sample_count()), human_bytes(volume.byte_count()));
+  fmt::print("type:        {}\n", scalar_name(volume.type()));
+  fmt::print("spacing:     {}\n", format_vec(volume.spacing()));
+  fmt::print("origin:      {}\n", format_vec(volume.origin()));
+  fmt::print("direction:   {}\n", describe_direction(volume));
+  if (!info.notes.empty()) fmt::print("notes:       {}\n", info.notes);
+  if (has_finite_samples(volume, stats)) {
+    fmt::print("range:       {} .. {}\n", format_number(stats.min), format_number(stats.max));
+  } else {
+    fmt::print("range:       none (no finite samples)\n");
+  }
+  if (stats.nan_count + stats.inf_count == 0) {
+    fmt::print("non-finite:  none\n");
+  } else {
+    const Index3 first = index3(volume, stats.first_nonfinite.value_or(0));
+    fmt::print(
+        "non-finite:  {} NaN, {} Inf; first at (i={}, j={}, k={}) (extract refuses this "
+        "volume)\n",
+        group_digits(stats.nan_count), group_digits(stats.inf_count), first[0], first[1], first[2]);
+  }
+
+  if (stats.histogram.empty() || !has_finite_samples(volume, stats)) return;
+  const std::uint64_t tallest = *std::max_element(stats.histogram.begin(), stats.histogram.end());
+  const double width = (stats.max - stats.min) / static_cast<double>(stats.histogram.size());
+  fmt::print("histogram:   {} bins over the finite range\n", stats.histogram.size());
+  for (std::size_t bin = 0; bin < stats.histogram.size(); ++bin) {
+    const double low = stats.min + width * static_cast<double>(bin);
+    const std::uint64_t count = stats.histogram[bin];
+    // A non-empty bin always shows at least one mark, so that rare values stay visible.
+    std::size_t marks =
+        tallest == 0 ? 0
+                     : static_cast<std::size_t>(static_cast<double>(count) * kHistogramWidth /
+                                                static_cast<double>(tallest));
+    if (count > 0 && marks == 0) marks = 1;
+    fmt::print("  {:>12.6g}  {:<{}} {}\n", low, std::string(marks, '#'), kHistogramWidth,
+               group_digits(count));
+  }
+}
+
+nlohmann::ordered_json to_json(const InfoArgs& args, const Volume& volume, const VolumeInfo& info,
+                               const VolumeStats& stats) {
+  const bool finite = has_finite_samples(volume, stats);
+  nlohmann::ordered_json first = nullptr;
+  if (stats.first_nonfinite) first = index3(volume, *stats.first_nonfinite);
+  return {
+      {"file", args.input},
+      {"format", std::string(volume_format_name(info.format))},
+      {"encoding", info.encoding},
+      {"notes", info.notes},
+      {"dims", volume.dims()},
+      {"type", std::string(scalar_name(volume.type()))},
+      {"samples", volume.sample_count()},
+      {"bytes", volume.byte_count()},
+      {"spacing", volume.spacing()},
+      {"origin", volume.origin()},
+      {"direction", volume.direction()},
+      {"axis_aligned", volume.axis_aligned()},
+      {"min", finite ? nlohmann::ordered_json(stats.min) : nlohmann::ordered_json(nullptr)},
+      {"max", finite ? nlohmann::ordered_json(stats.max) : nlohmann::ordered_json(nullptr)},
+      {"nan_count", stats.nan_count},
+      {"inf_count", stats.inf_count},
+      {"first_nonfinite", first},
+      {"histogram", {{"min", stats.min}, {"max", stats.max}, {"counts", stats.histogram}}},
+  };
+}
+
+}  // namespace
+
+CLI::App* add_info_command(CLI::App& app, InfoArgs& args) {
+  CLI::App* command =
+      app.add_subcommand("info", "Describe a volume file: layout, range, histogram");
+  command->add_option("FILE", args.input, "Volume file (any format 'extract' reads)")
+      ->type_name("")
+      ->required();
+  add_layout_options(*command, args.layout);
+  command->add_flag("--json", args.json, "Print one JSON object instead of text");
+  command->add_option("--bins", args.bins, "Histogram bins")
+      ->type_name("N")
+      ->check(CLI::Range(1, 1000).description(""))
+      ->capture_default_str();
+  command->footer(exit_code_footer());
+  return command;
+}
+
+int run_info(const InfoArgs& args) {
+  VolumeInfo info;
+  const Volume volume = read_volume(args.input, to_layout(args.layout), &info);
+  const VolumeStats stats = compute_stats(volume, args.bins);
+  if (args.json) {
+    fmt::print("{}\n", to_json(args, volume, info, stats).dump(2));
+  } else {
+    print_text(args, volume, info, stats);
+  }
+  return 0;
+}
+
+}  // namespace saddle::cli

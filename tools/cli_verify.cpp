@@ -1,0 +1,81 @@
+// saddle verify — check any mesh (ours or another program's) against a volume and threshold.
+#include <cstdio>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "saddle/io.hpp"
+#include "saddle/verify.hpp"
+#include "saddle/volume.hpp"
+
+namespace saddle::cli {
+
+CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
+  CLI::App* command = app.add_subcommand(
+      "verify", "Check a mesh against the isosurface of a volume (exit 1 if a check fails)");
+  command->add_option("VOLUME", args.volume, "Volume file (any format 'extract' reads)")
+      ->type_name("")
+      ->required();
+  command->add_option("MESH", args.mesh, "Mesh file (.ply .obj .stl .off)")
+      ->type_name("")
+      ->required();
+  add_layout_options(*command, args.layout);
+  command->add_option("--iso", args.iso, "Threshold the mesh was extracted at")
+      ->type_name("T")
+      ->required();
+  command->add_option("--json", args.json_path, "Also write the report as JSON to REPORT")
+      ->type_name("REPORT");
+  command->add_flag("--index-coords", args.index_coords,
+                    "Mesh positions are sample indices, not world coordinates");
+  command
+      ->add_option("--tolerance", args.tolerance,
+                   "Largest distance, in cells, of a vertex from the grid edge it sits on "
+                   "(0 <= X < 0.25; default 0.001)")
+      ->type_name("X")
+      ->check(CLI::Range(0.0, 0.25).description(""));
+  command
+      ->add_option("--normals", args.normals,
+                   "Expected normal direction: decreasing (saddle's default), increasing "
+                   "(extract --flip) or either")
+      ->type_name("DIR")
+      ->check(CLI::IsMember({"decreasing", "increasing", "either"}).description(""))
+      ->capture_default_str();
+  command->add_flag("--skip-geometry", args.skip_geometry,
+                    "Check topology only, not vertex positions");
+  command->add_option("--threads", args.threads, "Worker threads (0: all hardware threads)")
+      ->type_name("N")
+      ->check(at_least(0))
+      ->capture_default_str();
+  command->footer(exit_code_footer());
+  return command;
+}
+
+int run_verify(const VerifyArgs& args) {
+  require_finite_threshold(args.iso);
+  if (!args.json_path.empty()) require_output_directory(args.json_path);
+
+  const Volume volume = read_volume(args.volume, to_layout(args.layout));
+  const Mesh mesh = read_mesh(args.mesh);
+
+  VerifyOptions options;
+  options.index_coords = args.index_coords;
+  if (args.tolerance) options.edge_tolerance = *args.tolerance;
+  options.check_geometry = !args.skip_geometry;
+  options.threads = args.threads;
+  options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing
+                    : args.normals == "either"   ? NormalDirection::either
+                                                 : NormalDirection::toward_decreasing;
+  const VerifyReport report = verify_mesh(volume, args.iso, mesh, options);
+
+  const std::string text = report.text();
+  fmt::print("{}{}", text, !text.empty() && text.back() == '\n' ? "" : "\n");
+  if (!args.json_path.empty()) {
+    std::string json = report.json();
+    if (json.empty() || json.back() != '\n') json.push_back('\n');
+    write_text_atomic(args.json_path, json);
+  }
+  return report.passed() ? 0 : 1;
+}
+
+}  // namespace saddle::cli
