@@ -44,6 +44,17 @@ std::uint64_t rss_bytes() {
   return 0;
 }
 
+// Real volumes are converted to float32 so that every method, ours and VTK's, reads the same
+// samples in the same type.
+saddle::Volume as_float(const saddle::Volume& in) {
+  saddle::Volume out(in.dims(), saddle::ScalarType::f32);
+  out.set_spacing(in.spacing());
+  out.set_origin(in.origin());
+  float* p = out.data<float>();
+  for (std::uint64_t i = 0; i < in.sample_count(); ++i) p[i] = static_cast<float>(in.value(i));
+  return out;
+}
+
 saddle::Volume make(const std::string& name, std::int64_t n) {
   using namespace saddle::testing;
   if (name == "gyroid") return gyroid(n, 8.0 * static_cast<double>(n) / 256.0);
@@ -51,7 +62,13 @@ saddle::Volume make(const std::string& name, std::int64_t n) {
   if (name == "marschner-lobb") return marschner_lobb(n);
   if (name == "smoothed-noise") return smoothed_noise(n);
   if (name == "white-noise") return white_noise(n);
-  return saddle::read_volume(name);
+  saddle::VolumeLayout layout;
+  if (name.size() >= 4 && name.substr(name.size() - 4) == ".raw") {  // Bucky.raw
+    layout.dims = saddle::Index3{32, 32, 32};
+    layout.type = saddle::ScalarType::u8;
+  }
+  saddle::Volume v = saddle::read_volume(name, layout);
+  return v.type() == saddle::ScalarType::f32 ? std::move(v) : as_float(v);
 }
 
 double default_iso(const std::string& name) { return name == "marschner-lobb" ? 0.5 : 0.0; }
