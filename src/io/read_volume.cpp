@@ -1,0 +1,130 @@
+// read_volume: picks the reader by file extension (case-insensitive, ".nii.gz" included), then
+// by magic bytes (NRRD000N, MetaImage keys, "# vtk DataFile", "<?xml"/"<VTKFile", NIfTI-1's
+// sizeof_hdr 348, or a gzip stream holding one), and falls back to raw when the caller gave
+// dims and type for a file with no recognised header.
+#include <fmt/format.h>
+
+#include <cstring>
+
+#include "io/volume_readers.hpp"
+#include "saddle/error.hpp"
+#include "saddle/io.hpp"
+
+namespace saddle {
+
+std::string_view volume_format_name(VolumeFormat f) {
+  switch (f) {
+    case VolumeFormat::raw: return "raw";
+    case VolumeFormat::nrrd: return "nrrd";
+    case VolumeFormat::metaimage: return "metaimage";
+    case VolumeFormat::vtk_legacy: return "vtk_legacy";
+    case VolumeFormat::vtk_xml: return "vtk_xml";
+    case VolumeFormat::nifti: return "nifti";
+  }
+  return "unknown";
+}
+
+namespace io_detail {
+namespace {
+
+bool ends_with(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+bool is_nifti_header(const unsigned char* b) {
+  const bool le = b[0] == 0x5c && b[1] == 0x01 && b[2] == 0 && b[3] == 0;
+  const bool be = b[0] == 0 && b[1] == 0 && b[2] == 0x01 && b[3] == 0x5c;
+  return le || be;
+}
+
+// A MetaImage header starts with "Key = Value" lines using MetaIO's keys.
+bool looks_like_metaimage(std::string_view head) {
+  static constexpr std::string_view keys[] = {"ObjectType", "NDims", "ObjectSubType", "Comment", "TransformType",
+                                              "DimSize"};
+  const std::string_view first = trim(head.substr(0, head.find('\n')));
+  const std::size_t eq = first.find('=');
+  if (eq == std::string_view::npos) return false;
+  const std::string_view key = trim(first.substr(0, eq));
+  for (std::string_view k : keys) {
+    if (iequals(key, k)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::optional<VolumeFormat> volume_format_from_extension(const std::filesystem::path& path) {
+  const std::string name = lowercase(path.filename().string());
+  if (ends_with(name, ".nii.gz") || ends_with(name, ".nii")) return VolumeFormat::nifti;
+  if (ends_with(name, ".nrrd") || ends_with(name, ".nhdr")) return VolumeFormat::nrrd;
+  if (ends_with(name, ".mha") || ends_with(name, ".mhd")) return VolumeFormat::metaimage;
+  if (ends_with(name, ".vtk")) return VolumeFormat::vtk_legacy;
+  if (ends_with(name, ".vti")) return VolumeFormat::vtk_xml;
+  if (ends_with(name, ".raw") || ends_with(name, ".bin")) return VolumeFormat::raw;
+  return std::nullopt;
+}
+
+std::optional<VolumeFormat> sniff_volume_format(const ByteSource& source) {
+  const std::string head = source.read_prefix(0, 1024);
+  const std::string_view h = head;
+  if (h.substr(0, 7) == "NRRD000") return VolumeFormat::nrrd;
+  if (istarts_with(trim(h), "# vtk DataFile")) return VolumeFormat::vtk_legacy;
+  std::string_view text = h;
+  if (text.substr(0, 3) == "\xEF\xBB\xBF") text.remove_prefix(3);  // UTF-8 byte order mark
+  text = trim(text);
+  if ((text.substr(0, 5) == "<?xml" || text.substr(0, 8) == "<VTKFile") && h.find("<VTKFile") != std::string::npos) {
+    return VolumeFormat::vtk_xml;
+  }
+  if (looks_like_metaimage(text)) return VolumeFormat::metaimage;
+  if (head.size() >= 348 && is_nifti_header(reinterpret_cast<const unsigned char*>(head.data())) &&
+      std::memcmp(head.data() + 344, "n+1", 4) == 0) {
+    return VolumeFormat::nifti;
+  }
+  if (head.size() >= 2 && static_cast<unsigned char>(head[0]) == 0x1f && static_cast<unsigned char>(head[1]) == 0x8b) {
+    // A gzip stream: a .nii.gz under another name if its first bytes are a NIfTI-1 header.
+    try {
+      Inflater inflater(source, 0, source.size());
+      unsigned char b[4];
+      inflater.read_exact(b, 4, "the first bytes");
+      if (is_nifti_header(b)) return VolumeFormat::nifti;
+    } catch (const Error&) {
+      return std::nullopt;  // not a readable gzip stream: not a format we know
+    }
+  }
+  return std::nullopt;
+}
+
+Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, VolumeInfo* info) {
+  VolumeInfo local;
+  VolumeInfo& out = info ? *info : local;
+  out = VolumeInfo{};
+  std::optional<VolumeFormat> format = volume_format_from_extension(source.path());
+  if (!format) format = sniff_volume_format(source);
+  if (!format) {
+    if (!layout.dims || !layout.type) {
+      throw Error(ErrorCode::bad_input, source.context(),
+                  "unknown volume format: the extension is not one saddle knows and the file starts with no "
+                  "recognised header",
+                  "give --dims and --type to read it as raw");
+    }
+    format = VolumeFormat::raw;
+  }
+  switch (*format) {
+    case VolumeFormat::raw: return read_raw(source, layout, out);
+    case VolumeFormat::nrrd: return read_nrrd(source, layout, out);
+    case VolumeFormat::metaimage: return read_metaimage(source, layout, out);
+    case VolumeFormat::vtk_legacy: return read_vtk_legacy(source, layout, out);
+    case VolumeFormat::vtk_xml: return read_vti(source, layout, out);
+    case VolumeFormat::nifti: return read_nifti(source, layout, out);
+  }
+  throw Error(ErrorCode::internal, source.context(), "unhandled volume format");
+}
+
+}  // namespace io_detail
+
+Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info) {
+  const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "volume file");
+  return io_detail::read_volume_source(source, layout, info);
+}
+
+}  // namespace saddle

@@ -1,0 +1,119 @@
+// The volume readers' shared internals: one entry point per format over a ByteSource (a file
+// or, for the fuzzers, a memory buffer) and the checks every reader makes in the same order:
+// parse the header, apply the caller's layout overrides, check the byte count for overflow and
+// against the data actually present, and only then allocate and read.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/bytes_source.hpp"
+#include "saddle/io.hpp"
+#include "saddle/volume.hpp"
+
+namespace saddle::io_detail {
+
+using Direction = std::array<double, 9>;  // row-major; columns are the index axes in world space
+inline constexpr Direction identity_direction{1, 0, 0, 0, 1, 0, 0, 0, 1};
+
+// What a header says about the grid.
+struct GridHeader {
+  Index3 dims{0, 0, 0};
+  ScalarType type = ScalarType::u8;
+  Endian endian = Endian::little;
+  Vec3d spacing{1, 1, 1};
+  Vec3d origin{0, 0, 0};
+  Direction direction = identity_direction;
+};
+
+// ---- the readers (each in its own volume_<format>.cpp) ---------------------------------------
+Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+Volume read_vtk_legacy(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+Volume read_nifti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+
+// The format a file's name implies (case-insensitive, ".nii.gz" included), if any.
+std::optional<VolumeFormat> volume_format_from_extension(const std::filesystem::path& path);
+// The format a file's first bytes imply, if any.
+std::optional<VolumeFormat> sniff_volume_format(const ByteSource& source);
+// read_volume over an already opened source: what read_volume and the fuzzers call.
+Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, VolumeInfo* info);
+
+// ---- checks shared by the readers -------------------------------------------------------------
+Endian host_endian() noexcept;
+
+// Appends one sentence to info.notes.
+void add_note(VolumeInfo& info, std::string_view sentence);
+
+// Replaces header values with the caller's (--dims, --type, --endian, --spacing, --origin) and
+// records each replacement in info.notes. header_skip is format-specific and left to readers.
+void apply_layout(GridHeader& header, const VolumeLayout& layout, VolumeInfo& info);
+
+// Throws Error(bad_input) unless every dimension is >= 2, naming `where` ("sizes", "DimSize").
+void require_dims(const Index3& dims, const std::string& context, std::string_view where);
+// nx*ny*nz*sizeof(type), or Error(too_large) if it does not fit in 63 bits.
+std::uint64_t checked_byte_count(const Index3& dims, ScalarType type, const std::string& context);
+// a*b, or Error(too_large) when it overflows; `what` names the quantity.
+std::uint64_t checked_mul(std::uint64_t a, std::uint64_t b, const std::string& context, std::string_view what);
+
+// Refuses, before anything is allocated, a header whose data cannot be present:
+// "header says N bytes of data, <have>" (`have` e.g. "file has 1024"). The code is too_large
+// when N exceeds this machine's memory as well (no file could make that readable here),
+// otherwise bad_input (the data is truncated or the header is wrong).
+// `claim` replaces "header says" where the sizes came from elsewhere (raw: the caller's dims).
+void require_data(const std::string& context, std::uint64_t needed, std::uint64_t available, std::string_view have,
+                  std::string_view claim = "header says");
+
+// Allocates the volume (Error(too_large) if memory runs out) and sets spacing, origin and
+// direction, validating them.
+Volume make_volume(const GridHeader& header, const std::string& context);
+
+// Byte-swaps every sample in place when the data was stored in the other byte order.
+void to_host_order(Volume& volume, Endian stored);
+
+// Parses `count` whitespace-separated numbers into samples of `type` at `dst`, from the cursor.
+// Errors name the sample index and byte offset of a bad or out-of-range value, or the count
+// found when the text ends early. `first_index` offsets the reported indices.
+void read_ascii_samples(ByteCursor& cursor, std::byte* dst, ScalarType type, std::uint64_t count,
+                        const std::string& context, std::uint64_t first_index = 0);
+// ASCII data needs at least two bytes per sample (a digit and a separator): refuses a header
+// that asks for more samples than `text_bytes` can hold.
+void require_ascii_capacity(const std::string& context, std::uint64_t samples, std::uint64_t text_bytes);
+
+// Splits three axis vectors (world-space step per index, as NRRD "space directions") into
+// spacing (their lengths) and direction (unit columns). Throws for a zero or non-finite vector.
+void set_axes_from_vectors(GridHeader& header, const std::array<Vec3d, 3>& axes, const std::string& context,
+                           std::string_view where);
+// Adds a note when the direction is not the identity: sign flips, permutations, oblique axes.
+void note_orientation(const Direction& direction, VolumeInfo& info);
+
+// ---- text helpers ----------------------------------------------------------------------------
+std::string_view trim(std::string_view s) noexcept;
+std::vector<std::string_view> split_words(std::string_view s);
+std::string lowercase(std::string_view s);
+bool iequals(std::string_view a, std::string_view b) noexcept;
+bool istarts_with(std::string_view s, std::string_view prefix) noexcept;
+// Whole-token parsers: nullopt unless the entire (trimmed) text is one number.
+std::optional<std::int64_t> parse_int(std::string_view s) noexcept;
+std::optional<double> parse_double(std::string_view s) noexcept;
+// Quotes a value taken from a file for an error message: at most 60 characters, with bytes
+// that are not printable ASCII shown as \xNN.
+std::string quote_value(std::string_view s);
+
+// A numbered file name pattern ("quarter.%d", "slice%03d.raw"): exactly one %d/%i/%u
+// conversion with optional 0 flag and width; "%%" for a literal percent sign.
+// Throws Error(bad_input) naming `field` for anything else.
+std::string format_numbered_name(std::string_view pattern, std::int64_t number, const std::string& context,
+                                 std::string_view field);
+// The numbers min, min+step, ... up to max (inclusive), for multi-file data. Throws when step
+// is 0, points away from max, or the count exceeds `max_count`.
+std::vector<std::int64_t> numbered_range(std::int64_t min, std::int64_t max, std::int64_t step,
+                                         std::uint64_t max_count, const std::string& context, std::string_view field);
+
+}  // namespace saddle::io_detail

@@ -1,0 +1,11 @@
+# Volume readers: one file per format, the dispatcher, and the bounded byte access they share.
+set(io_volume_SOURCES
+  read_volume.cpp
+  bytes_source.cpp
+  volume_common.cpp
+  volume_raw.cpp
+  volume_nrrd.cpp
+  volume_metaimage.cpp
+  volume_vtk_legacy.cpp
+  volume_vti.cpp
+  volume_nifti.cpp)

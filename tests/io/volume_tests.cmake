@@ -1,0 +1,9 @@
+# Volume reader tests: real shared volumes, hand-made fixtures per format, fuzz regressions.
+saddle_add_test(test_volume_io
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_real.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_raw.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_nrrd.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_metaimage.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_vtk.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_nifti.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_fuzz_regressions.cpp)
