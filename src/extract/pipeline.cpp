@@ -66,6 +66,17 @@ struct LayerCounts {
 
 // Threshold test in the sample type: black(v) <=> double(v) >= t, exactly, without
 // converting every sample to double.
+// One crossed cell found by the counting pass, in cell order: its place in the layer, its
+// colouring and the table entry chosen for it. The fill pass walks these instead of the
+// layer, so it touches only crossed cells (8 bytes per crossed cell: about a third of what
+// its triangles take in the output).
+struct CellRecord {
+  std::uint32_t pos;         // i + nx * j
+  std::uint32_t case_entry;  // colouring (low 8 bits) | table entry index << 8
+  unsigned colouring() const { return case_entry & 0xFFu; }
+  std::uint32_t entry() const { return case_entry >> 8; }
+};
+
 template <class T>
 struct BlackTest {
   explicit BlackTest(double t) {
@@ -161,65 +172,62 @@ class Kernel {
   // Per-worker buffers, reused across layers and slabs: O(slice) memory.
   struct Scratch {
     LayerIds ids[3];
-    std::vector<std::uint8_t> cases[2];
+    std::vector<std::uint8_t> cases;
     std::vector<std::uint8_t> colour;
     void prepare(std::int64_t nx, std::int64_t ny) {
-      for (auto& c : cases) c.resize(static_cast<std::size_t>(nx * ny));
+      cases.resize(static_cast<std::size_t>(nx * ny));
       colour.resize(static_cast<std::size_t>(4 * nx));
     }
   };
 
   // ---- pass 1: counting -------------------------------------------------------------
-  void count_layer(std::int64_t k, LayerCounts& out, std::vector<std::uint32_t>& decided, Scratch& scratch) const {
+  void count_layer(std::int64_t k, LayerCounts& out, std::vector<CellRecord>& records, Scratch& scratch) const {
     out = {};
-    decided.clear();
+    records.clear();
     scratch.prepare(nx_, ny_);
-    for_cells(k, scratch.cases[0].data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c, unsigned owned) {
+    for_cells(k, scratch.cases.data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c, unsigned owned) {
       out.edge_vertices += bit_count(kCrossed[c] & owned);
       ++out.crossed;
-      const Entry* e = fixed_entry(c);
-      if (!e) {
+      const Entry* fixed = fixed_entry(c);
+      std::uint32_t index;
+      if (fixed) {
+        index = static_cast<std::uint32_t>(fixed - &tables_.entry_at(0));
+        out.ambiguous += is_ambiguous(c);  // mc and greedy: what saddle would have decided
+      } else {
         double s[8];
         load(i, j, k, s);
-        const std::uint32_t index = decide(c, s);
-        decided.push_back(index);
-        e = &tables_.entry_at(index);
-        ++out.ambiguous;
-      } else if (is_ambiguous(c)) {  // mc and greedy: what saddle would have decided
+        index = decide(c, s);
         ++out.ambiguous;
       }
-      out.triangles += e->count;
-      out.interior_vertices += e->interior_count;
-      out.max_triangles = std::max<std::uint32_t>(out.max_triangles, e->count);
+      const Entry& e = tables_.entry_at(index);
+      records.push_back({static_cast<std::uint32_t>(i + nx_ * j), c | index << 8});
+      out.triangles += e.count;
+      out.interior_vertices += e.interior_count;
+      out.max_triangles = std::max<std::uint32_t>(out.max_triangles, e.count);
     });
   }
 
   // Meshes cell layers [k0, k1). vbase/tbase: first vertex / triangle of every cell layer.
   void fill_slab(std::int64_t k0, std::int64_t k1, const std::vector<std::uint64_t>& vbase,
                  const std::vector<std::uint64_t>& tbase, const std::vector<LayerCounts>& counts,
-                 const std::vector<std::vector<std::uint32_t>>& decided, Mesh& mesh, Scratch& scratch) const {
+                 const std::vector<std::vector<CellRecord>>& records, Mesh& mesh, Scratch& scratch) const {
     for (auto& ids : scratch.ids) ids.reset(nx_, ny_);
-    scratch.prepare(nx_, ny_);
     LayerIds* lower = &scratch.ids[0];
     LayerIds* upper = &scratch.ids[1];
     LayerIds* top = &scratch.ids[2];
-    std::uint8_t* cases_here = scratch.cases[0].data();
-    std::uint8_t* cases_next = scratch.cases[1].data();
+    auto rec = [&](std::int64_t k) -> const std::vector<CellRecord>& { return records[static_cast<std::size_t>(k)]; };
     // Layer k's owned edges land in point layers k and, for the last cell layer, k+1.
-    std::uint8_t* colour = scratch.colour.data();
-    number_layer(k0, vbase[static_cast<std::size_t>(k0)], *lower, *upper, cases_here, colour, &mesh);
+    number_layer(k0, vbase[static_cast<std::size_t>(k0)], *lower, *upper, rec(k0), &mesh);
     for (std::int64_t k = k0; k < k1; ++k) {
       if (k + 1 < cell_layers()) {
         // The next layer's numbers are needed for this layer's top face; its vertices are
         // written by whoever owns it.
-        number_layer(k + 1, vbase[static_cast<std::size_t>(k + 1)], *upper, *top, cases_next, colour,
-                     k + 1 < k1 ? &mesh : nullptr);
+        number_layer(k + 1, vbase[static_cast<std::size_t>(k + 1)], *upper, *top, rec(k + 1), k + 1 < k1 ? &mesh : nullptr);
       }
-      fill_cells(k, *lower, *upper, cases_here, vbase[static_cast<std::size_t>(k)] + counts[static_cast<std::size_t>(k)].edge_vertices,
-                 tbase[static_cast<std::size_t>(k)], decided[static_cast<std::size_t>(k)], mesh);
+      fill_cells(k, *lower, *upper, rec(k), vbase[static_cast<std::size_t>(k)] + counts[static_cast<std::size_t>(k)].edge_vertices,
+                 tbase[static_cast<std::size_t>(k)], mesh);
       std::swap(lower, upper);
       std::swap(upper, top);
-      std::swap(cases_here, cases_next);
     }
   }
 
@@ -351,14 +359,30 @@ class Kernel {
             static_cast<float>(origin_[2] + z * spacing_[2])};
   }
 
-  // Numbers the crossed edges owned by cell layer k, from `base`, into point layers k
-  // (`ids`) and k+1 (`ids_above`, used by the last cell layer only); records the layer's
-  // colourings; writes the vertices into `mesh` when given (the layer's owner).
-  void number_layer(std::int64_t k, std::uint64_t base, LayerIds& ids, LayerIds& ids_above, std::uint8_t* cases,
-                    std::uint8_t* colour, Mesh* mesh) const {
+  // Edges cell (i, j, k) owns (see kOwnBase).
+  unsigned owned_edges(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    unsigned owned = kOwnBase;
+    const bool last_col = i + 2 == nx_, last_row = j + 2 == ny_, last_layer = k + 2 == nz_;
+    if (last_col) owned |= edge_bit(5) | edge_bit(9);
+    if (last_row) owned |= edge_bit(1) | edge_bit(10);
+    if (last_col && last_row) owned |= edge_bit(11);
+    if (last_layer) {
+      owned |= edge_bit(2) | edge_bit(6);
+      if (last_row) owned |= edge_bit(3);
+      if (last_col) owned |= edge_bit(7);
+    }
+    return owned;
+  }
+
+  // Numbers the crossed edges owned by the crossed cells of layer k, from `base`, into point
+  // layers k (`ids`) and k+1 (`ids_above`, used by the last cell layer only); writes the
+  // vertices into `mesh` when given (the layer's owner).
+  void number_layer(std::int64_t k, std::uint64_t base, LayerIds& ids, LayerIds& ids_above,
+                    const std::vector<CellRecord>& records, Mesh* mesh) const {
     std::uint64_t next = base;
-    for_cells(k, cases, colour, [&](std::int64_t i, std::int64_t j, unsigned c, unsigned owned) {
-      unsigned bits = kCrossed[c] & owned;
+    for (const CellRecord& r : records) {
+      const std::int64_t i = r.pos % nx_, j = r.pos / nx_;
+      unsigned bits = kCrossed[r.colouring()] & owned_edges(i, j, k);
       while (bits) {
         const int e = std::countr_zero(bits);
         bits &= bits - 1;
@@ -367,7 +391,7 @@ class Kernel {
         (slot.dz ? ids_above : ids).at(i + slot.dx, j + slot.dy, slot.axis) = id;
         if (mesh) write_edge_vertex(i + slot.dx, j + slot.dy, k + slot.dz, slot.axis, id, *mesh);
       }
-    });
+    }
   }
 
   void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, std::uint32_t id, Mesh& mesh) const {
@@ -386,101 +410,82 @@ class Kernel {
     if (opt_.values) mesh.values[id] = static_cast<float>(f0 + s * (f1 - f0));
   }
 
-  // Trilinear value and index-space gradient at local point (x, y, z) of a cell (shifted).
-  static double trilinear(const double* s, double x, double y, double z, double* g) {
-    const double X[2] = {1 - x, x}, Y[2] = {1 - y, y}, Z[2] = {1 - z, z};
-    double f = 0;
-    g[0] = g[1] = g[2] = 0;
-    for (int n = 0; n < 8; ++n) {
-      const int a = n & 1, b = (n >> 1) & 1, c = (n >> 2) & 1;
-      f += s[n] * X[a] * Y[b] * Z[c];
-      g[0] += s[n] * (a ? 1 : -1) * Y[b] * Z[c];
-      g[1] += s[n] * X[a] * (b ? 1 : -1) * Z[c];
-      g[2] += s[n] * X[a] * Y[b] * (c ? 1 : -1);
-    }
-    return f;
-  }
-
   // An interior vertex (the centre of a large disc, or a ring vertex of a tube): the centroid
-  // of the edge vertices in its mask, moved onto the isosurface by a few Newton steps along
-  // the gradient, and kept inside the cell.
+  // of the edge vertices in its mask, moved onto the isosurface by Newton steps along the
+  // gradient (at most six; stopped once the value is within rounding of t), and kept inside
+  // the cell. The trilinear function is evaluated in the monomial form of SPEC §2.
   void write_interior(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, std::uint16_t edges,
                       std::uint32_t id, Mesh& mesh) const {
     double p[3] = {0, 0, 0};
     int n = 0;
-    for (int e = 0; e < 12; ++e) {
-      if (!((edges >> e) & 1u)) continue;
-      const auto c = cube::edge_corners(e);
-      const double u = std::clamp(-s[c[0]] / (s[c[1]] - s[c[0]]), kEdgeClamp, 1.0 - kEdgeClamp);
-      const auto q = cube::corner_position(c[0]);
-      for (int a = 0; a < 3; ++a) p[a] += q[static_cast<std::size_t>(a)] + (a == cube::edge_axis(e) ? u : 0.0);
+    double scale = 0;
+    for (int c = 0; c < 8; ++c) scale = std::max(scale, std::abs(s[c]));
+    for (unsigned bits = edges; bits; bits &= bits - 1) {
+      const EdgeSlot& e = kSlots[static_cast<std::size_t>(std::countr_zero(bits))];
+      const int c0 = e.dx + 2 * e.dy + 4 * e.dz, c1 = c0 + (1 << e.axis);
+      const double u = std::clamp(-s[c0] / (s[c1] - s[c0]), kEdgeClamp, 1.0 - kEdgeClamp);
+      p[0] += e.dx + (e.axis == 0 ? u : 0.0);
+      p[1] += e.dy + (e.axis == 1 ? u : 0.0);
+      p[2] += e.dz + (e.axis == 2 ? u : 0.0);
       ++n;
     }
     for (double& c : p) c /= n;
+    const double h = s[0], ce = s[1] - s[0], cf = s[2] - s[0], cg = s[4] - s[0];
+    const double cb = s[3] - s[1] - s[2] + s[0], cc = s[6] - s[2] - s[4] + s[0], cd = s[5] - s[1] - s[4] + s[0];
+    const double ca = s[7] - s[3] - s[5] - s[6] + s[1] + s[2] + s[4] - s[0];
+    auto eval = [&](const double* q, double* g) {
+      const double x = q[0], y = q[1], z = q[2];
+      g[0] = ce + cb * y + cd * z + ca * y * z;
+      g[1] = cf + cb * x + cc * z + ca * x * z;
+      g[2] = cg + cc * y + cd * x + ca * x * y;
+      return h + ce * x + cf * y + cg * z + cb * x * y + cc * y * z + cd * z * x + ca * x * y * z;
+    };
     double g[3];
-    for (int it = 0; it < 8; ++it) {
-      const double f = trilinear(s, p[0], p[1], p[2], g);
+    for (int it = 0; it < 6; ++it) {
+      const double f = eval(p, g);
       const double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-      if (!(gg > 0.0)) break;
+      if (!(gg > 0.0) || std::abs(f) <= 1e-12 * scale) break;
       for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a] - f * g[a] / gg, kEdgeClamp, 1.0 - kEdgeClamp);
     }
     mesh.positions[id] = world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
     if (opt_.normals || opt_.values) {
-      const double f = trilinear(s, p[0], p[1], p[2], g);
+      const double f = eval(p, g);
       if (opt_.normals) mesh.normals[id] = normal_from({g[0], g[1], g[2]});
       if (opt_.values) mesh.values[id] = static_cast<float>(f + t_);
     }
   }
 
-  void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, const std::uint8_t* cases,
-                  std::uint64_t interior_base, std::uint64_t tri_base, const std::vector<std::uint32_t>& decided,
-                  Mesh& mesh) const {
+  void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, const std::vector<CellRecord>& records,
+                  std::uint64_t interior_base, std::uint64_t tri_base, Mesh& mesh) const {
     std::uint64_t next_interior = interior_base, next_tri = tri_base;
-    std::size_t next_decided = 0;
-    const std::int64_t bz = k / accel::kBrick;
-    for (std::int64_t j = 0; j + 1 < ny_; ++j)
-      for (const Span& sp : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
-        const std::int64_t i0 = sp.begin * accel::kBrick, i1 = std::min(sp.end * accel::kBrick, nx_ - 1);
-        const std::uint8_t* row = cases + nx_ * j;
-        for (std::int64_t i = i0; i < i1; ++i) {
-          if (i + 8 <= i1) {
-            std::uint64_t w;
-            std::memcpy(&w, row + i, 8);
-            if (w == 0 || w == ~std::uint64_t{0}) {
-              i += 7;
-              continue;
-            }
-          }
-          const unsigned c = row[i];
-          if (c == 0 || c == 255) continue;
-          const Entry* e = fixed_entry(c);
-          if (!e) e = &tables_.entry_at(decided[next_decided++]);
-          std::uint32_t local[cases::kInterior + cases::kMaxInterior];
-          unsigned bits = kCrossed[c];
-          while (bits) {
-            const int edge = std::countr_zero(bits);
-            bits &= bits - 1;
-            const EdgeSlot& slot = kSlots[static_cast<std::size_t>(edge)];
-            local[edge] = (slot.dz ? upper : lower).at(i + slot.dx, j + slot.dy, slot.axis);
-          }
-          if (e->interior_count) {
-            double s[8];
-            load(i, j, k, s);
-            const std::uint16_t* masks = tables_.interior(*e);
-            for (unsigned n = 0; n < e->interior_count; ++n) {
-              local[cases::kInterior + n] = static_cast<std::uint32_t>(next_interior++);
-              write_interior(i, j, k, s, masks[n], local[cases::kInterior + n], mesh);
-            }
-          }
-          const std::uint8_t* t = tables_.triangles(*e);
-          Triangle* out = mesh.triangles.data() + next_tri;
-          if (opt_.flip)
-            for (unsigned n = 0; n < e->count; ++n, t += 3) out[n] = {local[t[0]], local[t[2]], local[t[1]]};
-          else
-            for (unsigned n = 0; n < e->count; ++n, t += 3) out[n] = {local[t[0]], local[t[1]], local[t[2]]};
-          next_tri += e->count;
+    for (const CellRecord& r : records) {
+      const std::int64_t i = r.pos % nx_, j = r.pos / nx_;
+      const Entry& e = tables_.entry_at(r.entry());
+      std::uint32_t local[cases::kInterior + cases::kMaxInterior];
+      unsigned bits = kCrossed[r.colouring()];
+      while (bits) {
+        const int edge = std::countr_zero(bits);
+        bits &= bits - 1;
+        const EdgeSlot& slot = kSlots[static_cast<std::size_t>(edge)];
+        local[edge] = (slot.dz ? upper : lower).at(i + slot.dx, j + slot.dy, slot.axis);
+      }
+      if (e.interior_count) {
+        double s[8];
+        load(i, j, k, s);
+        const std::uint16_t* masks = tables_.interior(e);
+        for (unsigned n = 0; n < e.interior_count; ++n) {
+          local[cases::kInterior + n] = static_cast<std::uint32_t>(next_interior++);
+          write_interior(i, j, k, s, masks[n], local[cases::kInterior + n], mesh);
         }
       }
+      const std::uint8_t* t = tables_.triangles(e);
+      Triangle* out = mesh.triangles.data() + next_tri;
+      if (opt_.flip)
+        for (unsigned n = 0; n < e.count; ++n, t += 3) out[n] = {local[t[0]], local[t[2]], local[t[1]]};
+      else
+        for (unsigned n = 0; n < e.count; ++n, t += 3) out[n] = {local[t[0]], local[t[1]], local[t[2]]};
+      next_tri += e.count;
+    }
   }
 
   const T* data_;
@@ -509,6 +514,10 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
+  if (volume.dims()[0] * volume.dims()[1] > std::int64_t{0xFFFFFFFF})
+    throw Error(ErrorCode::too_large, "extract",
+                fmt::format("a {} x {} slice exceeds the 2^32 cells per layer the pipeline indexes", volume.dims()[0],
+                            volume.dims()[1]));
   const Index3 bricks = accel::MinMaxOctree::brick_grid(volume.dims());
   // Active brick spans per brick row (by, bz).
   std::vector<std::vector<Span>> spans(static_cast<std::size_t>(bricks[1] * bricks[2]));
@@ -539,7 +548,7 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
     Kernel<T> kernel(volume, iso, options, spans, bricks);
     const std::int64_t layers = kernel.cell_layers();
     std::vector<LayerCounts> counts(static_cast<std::size_t>(layers));
-    std::vector<std::vector<std::uint32_t>> decided(static_cast<std::size_t>(layers));
+    std::vector<std::vector<CellRecord>> records(static_cast<std::size_t>(layers));
     using Scratch = typename Kernel<T>::Scratch;
     tbb::enumerable_thread_specific<Scratch> scratch;
     const auto caller = std::this_thread::get_id();
@@ -551,7 +560,7 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
     arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, layers, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
         for (std::int64_t k = r.begin(); k < r.end(); ++k)
-          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], decided[static_cast<std::size_t>(k)], scratch.local());
+          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], scratch.local());
         done += r.size();
         report(0.0, 0.4, layers);
       });
@@ -584,7 +593,7 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
     done = 0;
     arena.execute([&] {
       tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, layers, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
-        kernel.fill_slab(r.begin(), r.end(), vbase, tbase, counts, decided, mesh, scratch.local());
+        kernel.fill_slab(r.begin(), r.end(), vbase, tbase, counts, records, mesh, scratch.local());
         done += r.size();
         report(0.4, 0.6, layers);
       });
