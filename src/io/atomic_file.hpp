@@ -1,0 +1,99 @@
+// saddle — writing an output file so that readers never see it half-written.
+//
+// Follows the POSIX rename(2) guarantee: renaming a file within one file system replaces the
+// target in one step, so a reader (or a crash) sees either the old file or the complete new
+// one. We write into a uniquely named temporary file in the target's directory (the same file
+// system, so rename cannot degrade into a copy), check every write and the close, and rename
+// it over the target only when all of it succeeded. Any failure throws
+// Error(ErrorCode::output) and removes the temporary file, so an existing target is left
+// exactly as it was and no partial file is left behind.
+//
+// Deliberate choices:
+// - No fsync: the guarantee is against failed writes and concurrent readers, not against power
+//   loss; fsync on every output would cost seconds on large meshes for a risk the tool does
+//   not promise to handle.
+// - A target that is a symbolic link is resolved first, so the file it points to is replaced
+//   and the link survives (what a user who linked `latest.ply` expects).
+// - A target that exists and is not a regular file (a character device such as /dev/null or
+//   /dev/full, a FIFO, a terminal) cannot be replaced by rename; it is opened and written
+//   directly. Write errors are still checked and reported; atomicity does not apply there.
+// - The temporary file is created with O_EXCL and mode 0666 filtered by the umask, so a new
+//   file gets the permissions an ordinary new file would; a replaced file keeps its own.
+//
+// Usage, for any writer in saddle (mesh files, JSON reports, ...):
+//
+//   write_file_atomically(path, [&](AtomicFile& out) {
+//     out.write(header);
+//     out.write(bytes.data(), bytes.size());
+//   });
+//
+// or, with the contents already in memory, write_file_atomically(path, contents).
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+
+namespace saddle::io {
+
+class AtomicFile {
+ public:
+  // Creates the temporary file next to `target` (or opens a non-regular target directly).
+  // Throws Error(output) naming `target` when that is impossible.
+  explicit AtomicFile(const std::filesystem::path& target);
+  // Removes the temporary file unless commit() succeeded. Never throws.
+  ~AtomicFile();
+
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  // Appends bytes. Small writes are gathered in an internal buffer (1 MiB); large ones go to
+  // the file directly, so writers that prepare big chunks pay no extra copy. Throws
+  // Error(output) on any write failure (full disk, file size limit, I/O error).
+  void write(const void* data, std::size_t size);
+  void write(std::string_view text) { write(text.data(), text.size()); }
+
+  // Flushes, closes (checking the close, which is where NFS reports errors) and renames the
+  // temporary file over the target. Throws Error(output) and removes the temporary file on
+  // failure. After commit() the object may only be destroyed.
+  void commit();
+
+  // The path the user asked for, as given (used in error messages).
+  const std::filesystem::path& target() const noexcept { return target_; }
+  // Where the bytes go until commit(): the temporary file, or the target itself when it is
+  // not a regular file.
+  const std::filesystem::path& temporary() const noexcept { return temporary_; }
+
+  // Bytes accepted by write() so far.
+  std::size_t bytes_written() const noexcept { return total_; }
+
+ private:
+  void flush_buffer();
+  void write_fully(const char* data, std::size_t size);
+  [[noreturn]] void fail(const std::string& problem, int error_number);
+  void discard() noexcept;
+
+  std::filesystem::path target_;     // as given
+  std::filesystem::path final_;      // the target with symbolic links resolved
+  std::filesystem::path temporary_;  // where we write
+  int fd_ = -1;
+  bool direct_ = false;     // writing straight into a non-regular target
+  bool committed_ = false;
+  std::unique_ptr<char[]> buffer_;
+  std::size_t buffered_ = 0;
+  std::size_t total_ = 0;    // accepted by write()
+  std::size_t on_disk_ = 0;  // handed to the kernel successfully
+};
+
+// Runs `produce` on an AtomicFile for `target`, then commits. If `produce` throws (anything),
+// the temporary file is removed and the exception propagates unchanged.
+void write_file_atomically(const std::filesystem::path& target,
+                           const std::function<void(AtomicFile&)>& produce);
+
+// Writes `contents` as the whole of `target`, atomically.
+void write_file_atomically(const std::filesystem::path& target, std::string_view contents);
+
+}  // namespace saddle::io

@@ -1,0 +1,260 @@
+// saddle — what the mesh readers and writers share (private to src/io).
+//
+// Each format lives in its own file (mesh_ply.cpp, mesh_obj.cpp, mesh_stl.cpp, mesh_off.cpp)
+// with one reader and one writer; mesh_read.cpp and mesh_write.cpp choose among them. The
+// helpers here exist so that every reader parses numbers the same way (locale-free, exact,
+// no allocation) and reports errors in the same words, with a line number or byte offset.
+#pragma once
+
+#include <array>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "io/atomic_file.hpp"
+#include "saddle/error.hpp"
+#include "saddle/mesh.hpp"
+
+namespace saddle::io {
+
+// ---- input ------------------------------------------------------------------------------
+
+// The whole of an input file as bytes: memory-mapped when it is a regular file (a 1 GB mesh
+// costs no copy), read into memory otherwise (pipes, /dev/stdin). Throws Error(bad_input)
+// when the file cannot be opened or read.
+class InputFile {
+ public:
+  explicit InputFile(const std::filesystem::path& path);
+  ~InputFile();
+  InputFile(const InputFile&) = delete;
+  InputFile& operator=(const InputFile&) = delete;
+
+  std::string_view bytes() const noexcept { return {data_, size_}; }
+  // The path as the user gave it, for error messages.
+  const std::string& name() const noexcept { return name_; }
+
+ private:
+  std::string name_;
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+  void* mapping_ = nullptr;  // non-null when data_ is an mmap
+  std::string owned_;        // the bytes, when they were read instead of mapped
+};
+
+// Throws Error(bad_input) for `file`.
+[[noreturn]] inline void bad_input(const InputFile& file, std::string problem,
+                                   std::string hint = {}) {
+  throw Error(ErrorCode::bad_input, file.name(), std::move(problem), std::move(hint));
+}
+
+// Locale-independent, exact number parsing of a whole token. A leading '+' is accepted (some
+// writers emit it); "nan" and "inf" are accepted for floats (they round-trip what we write).
+bool parse_number(std::string_view token, float& out) noexcept;
+bool parse_number(std::string_view token, double& out) noexcept;
+bool parse_number(std::string_view token, std::int64_t& out) noexcept;
+bool parse_number(std::string_view token, std::uint64_t& out) noexcept;
+
+// Narrows a double to float without undefined behaviour: values beyond the float range become
+// infinities of the same sign (as a float parse of the same decimal text would give).
+inline float to_float(double value) noexcept {
+  constexpr double kMax = static_cast<double>(std::numeric_limits<float>::max());
+  if (value > kMax) return std::numeric_limits<float>::infinity();
+  if (value < -kMax) return -std::numeric_limits<float>::infinity();
+  return static_cast<float>(value);
+}
+
+constexpr bool is_space(char c) noexcept {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
+
+// Hands out the lines of a text one at a time, without their line terminator ("\n" or
+// "\r\n"), counting them from 1 for error messages.
+class LineCursor {
+ public:
+  explicit LineCursor(std::string_view text, std::size_t first_line = 1) noexcept
+      : text_(text), next_line_(first_line) {}
+
+  bool next(std::string_view& line) noexcept {
+    if (pos_ >= text_.size()) return false;
+    const std::size_t end = text_.find('\n', pos_);
+    const std::size_t stop = end == std::string_view::npos ? text_.size() : end;
+    line = text_.substr(pos_, stop - pos_);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    pos_ = end == std::string_view::npos ? text_.size() : end + 1;
+    line_ = next_line_++;
+    return true;
+  }
+  // The number of the line last returned by next().
+  std::size_t line() const noexcept { return line_; }
+  // Bytes consumed so far (the offset of the next line).
+  std::size_t offset() const noexcept { return pos_; }
+  std::size_t remaining() const noexcept { return text_.size() - pos_; }
+
+ private:
+  std::string_view text_;
+  std::size_t pos_ = 0;
+  std::size_t line_ = 0;
+  std::size_t next_line_;
+};
+
+// Splits one line into whitespace-separated tokens.
+class Tokens {
+ public:
+  explicit Tokens(std::string_view line) noexcept : line_(line) {}
+  bool next(std::string_view& token) noexcept {
+    while (pos_ < line_.size() && is_space(line_[pos_])) ++pos_;
+    if (pos_ >= line_.size()) return false;
+    const std::size_t start = pos_;
+    while (pos_ < line_.size() && !is_space(line_[pos_])) ++pos_;
+    token = line_.substr(start, pos_ - start);
+    return true;
+  }
+  // What is left of the line, leading whitespace removed.
+  std::string_view rest() noexcept {
+    while (pos_ < line_.size() && is_space(line_[pos_])) ++pos_;
+    return line_.substr(pos_);
+  }
+
+ private:
+  std::string_view line_;
+  std::size_t pos_ = 0;
+};
+
+// Whitespace-separated tokens across lines (PLY ASCII bodies, ASCII STL), tracking the line
+// each token came from.
+class TokenStream {
+ public:
+  explicit TokenStream(std::string_view text, std::size_t first_line = 1) noexcept
+      : text_(text), line_(first_line), token_line_(first_line) {}
+  bool next(std::string_view& token) noexcept {
+    while (pos_ < text_.size()) {
+      const char c = text_[pos_];
+      if (c == '\n') {
+        ++line_;
+      } else if (!is_space(c)) {
+        break;
+      }
+      ++pos_;
+    }
+    if (pos_ >= text_.size()) return false;
+    const std::size_t start = pos_;
+    while (pos_ < text_.size() && text_[pos_] != '\n' && !is_space(text_[pos_])) ++pos_;
+    token = text_.substr(start, pos_ - start);
+    token_line_ = line_;
+    return true;
+  }
+  // The line of the token last returned by next() (or of the end of the text after a failed
+  // next()).
+  std::size_t line() const noexcept { return pos_ >= text_.size() ? line_ : token_line_; }
+
+ private:
+  std::string_view text_;
+  std::size_t pos_ = 0;
+  std::size_t line_;
+  std::size_t token_line_;
+};
+
+// Shortens a token for quoting in an error message (fuzzed input can hold megabyte tokens).
+std::string quote(std::string_view token);
+
+// Case-insensitive ASCII comparison (STL keywords, file extensions).
+bool iequals(std::string_view a, std::string_view b) noexcept;
+
+// ---- byte order -------------------------------------------------------------------------
+
+template <class T>
+T byteswap(T value) noexcept {
+  static_assert(std::is_trivially_copyable_v<T>);
+  auto bytes = std::bit_cast<std::array<unsigned char, sizeof(T)>>(value);
+  for (std::size_t i = 0; i < sizeof(T) / 2; ++i) std::swap(bytes[i], bytes[sizeof(T) - 1 - i]);
+  return std::bit_cast<T>(bytes);
+}
+
+// Loads a T stored little- or big-endian at `p` (which need not be aligned).
+template <class T>
+T load(const char* p, bool big_endian) noexcept {
+  T value;
+  std::memcpy(&value, p, sizeof(T));
+  if (big_endian != (std::endian::native == std::endian::big)) value = byteswap(value);
+  return value;
+}
+
+template <class T>
+void store_le(char* p, T value) noexcept {
+  if constexpr (std::endian::native == std::endian::big) value = byteswap(value);
+  std::memcpy(p, &value, sizeof(T));
+}
+
+// ---- output -----------------------------------------------------------------------------
+
+// Gathers output in a few megabytes of memory and hands it to the AtomicFile in large
+// writes: binary records are packed with memcpy into a claimed span, text goes through
+// fmt::format_to. Both keep the cost per number far below the cost of a syscall.
+class OutputBuffer {
+ public:
+  static constexpr std::size_t kFlushAt = std::size_t{4} << 20;
+
+  explicit OutputBuffer(AtomicFile& file) : file_(file) { buffer_.reserve(kFlushAt + 4096); }
+
+  // A writable span of `n` bytes at the end of the buffer.
+  char* claim(std::size_t n) {
+    const std::size_t old = buffer_.size();
+    buffer_.resize(old + n);
+    return buffer_.data() + old;
+  }
+  fmt::memory_buffer& text() noexcept { return buffer_; }
+  auto appender() noexcept { return fmt::appender(buffer_); }
+  void append(std::string_view s) { buffer_.append(s.data(), s.data() + s.size()); }
+
+  void flush_if_full() {
+    if (buffer_.size() >= kFlushAt) flush();
+  }
+  void flush() {
+    file_.write(buffer_.data(), buffer_.size());
+    buffer_.clear();
+  }
+
+ private:
+  AtomicFile& file_;
+  fmt::memory_buffer buffer_;
+};
+
+// Records handled between two flush_if_full() calls by the writers' packing loops.
+inline constexpr std::size_t kRecordsPerBatch = 1 << 16;
+
+// ---- the formats ------------------------------------------------------------------------
+
+Mesh read_ply(const InputFile& file);
+Mesh read_obj(const InputFile& file);
+Mesh read_stl(const InputFile& file);
+Mesh read_off(const InputFile& file);
+
+// Writers receive a mesh already checked by write_mesh (normals and values empty or one per
+// vertex, every triangle index < vertex_count()).
+void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii);
+void write_obj(const Mesh& mesh, AtomicFile& file);
+void write_stl(const Mesh& mesh, AtomicFile& file);
+void write_off(const Mesh& mesh, AtomicFile& file);
+
+// Appends the fan (v0, v[i], v[i+1]) of a polygon to `triangles`: the triangulation every
+// reader uses for faces of more than three corners. Polygons of fewer than three are skipped.
+void append_fan(std::vector<Triangle>& triangles, const std::uint32_t* corners,
+                std::size_t count);
+
+// The vertex limit of Mesh (32-bit indices): throws Error(too_large) past it.
+void check_vertex_count(const InputFile& file, std::uint64_t count);
+
+// A short text written into the files saddle produces (PLY comment, OBJ/OFF comment).
+std::string_view writer_banner() noexcept;
+
+}  // namespace saddle::io

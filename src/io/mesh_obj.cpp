@@ -1,0 +1,166 @@
+// saddle — Wavefront OBJ (the "Object Files (.obj)" appendix of the Advanced Visualizer
+// manual, Wavefront Technologies; polygonal subset).
+//
+// We read the statements that carry a triangle mesh: `v x y z [w | r g b]`, `vn x y z` and
+// `f` with corners `v`, `v/vt`, `v//vn` or `v/vt/vn`, indices 1-based or negative (relative to
+// the vertices defined so far); polygons are fanned. Every other statement (vt, g, o, s,
+// usemtl, mtllib, l, p, curves) is ignored, as is anything after '#'. OBJ normals are
+// indexed separately from positions; a Mesh holds one normal per vertex, so normals are kept
+// only when the file pairs them one to one (every corner `i//i`, the way saddle, MeshLab and
+// Blender write smooth meshes) and dropped otherwise.
+//
+// We write `v`, then `vn` when the mesh has normals, then `f a b c` (or `f a//a b//b c//c`).
+// OBJ has no place for per-vertex values; they are not written.
+#include <fmt/compile.h>
+
+#include "io/mesh_formats.hpp"
+
+namespace saddle::io {
+namespace {
+
+// Resolves an OBJ index (1-based, or negative relative to `defined`) to 0-based. Returns
+// false for 0 and for relative indices that reach before the first element; positive
+// indices are checked against the final count by the caller, since a few writers emit faces
+// before the vertices they use.
+bool resolve(std::int64_t index, std::size_t defined, std::int64_t& resolved) noexcept {
+  if (index > 0) {
+    resolved = index - 1;
+    return true;
+  }
+  if (index < 0 && static_cast<std::uint64_t>(-index) <= defined) {
+    resolved = static_cast<std::int64_t>(defined) + index;
+    return true;
+  }
+  return false;
+}
+
+bool read_vec3(Tokens& tokens, Vec3f& out) {
+  std::string_view token;
+  for (float& c : out) {
+    if (!tokens.next(token) || !parse_number(token, c)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Mesh read_obj(const InputFile& file) {
+  Mesh mesh;
+  std::vector<Vec3f> normals;
+  std::vector<std::uint32_t> corners;
+  // Normals are paired with positions while every corner so far said `i//i`.
+  bool normals_paired = true;
+  std::uint64_t faces = 0;
+  // The largest positive vertex index seen and where, checked once all vertices are known.
+  std::int64_t largest = -1;
+  std::size_t largest_line = 0;
+  std::uint64_t largest_face = 0;
+
+  LineCursor lines(file.bytes());
+  std::string_view line;
+  while (lines.next(line)) {
+    if (const std::size_t hash = line.find('#'); hash != std::string_view::npos) {
+      line = line.substr(0, hash);
+    }
+    Tokens tokens(line);
+    std::string_view keyword;
+    if (!tokens.next(keyword)) continue;
+
+    if (keyword == "v") {
+      Vec3f& p = mesh.positions.emplace_back();
+      if (!read_vec3(tokens, p)) {
+        bad_input(file, fmt::format("line {}: a vertex needs three numbers: {}", lines.line(),
+                                    quote(line)));
+      }
+    } else if (keyword == "vn") {
+      Vec3f& n = normals.emplace_back();
+      if (!read_vec3(tokens, n)) {
+        bad_input(file, fmt::format("line {}: a normal needs three numbers: {}", lines.line(),
+                                    quote(line)));
+      }
+    } else if (keyword == "f") {
+      corners.clear();
+      std::string_view corner;
+      while (tokens.next(corner)) {
+        // corner = v | v/vt | v//vn | v/vt/vn
+        const std::size_t slash1 = corner.find('/');
+        const std::string_view v_text = corner.substr(0, slash1);
+        std::string_view vn_text;
+        if (slash1 != std::string_view::npos) {
+          const std::size_t slash2 = corner.find('/', slash1 + 1);
+          if (slash2 != std::string_view::npos) vn_text = corner.substr(slash2 + 1);
+        }
+        std::int64_t index = 0;
+        std::int64_t vertex = 0;
+        if (!parse_number(v_text, index)) {
+          bad_input(file, fmt::format("line {}: face {}: vertex index {} is not an integer",
+                                      lines.line(), faces, quote(corner)));
+        }
+        if (!resolve(index, mesh.positions.size(), vertex)) {
+          bad_input(file, fmt::format("line {}: face {} refers to vertex {}, but {} vertices "
+                                      "are defined before it",
+                                      lines.line(), faces, index, mesh.positions.size()),
+                    "OBJ indices start at 1; negative ones count back from the last vertex");
+        }
+        if (vertex > largest) {
+          largest = vertex;
+          largest_line = lines.line();
+          largest_face = faces;
+        }
+        if (normals_paired) {
+          std::int64_t normal_index = 0;
+          std::int64_t normal = 0;
+          normals_paired = !vn_text.empty() && parse_number(vn_text, normal_index) &&
+                           resolve(normal_index, normals.size(), normal) && normal == vertex;
+        }
+        // An index past 32 bits is out of range for any mesh we accept (check_vertex_count
+        // below), so `largest` makes the read fail before the narrowed value is used.
+        corners.push_back(static_cast<std::uint32_t>(vertex));
+      }
+      append_fan(mesh.triangles, corners.data(), corners.size());
+      ++faces;
+    }
+  }
+
+  check_vertex_count(file, mesh.positions.size());
+  if (largest >= 0 && static_cast<std::uint64_t>(largest) >= mesh.positions.size()) {
+    bad_input(file, fmt::format("line {}: face {} refers to vertex {}, but the file has {} "
+                                "vertices",
+                                largest_line, largest_face, largest + 1, mesh.positions.size()));
+  }
+  if (normals_paired && normals.size() == mesh.positions.size() && !normals.empty()) {
+    mesh.normals = std::move(normals);
+  }
+  return mesh;
+}
+
+void write_obj(const Mesh& mesh, AtomicFile& file) {
+  OutputBuffer out(file);
+  fmt::format_to(out.appender(), "# {}\n# {} vertices, {} triangles\n", writer_banner(),
+                 mesh.vertex_count(), mesh.triangle_count());
+  for (const Vec3f& p : mesh.positions) {
+    // `{}` is fmt's shortest representation that reads back to the same float.
+    fmt::format_to(out.appender(), FMT_COMPILE("v {} {} {}\n"), p[0], p[1], p[2]);
+    out.flush_if_full();
+  }
+  for (const Vec3f& n : mesh.normals) {
+    fmt::format_to(out.appender(), FMT_COMPILE("vn {} {} {}\n"), n[0], n[1], n[2]);
+    out.flush_if_full();
+  }
+  const bool normals = mesh.has_normals();
+  for (const Triangle& t : mesh.triangles) {
+    // OBJ counts from 1; widen first so that index 4294967295 does not wrap to 0.
+    const std::uint64_t a = std::uint64_t{t[0]} + 1;
+    const std::uint64_t b = std::uint64_t{t[1]} + 1;
+    const std::uint64_t c = std::uint64_t{t[2]} + 1;
+    if (normals) {
+      fmt::format_to(out.appender(), FMT_COMPILE("f {0}//{0} {1}//{1} {2}//{2}\n"), a, b, c);
+    } else {
+      fmt::format_to(out.appender(), FMT_COMPILE("f {} {} {}\n"), a, b, c);
+    }
+    out.flush_if_full();
+  }
+  out.flush();
+}
+
+}  // namespace saddle::io

@@ -1,0 +1,210 @@
+// saddle — read_mesh: choosing the mesh reader, and what all readers share (mapping the file,
+// parsing numbers, fanning polygons).
+//
+// The format comes from the extension (mesh_format_from_path); a file with an unknown
+// extension is recognised by its first bytes ("ply", "OFF", "solid", a binary STL whose size
+// matches its triangle count, OBJ statements) so that `mesh.txt` or a temporary name still
+// loads. The per-format parsers live in mesh_ply.cpp, mesh_obj.cpp, mesh_stl.cpp and
+// mesh_off.cpp.
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <optional>
+#include <system_error>
+
+#include "io/mesh_formats.hpp"
+#include "saddle/io.hpp"
+
+namespace saddle {
+namespace io {
+namespace {
+
+std::string describe(int error_number) { return std::generic_category().message(error_number); }
+
+// Closes a descriptor on every path out of the InputFile constructor.
+struct FdGuard {
+  int fd;
+  ~FdGuard() {
+    if (fd >= 0) ::close(fd);
+  }
+};
+
+template <class T>
+bool parse_with_from_chars(std::string_view token, T& out) noexcept {
+  if (token.size() > 1 && token[0] == '+' && token[1] != '-' && token[1] != '+') {
+    token.remove_prefix(1);
+  }
+  const char* first = token.data();
+  const char* last = first + token.size();
+  const auto result = std::from_chars(first, last, out);
+  return result.ec == std::errc() && result.ptr == last;
+}
+
+// The first word of the first line that is neither blank nor a "#" comment (for sniffing).
+std::string_view first_statement(std::string_view bytes) {
+  LineCursor lines(bytes.substr(0, std::min<std::size_t>(bytes.size(), 4096)));
+  std::string_view line;
+  while (lines.next(line)) {
+    Tokens tokens(line);
+    std::string_view word;
+    if (!tokens.next(word) || word[0] == '#') continue;
+    return word;
+  }
+  return {};
+}
+
+std::optional<MeshFormat> sniff_format(std::string_view bytes) {
+  if (bytes.substr(0, 4) == "ply\n" || bytes.substr(0, 5) == "ply\r\n") return MeshFormat::ply;
+  if (bytes.size() >= 84) {
+    const auto count = load<std::uint32_t>(bytes.data() + 80, false);
+    if (bytes.size() == 84 + std::uint64_t{50} * count) return MeshFormat::stl;
+  }
+  const std::string_view word = first_statement(bytes);
+  if (word.ends_with("OFF")) return MeshFormat::off;
+  if (iequals(word, "solid")) return MeshFormat::stl;
+  for (std::string_view obj_word : {"v", "vn", "vt", "f", "o", "g", "mtllib", "usemtl", "s"}) {
+    if (word == obj_word) return MeshFormat::obj;
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+InputFile::InputFile(const std::filesystem::path& path) : name_(path.string()) {
+  FdGuard guard{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
+  if (guard.fd < 0) {
+    const int e = errno;
+    throw Error(ErrorCode::bad_input, name_, fmt::format("cannot open: {}", describe(e)),
+                e == ENOENT ? "check the path" : "check the file's permissions");
+  }
+  struct stat info {};
+  if (::fstat(guard.fd, &info) != 0) {
+    const int e = errno;
+    throw Error(ErrorCode::bad_input, name_, fmt::format("cannot stat: {}", describe(e)));
+  }
+  if (S_ISDIR(info.st_mode)) {
+    throw Error(ErrorCode::bad_input, name_, "is a directory, not a mesh file");
+  }
+  if (S_ISREG(info.st_mode)) {
+    size_ = static_cast<std::size_t>(info.st_size);
+    if (size_ == 0) return;
+    void* map = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, guard.fd, 0);
+    if (map != MAP_FAILED) {
+      // Readers walk the file front to back once: ask the kernel to read ahead.
+      ::madvise(map, size_, MADV_SEQUENTIAL);
+      mapping_ = map;
+      data_ = static_cast<const char*>(map);
+      return;
+    }
+  }
+  // Not mappable (a pipe, a FIFO, a file system without mmap): read it whole.
+  owned_.clear();
+  std::size_t used = 0;
+  owned_.resize(std::size_t{1} << 16);
+  for (;;) {
+    if (used == owned_.size()) owned_.resize(owned_.size() * 2);
+    const ssize_t n = ::read(guard.fd, owned_.data() + used, owned_.size() - used);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int e = errno;
+      throw Error(ErrorCode::bad_input, name_,
+                  fmt::format("reading failed after {} bytes: {}", used, describe(e)));
+    }
+    if (n == 0) break;
+    used += static_cast<std::size_t>(n);
+  }
+  owned_.resize(used);
+  data_ = owned_.data();
+  size_ = used;
+}
+
+InputFile::~InputFile() {
+  if (mapping_ != nullptr) ::munmap(mapping_, size_);
+}
+
+bool parse_number(std::string_view token, float& out) noexcept {
+  if (parse_with_from_chars(token, out)) return true;
+  // from_chars<float> rejects values beyond the float range (1e-50, 1e39) that a
+  // double-precision writer may legitimately produce; such values round to 0 or infinity.
+  double wide = 0;
+  if (!parse_with_from_chars(token, wide)) return false;
+  out = to_float(wide);
+  return true;
+}
+bool parse_number(std::string_view token, double& out) noexcept {
+  return parse_with_from_chars(token, out);
+}
+bool parse_number(std::string_view token, std::int64_t& out) noexcept {
+  return parse_with_from_chars(token, out);
+}
+bool parse_number(std::string_view token, std::uint64_t& out) noexcept {
+  return parse_with_from_chars(token, out);
+}
+
+std::string quote(std::string_view token) {
+  constexpr std::size_t kMax = 40;
+  std::string text;
+  for (char c : token.substr(0, kMax)) {
+    const auto byte = static_cast<unsigned char>(c);
+    // Binary garbage in a message would garble the terminal; show it as escapes.
+    if (byte < 0x20 || byte >= 0x7f) {
+      text += fmt::format("\\x{:02x}", byte);
+    } else {
+      text += c;
+    }
+  }
+  if (token.size() > kMax) text += "...";
+  return "'" + text + "'";
+}
+
+bool iequals(std::string_view a, std::string_view b) noexcept {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    char x = a[i];
+    char y = b[i];
+    if (x >= 'A' && x <= 'Z') x = static_cast<char>(x - 'A' + 'a');
+    if (y >= 'A' && y <= 'Z') y = static_cast<char>(y - 'A' + 'a');
+    if (x != y) return false;
+  }
+  return true;
+}
+
+void append_fan(std::vector<Triangle>& triangles, const std::uint32_t* corners,
+                std::size_t count) {
+  for (std::size_t i = 1; i + 1 < count; ++i) {
+    triangles.push_back({corners[0], corners[i], corners[i + 1]});
+  }
+}
+
+void check_vertex_count(const InputFile& file, std::uint64_t count) {
+  if (count > std::numeric_limits<std::uint32_t>::max()) {
+    throw Error(ErrorCode::too_large, file.name(),
+                fmt::format("the mesh has {} vertices; saddle meshes hold at most {}", count,
+                            std::numeric_limits<std::uint32_t>::max()));
+  }
+}
+
+}  // namespace io
+
+Mesh read_mesh(const std::filesystem::path& path) {
+  const io::InputFile file(path);
+  std::optional<MeshFormat> format = mesh_format_from_path(path);
+  if (!format) format = io::sniff_format(file.bytes());
+  if (!format) {
+    throw Error(ErrorCode::bad_input, file.name(), "unsupported mesh format",
+                "saddle reads .ply, .obj, .stl and .off meshes");
+  }
+  switch (*format) {
+    case MeshFormat::ply: return io::read_ply(file);
+    case MeshFormat::obj: return io::read_obj(file);
+    case MeshFormat::stl: return io::read_stl(file);
+    case MeshFormat::off: return io::read_off(file);
+  }
+  throw Error(ErrorCode::internal, file.name(), "unhandled mesh format");
+}
+
+}  // namespace saddle

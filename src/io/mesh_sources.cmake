@@ -1,0 +1,9 @@
+# Mesh readers and writers (one file per format) and the atomic output file they write through.
+set(io_mesh_SOURCES
+  atomic_file.cpp
+  mesh_read.cpp
+  mesh_write.cpp
+  mesh_ply.cpp
+  mesh_obj.cpp
+  mesh_stl.cpp
+  mesh_off.cpp)

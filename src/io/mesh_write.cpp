@@ -1,0 +1,89 @@
+// saddle — write_mesh: choosing the mesh writer and checking the mesh once before any byte
+// is written, so that a malformed mesh never produces a file a reader would reject.
+//
+// Every writer goes through AtomicFile (atomic_file.hpp): the target appears complete or not
+// at all. The per-format writers live in mesh_ply.cpp, mesh_obj.cpp, mesh_stl.cpp and
+// mesh_off.cpp.
+#include <algorithm>
+#include <cctype>
+
+#include "io/mesh_formats.hpp"
+#include "saddle/io.hpp"
+
+namespace saddle {
+namespace io {
+
+std::string_view writer_banner() noexcept {
+#ifdef SADDLE_VERSION_STRING
+  return "written by saddle " SADDLE_VERSION_STRING;
+#else
+  return "written by saddle";
+#endif
+}
+
+namespace {
+
+void check_mesh(const Mesh& mesh, const std::filesystem::path& path) {
+  const std::size_t vertices = mesh.vertex_count();
+  if (mesh.has_normals() && mesh.normals.size() != vertices) {
+    throw Error(ErrorCode::usage, path.string(),
+                fmt::format("the mesh has {} normals for {} vertices", mesh.normals.size(),
+                            vertices),
+                "normals must be empty or one per vertex");
+  }
+  if (mesh.has_values() && mesh.values.size() != vertices) {
+    throw Error(ErrorCode::usage, path.string(),
+                fmt::format("the mesh has {} values for {} vertices", mesh.values.size(),
+                            vertices),
+                "values must be empty or one per vertex");
+  }
+  // One pass over the indices costs far less than writing them; it guarantees that every file
+  // saddle writes can be read back.
+  const auto bad = std::find_if(mesh.triangles.begin(), mesh.triangles.end(),
+                                [vertices](const Triangle& t) {
+                                  return t[0] >= vertices || t[1] >= vertices || t[2] >= vertices;
+                                });
+  if (bad != mesh.triangles.end()) {
+    const std::uint32_t index = std::max({(*bad)[0], (*bad)[1], (*bad)[2]});
+    throw Error(ErrorCode::usage, path.string(),
+                fmt::format("triangle {} refers to vertex {}, but the mesh has {} vertices",
+                            bad - mesh.triangles.begin(), index, vertices));
+  }
+}
+
+}  // namespace
+}  // namespace io
+
+std::optional<MeshFormat> mesh_format_from_path(const std::filesystem::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (extension == ".ply") return MeshFormat::ply;
+  if (extension == ".obj") return MeshFormat::obj;
+  if (extension == ".stl") return MeshFormat::stl;
+  if (extension == ".off") return MeshFormat::off;
+  return std::nullopt;
+}
+
+void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
+                const MeshWriteOptions& options) {
+  const std::optional<MeshFormat> format =
+      options.format ? options.format : mesh_format_from_path(path);
+  if (!format) {
+    throw Error(ErrorCode::usage, path.string(),
+                fmt::format("cannot tell the mesh format from the extension '{}'",
+                            path.extension().string()),
+                "use one of .ply, .obj, .stl, .off");
+  }
+  io::check_mesh(mesh, path);
+  io::write_file_atomically(path, [&](io::AtomicFile& file) {
+    switch (*format) {
+      case MeshFormat::ply: io::write_ply(mesh, file, options.ascii); return;
+      case MeshFormat::obj: io::write_obj(mesh, file); return;
+      case MeshFormat::stl: io::write_stl(mesh, file); return;
+      case MeshFormat::off: io::write_off(mesh, file); return;
+    }
+  });
+}
+
+}  // namespace saddle

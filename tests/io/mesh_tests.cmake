@@ -1,0 +1,7 @@
+# Mesh readers and writers and the atomic output file. Fixtures: tests/data/meshes (see
+# make_fixtures.py there); fuzzer findings: tests/data/meshes/fuzz.
+saddle_add_test(test_mesh_io
+  ${CMAKE_CURRENT_LIST_DIR}/test_mesh_write.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_mesh_read.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_mesh_errors.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_mesh_atomic.cpp)
