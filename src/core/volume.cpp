@@ -7,7 +7,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <cstring>
 #include <new>
+#include <type_traits>
 
 #include "saddle/error.hpp"
 #include "core/dispatch.hpp"
@@ -169,12 +171,23 @@ void require_finite(const Volume& v, std::string_view context) {
     using T = typename decltype(tag)::type;
     if constexpr (std::is_floating_point_v<T>) {
       const T* p = v.data<T>();
-      // Blocked scan: the common case (all finite) costs one vectorisable pass.
+      // Blocked scan on the bit patterns: a value is NaN or infinite exactly when its
+      // exponent bits are all ones, i.e. when |bits| exceeds the largest finite value's. The
+      // common case (all finite) is one vectorised pass of integer compares.
+      using Bits = std::conditional_t<sizeof(T) == 4, std::int32_t, std::int64_t>;
+      const Bits magnitude = std::numeric_limits<Bits>::max();
+      Bits largest;
+      const T max_finite = std::numeric_limits<T>::max();
+      std::memcpy(&largest, &max_finite, sizeof largest);
       constexpr std::uint64_t block = 4096;
       for (std::uint64_t b = 0; b < n; b += block) {
         const std::uint64_t e = std::min(n, b + block);
-        bool bad = false;
-        for (std::uint64_t i = b; i < e; ++i) bad |= !(std::abs(p[i]) <= std::numeric_limits<T>::max());
+        Bits bad = 0;
+        for (std::uint64_t i = b; i < e; ++i) {
+          Bits x;
+          std::memcpy(&x, p + i, sizeof x);
+          bad |= static_cast<Bits>((x & magnitude) > largest);
+        }
         if (!bad) continue;
         for (std::uint64_t i = b; i < e; ++i) {
           if (std::isfinite(p[i])) continue;

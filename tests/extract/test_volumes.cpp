@@ -196,6 +196,16 @@ TEST(Volumes, NonFiniteSamplesAndThresholdAreRejectedBeforeAnyWork) {
   }
   const Volume ok = testing::sphere(8, 3.0);
   EXPECT_THROW(extract(ok, std::nan("")), Error);
+  // Infinities of either sign and negative NaNs, in float64 too; the largest finite values pass.
+  for (double bad : {HUGE_VAL, -HUGE_VAL, -std::nan("")}) {
+    Volume d = testing::make_volume({6, 5, 4}, ScalarType::f64, [](auto, auto, auto) { return 1.0; });
+    d.set_value(d.linear_index(5, 4, 3), bad);
+    EXPECT_THROW(extract(d, 0.5), Error) << bad;
+  }
+  Volume big = testing::make_volume({6, 5, 4}, ScalarType::f32, [](auto x, auto, auto) {
+    return x % 2 ? double(std::numeric_limits<float>::max()) : -double(std::numeric_limits<float>::max());
+  });
+  EXPECT_GT(extract(big, 0.0).triangle_count(), 0u);
 }
 
 }  // namespace
