@@ -263,6 +263,13 @@ class Kernel {
     std::uint8_t* b2 = colour + 2 * nx_;
     std::uint8_t* b3 = colour + 3 * nx_;
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
+      // Within a brick row the spans stay the same, so the upper sample rows of row j-1 are
+      // the lower ones of row j.
+      const bool reuse = j > 0 && j / accel::kBrick == (j - 1) / accel::kBrick;
+      if (reuse) {
+        std::swap(b0, b1);
+        std::swap(b2, b3);
+      }
       unsigned row_owned = kOwnBase;
       const bool last_row = j + 2 == ny_, last_layer = k + 2 == nz_;
       if (last_row) row_owned |= edge_bit(1) | edge_bit(10);
@@ -276,9 +283,11 @@ class Kernel {
       std::uint8_t* out = cases + nx_ * j;
       for (const Span& s : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
         const std::int64_t i0 = s.begin * accel::kBrick, i1 = std::min(s.end * accel::kBrick, nx_ - 1);
-        colour_row(r00, b0, i0, i1 + 1);
+        if (!reuse) {
+          colour_row(r00, b0, i0, i1 + 1);
+          colour_row(r01, b2, i0, i1 + 1);
+        }
         colour_row(r10, b1, i0, i1 + 1);
-        colour_row(r01, b2, i0, i1 + 1);
         colour_row(r11, b3, i0, i1 + 1);
         pack_cases(b0, b1, b2, b3, out, i0, i1);
         for (std::int64_t i = i0; i < i1;) {
