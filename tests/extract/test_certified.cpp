@@ -1,0 +1,116 @@
+// Whole volumes certified by `verify` (an independent module): for `saddle`, every check —
+// welded, manifold, watertight inside the box, oriented from black to white, one vertex per
+// crossed edge, criterion (b) (the partition of all samples), per-cell components / loops /
+// Euler characteristic, and criterion (a) — passes on synthetic and on every real volume in
+// shared/data at several thresholds (integer thresholds on integer data: ties everywhere).
+// `greedy` is crack-free but may get topology wrong; `mc` cracks on ambiguous faces.
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "saddle/extract.hpp"
+#include "saddle/io.hpp"
+#include "saddle/verify.hpp"
+#include "volumes.hpp"
+
+namespace saddle {
+namespace {
+
+std::string failed_checks(const VerifyReport& r) {
+  std::string s;
+  for (const auto& c : r.checks)
+    if (!c.passed) s += c.name + " (" + c.summary + "); ";
+  if (!r.offending_cells.empty()) {
+    const auto& c = r.offending_cells.front();
+    s += fmt::format("first cell ({},{},{}) case {}: {} values {}", c.cell[0], c.cell[1], c.cell[2], c.case_index,
+                     c.problem, fmt::join(c.values, " "));
+  }
+  return s;
+}
+
+void expect_certified(const Volume& v, double iso, const std::string& what) {
+  ExtractStats st;
+  const Mesh m = extract(v, iso, {}, &st);
+  const VerifyReport r = verify_mesh(v, iso, m);
+  EXPECT_TRUE(r.passed()) << what << ": " << failed_checks(r);
+  EXPECT_EQ(r.crossed_cells, st.crossed_cells) << what;
+}
+
+TEST(Certified, SyntheticVolumes) {
+  expect_certified(testing::white_noise(64, 21), 0.0, "white noise 64");
+  expect_certified(testing::white_noise(128, 22), 0.1, "white noise 128");
+  expect_certified(testing::smoothed_noise(64, 23), 0.0, "smoothed noise 64");
+  expect_certified(testing::gyroid(80, 5.0), 0.3, "gyroid 80");
+  expect_certified(testing::sphere(50, 18.2), 0.0, "sphere 50");
+  expect_certified(testing::marschner_lobb(41), 0.5, "marschner-lobb 41");
+  Volume torus = testing::make_volume({60, 30, 90}, ScalarType::f64, [&](auto x, auto y, auto z) {
+    const double X = (double(x) - 29.5) * 1.0, Y = (double(y) - 14.5) * 2.0, Z = (double(z) - 44.5) * 0.5;
+    const double q = std::sqrt(X * X + Z * Z) - 16.0;
+    return 7.0 - std::sqrt(q * q + Y * Y);
+  });
+  torus.set_spacing({1.0, 2.0, 0.5});
+  torus.set_origin({-3.0, 5.0, 100.0});
+  expect_certified(torus, 0.0, "torus anisotropic");
+  std::mt19937 rng(3);
+  const Volume ties = testing::make_volume({40, 36, 30}, ScalarType::u8, [&](auto, auto, auto) { return double(rng() % 4); });
+  for (double iso : {1.0, 2.0, 3.0}) expect_certified(ties, iso, fmt::format("uint8 ties iso {}", iso));
+}
+
+struct RealVolume {
+  const char* path;
+  VolumeLayout layout;
+};
+
+TEST(Certified, EveryRealVolumeAtSeveralThresholds) {
+  VolumeLayout bucky;
+  bucky.dims = Index3{32, 32, 32};
+  bucky.type = ScalarType::u8;
+  const RealVolume volumes[] = {
+      {"bucky/Bucky.raw", bucky},
+      {"nucleon/nucleon.nrrd", {}},
+      {"headsq/quarter.nhdr", {}},
+      {"HeadMRVolume/HeadMRVolume.mhd", {}},
+      {"frogtissue/frogtissue.mhd", {}},
+      {"ironProt/ironProt.vtk", {}},
+      {"carotid/carotid.vtk", {}},
+      {"hydrogen/hydrogen.vti", {}},
+      {"avg152T1/avg152T1_RL_nifti.nii.gz", {}},
+  };
+  for (const auto& rv : volumes) {
+    const Volume v = read_volume(std::string(SADDLE_SHARED_DIR "/data/") + rv.path, rv.layout);
+    const VolumeStats s = compute_stats(v, 0);
+    for (double f : {0.2, 0.5, 0.8}) {
+      double iso = s.min + f * (s.max - s.min);
+      if (!is_floating(v.type())) iso = std::round(iso);  // integer data at integer thresholds
+      expect_certified(v, iso, fmt::format("{} iso {}", rv.path, iso));
+    }
+  }
+}
+
+TEST(Certified, GreedyIsCrackFreeButMayMissTopology) {
+  const Volume v = testing::white_noise(40, 31);
+  ExtractOptions o;
+  o.method = Method::greedy;
+  const Mesh m = extract(v, 0.0, o);
+  const VerifyReport r = verify_mesh(v, 0.0, m);
+  ASSERT_NE(r.find("holes"), nullptr);
+  EXPECT_TRUE(r.find("holes")->passed);
+  EXPECT_TRUE(r.find("manifold_edges")->passed);
+  EXPECT_TRUE(r.find("orientation")->passed);
+  // Joining white everywhere is wrong wherever the asymptotic decider joins black.
+  EXPECT_FALSE(r.find("topology")->passed);
+}
+
+TEST(Certified, ClassicMarchingCubesIsFlaggedWhereItCracks) {
+  const Volume v = testing::white_noise(40, 32);
+  ExtractOptions o;
+  o.method = Method::mc;
+  const VerifyReport r = verify_mesh(v, 0.0, extract(v, 0.0, o));
+  EXPECT_FALSE(r.find("holes")->passed);
+  EXPECT_FALSE(r.passed());
+}
+
+}  // namespace
+}  // namespace saddle
