@@ -16,3 +16,8 @@ if(VTK_FOUND)
 else()
   message(STATUS "saddle_bench: VTK not found, peers disabled")
 endif()
+
+# Verify throughput on white noise (or on a given mesh).
+add_executable(bench_verify bench_verify.cpp)
+saddle_warnings(bench_verify)
+target_link_libraries(bench_verify PRIVATE saddle::saddle)

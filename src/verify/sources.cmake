@@ -1,1 +1,12 @@
-set(verify_SOURCES)
+# The verify module: independent mesh and topology checks (see include/saddle/verify.hpp).
+set(verify_SOURCES
+  cell_topology.cpp
+  sample_grid.cpp
+  vertex_classify.cpp
+  mesh_hygiene.cpp
+  cell_pieces.cpp
+  crossings.cpp
+  cell_checks.cpp
+  geometry.cpp
+  report.cpp
+  verify_mesh.cpp)

@@ -1,0 +1,139 @@
+// saddle — certify a triangle mesh against the exact topology of the trilinear isosurface.
+//
+// verify_mesh() checks any indexed triangle mesh (saddle's own, or VTK's, scikit-image's,
+// MeshLab's ...) against a volume and a threshold t: mesh hygiene, one vertex per crossed grid
+// edge, the paper's criterion (b) (the mesh partitions the sample points exactly as {F = t}
+// does), per-cell topology (components, boundary loops, Euler characteristic: this is what
+// sees a missing or an invented tunnel) and criterion (a) (mesh and surface within one cell of
+// each other). It shares no tables or decision code with the extractor, so a bug in one cannot
+// hide in the other.
+//
+// Tie convention (the whole project follows it). Every decision is taken as if the threshold
+// were lowered by an infinitesimal, t⁻:
+//   * a corner with F == t is black;
+//   * a face whose asymptotic-decider products are equal (A'C' == B'D', A' = A - t, ...)
+//     joins its black diagonal;
+//   * an interior critical point exactly at t joins the black side.
+// Equivalently, black is the closed set {F >= t} and white the open set {F < t}. The face test
+// compares the two diagonal products A'C' and B'D' (no division, no epsilon); each product is
+// formed from the face's own two values, so both cells sharing the face agree bit for bit.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "saddle/mesh.hpp"
+#include "saddle/volume.hpp"
+
+namespace saddle {
+
+// Which way triangle normals (right-hand rule on the vertex order) are expected to point.
+enum class NormalDirection : std::uint8_t {
+  toward_decreasing,  // from black toward white: saddle's default output
+  toward_increasing,  // from white toward black: saddle's --flip output
+  either,             // only consistency is checked (the "orientation" check)
+};
+
+struct VerifyOptions {
+  // Mesh positions are index coordinates (i, j, k), not world (origin + index * spacing).
+  bool index_coords = false;
+  // Largest distance, in cell units, between a vertex and a grid edge for the vertex to count
+  // as lying on that edge (measured perpendicular to the edge, per axis). Must be >= 0 and
+  // < 0.25. A vertex farther from every edge is "interior" when it is strictly inside a cell
+  // (however close to a face) and "off-edge" when it lies on a cell face (to float32 rounding).
+  double edge_tolerance = 1e-3;
+  // Criterion (a), sampled at every vertex, every triangle centroid, every true edge crossing
+  // and a few exact surface points per crossed cell.
+  bool check_geometry = true;
+  // Worker threads; 0 = all hardware threads. The report is identical for any value.
+  int threads = 0;
+  NormalDirection normals = NormalDirection::toward_decreasing;
+  // The "normals" check passes when at least this area-weighted fraction of the triangles
+  // points the expected way (sampled against the gradient at each centroid).
+  double normal_agreement = 0.9;
+  // Upper bound for the "triangles_per_cell" check (criterion (c): O(M) triangles). MC33 needs
+  // at most 12 per cell; a few more allow fans around interior vertices.
+  int max_triangles_per_cell = 24;
+  // At most this many offending cells are listed in the report (all are counted).
+  std::size_t max_listed_cells = 64;
+};
+
+// One check. `name` is stable (documented in verify_mesh below); `summary` says in words what
+// was measured; `tested`/`failed` count the items the check looked at and those that failed.
+struct VerifyCheck {
+  std::string name;
+  bool passed = true;
+  std::string summary;
+  std::uint64_t tested = 0;
+  std::uint64_t failed = 0;
+};
+
+// A cell where the mesh disagrees with the trilinear truth.
+struct OffendingCell {
+  Index3 cell{0, 0, 0};                 // (i, j, k) of the cell's corner 0
+  int case_index = 0;                   // bit n set when corner n is black (n = x + 2y + 4z)
+  std::array<double, 8> values{};       // the 8 corner values, corner order n = x + 2y + 4z
+  std::string check;                    // the check that flagged it ("topology", "partition")
+  std::string problem;                  // what failed, e.g. "mesh C=2 L=2 chi=2, true C=1 L=2 chi=0"
+};
+
+struct VerifyReport {
+  std::vector<VerifyCheck> checks;
+  std::vector<OffendingCell> offending_cells;  // at most VerifyOptions::max_listed_cells
+  std::uint64_t offending_cell_count = 0;      // all offending cells (a cell flagged by
+                                               // several checks counts once per check)
+  // What was examined.
+  std::uint64_t input_vertices = 0, input_triangles = 0;
+  std::uint64_t welded_vertices = 0;           // distinct vertices after welding by position
+  std::uint64_t crossed_cells = 0, crossed_edges = 0;
+  double seconds = 0.0;
+
+  bool passed() const;                                  // every check passed
+  const VerifyCheck* find(std::string_view name) const; // nullptr when absent
+  std::string text() const;   // one line per check (PASS/FAIL with numbers), the first
+                              // offending cells, and a final verdict line
+  std::string json() const;   // the full report as one JSON object
+};
+
+// Checks `mesh` against {F = iso} of `volume` (axis-aligned frame: origin + index * spacing).
+// Checks, in report order:
+//   welded               no two vertices at the same position (float32 coordinates within 2
+//                        units in the last place); the remaining checks run on the mesh welded
+//                        by position
+//   degenerate_triangles no repeated vertex index, no zero-area triangle
+//   duplicate_triangles  no two triangles on the same three vertices
+//   manifold_edges       no edge with more than two triangles
+//   manifold_vertices    every vertex has a single fan of triangles
+//   holes                every edge with one triangle lies on the volume's box boundary
+//   orientation          every edge with two triangles is used once in each direction
+//   normals              area-weighted fraction of normals pointing as options.normals asks
+//   triangles_per_cell   the most triangles assigned to one cell (criterion (c))
+//   crossings            every crossed grid edge carries exactly one vertex; no vertex off the
+//                        crossed edges except interior ones (strictly inside a cell)
+//   partition            criterion (b): per cell and globally (union-find over the grid), the
+//                        mesh partitions the sample points as {F >= t} / {F < t} does
+//   topology             per cell: components, boundary loops and Euler characteristic of the
+//                        mesh piece equal those of the isosurface (analyze_cell)
+//   geometry             criterion (a), sampled both ways (skipped unless check_geometry)
+// Throws Error(usage) for a non-finite iso or invalid options, Error(bad_input) for a volume
+// with NaN/Inf samples, a triangle index out of range or non-finite positions.
+VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh,
+                         const VerifyOptions& options = {});
+
+// Exact topology of {F = iso} inside one cell of the trilinear interpolant, under the tie
+// convention above (the topology of {F = iso - ε} for every small enough ε > 0).
+// Corner order n = x + 2y + 4z. Black = F >= iso.
+struct CellTopology {
+  int components = 0;  // C: connected components of the isosurface in the closed cell
+  int loops = 0;       // L: boundary loops of the isosurface on the cell faces
+  int euler = 0;       // chi = 2C - L (every piece of a trilinear isosurface has genus 0)
+  // Equal labels <=> the corners are joined inside the closed cell by a path not crossing the
+  // isosurface. Labels are 0, 1, 2, ... in order of first appearance by corner index.
+  std::array<std::uint8_t, 8> corner_region{};
+};
+CellTopology analyze_cell(const std::array<double, 8>& values, double iso);
+
+}  // namespace saddle

@@ -1,0 +1,264 @@
+// Criterion (b) and per-cell topology: the mesh piece in every cell against the exact answer.
+//
+// Per cell (every crossed cell and every cell holding a triangle): the truth is analyze_cell()
+// (cell_topology.cpp), the mesh side analyze_piece() (cell_pieces.cpp). "topology" compares
+// (components, boundary loops, Euler characteristic); "partition" compares which corners are
+// joined inside the cell.
+//
+// Globally (the paper's criterion (b) as stated, over ALL sample points): every region of the
+// cell cut by {F = t} contains a corner (F is harmonic, and bilinear on faces, so no region
+// avoids the corners), so the components of {F >= t} and {F < t} among the sample points are
+// the union-find closure of the per-cell corner partitions. The mesh side is the same closure
+// of the mesh's per-cell partitions; a cell whose piece is not well formed (a hole, a boundary
+// along a cell edge) is taken as separating nothing. The two global partitions are compared by
+// mapping each region of one to the region of the other that holds the same sample points.
+#include <algorithm>
+
+#include <fmt/format.h>
+
+#include "verify/internal.hpp"
+
+namespace saddle::verify_detail {
+namespace {
+
+// The 8 canonical labels (each < 8) packed in 3 bits apiece; all-joined = 0.
+std::uint32_t pack(const std::array<std::uint8_t, 8>& labels) {
+  std::uint32_t code = 0;
+  for (std::size_t n = 0; n < 8; ++n) code |= static_cast<std::uint32_t>(labels[n]) << (3 * n);
+  return code;
+}
+std::uint8_t unpack(std::uint32_t code, std::size_t n) { return static_cast<std::uint8_t>((code >> (3 * n)) & 7u); }
+
+std::string labels_text(std::uint32_t code) {
+  std::string s;
+  for (std::size_t n = 0; n < 8; ++n) s.push_back(static_cast<char>('0' + unpack(code, n)));
+  return s;
+}
+
+struct CellRecord {
+  std::uint64_t cell;
+  std::uint32_t truth;  // packed corner partition
+  std::uint32_t mesh;
+};
+
+struct ChunkResult {
+  std::uint64_t crossed = 0, analyzed = 0, topology_failed = 0, partition_failed = 0;
+  std::uint64_t malformed = 0, touching = 0;
+  std::int64_t true_c = 0, true_l = 0, true_chi = 0, mesh_c = 0, mesh_l = 0, mesh_chi = 0;
+  std::vector<CellRecord> records;
+  std::vector<OffendingCell> offending;
+  std::uint64_t offending_total = 0;
+};
+
+}  // namespace
+
+void check_cell_sizes(const SampleGrid& grid, const CellAssignment& cells, const VerifyOptions& options,
+                      VerifyReport& report) {
+  VerifyCheck check;
+  check.name = "triangles_per_cell";
+  check.tested = report.crossed_cells;
+  const bool over = cells.max_per_cell > static_cast<std::uint32_t>(std::max(options.max_triangles_per_cell, 0));
+  check.failed = over ? 1 : 0;
+  check.passed = !over;
+  const Index3 c = grid.cell_of_index(cells.max_cell);
+  const double ratio = report.crossed_cells ? static_cast<double>(cells.triangles_by_cell.size()) /
+                                                  static_cast<double>(report.crossed_cells)
+                                            : 0.0;
+  check.summary = fmt::format(
+      "at most {} triangles in one cell{} (limit {}); {} triangles over {} crossed cells ({:.2f} "
+      "per cell); {} triangles span several cells, {} lie on a cell face",
+      cells.max_per_cell, cells.max_per_cell ? fmt::format(" ({},{},{})", c[0], c[1], c[2]) : std::string(),
+      options.max_triangles_per_cell, group_digits(cells.triangles_by_cell.size()),
+      group_digits(report.crossed_cells), ratio, group_digits(cells.spanning.size()),
+      group_digits(cells.on_cell_boundary));
+  report.checks.push_back(std::move(check));
+}
+
+void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                 const VerifyOptions& options, int threads, VerifyReport& report) {
+  const std::uint64_t cell_count = grid.cell_count();
+  constexpr std::size_t grain = 1 << 14;
+  const std::size_t chunks = chunk_count(cell_count, grain);
+  std::vector<ChunkResult> results(chunks);
+  const std::size_t list_cap = options.max_listed_cells;
+
+  parallel_chunks(cell_count, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+    ChunkResult& r = results[chunk];
+    PieceScratch scratch;
+    auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), static_cast<std::uint64_t>(begin));
+    for (std::uint64_t cell = begin; cell < end; ++cell) {
+      const auto first = static_cast<std::size_t>(it - cells.cells.begin());
+      while (it != cells.cells.end() && *it == cell) ++it;
+      const std::size_t count = static_cast<std::size_t>(it - cells.cells.begin()) - first;
+      const Index3 c = grid.cell_of_index(cell);
+      const std::array<double, 8> values = grid.cell_values(c);
+      const int case_index = SampleGrid::case_index(values, grid.iso());
+      const bool crossed = case_index != 0 && case_index != 255;
+      if (!crossed && count == 0) continue;
+      r.crossed += crossed;
+      ++r.analyzed;
+
+      CellTopology truth;  // an uncrossed cell: no surface, all corners joined
+      if (crossed) truth = analyze_cell(values, grid.iso());
+      const PieceTopology piece =
+          analyze_piece(c, cells.triangles_by_cell.data() + first, count, mesh, scratch);
+      r.malformed += !piece.well_formed;
+      r.touching += piece.touches_grid_point;
+      r.true_c += truth.components;
+      r.true_l += truth.loops;
+      r.true_chi += truth.euler;
+      r.mesh_c += piece.components;
+      r.mesh_l += piece.loops;
+      r.mesh_chi += piece.euler;
+
+      const std::uint32_t truth_code = pack(truth.corner_region);
+      const std::uint32_t mesh_code = piece.well_formed ? pack(piece.corner_region) : 0u;
+      r.records.push_back({cell, truth_code, mesh_code});
+
+      const bool topology_ok = piece.components == truth.components && piece.loops == truth.loops &&
+                               piece.euler == truth.euler;
+      const bool partition_ok = truth_code == mesh_code;
+      auto flag = [&](const char* check, std::string problem) {
+        ++r.offending_total;
+        if (r.offending.size() >= list_cap) return;
+        OffendingCell o;
+        o.cell = c;
+        o.case_index = case_index;
+        o.values = values;
+        o.check = check;
+        o.problem = std::move(problem);
+        r.offending.push_back(std::move(o));
+      };
+      if (!topology_ok) {
+        ++r.topology_failed;
+        flag("topology", fmt::format("mesh C={} L={} chi={}, true C={} L={} chi={}{}", piece.components,
+                                     piece.loops, piece.euler, truth.components, truth.loops, truth.euler,
+                                     piece.well_formed ? std::string() : "; " + piece.problem));
+      }
+      if (!partition_ok) {
+        ++r.partition_failed;
+        flag("partition",
+             fmt::format("corner regions: mesh {}, true {}{}", piece.well_formed ? labels_text(mesh_code) : "none",
+                         labels_text(truth_code), piece.well_formed ? std::string() : "; " + piece.problem));
+      }
+    }
+  });
+
+  ChunkResult total;
+  std::vector<OffendingCell> topology_cells, partition_cells;
+  for (ChunkResult& r : results) {
+    total.crossed += r.crossed;
+    total.analyzed += r.analyzed;
+    total.topology_failed += r.topology_failed;
+    total.partition_failed += r.partition_failed;
+    total.malformed += r.malformed;
+    total.touching += r.touching;
+    total.true_c += r.true_c;
+    total.true_l += r.true_l;
+    total.true_chi += r.true_chi;
+    total.mesh_c += r.mesh_c;
+    total.mesh_l += r.mesh_l;
+    total.mesh_chi += r.mesh_chi;
+    for (OffendingCell& o : r.offending) (o.check == "topology" ? topology_cells : partition_cells).push_back(std::move(o));
+  }
+  report.crossed_cells = total.crossed;
+
+  // Global partition of the sample points.
+  const Index3& d = grid.dims();
+  const std::uint64_t points = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]) *
+                               static_cast<std::uint64_t>(d[2]);
+  constexpr std::uint64_t kGlobalLimit = std::uint64_t{1} << 31;
+  std::string global;
+  bool global_ok = true;
+  if (points < kGlobalLimit) {
+    DisjointSets truth_sets(points), mesh_sets(points);
+    auto corner_point = [&](const Index3& c, std::size_t n) {
+      return static_cast<std::uint32_t>(grid.point_index(c[0] + static_cast<std::int64_t>(n & 1),
+                                                         c[1] + static_cast<std::int64_t>((n >> 1) & 1),
+                                                         c[2] + static_cast<std::int64_t>((n >> 2) & 1)));
+    };
+    auto apply = [&](DisjointSets& sets, const Index3& c, std::uint32_t code) {
+      std::array<std::uint32_t, 8> first{};
+      first.fill(~0u);
+      for (std::size_t n = 0; n < 8; ++n) {
+        const std::uint8_t label = unpack(code, n);
+        const std::uint32_t p = corner_point(c, n);
+        if (first[label] == ~0u) first[label] = p;
+        else sets.join(first[label], p);
+      }
+    };
+    std::size_t ri = 0, rc = 0;
+    std::vector<const CellRecord*> ordered;
+    for (std::uint64_t cell = 0; cell < cell_count; ++cell) {
+      const Index3 c = grid.cell_of_index(cell);
+      // Records are in cell order within and across chunks.
+      while (ri < results.size() && rc >= results[ri].records.size()) {
+        ++ri;
+        rc = 0;
+      }
+      if (ri < results.size() && results[ri].records[rc].cell == cell) {
+        const CellRecord& rec = results[ri].records[rc++];
+        apply(truth_sets, c, rec.truth);
+        apply(mesh_sets, c, rec.mesh);
+      } else {
+        apply(truth_sets, c, 0u);
+        apply(mesh_sets, c, 0u);
+      }
+    }
+    // Map regions both ways; count sample points whose region maps inconsistently.
+    std::vector<std::uint32_t> truth_to_mesh(points, ~0u), mesh_to_truth(points, ~0u);
+    std::uint64_t split = 0, merged = 0, true_regions = 0, mesh_regions = 0, black_regions = 0;
+    for (std::uint64_t p = 0; p < points; ++p) {
+      const std::uint32_t t = truth_sets.find(static_cast<std::uint32_t>(p));
+      const std::uint32_t m = mesh_sets.find(static_cast<std::uint32_t>(p));
+      if (t == p) {
+        ++true_regions;
+        black_regions += grid.black(p);
+      }
+      if (m == p) ++mesh_regions;
+      if (truth_to_mesh[t] == ~0u) truth_to_mesh[t] = m;
+      else if (truth_to_mesh[t] != m) ++split;
+      if (mesh_to_truth[m] == ~0u) mesh_to_truth[m] = t;
+      else if (mesh_to_truth[m] != t) ++merged;
+    }
+    global_ok = split == 0 && merged == 0;
+    global = fmt::format("; globally {} true regions ({} of {{F >= t}}, {} of {{F < t}}) vs {} mesh regions{}",
+                         group_digits(true_regions), group_digits(black_regions),
+                         group_digits(true_regions - black_regions), group_digits(mesh_regions),
+                         global_ok ? std::string()
+                                   : fmt::format(", {} sample points in a region the mesh splits, {} in one it merges",
+                                                 group_digits(split), group_digits(merged)));
+  } else {
+    global = "; global union-find skipped (more than 2^31 sample points)";
+  }
+
+  VerifyCheck partition;
+  partition.name = "partition";
+  partition.tested = total.analyzed;
+  partition.failed = total.partition_failed + (global_ok ? 0 : 1);
+  partition.passed = partition.failed == 0;
+  partition.summary = fmt::format("{} of {} cells join corners differently from {{F = t}} ({} pieces not well "
+                                  "formed, {} through a sample point){}",
+                                  group_digits(total.partition_failed), group_digits(total.analyzed),
+                                  group_digits(total.malformed), group_digits(total.touching), global);
+  report.checks.push_back(std::move(partition));
+
+  VerifyCheck topology;
+  topology.name = "topology";
+  topology.tested = total.analyzed;
+  topology.failed = total.topology_failed;
+  topology.passed = topology.failed == 0;
+  topology.summary = fmt::format(
+      "{} of {} cells differ in components/loops/Euler characteristic; summed over cells mesh C={} L={} "
+      "chi={}, true C={} L={} chi={}",
+      group_digits(total.topology_failed), group_digits(total.analyzed), total.mesh_c, total.mesh_l,
+      total.mesh_chi, total.true_c, total.true_l, total.true_chi);
+  report.checks.push_back(std::move(topology));
+
+  report.offending_cell_count += total.topology_failed + total.partition_failed;
+  for (auto* list : {&topology_cells, &partition_cells})
+    for (OffendingCell& o : *list)
+      if (report.offending_cells.size() < list_cap) report.offending_cells.push_back(std::move(o));
+}
+
+}  // namespace saddle::verify_detail
