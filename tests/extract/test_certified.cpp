@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <iostream>
+#include <random>
 
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
@@ -87,6 +89,37 @@ TEST(Certified, EveryRealVolumeAtSeveralThresholds) {
       expect_certified(v, iso, fmt::format("{} iso {}", rv.path, iso));
     }
   }
+}
+
+// Per-method record on the synthetic volumes: cells whose topology verify finds wrong, and
+// whether the mesh has cracks. saddle is checked above; mc and greedy are measured here
+// (their numbers are quoted in docs/algorithms.md) and must at least be manifold.
+TEST(Certified, BaselinesMeasuredOnSyntheticVolumes) {
+  struct Named {
+    std::string name;
+    Volume v;
+    double iso;
+  };
+  std::vector<Named> vols;
+  vols.push_back({"white noise 64", testing::white_noise(64, 21), 0.0});
+  vols.push_back({"smoothed noise 64", testing::smoothed_noise(64, 23), 0.0});
+  vols.push_back({"gyroid 80", testing::gyroid(80, 5.0), 0.3});
+  vols.push_back({"sphere 50", testing::sphere(50, 18.2), 0.0});
+  std::mt19937 rng(3);
+  vols.push_back({"uint8 ties", testing::make_volume({40, 36, 30}, ScalarType::u8, [&](auto, auto, auto) { return double(rng() % 4); }), 2.0});
+  for (const auto& n : vols)
+    for (Method m : {Method::saddle, Method::greedy, Method::mc}) {
+      ExtractOptions o;
+      o.method = m;
+      const VerifyReport r = verify_mesh(n.v, n.iso, extract(n.v, n.iso, o));
+      const VerifyCheck* topo = r.find("topology");
+      const VerifyCheck* holes = r.find("holes");
+      std::cout << fmt::format("{:18} {:7} topology wrong in {} of {} cells, holes {}, verdict {}\n", n.name,
+                               method_name(m), topo->failed, topo->tested, holes->failed, r.passed() ? "pass" : "fail");
+      EXPECT_TRUE(r.find("manifold_edges")->passed) << n.name << " " << method_name(m);
+      if (m != Method::mc) EXPECT_TRUE(holes->passed) << n.name << " " << method_name(m);
+      if (m == Method::saddle) EXPECT_TRUE(r.passed()) << n.name;
+    }
 }
 
 TEST(Certified, GreedyIsCrackFreeButMayMissTopology) {

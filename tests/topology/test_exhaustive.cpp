@@ -34,7 +34,7 @@ struct Tally {
 };
 
 void check_cell(const std::array<double, 8>& v, double iso, Tally& tally, std::map<unsigned, int>& failures_by_case,
-                std::string* first_failure) {
+                std::string* first_failure, Method method = Method::saddle) {
   Volume vol({2, 2, 2}, ScalarType::f64);
   double s[8];
   unsigned c = 0;
@@ -45,6 +45,7 @@ void check_cell(const std::array<double, 8>& v, double iso, Tally& tally, std::m
   }
   ExtractOptions o;
   o.threads = 1;
+  o.method = method;
   const Mesh m = extract(vol, iso, o);
   const auto got = testing::measure(m);
   const CellTopology truth = analyze_cell(v, iso);
@@ -60,6 +61,9 @@ void check_cell(const std::array<double, 8>& v, double iso, Tally& tally, std::m
   const unsigned interior = info.needs_interior ? topology::interior_connections(s) : 0u;
   auto a = cases::analyse(c, faces, interior);
   if (!a.valid) a = cases::analyse(c, faces, 0);
+  // mc and greedy mesh the configuration their fixed decisions give.
+  if (method == Method::mc) a = cases::analyse(c, __builtin_popcount(c) > 4 ? 0x3Fu : 0u, 0);
+  if (method == Method::greedy) a = cases::analyse(c, 0u, 0);
   const bool part_ok = same_partition(a.corner_region, truth.corner_region);
   if (!topo_ok) ++tally.topology_wrong;
   if (!part_ok) ++tally.partition_wrong;
@@ -158,6 +162,32 @@ TEST(Exhaustive, NearDegenerateCellsMatchTheOracle) {
   // only part within rounding (~1e-12) of a topology change.
   EXPECT_EQ(tally.topology_wrong, 0u) << first;
   EXPECT_EQ(tally.partition_wrong, 0u) << first;
+}
+
+// The paper's baselines through the same oracle: their single-cell meshes are valid
+// surfaces, but wrong wherever an ambiguous face or the interior decides otherwise. The
+// counts are printed for the record (docs/algorithms.md quotes them).
+TEST(Exhaustive, BaselinesAreValidButWrongOnAmbiguousCells) {
+  for (Method method : {Method::mc, Method::greedy}) {
+    std::mt19937_64 rng(2024);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Tally tally;
+    std::map<unsigned, int> failures;
+    for (unsigned c = 0; c < 256; ++c)
+      for (int r = 0; r < 1000; ++r) {
+        std::array<double, 8> v;
+        for (int n = 0; n < 8; ++n) {
+          const double x = u(rng);
+          const double scale = (r % 4 == 0 && (n & 1)) ? 0.05 : 1.0;
+          v[static_cast<std::size_t>(n)] = ((c >> n) & 1u) ? scale * (1.0 - x) + 1e-9 : -scale * (x + 1e-9);
+        }
+        check_cell(v, 0.0, tally, failures, nullptr, method);
+      }
+    std::cout << fmt::format("{}: {} cells, topology wrong {}, partition wrong {}, colourings affected {}\n",
+                             method_name(method), tally.cells, tally.topology_wrong, tally.partition_wrong, failures.size());
+    EXPECT_EQ(tally.mesh_invalid, 0u);
+    EXPECT_GT(tally.topology_wrong, 0u);
+  }
 }
 
 }  // namespace
