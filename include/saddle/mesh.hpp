@@ -3,6 +3,10 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
+#include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace saddle {
@@ -10,15 +14,47 @@ namespace saddle {
 using Vec3f = std::array<float, 3>;
 using Triangle = std::array<std::uint32_t, 3>;
 
+// An allocator whose resize() leaves new elements default-initialised instead of zeroing
+// them. The extractor sizes its output once and then writes every element from several
+// threads, so the pages of a large mesh are first touched in parallel by the threads that
+// fill them rather than zeroed by one thread beforehand. Otherwise a std::allocator.
+template <class T>
+struct UninitializedAllocator : std::allocator<T> {
+  using value_type = T;
+  template <class U>
+  struct rebind {
+    using other = UninitializedAllocator<U>;
+  };
+  UninitializedAllocator() noexcept = default;
+  template <class U>
+  UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+template <class T, class U>
+bool operator==(const UninitializedAllocator<T>&, const UninitializedAllocator<U>&) noexcept {
+  return true;
+}
+
+// The mesh's arrays: std::vector with the allocator above.
+template <class T>
+using Buffer = std::vector<T, UninitializedAllocator<T>>;
+
 // Positions are world coordinates (origin + index * spacing). `normals` and `values` are
 // either empty or hold one entry per vertex. Counts are 64-bit (size_t); vertex indices are
 // 32-bit, which suffices for up to 4,294,967,295 vertices (48 GB of positions); extraction
 // reports Error(too_large) beyond that.
 struct Mesh {
-  std::vector<Vec3f> positions;
-  std::vector<Vec3f> normals;
-  std::vector<float> values;
-  std::vector<Triangle> triangles;
+  Buffer<Vec3f> positions;
+  Buffer<Vec3f> normals;
+  Buffer<float> values;
+  Buffer<Triangle> triangles;
 
   std::size_t vertex_count() const noexcept { return positions.size(); }
   std::size_t triangle_count() const noexcept { return triangles.size(); }

@@ -248,7 +248,7 @@ void write_off(const Mesh& mesh, AtomicFile& file);
 
 // Appends the fan (v0, v[i], v[i+1]) of a polygon to `triangles`: the triangulation every
 // reader uses for faces of more than three corners. Polygons of fewer than three are skipped.
-void append_fan(std::vector<Triangle>& triangles, const std::uint32_t* corners,
+void append_fan(Buffer<Triangle>& triangles, const std::uint32_t* corners,
                 std::size_t count);
 
 // The vertex limit of Mesh (32-bit indices): throws Error(too_large) past it.

@@ -129,7 +129,7 @@ Mesh read_obj(const InputFile& file) {
                                 largest_line, largest_face, largest + 1, mesh.positions.size()));
   }
   if (normals_paired && normals.size() == mesh.positions.size() && !normals.empty()) {
-    mesh.normals = std::move(normals);
+    mesh.normals.assign(normals.begin(), normals.end());
   }
   return mesh;
 }

@@ -173,7 +173,7 @@ bool iequals(std::string_view a, std::string_view b) noexcept {
   return true;
 }
 
-void append_fan(std::vector<Triangle>& triangles, const std::uint32_t* corners,
+void append_fan(Buffer<Triangle>& triangles, const std::uint32_t* corners,
                 std::size_t count) {
   for (std::size_t i = 1; i + 1 < count; ++i) {
     triangles.push_back({corners[0], corners[i], corners[i + 1]});

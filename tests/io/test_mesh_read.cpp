@@ -47,16 +47,16 @@ TEST(MeshReadPly, FindsCoordinatesAmongOtherPropertiesAndSkipsOtherElements) {
 
 TEST(MeshReadPly, OldVertexIndexNameWithCharCountsAndShortIndices) {
   const Mesh mesh = read_mesh(mesh_data("ply/vertex_index_short.ply"));
-  EXPECT_EQ(mesh.positions, (std::vector<Vec3f>{{0, 0, 0}, {2, 0, 0}, {2, 2, 0}, {0, 2, 0}}));
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}}));
+  EXPECT_EQ(mesh.positions, (Buffer<Vec3f>{{0, 0, 0}, {2, 0, 0}, {2, 2, 0}, {0, 2, 0}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}, {0, 2, 3}}));
 }
 
 TEST(MeshReadPly, AsciiWithCrlfCommentsExtraPropertiesAndAPentagon) {
   const Mesh mesh = read_mesh(mesh_data("ply/ascii_crlf_pentagon.ply"));
-  const std::vector<Vec3f> pentagon{
+  const Buffer<Vec3f> pentagon{
       {0, 0, 0}, {1, 0, 0}, {1.5f, 1, 0}, {0.5f, 1.5f, 0}, {-0.5f, 1, 0}};
   EXPECT_EQ(mesh.positions, pentagon);
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}, {0, 2, 3}, {0, 3, 4}}));
 }
 
 TEST(MeshReadPly, AsciiNumbersInEveryShapeWithNormalsAndValues) {
@@ -64,22 +64,22 @@ TEST(MeshReadPly, AsciiNumbersInEveryShapeWithNormalsAndValues) {
   ASSERT_EQ(mesh.vertex_count(), 3u);
   EXPECT_EQ(mesh.positions[1], (Vec3f{1, 0, 0}));  // "1e0 0.0 +0"
   EXPECT_EQ(bits(mesh.positions[2][2]), bits(-0.0f));  // "-0" keeps its sign
-  EXPECT_EQ(mesh.normals, (std::vector<Vec3f>(3, Vec3f{0, 0, 1})));
+  EXPECT_EQ(mesh.normals, (Buffer<Vec3f>(3, Vec3f{0, 0, 1})));
   EXPECT_EQ(mesh.values[0], -1.5f);
   EXPECT_EQ(mesh.values[1], 2.5e-3f);
   EXPECT_TRUE(std::isinf(mesh.values[2]));
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}}));
 }
 
 TEST(MeshReadPly, TriangleStripsKeepTheirOrientationAndDropJoiningTriangles) {
   const Mesh mesh = read_mesh(mesh_data("ply/tristrips.ply"));
   EXPECT_EQ(mesh.vertex_count(), 7u);
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {2, 1, 3}, {4, 5, 6}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}, {2, 1, 3}, {4, 5, 6}}));
 }
 
 TEST(MeshReadPly, PointCloudWithoutFacesHasNoTriangles) {
   const Mesh mesh = read_mesh(mesh_data("ply/points_only.ply"));
-  EXPECT_EQ(mesh.positions, (std::vector<Vec3f>{{1, 2, 3}, {4, 5, 6}}));
+  EXPECT_EQ(mesh.positions, (Buffer<Vec3f>{{1, 2, 3}, {4, 5, 6}}));
   EXPECT_TRUE(mesh.triangles.empty());
 }
 
@@ -95,9 +95,9 @@ TEST(MeshReadObj, EveryCornerFormAndRelativeIndices) {
 
 TEST(MeshReadObj, NormalsPairedOneToOneBecomeVertexNormals) {
   const Mesh mesh = read_mesh(mesh_data("obj/meshlab_paired_normals.obj"));
-  EXPECT_EQ(mesh.positions, (std::vector<Vec3f>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
-  EXPECT_EQ(mesh.normals, (std::vector<Vec3f>{{0, 0, 1}, {0, 0.6f, 0.8f}, {0.6f, 0, 0.8f}}));
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}}));
+  EXPECT_EQ(mesh.positions, (Buffer<Vec3f>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
+  EXPECT_EQ(mesh.normals, (Buffer<Vec3f>{{0, 0, 1}, {0, 0.6f, 0.8f}, {0.6f, 0, 0.8f}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}}));
 }
 
 TEST(MeshReadObj, NormalsIndexedIndependentlyAreDropped) {
@@ -109,8 +109,8 @@ TEST(MeshReadObj, NormalsIndexedIndependentlyAreDropped) {
 
 TEST(MeshReadObj, VertexColoursAfterTheCoordinatesAreIgnored) {
   const Mesh mesh = read_mesh(mesh_data("obj/vertex_colours.obj"));
-  EXPECT_EQ(mesh.positions, (std::vector<Vec3f>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}}));
+  EXPECT_EQ(mesh.positions, (Buffer<Vec3f>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}}));
 }
 
 // ---- STL ------------------------------------------------------------------------------------
@@ -131,19 +131,19 @@ TEST(MeshReadStl, BinaryWhoseHeaderStartsWithSolidIsStillBinary) {
 TEST(MeshReadStl, WeldingIsBitwiseSoSignedZerosStayApart) {
   const Mesh mesh = read_mesh(mesh_data("stl/binary_signed_zero.stl"));
   EXPECT_EQ(mesh.vertex_count(), 4u);
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {3, 2, 1}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}, {3, 2, 1}}));
 }
 
 TEST(MeshReadStl, AsciiSharesTheDiagonal) {
   const Mesh mesh = read_mesh(mesh_data("stl/ascii_square.stl"));
-  EXPECT_EQ(mesh.positions, (std::vector<Vec3f>{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}));
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}, {0, 2, 3}}));
+  EXPECT_EQ(mesh.positions, (Buffer<Vec3f>{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}, {0, 2, 3}}));
 }
 
 TEST(MeshReadStl, AsciiKeywordsInUpperCaseWithCrlf) {
   const Mesh mesh = read_mesh(mesh_data("stl/ascii_upper_case.stl"));
   EXPECT_EQ(mesh.vertex_count(), 3u);
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}}));
 }
 
 // ---- OFF ------------------------------------------------------------------------------------
@@ -155,31 +155,31 @@ TEST(MeshReadOff, CommentsBlankLinesAndQuads) {
 TEST(MeshReadOff, CountsOnTheKeywordLine) {
   const Mesh mesh = read_mesh(mesh_data("off/counts_on_keyword_line.off"));
   EXPECT_EQ(mesh.vertex_count(), 3u);
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}}));
 }
 
 TEST(MeshReadOff, ColourColumnsAreIgnored) {
   const Mesh mesh = read_mesh(mesh_data("off/coff_colours.off"));
-  EXPECT_EQ(mesh.positions, (std::vector<Vec3f>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}}));
+  EXPECT_EQ(mesh.positions, (Buffer<Vec3f>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}}));
 }
 
 TEST(MeshReadOff, NoffNormalsAreReadAndEdgeFacesSkipped) {
   const Mesh mesh = read_mesh(mesh_data("off/noff_normals.off"));
-  EXPECT_EQ(mesh.normals, (std::vector<Vec3f>(3, Vec3f{0, 0, 1})));
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{0, 1, 2}}));
+  EXPECT_EQ(mesh.normals, (Buffer<Vec3f>(3, Vec3f{0, 0, 1})));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{0, 1, 2}}));
 }
 
 TEST(MeshReadOff, TheKeywordIsOptional) {
   const Mesh mesh = read_mesh(mesh_data("off/no_keyword.off"));
-  EXPECT_EQ(mesh.triangles, (std::vector<Triangle>{{2, 1, 0}}));
+  EXPECT_EQ(mesh.triangles, (Buffer<Triangle>{{2, 1, 0}}));
 }
 
 // ---- files written by VTK itself (tests/data/meshes/vtk/make_vtk_fixtures.py) ---------------
 
-std::vector<Vec3f> vtk_sphere_points() {
+Buffer<Vec3f> vtk_sphere_points() {
   std::ifstream in(mesh_data("vtk/sphere_points.txt"));
-  std::vector<Vec3f> points;
+  Buffer<Vec3f> points;
   for (double x, y, z; in >> x >> y >> z;) {
     points.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});
   }
@@ -187,7 +187,7 @@ std::vector<Vec3f> vtk_sphere_points() {
 }
 
 TEST(MeshReadVtk, EveryWriterOfVtkGivesTheSameSphere) {
-  const std::vector<Vec3f> points = vtk_sphere_points();
+  const Buffer<Vec3f> points = vtk_sphere_points();
   ASSERT_EQ(points.size(), 34u);
   const Mesh reference = read_mesh(mesh_data("vtk/sphere_binary_le.ply"));
   EXPECT_EQ(reference.positions, points);

@@ -81,12 +81,12 @@ inline std::uint32_t bits(float f) {
 
 // The unit cube of make_fixtures.py: corners, quads (outward, counter-clockwise) and their
 // triangles as the fixtures' writers fanned them.
-inline const std::vector<Vec3f> kCubePositions{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+inline const Buffer<Vec3f> kCubePositions{{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
                                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
 inline const std::vector<std::array<std::uint32_t, 4>> kCubeQuads{
     {0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
-inline std::vector<Triangle> cube_triangles() {
-  std::vector<Triangle> t;
+inline Buffer<Triangle> cube_triangles() {
+  Buffer<Triangle> t;
   for (const auto& q : kCubeQuads) {
     t.push_back({q[0], q[1], q[2]});
     t.push_back({q[0], q[2], q[3]});
@@ -106,8 +106,9 @@ inline std::vector<std::array<Vec3f, 3>> triangle_soup(const Mesh& mesh) {
 
 inline Mesh cube_mesh() {
   Mesh m;
-  m.positions = kCubePositions;
-  m.triangles = cube_triangles();
+  m.positions.assign(kCubePositions.begin(), kCubePositions.end());
+  const auto t = cube_triangles();
+  m.triangles.assign(t.begin(), t.end());
   return m;
 }
 

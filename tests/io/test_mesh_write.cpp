@@ -55,7 +55,8 @@ Mesh awkward_mesh(bool normals, bool values, bool allow_nan, std::size_t vertice
   return m;
 }
 
-void expect_same_bits(const std::vector<Vec3f>& expected, const std::vector<Vec3f>& actual,
+template <class A, class B>
+void expect_same_bits(const A& expected, const B& actual,
                       const char* what) {
   ASSERT_EQ(expected.size(), actual.size()) << what;
   for (std::size_t i = 0; i < expected.size(); ++i) {
@@ -66,7 +67,8 @@ void expect_same_bits(const std::vector<Vec3f>& expected, const std::vector<Vec3
   }
 }
 
-void expect_same_bits(const std::vector<float>& expected, const std::vector<float>& actual) {
+template <class A, class B, class = std::enable_if_t<std::is_same_v<typename A::value_type, float>>>
+void expect_same_bits(const A& expected, const B& actual) {
   ASSERT_EQ(expected.size(), actual.size());
   for (std::size_t i = 0; i < expected.size(); ++i) {
     ASSERT_EQ(bits(expected[i]), bits(actual[i])) << "value " << i;
