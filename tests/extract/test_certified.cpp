@@ -47,13 +47,7 @@ TEST(Certified, SyntheticVolumes) {
   expect_certified(testing::gyroid(80, 5.0), 0.3, "gyroid 80");
   expect_certified(testing::sphere(50, 18.2), 0.0, "sphere 50");
   expect_certified(testing::marschner_lobb(41), 0.5, "marschner-lobb 41");
-  Volume torus = testing::make_volume({60, 30, 90}, ScalarType::f64, [&](auto x, auto y, auto z) {
-    const double X = (double(x) - 29.5) * 1.0, Y = (double(y) - 14.5) * 2.0, Z = (double(z) - 44.5) * 0.5;
-    const double q = std::sqrt(X * X + Z * Z) - 16.0;
-    return 7.0 - std::sqrt(q * q + Y * Y);
-  });
-  torus.set_spacing({1.0, 2.0, 0.5});
-  torus.set_origin({-3.0, 5.0, 100.0});
+  Volume torus = testing::torus_anisotropic();
   expect_certified(torus, 0.0, "torus anisotropic");
   std::mt19937 rng(3);
   const Volume ties = testing::make_volume({40, 36, 30}, ScalarType::u8, [&](auto, auto, auto) { return double(rng() % 4); });

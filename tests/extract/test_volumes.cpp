@@ -51,14 +51,7 @@ std::vector<Case> volumes() {
                    return std::round(4 * std::sin(0.4 * double(x)) + 4 * std::cos(0.3 * double(y)) + 2 * std::sin(0.5 * double(z)));
                  }),
                  {0.0, 2.0, -3.0}});
-  // A torus sampled with anisotropic spacing.
-  Volume torus = testing::make_volume({60, 30, 90}, ScalarType::f64, [&](auto x, auto y, auto z) {
-    const double X = (double(x) - 29.5) * 1.0, Y = (double(y) - 14.5) * 2.0, Z = (double(z) - 44.5) * 0.5;
-    const double q = std::sqrt(X * X + Z * Z) - 16.0;
-    return 7.0 - std::sqrt(q * q + Y * Y);
-  });
-  torus.set_spacing({1.0, 2.0, 0.5});
-  torus.set_origin({-3.0, 5.0, 100.0});
+  Volume torus = testing::torus_anisotropic();
   out.push_back({"torus anisotropic", std::move(torus), {0.0, 2.5}});
   return out;
 }

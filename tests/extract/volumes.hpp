@@ -75,4 +75,17 @@ inline Volume marschner_lobb(std::int64_t n) {
   });
 }
 
+// A torus sampled with anisotropic spacing (1, 2, 0.5) and an origin away from zero; the
+// field is a distance in world units, positive inside the tube.
+inline Volume torus_anisotropic() {
+  Volume torus = make_volume({60, 30, 90}, ScalarType::f64, [&](auto x, auto y, auto z) {
+    const double X = (double(x) - 29.5) * 1.0, Y = (double(y) - 14.5) * 2.0, Z = (double(z) - 44.5) * 0.5;
+    const double q = std::sqrt(X * X + Z * Z) - 16.0;
+    return 7.0 - std::sqrt(q * q + Y * Y);
+  });
+  torus.set_spacing({1.0, 2.0, 0.5});
+  torus.set_origin({-3.0, 5.0, 100.0});
+  return torus;
+}
+
 }  // namespace saddle::testing
