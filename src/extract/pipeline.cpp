@@ -1,14 +1,16 @@
 // The extraction pipeline: count -> prefix sum -> fill, over the bricks the min-max octree
-// lets through (or all of them for a one-shot plain scan).
+// lets through (or all of them for a one-shot plain scan). See docs/algorithms.md.
 //
-// Pass 1 (count, parallel over cell layers): per layer, the crossed owned edges of its points,
-// the triangles and interior vertices of its cells. Prefix sums over layers give every layer
-// its first vertex and first triangle. Pass 2 (fill, parallel over slabs of layers): each
-// worker numbers the vertices of the point layers it touches (assembly/vertex_ids.hpp),
-// writes the vertices of the layers it owns and the triangles of its cells straight into the
-// output arrays, allocated once at their final size. The order of vertices and triangles is
-// a function of the volume and threshold only, so any thread count gives the same mesh.
-// Memory beyond input and output: two layers of vertex ids per worker.
+// Pass 1 (count, parallel over cell layers): colourings a row at a time, the face and
+// interior decisions of every crossed cell, and per layer the crossed edges its cells own,
+// its triangles and interior vertices, plus one record per crossed cell. Prefix sums over
+// layers give every layer its first vertex and first triangle. Pass 2 (fill, parallel over
+// slabs of layers): each worker walks the records, numbers the vertices of the layers it
+// touches (assembly/vertex_ids.hpp), writes the vertices of the layers it owns and the
+// triangles of its cells straight into the output arrays, allocated once at their final
+// size. The order of vertices and triangles is a function of the volume and threshold only,
+// so any thread count gives the same mesh. Memory beyond input and output: 8 bytes per
+// crossed cell, and a few slices per worker.
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
