@@ -47,6 +47,10 @@ def main():
     for volume, n in configs:
         for threads in (1, 2):
             for m in methods:
+                # vtkMarchingCubes merges points through a locator: minutes per run on 256³
+                # white noise (53 M triangles); it is measured at 128³.
+                if m == "vtk-marching-cubes" and volume == "white-noise" and n >= 256:
+                    continue
                 args = ["--volume", volume, "--method", m, "--threads", str(threads), "--repeat", str(repeat)]
                 if n:
                     args += ["--n", str(n)]

@@ -50,8 +50,9 @@ def load(path, reader_cls):
         return np.frombuffer(raw, dtype=np.uint8).reshape(136, 470, 500)
     if path.endswith(".nii.gz"):
         raw = gzip.open(path).read()
-        dims = struct.unpack("<8h", raw[40:56])
-        offset = int(struct.unpack("<f", raw[108:112])[0])
+        e = "<" if struct.unpack("<i", raw[0:4])[0] == 348 else ">"
+        dims = struct.unpack(e + "8h", raw[40:56])
+        offset = int(struct.unpack(e + "f", raw[108:112])[0])
         nx, ny, nz = dims[1], dims[2], dims[3]
         return np.frombuffer(raw[offset:offset + nx * ny * nz], dtype=np.uint8).reshape(nz, ny, nx)
     r = reader_cls()
@@ -102,10 +103,13 @@ def main():
     saddle, out = sys.argv[1], sys.argv[2]
     os.makedirs(out, exist_ok=True)
     rows = []
-    for rel, flags, reader, iso in VOLUMES:
-        path = os.path.join(DATA, rel)
-        arr = load(path, reader)
-        name = os.path.basename(rel).split(".")[0]
+    for rel, flags, reader, iso0 in VOLUMES:
+      path = os.path.join(DATA, rel)
+      arr = load(path, reader)
+      # Integer data: an integer threshold (ties on samples) and one halfway between integers.
+      isos = [iso0, iso0 + 0.5] if float(iso0).is_integer() else [iso0]
+      for iso in isos:
+        name = os.path.basename(rel).split(".")[0] + f"-{iso:g}"
         meshes = {
             "vtkMarchingCubes": lambda: vtk_mesh(arr, iso, vtk.vtkMarchingCubes),
             "vtkFlyingEdges3D": lambda: vtk_mesh(arr, iso, vtk.vtkFlyingEdges3D),
