@@ -187,8 +187,8 @@ class Kernel {
     out = {};
     records.clear();
     scratch.prepare(nx_, ny_);
-    for_cells(k, scratch.cases.data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c, unsigned owned) {
-      out.edge_vertices += bit_count(kCrossed[c] & owned);
+    for_cells(k, scratch.cases.data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
+      out.edge_vertices += bit_count(kCrossed[c] & owned_edges(i, j, k));
       ++out.crossed;
       const Entry* fixed = fixed_entry(c);
       std::uint32_t index;
@@ -237,7 +237,7 @@ class Kernel {
   std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
 
   // Visits the crossed cells of layer k in the active bricks, row by row, with their
-  // colouring and the mask of edges they own; stores every visited cell's colouring in
+  // colouring; stores every visited cell's colouring in
   // `cases` (nx * ny bytes, x fastest). Colourings are computed a row at a time in loops the
   // compiler vectorises: the colours of the four sample rows, then the eight corner bits of
   // every cell from them. Runs of eight empty or full cells are skipped a word at a time (a
@@ -272,12 +272,6 @@ class Kernel {
         std::swap(b0, b1);
         std::swap(b2, b3);
       }
-      unsigned row_owned = kOwnBase;
-      const bool last_row = j + 2 == ny_, last_layer = k + 2 == nz_;
-      if (last_row) row_owned |= edge_bit(1) | edge_bit(10);
-      if (last_layer) row_owned |= edge_bit(2) | edge_bit(6) | (last_row ? edge_bit(3) : 0u);
-      const unsigned last_owned = row_owned | edge_bit(5) | edge_bit(9) | (last_row ? edge_bit(11) : 0u) |
-                                  (last_layer ? edge_bit(7) : 0u);
       const T* r00 = data_ + index(0, j, k);
       const T* r10 = r00 + nx_;
       const T* r01 = r00 + plane;
@@ -302,7 +296,7 @@ class Kernel {
             }
           }
           const unsigned c = out[i];
-          if (c != 0 && c != 255) f(i, j, c, i + 2 == nx_ ? last_owned : row_owned);
+          if (c != 0 && c != 255) f(i, j, c);
           ++i;
         }
       }
