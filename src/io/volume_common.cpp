@@ -95,6 +95,17 @@ void add_note(VolumeInfo& info, std::string_view sentence) {
   info.notes += sentence;
 }
 
+std::int64_t caller_skip(const VolumeLayout& layout, std::int64_t header_value, std::string_view field,
+                         const std::string& context, VolumeInfo& info) {
+  if (!layout.header_skip) return header_value;
+  add_note(info, fmt::format("{} {} given by the caller replaces the header's {}.", field, *layout.header_skip,
+                             header_value));
+  if (*layout.header_skip > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
+    throw Error(ErrorCode::bad_input, context, "the header skip is too large");
+  }
+  return static_cast<std::int64_t>(*layout.header_skip);
+}
+
 void apply_layout(GridHeader& header, const VolumeLayout& layout, VolumeInfo& info) {
   if (layout.dims && *layout.dims != header.dims) {
     add_note(info, fmt::format("Dims {} given by the caller replace the header's {}.", dims_text(*layout.dims),

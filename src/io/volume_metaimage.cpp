@@ -250,14 +250,7 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
                                 where(*hs)));
     }
   }
-  if (layout.header_skip) {
-    add_note(info, fmt::format("Header size {} given by the caller replaces the header's {}.", *layout.header_skip,
-                               header_size));
-    if (*layout.header_skip > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
-      fail(context, "the header skip is too large");
-    }
-    header_size = static_cast<std::int64_t>(*layout.header_skip);
-  }
+  header_size = caller_skip(layout, header_size, "Header size", context, info);
 
   apply_layout(grid, layout, info);
   require_dims(grid.dims, context, "the dims");

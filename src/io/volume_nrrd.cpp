@@ -487,14 +487,7 @@ Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInf
                                 where("byte skip", *f)));
     }
   }
-  if (layout.header_skip) {
-    add_note(info, fmt::format("Byte skip {} given by the caller replaces the header's {}.", *layout.header_skip,
-                               byte_skip));
-    if (*layout.header_skip > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())) {
-      fail(context, "the header skip is too large");
-    }
-    byte_skip = static_cast<std::int64_t>(*layout.header_skip);
-  }
+  byte_skip = caller_skip(layout, byte_skip, "Byte skip", context, info);
 
   apply_layout(grid, layout, info);
   require_dims(grid.dims, context, "the dims");

@@ -55,6 +55,11 @@ void add_note(VolumeInfo& info, std::string_view sentence);
 // records each replacement in info.notes. header_skip is format-specific and left to readers.
 void apply_layout(GridHeader& header, const VolumeLayout& layout, VolumeInfo& info);
 
+// The data offset to use: the caller's header_skip when given (noted in info as replacing the
+// header's `field`, e.g. "Byte skip"), else `header_value`.
+std::int64_t caller_skip(const VolumeLayout& layout, std::int64_t header_value, std::string_view field,
+                         const std::string& context, VolumeInfo& info);
+
 // Throws Error(bad_input) unless every dimension is >= 2, naming `where` ("sizes", "DimSize").
 void require_dims(const Index3& dims, const std::string& context, std::string_view where);
 // nx*ny*nz*sizeof(type), or Error(too_large) if it does not fit in 63 bits.
