@@ -17,8 +17,6 @@
 
 namespace saddle::assembly {
 
-constexpr std::uint32_t kNoVertex = 0xFFFFFFFFu;
-
 // Vertex ids of the three owned edges of every point in one point layer.
 class LayerIds {
  public:

@@ -116,7 +116,7 @@ constexpr std::array<int, 2> edge_faces(int e) {
 }
 
 // True when the two edges lie on one common face.
-constexpr bool edges_share_face2(int e0, int e1) {
+constexpr bool edges_share_face(int e0, int e1) {
   for (int f = 0; f < 6; ++f) {
     int hits = 0;
     for (int i = 0; i < 4; ++i) {
@@ -124,19 +124,6 @@ constexpr bool edges_share_face2(int e0, int e1) {
       hits += (e == e0) + (e == e1);
     }
     if (hits == 2) return true;
-  }
-  return false;
-}
-
-// True when the three edges lie on one common face (a triangle on them would be flat).
-constexpr bool edges_share_face(int e0, int e1, int e2) {
-  for (int f = 0; f < 6; ++f) {
-    int hits = 0;
-    for (int i = 0; i < 4; ++i) {
-      const int e = kFaceTable[static_cast<std::size_t>(f)].ccw_edges[static_cast<std::size_t>(i)];
-      hits += (e == e0) + (e == e1) + (e == e2);
-    }
-    if (hits == 3) return true;
   }
   return false;
 }

@@ -67,7 +67,7 @@ double dist2(int e0, int e1) {
 // Two vertices on one face that are not joined by a contour segment: an edge between them
 // would lie in the face, where the neighbouring cell may use the same edge (a non-manifold
 // edge) or overlap it. Triangulations use no such chord.
-bool chord(int a, int b) { return a < kInterior && b < kInterior && cube::edges_share_face2(a, b); }
+bool chord(int a, int b) { return a < kInterior && b < kInterior && cube::edges_share_face(a, b); }
 
 using Tri = std::array<std::uint8_t, 3>;
 Tri tri(int a, int b, int c) {
@@ -348,7 +348,7 @@ TableData generate_tables() {
     e.interior_count = static_cast<std::uint8_t>(a.interior.size());
     e.interior_first = static_cast<std::uint32_t>(masks_.size());
     masks_.insert(masks_.end(), a.interior.begin(), a.interior.end());
-    for (const auto& t : a.triangles) pool_.insert(pool_.end(), t.begin(), t.end());
+    for (const auto& tri : a.triangles) pool_.insert(pool_.end(), tri.begin(), tri.end());
     entries_.push_back(e);
   };
   for (unsigned c = 0; c < 256; ++c) {
