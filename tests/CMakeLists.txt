@@ -1,10 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Where the tests find the shared volumes and test vectors (read-only).
-get_filename_component(SADDLE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
-set(SADDLE_SHARED_DIR "${SADDLE_SHARED_DIR}" CACHE PATH "The shared/ folder with data/ and cases/")
-
 # saddle_add_test(NAME src...) — one GoogleTest executable, registered with ctest.
 function(saddle_add_test name)
   add_executable(${name} ${ARGN})
@@ -13,7 +9,6 @@ function(saddle_add_test name)
   target_link_libraries(${name} PRIVATE saddle::saddle GTest::gtest GTest::gtest_main fmt::fmt
                                         nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE
-    SADDLE_SHARED_DIR="${SADDLE_SHARED_DIR}"
     SADDLE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
     SADDLE_CLI_PATH="$<TARGET_FILE:saddle_cli>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)

@@ -17,8 +17,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kBucky = SADDLE_SHARED_DIR "/data/bucky/Bucky.raw";
-const std::string kNucleon = SADDLE_SHARED_DIR "/data/nucleon/nucleon.nrrd";
+const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
+const std::string kNucleon = SADDLE_TEST_DATA "/real/nucleon/nucleon.nrrd";
 const std::vector<std::string> kBuckyLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {

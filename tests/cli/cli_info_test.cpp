@@ -15,9 +15,9 @@
 namespace saddle::test {
 namespace {
 
-const std::string kBucky = SADDLE_SHARED_DIR "/data/bucky/Bucky.raw";
-const std::string kNucleon = SADDLE_SHARED_DIR "/data/nucleon/nucleon.nrrd";
-const std::string kNucleonSamples = SADDLE_SHARED_DIR "/data/nucleon/nucleon.raw";
+const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
+const std::string kNucleon = SADDLE_TEST_DATA "/real/nucleon/nucleon.nrrd";
+const std::string kNucleonSamples = SADDLE_TEST_DATA "/real/nucleon/nucleon.raw";
 const std::string kOblique = SADDLE_TEST_DATA "/cli/oblique.nrrd";
 
 // The value range computed here, independently of the library, from the uint8 sample bytes.

@@ -11,7 +11,7 @@
 namespace saddle::test {
 namespace {
 
-const std::string kBucky = SADDLE_SHARED_DIR "/data/bucky/Bucky.raw";
+const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::vector<std::string> kBuckyLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 // Half-way between integer samples, so that no corner equals the threshold: these tests are
 // about the program's plumbing, the tie conventions are tested in tests/extract and tests/verify.

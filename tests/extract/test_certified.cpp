@@ -75,7 +75,7 @@ TEST(Certified, EveryRealVolumeAtSeveralThresholds) {
       {"avg152T1/avg152T1_RL_nifti.nii.gz", {}},
   };
   for (const auto& rv : volumes) {
-    const Volume v = read_volume(std::string(SADDLE_SHARED_DIR "/data/") + rv.path, rv.layout);
+    const Volume v = read_volume(std::string(SADDLE_TEST_DATA "/real/") + rv.path, rv.layout);
     const VolumeStats s = compute_stats(v, 0);
     for (double f : {0.2, 0.5, 0.8}) {
       double iso = s.min + f * (s.max - s.min);

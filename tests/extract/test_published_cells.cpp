@@ -43,7 +43,7 @@ double signed_volume(const Mesh& m) {
 }
 
 TEST(PublishedCells, SaddleMatchesTrueTopologyOfEveryCell) {
-  const auto cells = testing::read_cells(SADDLE_SHARED_DIR "/cases/cells.txt");
+  const auto cells = testing::read_cells(SADDLE_TEST_DATA "/cases/cells.txt");
   ASSERT_GT(cells.size(), 80u);
   for (const auto& cell : cells) {
     SCOPED_TRACE(cell.name + " (MC33 " + cell.subcase + ")");
@@ -60,7 +60,7 @@ TEST(PublishedCells, SaddleMatchesTrueTopologyOfEveryCell) {
 }
 
 TEST(PublishedCells, EmbeddedInClosedGridAreWatertightManifoldOriented) {
-  const auto cells = testing::read_cells(SADDLE_SHARED_DIR "/cases/cells.txt");
+  const auto cells = testing::read_cells(SADDLE_TEST_DATA "/cases/cells.txt");
   for (const auto& cell : cells) {
     if (*cell.c == 0) continue;
     SCOPED_TRACE(cell.name);

@@ -44,7 +44,7 @@ void expect_clean(const Mesh& m, const Volume& v, const std::string& what) {
 }
 
 TEST(Ties, DegenerateCellsAreCleanAloneAndEmbedded) {
-  const auto cells = testing::read_cells(SADDLE_SHARED_DIR "/cases/degenerate.txt");
+  const auto cells = testing::read_cells(SADDLE_TEST_DATA "/cases/degenerate.txt");
   ASSERT_GE(cells.size(), 6u);
   for (const auto& c : cells) {
     for (Method m : {Method::saddle, Method::greedy}) {

@@ -21,7 +21,7 @@ inline std::string volume_fixture(std::string_view relative) {
 }
 
 inline std::string shared_volume(std::string_view relative) {
-  return std::string(SADDLE_SHARED_DIR) + "/data/" + std::string(relative);
+  return std::string(SADDLE_TEST_DATA) + "/real/" + std::string(relative);
 }
 
 // Sample i of the 3 x 2 x 2 ramp fixtures, per type (make_fixtures.py: ramp()).

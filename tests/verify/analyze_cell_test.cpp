@@ -47,7 +47,7 @@ std::string describe(const Values& v, double iso) {
 }
 
 TEST(AnalyzeCell, MatchesEveryCellInCellsTxt) {
-  const auto cases = read_cell_cases(SADDLE_SHARED_DIR "/cases/cells.txt");
+  const auto cases = read_cell_cases(SADDLE_TEST_DATA "/cases/cells.txt");
   ASSERT_GE(cases.size(), 80u);
   int checked = 0;
   for (const CellCase& c : cases) {
@@ -84,7 +84,7 @@ TEST(AnalyzeCell, SingleCornerAndLabelsInOrderOfFirstAppearance) {
 // The tie convention says: decide as if the threshold were lowered by an infinitesimal. So each
 // degenerate cell must get the answer of a generic threshold just below it.
 TEST(AnalyzeCell, DegenerateCellsGetTheAnswerOfASlightlyLowerThreshold) {
-  const auto cases = read_cell_cases(SADDLE_SHARED_DIR "/cases/degenerate.txt");
+  const auto cases = read_cell_cases(SADDLE_TEST_DATA "/cases/degenerate.txt");
   ASSERT_GE(cases.size(), 15u);
   int cgal_agrees = 0, cgal_asserts = 0;
   for (const CellCase& c : cases) {

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent reference values for the reader tests on the shared real volumes.
 
-Decodes each file in /work/shared/data with the Python standard library only (struct, gzip,
+Decodes each file in tests/data/real with the Python standard library only (struct, gzip,
 zlib, base64), without sharing any code with the C++ readers, and prints per volume: dims,
 sample type, the sum of all samples (as a float64 accumulated in file order) and the 64-bit
 FNV-1a hash of the samples' little-endian bytes. The numbers are pasted into
@@ -15,7 +15,7 @@ import sys
 import zlib
 from pathlib import Path
 
-DATA = Path(sys.argv[1] if len(sys.argv) > 1 else "/work/shared/data")
+DATA = Path(sys.argv[1] if len(sys.argv) > 1 else "tests/data/real")
 FMT = {"uint8": "B", "int8": "b", "uint16": "H", "int16": "h", "uint32": "I", "int32": "i",
        "float32": "f", "float64": "d"}
 
