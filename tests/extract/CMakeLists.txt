@@ -1,4 +1,4 @@
-saddle_add_test(test_extract_cells test_published_cells.cpp)
+saddle_add_test(test_extract_cells test_published_cells.cpp test_cells_file.cpp)
 saddle_add_test(test_extract_volumes test_volumes.cpp)
 saddle_add_test(test_extract_ties test_ties.cpp)
 saddle_add_test(test_extract_certified test_certified.cpp)

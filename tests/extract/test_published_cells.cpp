@@ -1,4 +1,4 @@
-// The published single-cell test vectors (shared/cases/cells.txt): each cell alone must have
+// The published single-cell test vectors (tests/data/cases/cells.txt): each cell alone must have
 // the listed components, boundary loops and Euler characteristic, and embedded in a closed
 // grid it must come out watertight, manifold and oriented from black toward white.
 #include <gtest/gtest.h>
@@ -44,7 +44,7 @@ double signed_volume(const Mesh& m) {
 
 TEST(PublishedCells, SaddleMatchesTrueTopologyOfEveryCell) {
   const auto cells = testing::read_cells(SADDLE_TEST_DATA "/cases/cells.txt");
-  ASSERT_GT(cells.size(), 80u);
+  ASSERT_EQ(cells.size(), testing::kCellsTxtRecords);
   for (const auto& cell : cells) {
     SCOPED_TRACE(cell.name + " (MC33 " + cell.subcase + ")");
     ASSERT_TRUE(cell.c.has_value());
@@ -61,8 +61,12 @@ TEST(PublishedCells, SaddleMatchesTrueTopologyOfEveryCell) {
 
 TEST(PublishedCells, EmbeddedInClosedGridAreWatertightManifoldOriented) {
   const auto cells = testing::read_cells(SADDLE_TEST_DATA "/cases/cells.txt");
+  ASSERT_EQ(cells.size(), testing::kCellsTxtRecords);
+  std::size_t embedded = 0;
   for (const auto& cell : cells) {
+    ASSERT_TRUE(cell.c.has_value()) << cell.name;
     if (*cell.c == 0) continue;
+    ++embedded;
     SCOPED_TRACE(cell.name);
     const Mesh m = extract(closed_volume(cell.v, cell.iso), cell.iso);
     const auto topo = testing::measure(m);
@@ -73,6 +77,7 @@ TEST(PublishedCells, EmbeddedInClosedGridAreWatertightManifoldOriented) {
     EXPECT_EQ(topo.degenerate_triangles, 0);
     EXPECT_GT(signed_volume(m), 0.0) << "normals must point from black (inside) toward white";
   }
+  EXPECT_EQ(embedded, testing::kCellsTxtRecords - 1) << "every cell but the one without a surface";
 }
 
 }  // namespace

@@ -1,8 +1,9 @@
-// Ties (SPEC §5): values on the threshold and face tests that are exactly zero. The
-// convention is "t lowered by an infinitesimal": corners equal to t are black, a face whose
-// two diagonal products are equal joins its black diagonal. Whatever the cell, the output
-// has no holes, no duplicate faces, no non-manifold edges and no zero-area triangles, alone
-// and embedded in a closed grid, and neighbouring cells agree.
+// Ties (docs/algorithms.md, "The colour rule and ties"): values on the threshold and face
+// tests that are exactly zero. The convention is "t lowered by an infinitesimal": corners
+// equal to t are black, a face whose two diagonal products are equal joins its black
+// diagonal. Whatever the cell, the output has no holes, no duplicate faces, no non-manifold
+// edges and no zero-area triangles, alone and embedded in a closed grid, and neighbouring
+// cells agree.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -45,7 +46,7 @@ void expect_clean(const Mesh& m, const Volume& v, const std::string& what) {
 
 TEST(Ties, DegenerateCellsAreCleanAloneAndEmbedded) {
   const auto cells = testing::read_cells(SADDLE_TEST_DATA "/cases/degenerate.txt");
-  ASSERT_GE(cells.size(), 6u);
+  ASSERT_EQ(cells.size(), testing::kDegenerateTxtRecords);
   for (const auto& c : cells) {
     for (Method m : {Method::saddle, Method::greedy}) {
       ExtractOptions o;

@@ -2,6 +2,7 @@
 // by make_fixtures.py to imitate VTK, MeshLab, meshio, Blender, scanners and CAD exporters).
 #include <cmath>
 #include <fstream>
+#include <stdexcept>
 
 #include "saddle/io.hpp"
 #include "test_mesh_support.hpp"
@@ -179,6 +180,7 @@ TEST(MeshReadOff, TheKeywordIsOptional) {
 
 Buffer<Vec3f> vtk_sphere_points() {
   std::ifstream in(mesh_data("vtk/sphere_points.txt"));
+  if (!in) throw std::runtime_error("missing test fixture " + mesh_data("vtk/sphere_points.txt").string());
   Buffer<Vec3f> points;
   for (double x, y, z; in >> x >> y >> z;) {
     points.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)});

@@ -1,6 +1,6 @@
 # verify's tests. The brute-force cross-check of analyze_cell is the long one (about a minute
 # on two cores in Release); SADDLE_CROSSCHECK_CELLS overrides its cell count.
-saddle_add_test(verify_cell_test analyze_cell_test.cpp cell_cases.cpp brute_force.cpp)
+saddle_add_test(verify_cell_test analyze_cell_test.cpp cell_cases.cpp cell_cases_test.cpp brute_force.cpp)
 saddle_add_test(verify_mesh_test verify_mesh_test.cpp test_mesher.cpp)
 saddle_add_test(verify_peer_test peer_meshes_test.cpp)
 saddle_add_test(verify_independence_test independence_test.cpp)

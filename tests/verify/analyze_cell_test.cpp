@@ -1,4 +1,4 @@
-// analyze_cell: the shared test vectors, the tie convention, symmetry, and a brute-force
+// analyze_cell: the test vectors of tests/data/cases, the tie convention, symmetry, and a brute-force
 // cross-check on a million random cells.
 #include <algorithm>
 #include <array>
@@ -48,7 +48,7 @@ std::string describe(const Values& v, double iso) {
 
 TEST(AnalyzeCell, MatchesEveryCellInCellsTxt) {
   const auto cases = read_cell_cases(SADDLE_TEST_DATA "/cases/cells.txt");
-  ASSERT_GE(cases.size(), 80u);
+  ASSERT_EQ(cases.size(), kCellsTxtRecords);
   int checked = 0;
   for (const CellCase& c : cases) {
     ASSERT_TRUE(c.truth.has_value()) << c.name;
@@ -85,7 +85,7 @@ TEST(AnalyzeCell, SingleCornerAndLabelsInOrderOfFirstAppearance) {
 // degenerate cell must get the answer of a generic threshold just below it.
 TEST(AnalyzeCell, DegenerateCellsGetTheAnswerOfASlightlyLowerThreshold) {
   const auto cases = read_cell_cases(SADDLE_TEST_DATA "/cases/degenerate.txt");
-  ASSERT_GE(cases.size(), 15u);
+  ASSERT_EQ(cases.size(), kDegenerateTxtRecords);
   int cgal_agrees = 0, cgal_asserts = 0;
   for (const CellCase& c : cases) {
     const CellTopology t = analyze_cell(c.values, c.iso);

@@ -10,7 +10,7 @@ namespace saddle::test {
 
 std::vector<CellCase> read_cell_cases(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot open " + path);
+  if (!in) throw std::runtime_error("missing test fixture " + path);
   std::vector<CellCase> cases;
   std::string line;
   while (std::getline(in, line)) {
@@ -36,6 +36,8 @@ std::vector<CellCase> read_cell_cases(const std::string& path) {
         c.truth = std::array<int, 3>{components, boundaries, euler};
     }
   }
+  // An empty list would let every loop over it pass without checking anything.
+  if (cases.empty()) throw std::runtime_error("test fixture " + path + " holds no [cell] records");
   return cases;
 }
 

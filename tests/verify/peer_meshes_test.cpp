@@ -1,7 +1,7 @@
 // verify on other programs' meshes (VTK's vtkMarchingCubes and vtkFlyingEdges3D, scikit-image's
 // marching_cubes "lorensen" and "lewiner"), read from the committed fixtures that
 // tests/verify/peers/make_peer_meshes.py wrote (CI has neither VTK's Python bindings nor
-// scikit-image). What is asserted is what the peers are known to do (SPEC §4): plain marching
+// scikit-image). Asserted is what the peers are known to do (docs/algorithms.md): plain marching
 // cubes has no interior test (and no face test), so it misses every tunnel; Lewiner's MC33 table
 // (scikit-image's default) finds the 4.1.2 tunnel here but misses those of 6.1.2, 7.4.2, 12.1.2
 // and 13.5.2, and decides one face of the 10.1.2 cell the other way.
@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -33,6 +34,7 @@ struct Fixture {
 const nlohmann::json& index_json() {
   static const nlohmann::json j = [] {
     std::ifstream in(kDir / "peers.json");
+    if (!in) throw std::runtime_error("missing test fixture " + (kDir / "peers.json").string());
     return nlohmann::json::parse(in);
   }();
   return j;
