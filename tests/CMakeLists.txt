@@ -14,7 +14,9 @@ function(saddle_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
-foreach(suite core io topology extract verify cli package)
+# One folder per module of src/ that has tests (same name), then the program, the installed
+# package and the module table (docs/architecture.md).
+foreach(suite core io cases topology assembly accel extract verify cli package architecture)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()

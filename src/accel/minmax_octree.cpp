@@ -1,6 +1,7 @@
 #include "accel/minmax_octree.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -8,7 +9,6 @@
 #include <limits>
 
 #include "core/dispatch.hpp"
-#include "extract/pipeline.hpp"
 
 namespace saddle::accel {
 
@@ -36,7 +36,10 @@ MinMaxOctree::MinMaxOctree(const Volume& volume, int threads) {
   const auto nb = static_cast<std::size_t>(bricks_[0] * bricks_[1] * bricks_[2]);
   base.lo.assign(nb, 0.0);
   base.hi.assign(nb, 0.0);
-  tbb::task_arena arena(pipeline::worker_count(threads));
+  // Never more workers than hardware threads, as in the pipeline: TBB would cap them anyway and
+  // say so on stderr. (accel may not use extract, so the two-line rule is not shared.)
+  const int hardware = tbb::info::default_concurrency();
+  tbb::task_arena arena(threads > 0 ? std::min(threads, hardware) : hardware);
   dispatch_scalar(volume.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;
     const T* data = volume.data<T>();

@@ -1,0 +1,1 @@
+saddle_add_test(test_accel_octree test_minmax_octree.cpp)
