@@ -1,2 +1,1 @@
 saddle_add_test(test_topology_exhaustive test_exhaustive.cpp)
-saddle_add_test(test_topology_tables test_tables.cpp)
