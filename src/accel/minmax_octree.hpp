@@ -1,5 +1,5 @@
 // Min-max octree over bricks of cells (Wilhelms & Van Gelder, "Octrees for faster isosurface
-// generation", 1990; docs/algorithms.md, "The min-max octree").
+// generation", 1990; docs/algorithms.md, "The min–max octree").
 //
 // Level 0 holds, for each brick of kBrick^3 cells, the minimum and maximum of the samples at
 // its corners (kBrick+1 per axis, so bricks overlap by one sample). Each level above halves

@@ -1,4 +1,4 @@
-// The unit cell: corner, edge and face numbering, and the colour rule (SPEC §2).
+// The unit cell: corner, edge and face numbering, and the colour rule (docs/algorithms.md).
 //
 // Corner n sits at (x, y, z) = (n & 1, (n >> 1) & 1, (n >> 2) & 1).
 // Edge e runs along axis a = e / 4; its position among the four parallel edges is

@@ -2,7 +2,7 @@
 //
 // Follows Natarajan 1991 (Propositions 1-3) for the decisions, Chernyaev's MC33 (1995) for
 // the list of configurations it must reproduce (checked by tests, not used here), and the
-// orientation convention of SPEC §1: triangles face from black toward white.
+// orientation convention of docs/algorithms.md: triangles face from black toward white.
 #include "cases/triangulation.hpp"
 
 #include <algorithm>

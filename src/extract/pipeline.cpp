@@ -418,7 +418,7 @@ class Kernel {
   // An interior vertex (the centre of a large disc, or a ring vertex of a tube): the centroid
   // of the edge vertices in its mask, moved onto the isosurface by Newton steps along the
   // gradient (at most six; stopped once the value is within rounding of t), and kept inside
-  // the cell. The trilinear function is evaluated in the monomial form of SPEC §2.
+  // the cell. The trilinear function is evaluated in the monomial form of docs/algorithms.md.
   void write_interior(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, std::uint16_t edges,
                       std::uint32_t id, Mesh& mesh) const {
     double p[3] = {0, 0, 0};

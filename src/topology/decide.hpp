@@ -7,7 +7,7 @@
 // Ties join the black diagonal. Computed as a comparison of two products of the face's own
 // values, so both cells sharing the face reach the same bit.
 //
-// Interior test (SPEC §4, exact): F is linear along x, so {F >= t} in the cell is a union of
+// Exact interior test (docs/algorithms.md): F is linear in x, so {F >= t} in the cell is a union of
 // x-segments hanging from the four cell edges along x (numbered q = y + 2z). The slice at x
 // is the bilinear function with corner values G_q(x) = s[2q] + x (s[2q+1] - s[2q]). Two
 // diagonal x-edges e, f (pairs (0,3) and (1,2)) are joined inside the cell iff for some x

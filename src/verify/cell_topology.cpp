@@ -1,7 +1,7 @@
 // Exact topology of the trilinear isosurface inside one cell: analyze_cell().
 //
-// Follows SPEC.md §2-§5 (corner order, face saddles, the interior, ties) and the exact interior
-// argument of SPEC §4: F is linear along every x-parallel line, so inside the cell
+// Follows docs/algorithms.md (corner order, face saddles, interior, ties) and the exact interior
+// argument of docs/algorithms.md: F is linear along every x-parallel line, so inside the cell
 //     {F >= t} = union of x-segments anchored on the faces x = 0 and x = 1.
 // It is an independent derivation, not a port of the extractor's decision code.
 //

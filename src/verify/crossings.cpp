@@ -1,4 +1,4 @@
-// Crossings: every grid edge whose end colours differ (SPEC §1 colour rule, ties black) carries
+// Crossings: every grid edge whose end colours differ (colour rule of docs/algorithms.md) carries
 // exactly one vertex, and no vertex sits anywhere else except strictly inside a cell.
 //
 // The grid edges are visited in key order (3 * point index + axis), merged with the sorted keys

@@ -1,4 +1,4 @@
-// Criterion (a) of the paper (Natarajan 1991, §2; SPEC §1): mesh S and isosurface I within one
+// Criterion (a) (Natarajan 1991, §2; docs/algorithms.md): mesh S and isosurface I within one
 // cell of each other — every point of one has a point of the other inside the axis-aligned box of
 // side 2*spacing centred on it, i.e. [p - 1, p + 1]^3 in index units. Sampled both ways:
 //

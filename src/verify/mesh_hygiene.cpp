@@ -1,4 +1,4 @@
-// Mesh hygiene: the combinatorial checks SPEC §1 promises beyond the paper (welded, no
+// Mesh hygiene: the combinatorial checks docs/algorithms.md promises beyond the paper (welded, no
 // degenerate or duplicate triangles, manifold, watertight inside the box, consistently
 // oriented, normals from black toward white).
 //

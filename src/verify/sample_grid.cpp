@@ -1,5 +1,5 @@
 // The sampled field as verify sees it: typed samples read as double, corner colours, and the
-// piecewise trilinear interpolant of SPEC §2 (evaluated as nested linear interpolation, which is
+// trilinear interpolant of docs/algorithms.md (evaluated as nested linear interpolation, which is
 // the same polynomial as the monomial form).
 #include <algorithm>
 #include <cmath>

@@ -3,7 +3,7 @@
 //
 // Matching (VerifyOptions::edge_tolerance, in cell units): a vertex is on the grid edge along
 // axis a when its two other coordinates are within the tolerance of grid lines; near a grid
-// point several edges qualify, and the crossed one whose true crossing (SPEC §2, s = (t - F0) /
+// point several edges qualify; the crossed one whose crossing (docs/algorithms.md, s = (t - F0) /
 // (F1 - F0)) is nearest wins. A vertex on no edge is on a cell face when one coordinate is on a
 // grid plane to float32 rounding (kFaceUlps units in the last place of its world coordinate),
 // otherwise strictly inside a cell, however close to a face: extractors keep interior vertices a

@@ -134,7 +134,7 @@ TEST(Exhaustive, NearDegenerateCellsMatchTheOracle) {
       if (d != 0) crit.push_back((q[0] * q[2] - q[1] * q[3]) / d);
     }
     // Interior: solve on a fine grid of x for slice saddles whose x-derivative vanishes is
-    // costly; use SPEC §4's closed form for a != 0.
+    // costly; use the closed form of docs/algorithms.md for a != 0.
     const double h = v[0], e = v[1] - v[0], f = v[2] - v[0], g = v[4] - v[0];
     const double b = v[3] - v[1] - v[2] + v[0], cc = v[6] - v[2] - v[4] + v[0], d = v[5] - v[1] - v[4] + v[0];
     const double a = v[7] - v[3] - v[5] - v[6] + v[1] + v[2] + v[4] - v[0];

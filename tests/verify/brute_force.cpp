@@ -98,7 +98,7 @@ double cell_margin(const std::array<double, 8>& v, double t) {
       m = std::min(m, std::abs(q00 + cu * us + cv * ws + cuv * us * ws - t));
     }
   }
-  // SPEC §2 monomial coefficients and §4 critical points.
+  // docs/algorithms.md: monomial coefficients and critical points.
   const double h = v[0], e = v[1] - v[0], f = v[2] - v[0], g = v[4] - v[0];
   const double b = v[3] - v[1] - v[2] + v[0], c = v[6] - v[2] - v[4] + v[0], d = v[5] - v[1] - v[4] + v[0];
   const double a = v[7] - v[3] - v[5] - v[6] + v[1] + v[2] + v[4] - v[0];

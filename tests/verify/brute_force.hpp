@@ -18,7 +18,7 @@ struct BruteForce {
 BruteForce brute_force(const std::array<double, 8>& values, double iso, int n);
 
 // The smallest |F - iso| over the critical points of F on each stratum of the closed cell
-// (corners, face saddles inside their faces, interior critical points of SPEC §4 inside the
+// (corners, face saddles inside their faces, body saddles of docs/algorithms.md inside the
 // cell), divided by the range of the corner values. Small = near-degenerate.
 double cell_margin(const std::array<double, 8>& values, double iso);
 
