@@ -28,7 +28,7 @@ def main():
     repeat = int(sys.argv[sys.argv.index("--repeat") + 1]) if "--repeat" in sys.argv else 5
     exe = os.path.join(build, "bench", "saddle_bench")
     here = os.path.dirname(os.path.abspath(__file__))
-    shared = os.path.abspath(os.path.join(here, "..", "..", "shared", "data"))
+    real_dir = os.path.abspath(os.path.join(here, "..", "tests", "data", "real"))
     synthetic = ["sphere", "gyroid", "marschner-lobb", "smoothed-noise", "white-noise"]
     sizes = [128] if quick else [128, 256]
     configs = [(v, n) for n in sizes for v in synthetic]
@@ -41,7 +41,7 @@ def main():
                 "HeadMRVolume/HeadMRVolume.mhd": 100, "frogtissue/frogtissue.mhd": 2.5, "ironProt/ironProt.vtk": 128,
                 "carotid/carotid.vtk": 200, "hydrogen/hydrogen.vti": 0.05, "avg152T1/avg152T1_RL_nifti.nii.gz": 100}
     for r in real:
-        configs.append((os.path.join(shared, r), 0))
+        configs.append((os.path.join(real_dir, r), 0))
     methods = ["saddle", "greedy", "mc", "vtk-flying-edges", "vtk-marching-cubes"]
     rows = []
     for volume, n in configs:
@@ -55,13 +55,13 @@ def main():
                 if n:
                     args += ["--n", str(n)]
                 if not n:
-                    args += ["--iso", str(real_iso[os.path.relpath(volume, shared)])]
+                    args += ["--iso", str(real_iso[os.path.relpath(volume, real_dir)])]
                 try:
                     d = run(exe, args)
                 except subprocess.CalledProcessError as e:
                     print("skipped", volume, m, threads, e.stderr.strip(), file=sys.stderr)
                     continue
-                d["label"] = (os.path.relpath(volume, shared) if not n else f"{volume} {n}³")
+                d["label"] = (os.path.relpath(volume, real_dir) if not n else f"{volume} {n}³")
                 rows.append(d)
                 print(f'{d["label"]:28} {m:20} t{threads} {d["median_seconds"]*1e3:9.1f} ms {d["triangles"]:>10}', flush=True)
     # Octree: second threshold on a sparse surface (sphere 512³), through the octree and by a scan.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Runs the peers' extractors on the real volumes in shared/data and asks `saddle verify`
+"""Runs the peers' extractors on the real volumes in tests/data/real and asks `saddle verify`
 what it thinks of their meshes (and of saddle's own, for reference).
 
   bench/verify_peers.py SADDLE_BINARY OUT_DIR
@@ -16,7 +16,7 @@ from vtk.util import numpy_support
 from skimage import measure
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-DATA = os.path.abspath(os.path.join(HERE, "..", "..", "shared", "data"))
+DATA = os.path.abspath(os.path.join(HERE, "..", "tests", "data", "real"))
 
 # (file, layout flags for saddle, vtk reader, threshold)
 VOLUMES = [

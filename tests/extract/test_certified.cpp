@@ -2,7 +2,7 @@
 // welded, manifold, watertight inside the box, oriented from black to white, one vertex per
 // crossed edge, criterion (b) (the partition of all samples), per-cell components / loops /
 // Euler characteristic, and criterion (a) — passes on synthetic and on every real volume in
-// shared/data at several thresholds (integer thresholds on integer data: ties everywhere).
+// tests/data/real at several thresholds (integer thresholds on integer data: ties everywhere).
 // `greedy` is crack-free but may get topology wrong; `mc` cracks on ambiguous faces.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Every reader on the real volume it is distributed with (shared/data). The expected sums and
+// Every reader on the real volume it is distributed with (tests/data/real). The expected sums and
 // FNV-1a hashes come from tests/data/volumes/real_checksums.py, which decodes the files with
 // Python's standard library independently of the C++ readers.
 #include <gtest/gtest.h>

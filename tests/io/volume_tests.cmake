@@ -1,4 +1,4 @@
-# Volume reader tests: real shared volumes, hand-made fixtures per format, fuzz regressions.
+# Volume reader tests: the real volumes of tests/data/real, hand-made fixtures per format, fuzz regressions.
 saddle_add_test(test_volume_io
   ${CMAKE_CURRENT_LIST_DIR}/test_volume_real.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_volume_raw.cpp

@@ -16,7 +16,7 @@
 namespace saddle::test {
 namespace {
 
-// Cells from shared/cases/cells.txt (gaspar test cells, corner order n = x + 2y + 4z, iso 0).
+// Cells from tests/data/cases/cells.txt (gaspar test cells, corner order n = x + 2y + 4z, iso 0).
 constexpr std::array<double, 8> kCase411{-0.995557963848114, -0.8890990614891052, -0.3234198987483978,
                                          0.21714627742767334, 0.80345219373703, -0.9603051543235779,
                                          -0.7308149933815002, -0.8049104809761047};

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Independent reference values for the reader tests on the shared real volumes.
+"""Independent reference values for the reader tests on the real volumes.
 
 Decodes each file in tests/data/real with the Python standard library only (struct, gzip,
 zlib, base64), without sharing any code with the C++ readers, and prints per volume: dims,

@@ -31,7 +31,7 @@ from vtk.util import numpy_support
 HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.normpath(os.path.join(HERE, "..", "..", "data", "verify", "peers"))
 
-# Single cells (corner order n = x + 2y + 4z) from shared/cases/cells.txt, high-margin ones.
+# Single cells (corner order n = x + 2y + 4z) from tests/data/cases/cells.txt, high-margin ones.
 CELLS = [
     ("mc33_4_1_1", "4.1.1", "cells.txt [representative 4.1.1]",
      [0.809, 0.691, -0.062, 0.908, 0.906, -0.651, 0.97, 0.966], 0.0),
