@@ -7,3 +7,8 @@ saddle_add_test(cli_test
   cli_verify_test.cpp)
 # The tests run the program, so building them must build it too.
 add_dependencies(cli_test saddle_cli)
+
+# The README's examples, run as printed (it reads README.md from the source tree).
+saddle_add_test(cli_readme_test cli_runner.cpp cli_readme_test.cpp)
+target_compile_definitions(cli_readme_test PRIVATE SADDLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(cli_readme_test saddle_cli)

@@ -24,6 +24,25 @@ endfunction()
 file(REMOVE_RECURSE "${PREFIX}" "${WORK}")
 run_step("install" ${CMAKE_COMMAND} --install "${BIN}" --prefix "${PREFIX}" --config "${CONFIG}")
 
+# What README.md ("Installing") says the install puts under the prefix (LIBDIR: the build's
+# CMAKE_INSTALL_LIBDIR, "lib" unless configured for /usr).
+if(NOT LIBDIR)
+  set(LIBDIR lib)
+endif()
+foreach(file bin/saddle
+             include/saddle/error.hpp include/saddle/volume.hpp include/saddle/mesh.hpp
+             include/saddle/io.hpp include/saddle/extract.hpp include/saddle/verify.hpp
+             ${LIBDIR}/cmake/saddle/saddleConfig.cmake
+             ${LIBDIR}/cmake/saddle/saddleConfigVersion.cmake
+             ${LIBDIR}/cmake/saddle/saddleTargets.cmake)
+  if(NOT EXISTS "${PREFIX}/${file}")
+    message(FATAL_ERROR "the install did not write ${file} under ${PREFIX}")
+  endif()
+endforeach()
+if(NOT EXISTS "${PREFIX}/${LIBDIR}/libsaddle.a" AND NOT EXISTS "${PREFIX}/${LIBDIR}/libsaddle.so")
+  message(FATAL_ERROR "the install did not write ${LIBDIR}/libsaddle.a (or .so) under ${PREFIX}")
+endif()
+
 set(configure_args -S "${SRC}" -B "${WORK}" "-DCMAKE_PREFIX_PATH=${PREFIX}"
                    "-DCMAKE_BUILD_TYPE=${CONFIG}")
 if(GENERATOR)
