@@ -1,6 +1,8 @@
 add_executable(saddle_cli
   main.cpp
   cli_common.cpp
+  console.cpp
+  output_guard.cpp
   cli_extract.cpp
   cli_info.cpp
   cli_verify.cpp

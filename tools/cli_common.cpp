@@ -1,19 +1,16 @@
 #include "cli_common.hpp"
 
-#include <fcntl.h>
 #include <sys/resource.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <cstring>
 #include <system_error>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "console.hpp"
+#include "output_guard.hpp"
 #include "saddle/error.hpp"
 #include "saddle/extract.hpp"
 
@@ -120,7 +117,15 @@ void require_finite_threshold(double value) {
 }
 
 void require_output_directory(const fs::path& path) {
-  const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  if (is_stdout(path.string())) {
+    require_stdout_open();
+    return;
+  }
+  // A symbolic link is replaced in its target's directory: that is the one that must exist.
+  const OutputDestination destination = resolve_output(path);
+  if (destination.in_place) return;
+  const fs::path& file = destination.file;
+  const fs::path dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
   std::error_code ec;
   const fs::file_status status = fs::status(dir, ec);
   if (!fs::exists(status)) {
@@ -138,63 +143,12 @@ void require_output_directory(const fs::path& path) {
   }
 }
 
-namespace {
-
-// Removes the temporary file unless the rename succeeded.
-class TempFile {
- public:
-  explicit TempFile(std::string name) : name_(std::move(name)) {}
-  ~TempFile() {
-    if (!name_.empty()) ::unlink(name_.c_str());
-  }
-  TempFile(const TempFile&) = delete;
-  TempFile& operator=(const TempFile&) = delete;
-  void release() { name_.clear(); }
-
- private:
-  std::string name_;
-};
-
-[[noreturn]] void throw_output(const fs::path& path, std::string_view what, int err) {
-  throw Error(ErrorCode::output, path.string(), fmt::format("{}: {}", what, std::strerror(err)));
-}
-
-}  // namespace
-
 void write_text_atomic(const fs::path& path, std::string_view contents) {
-  const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
-  std::string name = (dir / ("." + path.filename().string() + ".tmp-XXXXXX")).string();
-  const int fd = ::mkstemp(name.data());
-  if (fd < 0) throw_output(path, "cannot create a temporary file next to it", errno);
-  TempFile temp(name);
-
-  // mkstemp creates 0600; give the file the permissions a plain open() would have given it.
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  ::fchmod(fd, static_cast<mode_t>(0666 & ~mask));
-
-  const char* data = contents.data();
-  std::size_t left = contents.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, data, left);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int err = errno;
-      ::close(fd);
-      throw_output(path, "write failed", err);
-    }
-    data += n;
-    left -= static_cast<std::size_t>(n);
+  if (is_stdout(path.string())) {
+    print_out(contents);
+    return;
   }
-  if (::fsync(fd) != 0) {
-    const int err = errno;
-    ::close(fd);
-    throw_output(path, "write failed", err);
-  }
-  if (::close(fd) != 0) throw_output(path, "write failed", errno);
-  if (::rename(name.c_str(), path.c_str()) != 0)
-    throw_output(path, "cannot rename into place", errno);
-  temp.release();
+  write_text_file(path, contents);
 }
 
 std::uint64_t peak_rss_bytes() {

@@ -52,12 +52,13 @@ CLI::Validator at_least(double minimum, bool inclusive = true);
 void require_finite_threshold(double value);
 
 // Fails early, before any expensive work, when `path` cannot be created because its directory
-// is missing or is not a directory. Throws Error(output).
+// (for a symbolic link: its target's directory) is missing or is not a directory, or when
+// `path` is "-" and stdout is closed. Throws Error(output).
 void require_output_directory(const std::filesystem::path& path);
 
 // Writes `contents` to a temporary file in the target's directory and renames it into place,
-// so a reader never sees a half-written file and a failure leaves nothing behind.
-// Throws Error(output).
+// so a reader never sees a half-written file and a failure leaves nothing behind ("-": to
+// stdout; links and devices as saddle::write_text_file). Throws Error(output).
 void write_text_atomic(const std::filesystem::path& path, std::string_view contents);
 
 // Peak resident set size of this process so far (Linux ru_maxrss is in KiB).

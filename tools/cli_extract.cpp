@@ -4,8 +4,9 @@
 // every option is checked (thresholds, method, output names and directories), then the volume
 // is read and scanned for NaN/Inf (by the Extractor), and only then are meshes extracted and
 // written, each atomically by saddle::write_mesh.
+#include <unistd.h>
+
 #include <algorithm>
-#include <cstdio>
 #include <string>
 #include <thread>
 #include <vector>
@@ -14,6 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "console.hpp"
+#include "output_guard.hpp"
 #include "progress.hpp"
 #include "saddle/error.hpp"
 #include "saddle/extract.hpp"
@@ -34,6 +37,7 @@ constexpr const char* kIsoPlaceholder = "{iso}";
 // "{iso}" in the pattern is replaced by the threshold; otherwise, when there are several
 // thresholds, "-iso<T>" goes before the extension (surface.ply -> surface-iso100.ply).
 fs::path output_for(const std::string& pattern, double iso, bool several) {
+  if (is_stdout(pattern)) return pattern;  // every mesh to stdout: refused as two outputs
   const std::string value = format_number(iso);
   std::string name = pattern;
   bool replaced = false;
@@ -75,11 +79,25 @@ std::vector<double> thresholds(const ExtractArgs& args) {
   return isos;
 }
 
+std::optional<MeshFormat> format_named(const std::string& name) {
+  if (name == "ply") return MeshFormat::ply;
+  if (name == "obj") return MeshFormat::obj;
+  if (name == "stl") return MeshFormat::stl;
+  if (name == "off") return MeshFormat::off;
+  return std::nullopt;
+}
+
 MeshWriteOptions write_options(const ExtractArgs& args) {
-  const std::optional<MeshFormat> format = mesh_format_from_path(args.output);
+  // --format wins over the extension; standard output has none, so it needs --format.
+  const std::optional<MeshFormat> format =
+      !args.format.empty() ? format_named(args.format) : mesh_format_from_path(args.output);
+  if (!format && is_stdout(args.output)) {
+    throw Error(ErrorCode::usage, "-o -", "standard output has no extension to tell the format",
+                "add --format ply, obj, stl or off");
+  }
   if (!format) {
     throw Error(ErrorCode::usage, args.output, "cannot tell the mesh format from the file name",
-                "end it in .ply, .obj, .stl or .off");
+                "end it in .ply, .obj, .stl or .off, or give --format");
   }
   if (args.ascii && *format == MeshFormat::stl) {
     throw Error(ErrorCode::usage, "--ascii", "applies to PLY output only",
@@ -91,16 +109,15 @@ MeshWriteOptions write_options(const ExtractArgs& args) {
   return options;
 }
 
-Volume read_input(const ExtractArgs& args) {
+Volume read_input(const ExtractArgs& args, VolumeInfo& info) {
   if (args.input.empty()) return make_demo_volume();
-  Volume volume = read_volume(args.input, to_layout(args.layout));
+  Volume volume = read_volume(args.input, to_layout(args.layout), &info);
   // Extraction works in the axis-aligned frame; a rotated scan would otherwise come out
   // silently misplaced in world space.
   if (!volume.axis_aligned() && !args.quiet) {
-    fmt::print(stderr,
-               "saddle: warning: {} has an oblique orientation; meshes are written in the "
+    eprint("saddle: warning: {} has an oblique orientation; meshes are written in the "
                "axis-aligned frame origin + index * spacing (see 'saddle info')\n",
-               args.input);
+           args.input);
   }
   return volume;
 }
@@ -133,6 +150,11 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
                    "or -iso<T> is inserted before the extension")
       ->type_name("OUT")
       ->capture_default_str();
+  command
+      ->add_option("--format", args.format,
+                   "Mesh format, overriding the extension; required with -o - (stdout)")
+      ->type_name("ply|obj|stl|off")
+      ->check(CLI::IsMember({"ply", "obj", "stl", "off"}).description(""));
   command->add_option("--method", args.method, "mc, greedy or saddle (topologically correct)")
       ->type_name("M")
       ->check(method_validator())
@@ -150,7 +172,7 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
                     "Check each mesh with saddle's independent verifier; exit 1 if one fails");
   command
       ->add_option("--stats", args.stats_path,
-                   "Write timings and counts as JSON (an array when several --iso)")
+                   "Write timings and counts as JSON (an array when several --iso; '-': stdout)")
       ->type_name("FILE");
   command->footer(exit_code_footer());
   return command;
@@ -168,15 +190,31 @@ int run_extract(const ExtractArgs& args) {
   const MeshWriteOptions mesh_options = write_options(args);
   const bool several = isos.size() > 1;
   std::vector<fs::path> outputs;
+  std::vector<NamedFile> named_outputs;
   for (double iso : isos) {
     outputs.push_back(output_for(args.output, iso, several));
     require_output_directory(outputs.back());
+    named_outputs.push_back(
+        {several ? fmt::format("-o (iso {})", format_number(iso)) : "-o", outputs.back()});
   }
-  if (!args.stats_path.empty()) require_output_directory(args.stats_path);
+  if (!args.stats_path.empty()) {
+    require_output_directory(args.stats_path);
+    named_outputs.push_back({"--stats", args.stats_path});
+  }
+  // No output may overwrite another or an input: the volume itself before reading it, its
+  // detached data files (named in its header) once read, and all of it before any writing.
+  require_distinct_outputs(named_outputs);
+  if (!args.input.empty()) {
+    require_outputs_spare_inputs(named_outputs, {{"the input volume", args.input}});
+  }
 
   const Stopwatch read_clock;
-  const Volume volume = read_input(args);
+  VolumeInfo volume_info;
+  const Volume volume = read_input(args, volume_info);
   const double read_seconds = read_clock.seconds();
+  if (!args.input.empty()) {
+    require_outputs_spare_inputs(named_outputs, volume_inputs(args.input, volume_info.files));
+  }
 
   // One octree for all thresholds; building it also rejects NaN/Inf samples.
   std::optional<Extractor> extractor;
@@ -211,7 +249,11 @@ int run_extract(const ExtractArgs& args) {
     bar.finish();
 
     const Stopwatch write_clock;
-    write_mesh(mesh, outputs[i], mesh_options);
+    if (is_stdout(outputs[i].string())) {
+      write_mesh_to_descriptor(mesh, STDOUT_FILENO, "standard output", mesh_options);
+    } else {
+      write_mesh(mesh, outputs[i], mesh_options);
+    }
     const double write_seconds = write_clock.seconds();
 
     nlohmann::ordered_json entry = {
@@ -251,23 +293,23 @@ int run_extract(const ExtractArgs& args) {
       if (!report.passed()) {
         all_passed = false;
         // The failure report is the reason for the exit status, so --quiet does not hide it.
-        fmt::print(stderr, "saddle: verify failed for iso {} ({}):\n{}\n", format_number(iso),
-                   outputs[i].string(), report.text());
+        eprint("saddle: verify failed for iso {} ({}):\n{}\n", format_number(iso),
+               outputs[i].string(), report.text());
       }
     }
     entry["peak_rss_bytes"] = peak_rss_bytes();
     stats_list.push_back(std::move(entry));
 
     if (!args.quiet) {
-      fmt::print(stderr, "saddle: {} vertices, {} triangles in {:.3f} s ({}, iso {}){} -> {}\n",
-                 group_digits(mesh.vertex_count()), group_digits(mesh.triangle_count()),
-                 extract_seconds, method_name(method), format_number(iso), verdict,
-                 outputs[i].string());
+      eprint("saddle: {} vertices, {} triangles in {:.3f} s ({}, iso {}){} -> {}\n",
+             group_digits(mesh.vertex_count()), group_digits(mesh.triangle_count()),
+             extract_seconds, method_name(method), format_number(iso), verdict,
+             outputs[i].string());
       if (mesh.triangle_count() == 0) {
-        fmt::print(stderr,
-                   "saddle: warning: no surface at iso {}; the threshold may lie outside "
-                   "the value range (see 'saddle info')\n",
-                   format_number(iso));
+        eprint(
+            "saddle: warning: no surface at iso {}; the threshold may lie outside "
+            "the value range (see 'saddle info')\n",
+            format_number(iso));
       }
     }
   }

@@ -1,12 +1,13 @@
 // saddle info — what a volume file holds, before choosing a threshold.
 #include <algorithm>
-#include <cstdio>
+#include <iterator>
 #include <string>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "console.hpp"
 #include "saddle/io.hpp"
 #include "saddle/volume.hpp"
 
@@ -67,38 +68,43 @@ bool has_finite_samples(const Volume& volume, const VolumeStats& stats) {
   return stats.nan_count + stats.inf_count < volume.sample_count();
 }
 
-void print_text(const InfoArgs& args, const Volume& volume, const VolumeInfo& info,
-                const VolumeStats& stats) {
+// The whole report as one string, so that it reaches stdout in one checked write.
+std::string text_report(const InfoArgs& args, const Volume& volume, const VolumeInfo& info,
+                        const VolumeStats& stats) {
+  std::string text;
+  auto out = std::back_inserter(text);
   const Index3& dims = volume.dims();
-  fmt::print("file:        {}\n", args.input);
-  fmt::print("format:      {}, {} encoding\n", volume_format_name(info.format),
-             info.encoding.empty() ? "raw" : info.encoding);
-  fmt::print("dims:        {} x {} x {} ({} samples, {})\n", dims[0], dims[1], dims[2],
-             group_digits(volume.sample_count()), human_bytes(volume.byte_count()));
-  fmt::print("type:        {}\n", scalar_name(volume.type()));
-  fmt::print("spacing:     {}\n", format_vec(volume.spacing()));
-  fmt::print("origin:      {}\n", format_vec(volume.origin()));
-  fmt::print("direction:   {}\n", describe_direction(volume));
-  if (!info.notes.empty()) fmt::print("notes:       {}\n", info.notes);
+  fmt::format_to(out, "file:        {}\n", args.input);
+  fmt::format_to(out, "format:      {}, {} encoding\n", volume_format_name(info.format),
+                 info.encoding.empty() ? "raw" : info.encoding);
+  fmt::format_to(out, "dims:        {} x {} x {} ({} samples, {})\n", dims[0], dims[1],
+                 dims[2], group_digits(volume.sample_count()), human_bytes(volume.byte_count()));
+  fmt::format_to(out, "type:        {}\n", scalar_name(volume.type()));
+  fmt::format_to(out, "spacing:     {}\n", format_vec(volume.spacing()));
+  fmt::format_to(out, "origin:      {}\n", format_vec(volume.origin()));
+  fmt::format_to(out, "direction:   {}\n", describe_direction(volume));
+  if (!info.notes.empty()) fmt::format_to(out, "notes:       {}\n", info.notes);
   if (has_finite_samples(volume, stats)) {
-    fmt::print("range:       {} .. {}\n", format_number(stats.min), format_number(stats.max));
+    fmt::format_to(out, "range:       {} .. {}\n", format_number(stats.min),
+                   format_number(stats.max));
   } else {
-    fmt::print("range:       none (no finite samples)\n");
+    fmt::format_to(out, "range:       none (no finite samples)\n");
   }
   if (stats.nan_count + stats.inf_count == 0) {
-    fmt::print("non-finite:  none\n");
+    fmt::format_to(out, "non-finite:  none\n");
   } else {
     const Index3 first = index3(volume, stats.first_nonfinite.value_or(0));
-    fmt::print(
+    fmt::format_to(
+        out,
         "non-finite:  {} NaN, {} Inf; first at (i={}, j={}, k={}) (extract refuses this "
         "volume)\n",
         group_digits(stats.nan_count), group_digits(stats.inf_count), first[0], first[1], first[2]);
   }
 
-  if (stats.histogram.empty() || !has_finite_samples(volume, stats)) return;
+  if (stats.histogram.empty() || !has_finite_samples(volume, stats)) return text;
   const std::uint64_t tallest = *std::max_element(stats.histogram.begin(), stats.histogram.end());
   const double width = (stats.max - stats.min) / static_cast<double>(stats.histogram.size());
-  fmt::print("histogram:   {} bins over the finite range\n", stats.histogram.size());
+  fmt::format_to(out, "histogram:   {} bins over the finite range\n", stats.histogram.size());
   for (std::size_t bin = 0; bin < stats.histogram.size(); ++bin) {
     const double low = stats.min + width * static_cast<double>(bin);
     const std::uint64_t count = stats.histogram[bin];
@@ -108,9 +114,10 @@ void print_text(const InfoArgs& args, const Volume& volume, const VolumeInfo& in
                      : static_cast<std::size_t>(static_cast<double>(count) * kHistogramWidth /
                                                 static_cast<double>(tallest));
     if (count > 0 && marks == 0) marks = 1;
-    fmt::print("  {:>12.6g}  {:<{}} {}\n", low, std::string(marks, '#'), kHistogramWidth,
-               group_digits(count));
+    fmt::format_to(out, "  {:>12.6g}  {:<{}} {}\n", low, std::string(marks, '#'),
+                   kHistogramWidth, group_digits(count));
   }
+  return text;
 }
 
 nlohmann::ordered_json to_json(const InfoArgs& args, const Volume& volume, const VolumeInfo& info,
@@ -163,9 +170,9 @@ int run_info(const InfoArgs& args) {
   const Volume volume = read_volume(args.input, to_layout(args.layout), &info);
   const VolumeStats stats = compute_stats(volume, args.bins);
   if (args.json) {
-    fmt::print("{}\n", to_json(args, volume, info, stats).dump(2));
+    print_out(to_json(args, volume, info, stats).dump(2) + "\n");
   } else {
-    print_text(args, volume, info, stats);
+    print_out(text_report(args, volume, info, stats));
   }
   return 0;
 }

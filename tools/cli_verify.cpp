@@ -1,10 +1,13 @@
 // saddle verify — check any mesh (ours or another program's) against a volume and threshold.
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "console.hpp"
+#include "output_guard.hpp"
 #include "saddle/io.hpp"
 #include "saddle/verify.hpp"
 #include "saddle/volume.hpp"
@@ -24,7 +27,10 @@ CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
   command->add_option("--iso", args.iso, "Threshold the mesh was extracted at")
       ->type_name("T")
       ->required();
-  command->add_option("--json", args.json_path, "Also write the report as JSON to REPORT")
+  command
+      ->add_option("--json", args.json_path,
+                   "Also write the report as JSON to REPORT ('-': to stdout, instead of the "
+                   "text report)")
       ->type_name("REPORT");
   command->add_flag("--index-coords", args.index_coords,
                     "Mesh positions are sample indices, not world coordinates");
@@ -53,9 +59,21 @@ CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
 
 int run_verify(const VerifyArgs& args) {
   require_finite_threshold(args.iso);
-  if (!args.json_path.empty()) require_output_directory(args.json_path);
+  // The report must not replace what it reports on: checked before, and (for the volume's
+  // data files, known only once its header is read) after reading, before any writing.
+  std::vector<NamedFile> outputs;
+  if (!args.json_path.empty()) {
+    outputs.push_back({"--json", args.json_path});
+    require_output_directory(args.json_path);
+  }
+  const NamedFile mesh_input{"the mesh", args.mesh};
+  require_outputs_spare_inputs(outputs, {{"the input volume", args.volume}, mesh_input});
 
-  const Volume volume = read_volume(args.volume, to_layout(args.layout));
+  VolumeInfo info;
+  const Volume volume = read_volume(args.volume, to_layout(args.layout), &info);
+  std::vector<NamedFile> inputs = volume_inputs(args.volume, info.files);
+  inputs.push_back(mesh_input);
+  require_outputs_spare_inputs(outputs, inputs);
   const Mesh mesh = read_mesh(args.mesh);
 
   VerifyOptions options;
@@ -68,8 +86,10 @@ int run_verify(const VerifyArgs& args) {
                                                  : NormalDirection::toward_decreasing;
   const VerifyReport report = verify_mesh(volume, args.iso, mesh, options);
 
-  const std::string text = report.text();
-  fmt::print("{}{}", text, !text.empty() && text.back() == '\n' ? "" : "\n");
+  std::string text = report.text();
+  if (text.empty() || text.back() != '\n') text.push_back('\n');
+  // With --json -, stdout carries the JSON alone, so that it can be piped into a parser.
+  if (!is_stdout(args.json_path)) print_out(text);
   if (!args.json_path.empty()) {
     std::string json = report.json();
     if (json.empty() || json.back() != '\n') json.push_back('\n');

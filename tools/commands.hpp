@@ -17,7 +17,8 @@ struct ExtractArgs {
   std::string input;  // empty: the built-in demo volume
   LayoutArgs layout;
   std::vector<double> isos;
-  std::string output = "isosurface.ply";
+  std::string output = "isosurface.ply";  // "-": standard output
+  std::string format;                     // empty: from the output's extension
   std::string method = "saddle";
   bool normals = false;
   bool values = false;

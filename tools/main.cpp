@@ -2,8 +2,8 @@
 //
 // main() only parses and dispatches; it is also the one place where failures become a single
 // line on stderr and the exit status documented in docs/cli.md.
-#include <cstdio>
 #include <exception>
+#include <iostream>
 #include <new>
 #include <string>
 
@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "console.hpp"
 #include "saddle/error.hpp"
 
 namespace {
@@ -28,13 +29,23 @@ void print_error(const saddle::Error& e) {
   if (!e.context().empty()) line += e.context() + ": ";
   line += e.problem();
   if (!e.hint().empty()) line += " (hint: " + e.hint() + ")";
-  fmt::print(stderr, "{}\n", one_line(line));
+  saddle::cli::eprint("{}\n", one_line(line));
+}
+
+// CLI11 prints --help and --version to std::cout; a failure there must not pass for success.
+int finish_cli11_exit(int status) {
+  std::cout.flush();
+  if (std::cout) return status;
+  saddle::cli::eprint("saddle: error: standard output: writing failed\n");
+  return saddle::exit_status(saddle::ErrorCode::output);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace saddle::cli;
+  prepare_standard_streams();
+  install_signal_cleanup();
 
   CLI::App app{"saddle " SADDLE_VERSION_STRING
                " - topologically correct isosurfaces from 3D volumes",
@@ -53,17 +64,17 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    return finish_cli11_exit(app.exit(e));
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    return finish_cli11_exit(app.exit(e));
   } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
+    return finish_cli11_exit(app.exit(e));
   } catch (const CLI::ParseError& e) {
     std::string help = "saddle --help";
     for (const CLI::App* command : app.get_subcommands()) {
       help = "saddle " + command->get_name() + " --help";
     }
-    fmt::print(stderr, "saddle: error: {} (hint: see '{}')\n", one_line(e.what()), help);
+    eprint("saddle: error: {} (hint: see '{}')\n", one_line(e.what()), help);
     return saddle::exit_status(saddle::ErrorCode::usage);
   }
 
@@ -76,15 +87,15 @@ int main(int argc, char** argv) {
     print_error(e);
     return saddle::exit_status(e.code());
   } catch (const std::bad_alloc&) {
-    fmt::print(stderr,
-               "saddle: error: out of memory (hint: use a machine with more memory, or "
-               "crop or downsample the volume)\n");
+    eprint(
+        "saddle: error: out of memory (hint: use a machine with more memory, or "
+        "crop or downsample the volume)\n");
     return saddle::exit_status(saddle::ErrorCode::too_large);
   } catch (const std::exception& e) {
-    fmt::print(stderr,
-               "saddle: error: internal error: {} (hint: this is a bug in saddle; please "
-               "report it with the command line)\n",
-               one_line(e.what()));
+    eprint(
+        "saddle: error: internal error: {} (hint: this is a bug in saddle; please "
+        "report it with the command line)\n",
+        one_line(e.what()));
     return saddle::exit_status(saddle::ErrorCode::internal);
   }
 }

@@ -9,6 +9,8 @@
 
 #include <fmt/format.h>
 
+#include "console.hpp"
+
 namespace saddle::cli {
 
 namespace {
@@ -41,10 +43,9 @@ void ProgressBar::update(double fraction) {
   const int reserved = static_cast<int>(label_.size()) + 8;
   const int width = std::clamp(terminal_columns() - reserved - 1, 10, 50);
   const int filled = static_cast<int>(clamped * width);
-  fmt::print(stderr, "\r{} [{}{}] {:3d}%", label_,
-             std::string(static_cast<std::size_t>(filled), '#'),
-             std::string(static_cast<std::size_t>(width - filled), ' '), permille / 10);
-  std::fflush(stderr);
+  eprint("\r{} [{}{}] {:3d}%", label_,
+         std::string(static_cast<std::size_t>(filled), '#'),
+         std::string(static_cast<std::size_t>(width - filled), ' '), permille / 10);
   drawn_ = true;
   last_permille_ = permille;
   last_draw_seconds_ = now;
@@ -52,8 +53,7 @@ void ProgressBar::update(double fraction) {
 
 void ProgressBar::finish() {
   if (!drawn_) return;
-  fmt::print(stderr, "\r\033[K");
-  std::fflush(stderr);
+  print_err("\r\033[K");
   drawn_ = false;
 }
 

@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "saddle/mesh.hpp"
 #include "saddle/volume.hpp"
@@ -38,6 +40,11 @@ struct VolumeInfo {
   VolumeFormat format = VolumeFormat::raw;
   std::string encoding;   // "raw", "gzip", "zlib", "ascii", "base64", "appended", ...
   std::string notes;      // e.g. "oblique orientation: directions ... (mesh is axis-aligned)"
+  // Every file the reader opened, each once, in the order opened: the file given, then the
+  // detached data files its header names (NRRD "data file", MetaImage ElementDataFile,
+  // numbered series and LISTs included). A program uses it to refuse outputs that would
+  // overwrite an input.
+  std::vector<std::filesystem::path> files;
 };
 
 // Reads any supported volume. Format: by extension (.raw/.bin/other with --dims => raw), then
@@ -58,6 +65,34 @@ struct MeshWriteOptions {
 // (unwritable directory, full disk) throws Error(output) and leaves no file behind.
 void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
                 const MeshWriteOptions& options = {});
+
+// Writes a mesh to an open descriptor (standard output) without closing it; options.format is
+// required. `name` stands for the destination in error messages. Throws Error(output) when a
+// write fails; what was written before the failure stays written.
+void write_mesh_to_descriptor(const Mesh& mesh, int fd, const std::string& name,
+                              const MeshWriteOptions& options);
+
+// Writes `contents` as the whole of `path` with write_mesh's guarantees (atomic replacement,
+// links followed, devices written in place). Throws Error(output).
+void write_text_file(const std::filesystem::path& path, std::string_view contents);
+
+// Where write_mesh and write_text_file put the bytes for `path`.
+struct OutputDestination {
+  // `path` with every symbolic link followed (a dangling last link: the file it names); `path`
+  // itself when `in_place`.
+  std::filesystem::path file;
+  bool exists = false;  // `file` exists now
+  // Written directly, never renamed over: an existing non-regular file (device, FIFO, socket,
+  // terminal) or anything reached through a /proc magic link (/dev/stdout, /dev/fd/N).
+  bool in_place = false;
+};
+// Throws Error(output) for a symbolic-link loop (more than 40 links).
+OutputDestination resolve_output(const std::filesystem::path& path);
+
+// Removes every temporary file that write_mesh or write_text_file has open in this process.
+// Async-signal-safe: for a SIGINT/SIGTERM handler that then ends the process with _exit, so
+// that an interrupted write leaves nothing behind (the files are not closed or renamed).
+void remove_unfinished_outputs() noexcept;
 
 // Reads PLY (ASCII or binary, either endianness, any common property types; faces with more
 // than 3 vertices are fanned), OBJ (v/f, negative indices, v/vt/vn forms), STL (binary or

@@ -3,6 +3,9 @@
 #include "io/atomic_file.hpp"
 
 #include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdlib.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -14,6 +17,7 @@
 #include <fmt/format.h>
 
 #include "saddle/error.hpp"
+#include "saddle/io.hpp"
 
 namespace saddle::io {
 namespace {
@@ -34,50 +38,171 @@ const char* const kOutputHint =
 // processes, and O_EXCL catches anything left over from an earlier crash.
 std::atomic<unsigned> temporary_counter{0};
 
+// Temporary files that exist right now, for remove_unfinished_outputs() in a signal handler.
+// A signal handler may only touch lock-free atomics and async-signal-safe calls, so this is a
+// fixed array of fixed buffers rather than a container. A slot is free (0), being filled (1),
+// listed (2) or claimed by the handler (3). More than kSlots temporary files at once (never
+// the case in the CLI) only means the surplus is not cleaned up on a signal.
+constexpr int kSlots = 64;
+struct Slot {
+  std::atomic<int> state{0};
+  char path[PATH_MAX];
+};
+Slot slots[kSlots];
+static_assert(std::atomic<int>::is_always_lock_free);
+
+int list_temporary(const std::string& path) noexcept {
+  if (path.size() >= PATH_MAX) return -1;
+  for (int i = 0; i < kSlots; ++i) {
+    int expected = 0;
+    if (slots[i].state.compare_exchange_strong(expected, 1)) {
+      std::memcpy(slots[i].path, path.c_str(), path.size() + 1);
+      slots[i].state.store(2);
+      return i;
+    }
+  }
+  return -1;
+}
+
+void unlist_temporary(int slot) noexcept {
+  if (slot < 0) return;
+  int expected = 2;
+  // Fails only when a handler claimed the slot; it is about to end the process anyway.
+  slots[slot].state.compare_exchange_strong(expected, 0);
+}
+
+// Blocks the signals a CLI turns into cleanup while a temporary file is created and listed, so
+// that no signal falls between the two and strands an unlisted file.
+class CleanupSignalsBlocked {
+ public:
+  CleanupSignalsBlocked() noexcept {
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGHUP);
+    ::pthread_sigmask(SIG_BLOCK, &set, &old_);
+  }
+  ~CleanupSignalsBlocked() { ::pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+  CleanupSignalsBlocked(const CleanupSignalsBlocked&) = delete;
+  CleanupSignalsBlocked& operator=(const CleanupSignalsBlocked&) = delete;
+
+ private:
+  sigset_t old_{};
+};
+
+bool under_proc(const fs::path& directory) {
+  char real[PATH_MAX];
+  if (::realpath(directory.empty() ? "." : directory.c_str(), real) == nullptr) return false;
+  return std::strcmp(real, "/proc") == 0 || std::strncmp(real, "/proc/", 6) == 0;
+}
+
 }  // namespace
+}  // namespace saddle::io
+
+namespace saddle {
+
+namespace fs = std::filesystem;
+
+OutputDestination resolve_output(const fs::path& path) {
+  constexpr int kMaxLinks = 40;  // Linux's own limit (ELOOP)
+  OutputDestination out;
+  fs::path p = path;
+  for (int links = 0;; ++links) {
+    struct stat own {};
+    if (::lstat(p.c_str(), &own) != 0) {
+      out.file = p;  // missing (or unreachable: creating the temporary file will say why)
+      return out;
+    }
+    if (!S_ISLNK(own.st_mode)) {
+      out.file = p;
+      out.exists = true;
+      out.in_place = !S_ISREG(own.st_mode) && !S_ISDIR(own.st_mode);
+      return out;
+    }
+    // /dev/stdout -> /proc/self/fd/1 -> "pipe:[42]" or the file the shell opened: the bytes
+    // must go to what the descriptor refers to, so the name is opened as it is.
+    if (io::under_proc(p.parent_path())) {
+      struct stat target {};
+      out.file = path;
+      out.exists = ::stat(path.c_str(), &target) == 0;
+      out.in_place = true;
+      return out;
+    }
+    if (links == kMaxLinks) {
+      throw Error(ErrorCode::output, path.string(),
+                  fmt::format("more than {} symbolic links to follow (a link loop?)", kMaxLinks),
+                  "point the link at a file");
+    }
+    std::error_code ec;
+    const fs::path next = fs::read_symlink(p, ec);
+    if (ec) {
+      throw Error(ErrorCode::output, path.string(),
+                  fmt::format("cannot read the symbolic link '{}': {}", p.string(), ec.message()));
+    }
+    p = next.is_absolute() ? next : p.parent_path() / next;
+  }
+}
+
+void remove_unfinished_outputs() noexcept {
+  for (io::Slot& slot : io::slots) {
+    int expected = 2;
+    if (slot.state.compare_exchange_strong(expected, 3)) ::unlink(slot.path);
+  }
+}
+
+}  // namespace saddle
+
+namespace saddle::io {
+
+AtomicFile::AtomicFile(int fd, std::string name)
+    : target_(std::move(name)), final_(target_), temporary_(target_), fd_(fd), direct_(true),
+      borrowed_(true) {
+  buffer_ = std::make_unique<char[]>(kBufferSize);
+}
 
 AtomicFile::AtomicFile(const fs::path& target) : target_(target) {
   if (target.empty() || !target.has_filename()) {
     throw Error(ErrorCode::output, target.string(), "the output path names no file",
                 "give a file name, e.g. out/mesh.ply");
   }
+  const OutputDestination destination = resolve_output(target);
+  final_ = destination.file;
+
   std::error_code ec;
-  final_ = target;
-  if (fs::is_symlink(fs::symlink_status(target, ec))) {
-    fs::path resolved = fs::weakly_canonical(target, ec);
-    if (!ec) final_ = resolved;
-  }
-
   const fs::file_status status = fs::status(final_, ec);
-  if (fs::exists(status)) {
-    if (fs::is_directory(status)) {
-      throw Error(ErrorCode::output, target.string(), "the output path is a directory",
-                  "give a file name inside it instead");
-    }
-    if (!fs::is_regular_file(status)) {
-      // A device, FIFO or socket cannot be replaced by rename; write straight into it.
-      direct_ = true;
-      temporary_ = final_;
-      fd_ = ::open(final_.c_str(), O_WRONLY | O_CLOEXEC);
-      if (fd_ < 0) {
-        const int e = errno;
-        throw Error(ErrorCode::output, target.string(),
-                    fmt::format("cannot open for writing: {}", describe(e)), kOutputHint);
-      }
-    }
+  if (destination.exists && fs::is_directory(status)) {
+    throw Error(ErrorCode::output, target.string(), "the output path is a directory",
+                "give a file name inside it instead");
   }
-
-  if (!direct_) {
+  if (destination.in_place) {
+    // A device, FIFO or socket cannot be replaced by rename; write straight into it. A
+    // regular file reached through /proc is one the shell opened (`--stats /dev/stdout >
+    // s.json`): append, as the shell's own descriptor would.
+    direct_ = true;
+    temporary_ = final_;
+    const int append = fs::is_regular_file(status) ? O_APPEND : 0;
+    fd_ = ::open(final_.c_str(), O_WRONLY | O_CLOEXEC | append);
+    if (fd_ < 0) {
+      const int e = errno;
+      throw Error(ErrorCode::output, target.string(),
+                  fmt::format("cannot open for writing: {}", describe(e)), kOutputHint);
+    }
+  } else {
     const fs::path directory = final_.has_parent_path() ? final_.parent_path() : fs::path(".");
     std::string name = final_.filename().string();
     if (name.size() > kMaxNameInTemporary) name.resize(kMaxNameInTemporary);
     int e = 0;
-    for (int attempt = 0; attempt < 100 && fd_ < 0; ++attempt) {
-      temporary_ = directory / fmt::format(".{}.tmp-{}-{}", name, static_cast<long>(::getpid()),
-                                           temporary_counter.fetch_add(1));
-      fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-      e = errno;
-      if (fd_ < 0 && e != EEXIST) break;
+    {
+      const CleanupSignalsBlocked blocked;
+      for (int attempt = 0; attempt < 100 && fd_ < 0; ++attempt) {
+        temporary_ = directory / fmt::format(".{}.tmp-{}-{}", name, static_cast<long>(::getpid()),
+                                             temporary_counter.fetch_add(1));
+        fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        e = errno;
+        if (fd_ < 0 && e != EEXIST) break;
+      }
+      if (fd_ >= 0) slot_ = list_temporary(temporary_.string());
     }
     if (fd_ < 0) {
       throw Error(ErrorCode::output, target.string(),
@@ -101,11 +226,13 @@ AtomicFile::~AtomicFile() {
 
 void AtomicFile::discard() noexcept {
   if (fd_ >= 0) {
-    ::close(fd_);
+    if (!borrowed_) ::close(fd_);
     fd_ = -1;
   }
   if (!direct_ && !temporary_.empty()) {
     ::unlink(temporary_.c_str());
+    unlist_temporary(slot_);
+    slot_ = -1;
     temporary_.clear();
   }
 }
@@ -158,6 +285,11 @@ void AtomicFile::commit() {
     throw Error(ErrorCode::internal, target_.string(), "commit called twice or after a failure");
   }
   flush_buffer();
+  if (borrowed_) {
+    fd_ = -1;
+    committed_ = true;
+    return;
+  }
   const int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) {
@@ -170,6 +302,8 @@ void AtomicFile::commit() {
                      temporary_.filename().string()),
          e);
   }
+  unlist_temporary(slot_);
+  slot_ = -1;
   committed_ = true;
 }
 
@@ -187,3 +321,11 @@ void write_file_atomically(const fs::path& target, std::string_view contents) {
 }
 
 }  // namespace saddle::io
+
+namespace saddle {
+
+void write_text_file(const std::filesystem::path& path, std::string_view contents) {
+  io::write_file_atomically(path, contents);
+}
+
+}  // namespace saddle

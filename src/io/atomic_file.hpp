@@ -12,11 +12,18 @@
 // - No fsync: the guarantee is against failed writes and concurrent readers, not against power
 //   loss; fsync on every output would cost seconds on large meshes for a risk the tool does
 //   not promise to handle.
-// - A target that is a symbolic link is resolved first, so the file it points to is replaced
-//   and the link survives (what a user who linked `latest.ply` expects).
+// - A target that is a symbolic link is resolved first (resolve_output in saddle/io.hpp), so
+//   the file it points to is replaced, the temporary file lies in that file's directory, and
+//   the link survives (what a user who linked `latest.ply` expects). A dangling link creates
+//   the file it names.
 // - A target that exists and is not a regular file (a character device such as /dev/null or
 //   /dev/full, a FIFO, a terminal) cannot be replaced by rename; it is opened and written
-//   directly. Write errors are still checked and reported; atomicity does not apply there.
+//   directly. So is anything reached through a /proc magic link (/dev/stdout, /dev/fd/N):
+//   renaming over the resolved name would replace a file the shell opened, or the link itself.
+//   Write errors are still checked and reported; atomicity does not apply there.
+// - Every temporary file is listed, while it exists, in a fixed-size registry that
+//   remove_unfinished_outputs() (saddle/io.hpp) empties from a signal handler, so an
+//   interrupted run leaves no temporary file behind.
 // - The temporary file is created with O_EXCL and mode 0666 filtered by the umask, so a new
 //   file gets the permissions an ordinary new file would; a replaced file keeps its own.
 //
@@ -44,6 +51,9 @@ class AtomicFile {
   // Creates the temporary file next to `target` (or opens a non-regular target directly).
   // Throws Error(output) naming `target` when that is impossible.
   explicit AtomicFile(const std::filesystem::path& target);
+  // Writes to an already open descriptor (standard output) that stays open: commit() only
+  // flushes. `name` stands for the target in error messages ("standard output").
+  AtomicFile(int fd, std::string name);
   // Removes the temporary file unless commit() succeeded. Never throws.
   ~AtomicFile();
 
@@ -81,6 +91,8 @@ class AtomicFile {
   std::filesystem::path temporary_;  // where we write
   int fd_ = -1;
   bool direct_ = false;     // writing straight into a non-regular target
+  bool borrowed_ = false;   // fd_ belongs to the caller: never closed here
+  int slot_ = -1;           // the temporary file's entry in the signal-time registry
   bool committed_ = false;
   std::unique_ptr<char[]> buffer_;
   std::size_t buffered_ = 0;

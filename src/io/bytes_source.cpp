@@ -53,7 +53,9 @@ ByteSource ByteSource::from_stream(std::filesystem::path path, std::shared_ptr<s
 }
 
 ByteSource ByteSource::open_file(const std::filesystem::path& path, std::string_view role) {
-  return open_regular_file(path, path.string(), std::string(role));
+  ByteSource s = open_regular_file(path, path.string(), std::string(role));
+  s.opened_ = std::make_shared<std::vector<std::filesystem::path>>(1, path);
+  return s;
 }
 
 ByteSource ByteSource::from_memory(std::string_view bytes, std::filesystem::path name) {
@@ -113,7 +115,10 @@ ByteSource ByteSource::open_detached(std::string_view name, std::string_view rol
   }
   std::filesystem::path p{std::string(name)};
   if (p.is_relative()) p = path_.parent_path() / p;
-  return open_regular_file(p, context_, fmt::format("{} '{}'", role, p.string()));
+  ByteSource s = open_regular_file(p, context_, fmt::format("{} '{}'", role, p.string()));
+  s.opened_ = opened_;
+  if (opened_) opened_->push_back(p);
+  return s;
 }
 
 // ---------------------------------------------------------------------------------------------

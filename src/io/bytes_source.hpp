@@ -46,6 +46,10 @@ class ByteSource {
   // this file's folder, as every detached-header format specifies.
   ByteSource open_detached(std::string_view name, std::string_view role) const;
 
+  // The files opened so far through this source and the detached sources it opened, each as
+  // it was opened (duplicates included): the header first. Empty for a memory buffer.
+  std::vector<std::filesystem::path> opened_files() const { return opened_ ? *opened_ : std::vector<std::filesystem::path>{}; }
+
   // For open_file: wraps an opened stream.
   static ByteSource from_stream(std::filesystem::path path, std::shared_ptr<std::ifstream> file, std::uint64_t size);
 
@@ -55,6 +59,7 @@ class ByteSource {
   std::uint64_t size_ = 0;
   std::string_view memory_;
   std::shared_ptr<std::ifstream> file_;
+  std::shared_ptr<std::vector<std::filesystem::path>> opened_;  // shared with detached sources
 };
 
 // Sequential reading of text (headers, ASCII samples) from a ByteSource through a buffer.

@@ -51,6 +51,15 @@ void check_mesh(const Mesh& mesh, const std::filesystem::path& path) {
   }
 }
 
+void write_format(const Mesh& mesh, MeshFormat format, bool ascii, AtomicFile& file) {
+  switch (format) {
+    case MeshFormat::ply: write_ply(mesh, file, ascii); return;
+    case MeshFormat::obj: write_obj(mesh, file); return;
+    case MeshFormat::stl: write_stl(mesh, file); return;
+    case MeshFormat::off: write_off(mesh, file); return;
+  }
+}
+
 }  // namespace
 }  // namespace io
 
@@ -77,13 +86,20 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
   }
   io::check_mesh(mesh, path);
   io::write_file_atomically(path, [&](io::AtomicFile& file) {
-    switch (*format) {
-      case MeshFormat::ply: io::write_ply(mesh, file, options.ascii); return;
-      case MeshFormat::obj: io::write_obj(mesh, file); return;
-      case MeshFormat::stl: io::write_stl(mesh, file); return;
-      case MeshFormat::off: io::write_off(mesh, file); return;
-    }
+    io::write_format(mesh, *format, options.ascii, file);
   });
+}
+
+void write_mesh_to_descriptor(const Mesh& mesh, int fd, const std::string& name,
+                              const MeshWriteOptions& options) {
+  if (!options.format) {
+    throw Error(ErrorCode::usage, name, "no mesh format given for a destination without a name",
+                "set MeshWriteOptions::format (saddle extract: --format)");
+  }
+  io::check_mesh(mesh, name);
+  io::AtomicFile file(fd, name);
+  io::write_format(mesh, *options.format, options.ascii, file);
+  file.commit();
 }
 
 }  // namespace saddle

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cstring>
+#include <unordered_set>
 
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
@@ -124,7 +125,15 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
 
 Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info) {
   const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "volume file");
-  return io_detail::read_volume_source(source, layout, info);
+  Volume volume = io_detail::read_volume_source(source, layout, info);
+  if (info) {
+    // Readers open a detached file twice (checked first, read later): list each once.
+    std::unordered_set<std::string> seen;
+    for (const std::filesystem::path& file : source.opened_files()) {
+      if (seen.insert(file.string()).second) info->files.push_back(file);
+    }
+  }
+  return volume;
 }
 
 }  // namespace saddle
