@@ -40,9 +40,12 @@ std::atomic<unsigned> temporary_counter{0};
 
 // Temporary files that exist right now, for remove_unfinished_outputs() in a signal handler.
 // A signal handler may only touch lock-free atomics and async-signal-safe calls, so this is a
-// fixed array of fixed buffers rather than a container. A slot is free (0), being filled (1),
-// listed (2) or claimed by the handler (3). More than kSlots temporary files at once (never
-// the case in the CLI) only means the surplus is not cleaned up on a signal.
+// fixed array of fixed buffers rather than a container. A slot is free (0), reserved by a
+// thread that is creating its file (1), listed (2) or claimed by the handler (3). The handler
+// may run on any thread (the extractor's workers too) while another creates a file, so it
+// waits for reserved slots to settle; the creating thread blocks the signals meanwhile, so the
+// handler never waits on its own thread. More than kSlots temporary files at once (never the
+// case in the CLI) only means the surplus is not cleaned up on a signal.
 constexpr int kSlots = 64;
 struct Slot {
   std::atomic<int> state{0};
@@ -51,17 +54,23 @@ struct Slot {
 Slot slots[kSlots];
 static_assert(std::atomic<int>::is_always_lock_free);
 
-int list_temporary(const std::string& path) noexcept {
-  if (path.size() >= PATH_MAX) return -1;
+int reserve_slot() noexcept {
   for (int i = 0; i < kSlots; ++i) {
     int expected = 0;
-    if (slots[i].state.compare_exchange_strong(expected, 1)) {
-      std::memcpy(slots[i].path, path.c_str(), path.size() + 1);
-      slots[i].state.store(2);
-      return i;
-    }
+    if (slots[i].state.compare_exchange_strong(expected, 1)) return i;
   }
   return -1;
+}
+
+// Lists the file just created in a reserved slot, or frees the slot when there is no file.
+void settle_slot(int slot, const std::string* path) noexcept {
+  if (slot < 0) return;
+  if (path != nullptr && path->size() < PATH_MAX) {
+    std::memcpy(slots[slot].path, path->c_str(), path->size() + 1);
+    slots[slot].state.store(2);
+  } else {
+    slots[slot].state.store(0);
+  }
 }
 
 void unlist_temporary(int slot) noexcept {
@@ -146,6 +155,10 @@ OutputDestination resolve_output(const fs::path& path) {
 
 void remove_unfinished_outputs() noexcept {
   for (io::Slot& slot : io::slots) {
+    // A reserved slot settles within one open(2) on another thread; bounded anyway, so that a
+    // thread stopped in the middle cannot hang the handler.
+    for (long spins = 0; slot.state.load() == 1 && spins < 100000000L; ++spins) {
+    }
     int expected = 2;
     if (slot.state.compare_exchange_strong(expected, 3)) ::unlink(slot.path);
   }
@@ -195,6 +208,7 @@ AtomicFile::AtomicFile(const fs::path& target) : target_(target) {
     int e = 0;
     {
       const CleanupSignalsBlocked blocked;
+      const int slot = reserve_slot();
       for (int attempt = 0; attempt < 100 && fd_ < 0; ++attempt) {
         temporary_ = directory / fmt::format(".{}.tmp-{}-{}", name, static_cast<long>(::getpid()),
                                              temporary_counter.fetch_add(1));
@@ -202,7 +216,9 @@ AtomicFile::AtomicFile(const fs::path& target) : target_(target) {
         e = errno;
         if (fd_ < 0 && e != EEXIST) break;
       }
-      if (fd_ >= 0) slot_ = list_temporary(temporary_.string());
+      const std::string listed = temporary_.string();
+      settle_slot(slot, fd_ >= 0 ? &listed : nullptr);
+      if (fd_ >= 0) slot_ = slot;
     }
     if (fd_ < 0) {
       throw Error(ErrorCode::output, target.string(),
