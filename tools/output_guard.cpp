@@ -92,9 +92,10 @@ void require_outputs_spare_inputs(const std::vector<NamedFile>& outputs,
       if (::stat(input.path.c_str(), &s) != 0) continue;
       if (!(from_stat(s) == *out)) continue;
       throw Error(ErrorCode::usage, output.path.string(),
-                  fmt::format("{} is the same file as {} '{}'; writing it would destroy the "
+                  fmt::format("{} is the same file as {} '{}'{}; writing it would destroy the "
                               "input, so nothing was written",
-                              output.role, input.role, input.path.string()),
+                              output.role, input.role, input.path.string(),
+                              input.owner.empty() ? "" : fmt::format(" of '{}'", input.owner)),
                   "write the output to another file");
     }
   }
@@ -105,7 +106,7 @@ std::vector<NamedFile> volume_inputs(const fs::path& volume,
   std::vector<NamedFile> inputs{{"the input volume", volume}};
   for (const fs::path& file : files_read) {
     if (file == volume) continue;
-    inputs.push_back({fmt::format("a data file of '{}'", volume.string()), file});
+    inputs.push_back({"the data file", file, volume.string()});
   }
   return inputs;
 }

@@ -16,8 +16,9 @@ namespace saddle::cli {
 inline bool is_stdout(const std::string& path) { return path == "-"; }
 
 struct NamedFile {
-  std::string role;  // "-o", "--stats", "the input volume", "a data file of 'v.nhdr'", ...
+  std::string role;  // "-o", "--stats", "the input volume", "the data file", "the mesh", ...
   std::filesystem::path path;
+  std::string owner = {};  // for a data file: the header that names it
 };
 
 // Refuses two outputs that are the same file (two "-" included). Character devices other

@@ -104,7 +104,7 @@ TEST_F(CliOutputs, MeshOverAnNrrdDetachedDataFileIsRefused) {
              "data file: d.ply\n\n");
   write_file(path("d.ply"), kSamples);
   expect_refused({"extract", "v.nhdr", "--iso", "3.5", "-o", "d.ply"},
-                 {"d.ply: -o is the same file as a data file of 'v.nhdr'"});
+                 {"d.ply: -o is the same file as the data file 'd.ply' of 'v.nhdr'"});
 }
 
 TEST_F(CliOutputs, MeshOverOneFileOfAnNrrdNumberedSeriesIsRefused) {
@@ -114,7 +114,7 @@ TEST_F(CliOutputs, MeshOverOneFileOfAnNrrdNumberedSeriesIsRefused) {
   write_file(path("s1.raw"), kSamples.substr(0, 4));
   write_file(path("s2.raw"), kSamples.substr(4));
   expect_refused({"extract", "v.nhdr", "--iso", "3.5", "-o", "s2.raw", "--format", "ply"},
-                 {"s2.raw: -o is the same file as a data file of 'v.nhdr'"});
+                 {"s2.raw: -o is the same file as the data file 's2.raw' of 'v.nhdr'"});
 }
 
 TEST_F(CliOutputs, StatsOverOneFileOfAnNrrdListIsRefused) {
@@ -124,7 +124,7 @@ TEST_F(CliOutputs, StatsOverOneFileOfAnNrrdListIsRefused) {
   write_file(path("a.raw"), kSamples.substr(0, 4));
   write_file(path("b.raw"), kSamples.substr(4));
   expect_refused({"extract", "v.nhdr", "--iso", "3.5", "-o", "m.ply", "--stats", "b.raw"},
-                 {"b.raw: --stats is the same file as a data file of 'v.nhdr'"});
+                 {"b.raw: --stats is the same file as the data file 'b.raw' of 'v.nhdr'"});
 }
 
 TEST_F(CliOutputs, MeshOverAMetaImageDataFileIsRefused) {
@@ -133,7 +133,7 @@ TEST_F(CliOutputs, MeshOverAMetaImageDataFileIsRefused) {
              "ElementDataFile = m.stl\n");
   write_file(path("m.stl"), kSamples);
   expect_refused({"extract", "v.mhd", "--iso", "3.5", "-o", "m.stl"},
-                 {"m.stl: -o is the same file as a data file of 'v.mhd'"});
+                 {"m.stl: -o is the same file as the data file 'm.stl' of 'v.mhd'"});
 }
 
 TEST_F(CliOutputs, MeshOverAFileOfAMetaImageListIsRefused) {
@@ -143,7 +143,7 @@ TEST_F(CliOutputs, MeshOverAFileOfAMetaImageListIsRefused) {
   write_file(path("l0.raw"), kSamples.substr(0, 4));
   write_file(path("l1.raw"), kSamples.substr(4));
   expect_refused({"extract", "v.mhd", "--iso", "3.5", "-o", "l0.raw", "--format", "off"},
-                 {"l0.raw: -o is the same file as a data file of 'v.mhd'"});
+                 {"l0.raw: -o is the same file as the data file 'l0.raw' of 'v.mhd'"});
 }
 
 TEST_F(CliOutputs, OneOfSeveralThresholdOutputsOverTheInputIsRefused) {
@@ -177,7 +177,7 @@ TEST_F(CliOutputs, VerifyJsonOverADetachedDataFileIsRefused) {
   write_file(path("d.raw"), kSamples);
   write_mesh_file("m.ply");
   expect_refused({"verify", "v.nhdr", "m.ply", "--iso", "3.5", "--json", "d.raw"},
-                 {"d.raw: --json is the same file as a data file of 'v.nhdr'"});
+                 {"d.raw: --json is the same file as the data file 'd.raw' of 'v.nhdr'"});
 }
 
 // ---- outputs that are each other --------------------------------------------------------
@@ -201,6 +201,17 @@ TEST_F(CliOutputs, MeshAndStatsThroughADanglingLinkToOneNewFileAreRefused) {
 }
 
 // ---- symbolic links and non-regular destinations ----------------------------------------
+
+TEST_F(CliOutputs, SymlinkLoopIsAnOutputFailure) {
+  fs::create_symlink("b.ply", path("a.ply"));
+  fs::create_symlink("a.ply", path("b.ply"));
+  const CliResult r = run({"extract", "-q", "-o", "a.ply"});
+  EXPECT_EQ(r.status, 3);
+  EXPECT_EQ(r.err,
+            "saddle: error: a.ply: more than 40 symbolic links to follow (a link loop?) (hint: "
+            "point the link at a file)\n");
+  EXPECT_EQ(files(), (std::vector<std::string>{"a.ply", "b.ply"}));
+}
 
 TEST_F(CliOutputs, SymlinkedOutputReplacesItsTargetAndStaysALink) {
   fs::create_directory(path("real"));

@@ -161,38 +161,55 @@ struct SignalCase {
 
 class CliSignals : public CliTest, public ::testing::WithParamInterface<SignalCase> {};
 
-TEST_P(CliSignals, SignalWhileWritingRemovesTheTemporaryFileAndExits128PlusSignal) {
-  const SignalCase c = GetParam();
-  write_noise_volume(path("noise.raw"));
+// Starts extracting the noise volume into out.ply and sends `signal_number` the moment the
+// temporary file appears (writing has begun); returns the exit status.
+int signal_while_writing(const fs::path& dir, int signal_number) {
+  write_noise_volume(dir / "noise.raw");
   const int watch = ::inotify_init1(IN_CLOEXEC);
-  ASSERT_GE(watch, 0);
-  ASSERT_GE(::inotify_add_watch(watch, dir_.c_str(), IN_CREATE), 0);
-
+  EXPECT_GE(watch, 0);
+  EXPECT_GE(::inotify_add_watch(watch, dir.c_str(), IN_CREATE), 0);
   const pid_t pid = spawn({"extract", "noise.raw", "--dims", "96", "96", "96", "--type",
                            "uint8", "--iso", "127.5", "-q", "-o", "out.ply"},
-                          dir_, {"/dev/null"}, file(path("err.txt")));
-  ASSERT_GT(pid, 0);
-  // The temporary file appears when writing starts: signal the program right then.
-  bool signalled = false;
+                          dir, {"/dev/null"}, file(dir / "err.txt"));
+  if (pid <= 0 || watch < 0) return -1;
+  bool started = false;
   alignas(inotify_event) char buffer[4096];
-  while (!signalled) {
+  while (!started) {
     const ssize_t n = ::read(watch, buffer, sizeof buffer);
-    ASSERT_GT(n, 0);
+    if (n <= 0) break;
     for (ssize_t at = 0; at < n;) {
       const auto* event = reinterpret_cast<const inotify_event*>(buffer + at);
-      if (event->len > 0 && std::strncmp(event->name, ".out.ply.tmp-", 13) == 0) signalled = true;
+      if (event->len > 0 && std::strncmp(event->name, ".out.ply.tmp-", 13) == 0) started = true;
       at += static_cast<ssize_t>(sizeof(inotify_event) + event->len);
     }
   }
-  ASSERT_EQ(::kill(pid, c.signal_number), 0);
+  EXPECT_TRUE(started) << "no temporary file appeared";
+  EXPECT_EQ(::kill(pid, signal_number), 0);
   const int status = wait_status(pid);
   ::close(watch);
+  return status;
+}
 
-  EXPECT_EQ(status, 128 + c.signal_number);
+TEST_P(CliSignals, SignalWhileWritingRemovesTheTemporaryFileAndExits128PlusSignal) {
+  const SignalCase c = GetParam();
+  EXPECT_EQ(signal_while_writing(dir_, c.signal_number), 128 + c.signal_number);
   EXPECT_EQ(read_file(path("err.txt")),
             std::string("saddle: interrupted by ") + c.name +
                 "; unfinished output files were removed\n");
   EXPECT_EQ(files(), (std::vector<std::string>{"err.txt", "noise.raw"}));
+}
+
+TEST_F(CliStreams, HangupIgnoredAtStartStaysIgnored) {
+  // As under nohup: the child inherits SIGHUP ignored, and must finish its mesh.
+  struct sigaction ignore {}, old {};
+  ignore.sa_handler = SIG_IGN;
+  ASSERT_EQ(::sigaction(SIGHUP, &ignore, &old), 0);
+  const int status = signal_while_writing(dir_, SIGHUP);
+  ::sigaction(SIGHUP, &old, nullptr);
+  EXPECT_EQ(status, 0);
+  EXPECT_EQ(read_file(path("err.txt")), "");
+  EXPECT_GT(read_ply_header(path("out.ply")).faces, 100000u);
+  EXPECT_EQ(files(), (std::vector<std::string>{"err.txt", "noise.raw", "out.ply"}));
 }
 
 INSTANTIATE_TEST_SUITE_P(EachSignal, CliSignals,
