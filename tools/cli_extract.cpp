@@ -146,8 +146,8 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
       ->allow_extra_args(false);
   command
       ->add_option("-o,--output", args.output,
-                   "Mesh file (.ply .obj .stl .off); with several --iso put {iso} in the name, "
-                   "or -iso<T> is inserted before the extension")
+                   "Mesh file (.ply .obj .stl .off; '-': stdout, with --format); with several "
+                   "--iso put {iso} in the name, or -iso<T> is inserted before the extension")
       ->type_name("OUT")
       ->capture_default_str();
   command
