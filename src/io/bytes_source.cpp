@@ -14,8 +14,8 @@
 namespace saddle::io_detail {
 namespace {
 
-[[noreturn]] void fail(const std::string& context, std::string problem) {
-  throw Error(ErrorCode::bad_input, context, std::move(problem));
+[[noreturn]] void fail(const std::string& context, std::string problem, std::string hint = {}) {
+  throw Error(ErrorCode::bad_input, context, std::move(problem), std::move(hint));
 }
 
 bool is_space(int c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
@@ -31,6 +31,12 @@ namespace {
 ByteSource open_regular_file(const std::filesystem::path& path, std::string context, const std::string& what) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
+  if (ec == std::errc::too_many_symbolic_link_levels) {
+    fail(context, fmt::format("{} is a symbolic link loop (a link that leads back to itself)", what));
+  }
+  if (ec && ec != std::errc::no_such_file_or_directory) {
+    fail(context, fmt::format("cannot open the {}: {}", what, ec.message()));
+  }
   if (ec || !std::filesystem::exists(status)) fail(context, fmt::format("{} does not exist", what));
   // Only regular files: a FIFO or a device named in a header could block or never end.
   if (!std::filesystem::is_regular_file(status)) fail(context, fmt::format("{} is not a regular file", what));
@@ -293,8 +299,23 @@ void Inflater::skip(std::uint64_t n, std::string_view what) {
 }
 
 void Inflater::finish(std::string_view what) {
-  unsigned char scratch[16 * 1024];
-  while (!finished_) read_some(scratch, sizeof scratch, what);
+  // One byte more than the samples: a stream that still produces data is refused here, without
+  // inflating the rest (a few kilobytes of deflate can stand for gigabytes of zeros).
+  unsigned char extra = 0;
+  if (read_some(&extra, 1, what) > 0) {
+    fail(source_->context(),
+         fmt::format("data beyond the samples: {} holds more than the {} bytes the header describes",
+                     what == "the sample data" ? std::string_view("the compressed stream") : what, produced_ - 1),
+         "the header's sizes or type are wrong, or the stream holds more than this volume");
+  }
+  // The stream has ended (zlib has checked its CRC-32 / Adler-32); it must end its input too.
+  const std::uint64_t used = next_in_ - stream_.avail_in;
+  if (used < end_in_) {
+    fail(source_->context(),
+         fmt::format("data beyond the samples: {} byte{} follow{} the end of the compressed stream at byte {} of the {}",
+                     end_in_ - used, end_in_ - used == 1 ? "" : "s", end_in_ - used == 1 ? "s" : "", used, input_),
+         "the file holds more than one compressed stream, or it is damaged");
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

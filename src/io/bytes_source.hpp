@@ -102,8 +102,10 @@ class Inflater {
   // stream (with the compressed byte offset) or one that ends early (with the byte counts).
   void read_exact(void* dst, std::uint64_t n, std::string_view what);
   void skip(std::uint64_t n, std::string_view what);
-  // Inflates whatever is left of the stream, discarding it, so that zlib checks the stream's
-  // CRC-32 / Adler-32: damage inside the data read so far is only detected there.
+  // Ends the stream after the bytes read so far, so that zlib checks its CRC-32 / Adler-32
+  // (damage inside the data read so far is only detected there). Throws Error(bad_input) when
+  // the stream holds more data ("data beyond the samples": found after inflating one byte
+  // more, never the rest) or when input bytes follow the stream's end.
   void finish(std::string_view what);
   std::uint64_t produced() const noexcept { return produced_; }
 

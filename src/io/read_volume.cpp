@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cstring>
+#include <new>
 
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
@@ -124,7 +125,15 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
 
 Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info) {
   const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "volume file");
-  return io_detail::read_volume_source(source, layout, info);
+  try {
+    return io_detail::read_volume_source(source, layout, info);
+  } catch (const std::bad_alloc&) {
+    // The samples' own allocation says how many bytes it wanted (make_volume); this is any
+    // other: a header's strings, a decode buffer, a file list.
+    throw Error(ErrorCode::too_large, source.context(),
+                fmt::format("out of memory while reading the volume ({} bytes of file)", source.size()),
+                "use a machine with more memory");
+  }
 }
 
 }  // namespace saddle

@@ -15,6 +15,7 @@
 #include "core/dispatch.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
+#include "saddle/printable.hpp"
 
 namespace saddle::io_detail {
 namespace {
@@ -173,6 +174,26 @@ void require_data(const std::string& context, std::uint64_t needed, std::uint64_
   throw Error(code, context, fmt::format("{} {} bytes of data, {}", claim, needed, have),
               code == ErrorCode::too_large ? "the header's dimensions are probably corrupt"
                                            : "the data is truncated or the header's sizes or type are wrong");
+}
+
+void require_exact_data(const std::string& context, std::uint64_t needed, std::uint64_t available,
+                        std::string_view have, std::string_view claim, std::string_view hint) {
+  require_data(context, needed, available, have, claim);
+  if (available == needed) return;
+  const std::uint64_t extra = available - needed;
+  fail(context,
+       fmt::format("{} {} bytes of data, {}: {} byte{} beyond the samples", claim, needed, have, extra,
+                   extra == 1 ? "" : "s"),
+       hint.empty() ? std::string("the header's sizes or type are wrong, or the file holds more than this volume")
+                    : std::string(hint));
+}
+
+void require_text_end(ByteCursor& cursor, const std::string& context, std::uint64_t samples) {
+  cursor.skip_whitespace();
+  if (cursor.at_end()) return;
+  fail(context, fmt::format("data beyond the samples: more text follows the {} samples, at byte {}", samples,
+                            cursor.offset()),
+       "the header's sizes are wrong, or the file holds more than this volume");
 }
 
 Volume make_volume(const GridHeader& header, const std::string& context) {
@@ -342,22 +363,9 @@ std::optional<double> parse_double(std::string_view s) noexcept {
 }
 
 std::string quote_value(std::string_view s) {
-  std::string out = "'";
-  std::size_t shown = 0;
-  for (char c : s) {
-    if (shown == 60) {
-      out += "...";
-      break;
-    }
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 0x20 && u < 0x7f && c != '\'') {
-      out += c;
-    } else {
-      out += fmt::format("\\x{:02x}", u);
-    }
-    ++shown;
-  }
-  out += "'";
+  std::string out(1, '\'');
+  out += printable(s, 60);
+  out += '\'';
   return out;
 }
 

@@ -307,7 +307,7 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
       require_data(context, per_file_bytes, bound,
                    fmt::format("{} has {} compressed bytes, which inflate to at most {}", name, p.length, bound));
     } else if (binary) {
-      require_data(context, per_file_bytes, p.length, fmt::format("{} has {}", name, p.length));
+      require_exact_data(context, per_file_bytes, p.length, fmt::format("{} has {}", name, p.length));
     } else {
       require_ascii_capacity(context, per_file_samples, p.length);
     }
@@ -323,6 +323,7 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
     } else {
       ByteCursor c(src, p.start);
       read_ascii_samples(c, dst, grid.type, per_file_samples, context, first);
+      require_text_end(c, context, per_file_samples);
     }
   };
 

@@ -238,7 +238,7 @@ Volume read_nifti(const ByteSource& source, const VolumeLayout& layout, VolumeIn
                  fmt::format("{} compressed bytes inflate to at most {}", source.size(), bound));
   } else {
     const std::uint64_t rest = offset < source.size() ? source.size() - offset : 0;
-    require_data(context, bytes, rest, fmt::format("file has {} after vox_offset {}", rest, offset));
+    require_exact_data(context, bytes, rest, fmt::format("file has {} after vox_offset {}", rest, offset));
   }
   Volume volume = make_volume(grid, context);
   if (gzip) {

@@ -554,11 +554,7 @@ Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInf
     p.start += skip;
     p.length = rest - skip;
     if (encoding == Encoding::raw) {
-      require_data(context, per_file_bytes, p.length, fmt::format("{} has {}", name, p.length));
-      if (p.length > per_file_bytes && files.names.size() <= 1) {
-        add_note(info, fmt::format("{} has {} bytes after the samples, which were not read.", name,
-                                   p.length - per_file_bytes));
-      }
+      require_exact_data(context, per_file_bytes, p.length, fmt::format("{} has {}", name, p.length));
     } else if (encoding == Encoding::hex) {
       require_data(
           context, per_file_bytes, p.length / 2,
@@ -583,11 +579,13 @@ Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInf
       case Encoding::ascii: {
         ByteCursor c(src, p.start);
         read_ascii_samples(c, dst, grid.type, per_file_samples, context, first);
+        require_text_end(c, context, per_file_samples);
         break;
       }
       case Encoding::hex: {
         ByteCursor c(src, p.start);
         read_hex(c, dst, per_file_bytes, context);
+        require_text_end(c, context, per_file_samples);
         break;
       }
     }
@@ -604,6 +602,8 @@ Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInf
   // Detached data: check every file first (they may be many), then read them one at a time so
   // that only one is open at once.
   const auto label = [](const std::string& name) { return fmt::format("data file '{}'", name); };
+  // A missing file is named before any file's size is judged: it is the clearer problem.
+  for (const std::string& name : files.names) source.open_detached(name, "data file");
   for (const std::string& name : files.names) {
     const ByteSource src = source.open_detached(name, "data file");
     place(src, 0, label(name));

@@ -36,14 +36,13 @@ Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
                 fmt::format("header skip of {} bytes is past the end of the file ({} bytes)", skip, source.size()));
   }
   const std::uint64_t available = source.size() - skip;
-  require_data(context, bytes, available,
-               skip ? fmt::format("file has {} after skipping {}", available, skip)
-                    : fmt::format("file has {}", available),
-               fmt::format("dims {} x {} x {} of {} say", header.dims[0], header.dims[1], header.dims[2],
-                           scalar_name(header.type)));
-  if (bytes < available) {
-    add_note(info, fmt::format("The file has {} bytes after the samples, which were not read.", available - bytes));
-  }
+  require_exact_data(context, bytes, available,
+                     skip ? fmt::format("file has {} after skipping {}", available, skip)
+                          : fmt::format("file has {}", available),
+                     fmt::format("dims {} x {} x {} of {} say", header.dims[0], header.dims[1], header.dims[2],
+                                 scalar_name(header.type)),
+                     "check --dims, --type and --header-skip (a header before the samples is skipped with "
+                     "--header-skip)");
 
   Volume volume = make_volume(header, context);
   source.read_exact(skip, volume.bytes(), bytes, "the sample data");

@@ -75,6 +75,14 @@ std::uint64_t checked_mul(std::uint64_t a, std::uint64_t b, const std::string& c
 void require_data(const std::string& context, std::uint64_t needed, std::uint64_t available, std::string_view have,
                   std::string_view claim = "header says");
 
+// The one rule for data beyond the samples (docs/formats.md): require_data, and then refuses
+// `available` > `needed` with "<claim> N bytes of data, <have>: K bytes beyond the samples".
+void require_exact_data(const std::string& context, std::uint64_t needed, std::uint64_t available,
+                        std::string_view have, std::string_view claim = "header says", std::string_view hint = {});
+// After text samples (ascii, hex) only whitespace may follow; refuses anything else, naming
+// the byte where it starts.
+void require_text_end(ByteCursor& cursor, const std::string& context, std::uint64_t samples);
+
 // Allocates the volume (Error(too_large) if memory runs out) and sets spacing, origin and
 // direction, validating them.
 Volume make_volume(const GridHeader& header, const std::string& context);
@@ -107,8 +115,7 @@ bool istarts_with(std::string_view s, std::string_view prefix) noexcept;
 // Whole-token parsers: nullopt unless the entire (trimmed) text is one number.
 std::optional<std::int64_t> parse_int(std::string_view s) noexcept;
 std::optional<double> parse_double(std::string_view s) noexcept;
-// Quotes a value taken from a file for an error message: at most 60 characters, with bytes
-// that are not printable ASCII shown as \xNN.
+// Quotes a value taken from a file for an error message: saddle::printable() cut at 60 bytes.
 std::string quote_value(std::string_view s);
 
 // A numbered file name pattern ("quarter.%d", "slice%03d.raw"): exactly one %d/%i/%u

@@ -69,6 +69,13 @@ class LegacyReader {
   // The next non-blank line split into words; false at the end of the file.
   bool next_line(std::vector<std::string_view>& words);
   [[noreturn]] void fail_at(std::string problem) const {
+    // A header line the file ends in the middle of is wrong because the file was cut, not
+    // because of what its first bytes happen to say ("STRUCTURED_PO").
+    if (line_cut_) {
+      fail(context_, fmt::format("truncated: the file ends in the middle of header line {} ({})", line_no_,
+                                 quote_value(line_)),
+           "the file is incomplete; copy or download it again");
+    }
     fail(context_, fmt::format("line {}: {}", line_no_, std::move(problem)));
   }
   std::int64_t integer(std::string_view w, std::string_view what) const;
@@ -85,12 +92,15 @@ class LegacyReader {
   ByteCursor cursor_;
   std::string line_;
   int line_no_ = 0;
+  bool line_cut_ = false;  // the last line read is the end of the file, without its newline
   bool binary_ = false;
 };
 
 bool LegacyReader::next_line(std::vector<std::string_view>& words) {
   while (cursor_.read_line(line_, 65536)) {
     ++line_no_;
+    unsigned char last = '\n';
+    line_cut_ = cursor_.at_end() && source_.read_some(source_.size() - 1, &last, 1) == 1 && last != '\n';
     words = split_words(line_);
     if (!words.empty()) return true;
   }

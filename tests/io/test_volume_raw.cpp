@@ -51,11 +51,11 @@ TEST(RawReader, AppliesCallerSpacingAndOrigin) {
   EXPECT_EQ(v.origin(), (Vec3d{-1, 0, 7}));
 }
 
-TEST(RawReader, NotesBytesLeftAfterTheSamples) {
-  VolumeInfo info;
-  const Volume v = read_volume(volume_fixture("raw/ramp_uint8_trailing.raw"), ramp_layout(ScalarType::u8), &info);
-  EXPECT_TRUE(is_ramp(v, ScalarType::u8));
-  EXPECT_NE(info.notes.find("3 bytes after the samples"), std::string::npos) << info.notes;
+// docs/formats.md, "Data beyond the samples": a raw file must be exactly its layout.
+TEST(RawReader, RejectsBytesLeftAfterTheSamples) {
+  EXPECT_TRUE(read_fails(volume_fixture("raw/ramp_uint8_trailing.raw"), ErrorCode::bad_input,
+                         {"dims 3 x 2 x 2 of uint8 say 12 bytes of data, file has 15: 3 bytes beyond the samples"},
+                         ramp_layout(ScalarType::u8)));
 }
 
 TEST(RawReader, NeedsDimsAndTypeAndSaysWhichAreMissing) {

@@ -6,4 +6,7 @@ saddle_add_test(test_volume_io
   ${CMAKE_CURRENT_LIST_DIR}/test_volume_metaimage.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_volume_vtk.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_volume_nifti.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/test_volume_fuzz_regressions.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_fuzz_regressions.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_volume_data_end.cpp)
+# The data-end tests build their compressed fixtures with zlib.
+target_link_libraries(test_volume_io PRIVATE ZLIB::ZLIB)

@@ -477,7 +477,9 @@ def nifti_fixtures():
     write("nifti/bitpix.nii", nifti_header(bitpix=8) + body)
     write("nifti/truncated.nii", nifti_header() + bytes(4) + pack("int16")[:10])
     write("nifti/truncated.nii.gz", gz(nifti_header() + bytes(4) + pack("int16"))[:-30])
-    bad = bytearray(gz(nifti_header() + bytes(4) + bytes(range(256)) * 16))
+    # The header describes all 4096 bytes, so the damage lies inside the samples (a stream that
+    # held more than the samples would be refused for that before the damage is reached).
+    bad = bytearray(gz(nifti_header("uint8", dims=(16, 16, 16)) + bytes(4) + bytes(range(256)) * 16))
     for k in range(60, 90):
         bad[k] ^= 0x77
     write("nifti/corrupt.nii.gz", bytes(bad))
