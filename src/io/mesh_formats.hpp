@@ -29,9 +29,9 @@ namespace saddle::io {
 
 // ---- input ------------------------------------------------------------------------------
 
-// The whole of an input file as bytes: memory-mapped when it is a regular file (a 1 GB mesh
-// costs no copy), read into memory otherwise (pipes, /dev/stdin). Throws Error(bad_input)
-// when the file cannot be opened or read.
+// The whole of an input file as bytes, memory-mapped (a 1 GB mesh costs no copy) or, where the
+// file system cannot map it, read. Throws Error(bad_input) when the file cannot be opened or
+// read, or is not a regular file (a FIFO, a device such as /dev/zero).
 class InputFile {
  public:
   explicit InputFile(const std::filesystem::path& path);
@@ -164,7 +164,8 @@ class TokenStream {
   std::size_t token_line_;
 };
 
-// Shortens a token for quoting in an error message (fuzzed input can hold megabyte tokens).
+// Quotes a token for an error message: saddle::printable() cut at 40 bytes (fuzzed input can
+// hold megabyte tokens).
 std::string quote(std::string_view token);
 
 // Case-insensitive ASCII comparison (STL keywords, file extensions).

@@ -13,11 +13,13 @@
 
 #include <cerrno>
 #include <charconv>
+#include <new>
 #include <optional>
 #include <system_error>
 
 #include "io/mesh_formats.hpp"
 #include "saddle/io.hpp"
+#include "saddle/printable.hpp"
 
 namespace saddle {
 namespace io {
@@ -75,9 +77,14 @@ std::optional<MeshFormat> sniff_format(std::string_view bytes) {
 }  // namespace
 
 InputFile::InputFile(const std::filesystem::path& path) : name_(path.string()) {
-  FdGuard guard{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
+  // O_NONBLOCK: opening a FIFO must not wait for a writer before it can be refused below.
+  FdGuard guard{::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK)};
   if (guard.fd < 0) {
     const int e = errno;
+    if (e == ELOOP) {
+      throw Error(ErrorCode::bad_input, name_, "cannot open: a symbolic link loop (a link that leads back to itself)",
+                  "point the link at a file");
+    }
     throw Error(ErrorCode::bad_input, name_, fmt::format("cannot open: {}", describe(e)),
                 e == ENOENT ? "check the path" : "check the file's permissions");
   }
@@ -89,25 +96,31 @@ InputFile::InputFile(const std::filesystem::path& path) : name_(path.string()) {
   if (S_ISDIR(info.st_mode)) {
     throw Error(ErrorCode::bad_input, name_, "is a directory, not a mesh file");
   }
-  if (S_ISREG(info.st_mode)) {
-    size_ = static_cast<std::size_t>(info.st_size);
-    if (size_ == 0) return;
-    void* map = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, guard.fd, 0);
-    if (map != MAP_FAILED) {
-      // Readers walk the file front to back once: ask the kernel to read ahead.
-      ::madvise(map, size_, MADV_SEQUENTIAL);
-      mapping_ = map;
-      data_ = static_cast<const char*>(map);
-      return;
-    }
+  // Only regular files: a FIFO may never end and /dev/zero would be read until memory runs
+  // out, so neither can be a mesh; the volume readers make the same rule.
+  if (!S_ISREG(info.st_mode)) {
+    throw Error(ErrorCode::bad_input, name_, "not a regular file",
+                "give a mesh file, not a device or a pipe");
   }
-  // Not mappable (a pipe, a FIFO, a file system without mmap): read it whole.
-  owned_.clear();
+  size_ = static_cast<std::size_t>(info.st_size);
+  if (size_ == 0) return;
+  void* map = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, guard.fd, 0);
+  if (map != MAP_FAILED) {
+    // Readers walk the file front to back once: ask the kernel to read ahead.
+    ::madvise(map, size_, MADV_SEQUENTIAL);
+    mapping_ = map;
+    data_ = static_cast<const char*>(map);
+    return;
+  }
+  // Not mappable (a file system without mmap): read it, never more than its size.
+  try {
+    owned_.resize(size_);
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::too_large, name_, fmt::format("out of memory: cannot hold the {} bytes of the file", size_));
+  }
   std::size_t used = 0;
-  owned_.resize(std::size_t{1} << 16);
-  for (;;) {
-    if (used == owned_.size()) owned_.resize(owned_.size() * 2);
-    const ssize_t n = ::read(guard.fd, owned_.data() + used, owned_.size() - used);
+  while (used < size_) {
+    const ssize_t n = ::read(guard.fd, owned_.data() + used, size_ - used);
     if (n < 0) {
       if (errno == EINTR) continue;
       const int e = errno;
@@ -146,19 +159,10 @@ bool parse_number(std::string_view token, std::uint64_t& out) noexcept {
 }
 
 std::string quote(std::string_view token) {
-  constexpr std::size_t kMax = 40;
-  std::string text;
-  for (char c : token.substr(0, kMax)) {
-    const auto byte = static_cast<unsigned char>(c);
-    // Binary garbage in a message would garble the terminal; show it as escapes.
-    if (byte < 0x20 || byte >= 0x7f) {
-      text += fmt::format("\\x{:02x}", byte);
-    } else {
-      text += c;
-    }
-  }
-  if (token.size() > kMax) text += "...";
-  return "'" + text + "'";
+  std::string out(1, '\'');
+  out += printable(token, 40);
+  out += '\'';
+  return out;
 }
 
 bool iequals(std::string_view a, std::string_view b) noexcept {
@@ -188,10 +192,24 @@ void check_vertex_count(const InputFile& file, std::uint64_t count) {
   }
 }
 
+// read_mesh after the file is open: picks the reader and runs it.
+Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path);
+
 }  // namespace io
 
 Mesh read_mesh(const std::filesystem::path& path) {
   const io::InputFile file(path);
+  try {
+    return io::read_mesh_file(file, path);
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::too_large, file.name(),
+                fmt::format("out of memory while reading the mesh ({} bytes of file)", file.bytes().size()),
+                "use a machine with more memory");
+  }
+}
+
+namespace io {
+Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path) {
   std::optional<MeshFormat> format = mesh_format_from_path(path);
   if (!format) format = io::sniff_format(file.bytes());
   if (!format) {
@@ -206,5 +224,6 @@ Mesh read_mesh(const std::filesystem::path& path) {
   }
   throw Error(ErrorCode::internal, file.name(), "unhandled mesh format");
 }
+}  // namespace io
 
 }  // namespace saddle

@@ -4,4 +4,5 @@ saddle_add_test(test_mesh_io
   ${CMAKE_CURRENT_LIST_DIR}/test_mesh_write.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_mesh_read.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_mesh_errors.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/test_mesh_atomic.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/test_mesh_atomic.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_mesh_not_regular.cpp)
