@@ -2,10 +2,15 @@
 // min-max octree so that each further threshold visits only the crossed bricks.
 #include "saddle/extract.hpp"
 
+#include <fmt/format.h>
+
 #include <chrono>
+#include <new>
+#include <optional>
 
 #include "accel/minmax_octree.hpp"
 #include "extract/pipeline.hpp"
+#include "saddle/error.hpp"
 
 namespace saddle {
 
@@ -40,7 +45,16 @@ struct Extractor::Impl {
 Extractor::Extractor(const Volume& volume, int threads) {
   require_finite(volume, "volume");
   const auto start = std::chrono::steady_clock::now();
-  accel::MinMaxOctree octree(volume, threads);
+  std::optional<accel::MinMaxOctree> built;
+  try {
+    built.emplace(volume, threads);
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::too_large, "volume",
+                fmt::format("out of memory while building the min/max octree of a {} x {} x {} volume",
+                            volume.dims()[0], volume.dims()[1], volume.dims()[2]),
+                "use a machine with more memory, or crop or downsample the volume");
+  }
+  accel::MinMaxOctree octree = std::move(*built);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   impl_ = std::make_unique<Impl>(Impl{volume, std::move(octree), seconds});
 }

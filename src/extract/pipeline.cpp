@@ -27,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <new>
 #include <thread>
 
 #include "accel/minmax_octree.hpp"
@@ -514,8 +515,10 @@ int worker_count(int requested) {
   return requested > 0 ? std::min(requested, hw) : hw;
 }
 
+// A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
+// task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats) {
+         ExtractStats* stats) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
@@ -592,8 +595,12 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
       if (options.values) mesh.values.resize(nv);
       mesh.triangles.resize(nt);
     } catch (const std::bad_alloc&) {
+      const std::uint64_t wanted = nv * (sizeof(Vec3f) * (1 + (options.normals ? 1 : 0)) +
+                                         (options.values ? sizeof(float) : 0)) +
+                                   nt * sizeof(Triangle);
       throw Error(ErrorCode::too_large, "extract",
-                  fmt::format("cannot allocate a mesh of {} vertices and {} triangles", nv, nt));
+                  fmt::format("out of memory: a mesh of {} vertices and {} triangles needs {} bytes", nv, nt, wanted),
+                  "use a machine with more memory, or crop or downsample the volume");
     }
     done = 0;
     arena.execute([&] {
@@ -610,6 +617,12 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
   if (options.progress) options.progress(1.0);
   if (stats) stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return mesh;
+} catch (const std::bad_alloc&) {
+  throw Error(ErrorCode::too_large, "extract",
+              fmt::format("out of memory while extracting the isosurface at iso {} from a {} x {} x {} volume of {} "
+                          "bytes",
+                          iso, volume.dims()[0], volume.dims()[1], volume.dims()[2], volume.sample_count() * scalar_size(volume.type())),
+              "use a machine with more memory, or crop or downsample the volume");
 }
 
 }  // namespace saddle::pipeline

@@ -12,7 +12,11 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
+#include <mutex>
+#include <new>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -131,6 +135,12 @@ std::array<std::uint8_t, 8> canonical_labels(const std::array<std::uint8_t, 8>& 
 // Deterministic parallel loop: [0, count) is cut into chunks of `grain`; workers take chunks in
 // any order, but each chunk's result lands in its own slot, so callers that merge slots in
 // index order get the same answer for every thread count.
+//
+// Failures: an exception in any worker (std::bad_alloc, an Error) stops the other workers at
+// their next chunk and is rethrown in the caller once every thread has joined; an exception
+// escaping a std::thread would call std::terminate. A thread that cannot be created (the
+// system's thread or memory limit) is not an error: the chunks run on the threads that
+// exist, the caller's included, and the result is the same.
 int resolve_threads(int requested);
 
 template <class Body>
@@ -140,23 +150,37 @@ void parallel_chunks(std::size_t count, std::size_t grain, int threads, Body&& b
   const std::size_t chunks = (count + grain - 1) / grain;
   const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), chunks);
   std::atomic<std::size_t> next{0};
-  auto run = [&] {
-    for (;;) {
-      const std::size_t c = next.fetch_add(1, std::memory_order_relaxed);
-      if (c >= chunks) return;
-      const std::size_t begin = c * grain;
-      body(c, begin, std::min(count, begin + grain));
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto run = [&]() noexcept {
+    try {
+      for (;;) {
+        const std::size_t c = next.fetch_add(1, std::memory_order_relaxed);
+        if (c >= chunks) return;
+        const std::size_t begin = c * grain;
+        body(c, begin, std::min(count, begin + grain));
+      }
+    } catch (...) {
+      next.store(chunks, std::memory_order_relaxed);
+      const std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
     }
   };
-  if (workers <= 1) {
+  if (workers > 1) {
+    std::vector<std::thread> pool;
+    try {
+      pool.reserve(workers - 1);
+      for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(run);
+    } catch (const std::system_error&) {
+      // Fewer threads than asked for: carry on with those that started.
+    } catch (const std::bad_alloc&) {
+    }
     run();
-    return;
+    for (std::thread& t : pool) t.join();
+  } else {
+    run();
   }
-  std::vector<std::thread> pool;
-  pool.reserve(workers - 1);
-  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(run);
-  run();
-  for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
 }
 
 inline std::size_t chunk_count(std::size_t count, std::size_t grain) {

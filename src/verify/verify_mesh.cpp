@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <new>
 
 #include <fmt/format.h>
 
@@ -13,7 +14,9 @@
 
 namespace saddle {
 
-VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options) {
+// A function-try-block: std::bad_alloc from any phase, a worker thread's included
+// (parallel_chunks carries it to this thread), becomes one Error naming the sizes.
+VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "verify", fmt::format("threshold {} is not a finite number", iso),
@@ -34,7 +37,7 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   if (mesh.positions.size() >= (std::size_t{1} << 31))
     throw Error(ErrorCode::too_large, "verify",
                 fmt::format("{} vertices: verify handles up to 2^31 - 1", mesh.positions.size()));
-  require_finite(volume, "verify");
+  require_finite(volume, "volume");
 
   const int threads = verify_detail::resolve_threads(options.threads);
   const verify_detail::SampleGrid grid(volume, iso);
@@ -62,6 +65,13 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
 
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
+} catch (const std::bad_alloc&) {
+  throw Error(ErrorCode::too_large, "verify",
+              fmt::format("out of memory while checking a mesh of {} vertices and {} triangles against a {} x {} x {} "
+                          "volume",
+                          mesh.positions.size(), mesh.triangles.size(), volume.dims()[0], volume.dims()[1],
+                          volume.dims()[2]),
+              "use a machine with more memory, or check a smaller volume or mesh");
 }
 
 }  // namespace saddle
