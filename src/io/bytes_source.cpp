@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "saddle/error.hpp"
+#include "saddle/printable.hpp"
 
 namespace saddle::io_detail {
 namespace {
@@ -115,11 +116,13 @@ std::string ByteSource::read_prefix(std::uint64_t offset, std::size_t max_bytes)
 ByteSource ByteSource::open_detached(std::string_view name, std::string_view role) const {
   if (name.empty()) fail(context_, fmt::format("the {} name is empty", role));
   if (!file_) {
-    fail(context_, fmt::format("{} '{}' cannot be opened: the header was given as a memory buffer", role, name));
+    fail(context_, fmt::format("{} '{}' cannot be opened: the header was given as a memory buffer", role,
+                               printable(name, 200)));
   }
   std::filesystem::path p{std::string(name)};
   if (p.is_relative()) p = path_.parent_path() / p;
-  return open_regular_file(p, context_, fmt::format("{} '{}'", role, p.string()));
+  // The name comes from the header: escaped and cut, as any value quoted from a file.
+  return open_regular_file(p, context_, fmt::format("{} '{}'", role, printable(p.string(), 200)));
 }
 
 // ---------------------------------------------------------------------------------------------
