@@ -6,7 +6,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <cstring>
 #include <system_error>
@@ -15,18 +17,38 @@
 #include <fmt/format.h>
 
 #include "saddle/error.hpp"
+#include "saddle/printable.hpp"
 #include "saddle/extract.hpp"
 
 namespace saddle::cli {
 
 namespace fs = std::filesystem;
 
+namespace {
+// Accepts a whole number from `minimum` to INT64_MAX, written as one; the message repeats the
+// text given (CLI11 alone would clamp 99999999999999999999 to INT64_MAX without a word).
+CLI::Validator whole_number_at_least(std::int64_t minimum) {
+  return CLI::Validator(
+      [minimum](std::string& text) -> std::string {
+        std::int64_t value = 0;
+        const char* first = text.data();
+        const char* last = first + text.size();
+        if (first != last && *first == '+') ++first;
+        const auto [end, ec] = std::from_chars(first, last, value);
+        if (ec == std::errc() && end == last && value >= minimum) return {};
+        return fmt::format("{} is not a whole number from {} to {}", saddle::printable(text, 60), minimum,
+                           std::numeric_limits<std::int64_t>::max());
+      },
+      "", "at least");
+}
+}  // namespace
+
 void add_layout_options(CLI::App& command, LayoutArgs& args) {
   const std::string group = "Volume layout (required for raw files, overrides file headers)";
   args.dims_option =
       command.add_option("--dims", args.dims, "Samples along x, y, z (x fastest in memory)")
           ->type_name("NX NY NZ")
-          ->check(at_least(2))
+          ->check(whole_number_at_least(2))
           ->group(group);
   args.type_option = command
                          .add_option("--type", args.type,

@@ -2,33 +2,91 @@
 //
 // main() only parses and dispatches; it is also the one place where failures become a single
 // line on stderr and the exit status documented in docs/cli.md.
+#include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <new>
 #include <string>
+#include <string_view>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include "commands.hpp"
 #include "saddle/error.hpp"
+#include "saddle/printable.hpp"
 
 namespace {
 
-// Messages must stay on one line so that scripts can grep them.
-std::string one_line(std::string text) {
-  for (char& c : text) {
-    if (c == '\n' || c == '\r') c = ' ';
+// The size of the last allocation that failed, so that "out of memory" can say how much was
+// wanted: std::bad_alloc carries no size, and by the time it reaches main the request is gone.
+std::atomic<std::size_t> g_failed_allocation{0};
+
+}  // namespace
+
+// The program's operator new: the standard one (malloc, the new-handler loop, bad_alloc),
+// recording the size that could not be had. Replacing it in the program, not the library,
+// leaves library users' allocators alone; operator new[] and the nothrow forms call this one.
+void* operator new(std::size_t size) {
+  if (size == 0) size = 1;
+  for (;;) {
+    if (void* p = std::malloc(size)) return p;
+    const std::new_handler handler = std::get_new_handler();
+    if (handler == nullptr) {
+      g_failed_allocation.store(size, std::memory_order_relaxed);
+      throw std::bad_alloc();
+    }
+    handler();
   }
-  return text;
+}
+
+namespace {
+
+// Messages must stay on one line so that scripts can grep them, and show no raw control
+// characters from file names or arguments (saddle::Error escapes its parts already).
+std::string one_line(std::string_view text) { return saddle::printable(text, 2048); }
+
+std::string failed_size_text() {
+  const std::size_t size = g_failed_allocation.load(std::memory_order_relaxed);
+  return size == 0 ? std::string() : fmt::format("; an allocation of {} bytes failed", size);
 }
 
 void print_error(const saddle::Error& e) {
   std::string line = "saddle: error: ";
   if (!e.context().empty()) line += e.context() + ": ";
   line += e.problem();
+  if (e.code() == saddle::ErrorCode::too_large && e.problem().find("out of memory") != std::string::npos) {
+    line += failed_size_text();
+  }
   if (!e.hint().empty()) line += " (hint: " + e.hint() + ")";
   fmt::print(stderr, "{}\n", one_line(line));
+}
+
+// The library names what it knows ("volume", "verify", "extract"); the user knows the files.
+// Replaces such a context with the file the command was given.
+saddle::Error name_the_file(const saddle::Error& e, const saddle::cli::ExtractArgs& extract_args,
+                            const saddle::cli::VerifyArgs& verify_args, bool extracting, bool verifying) {
+  const std::string& c = e.context();
+  std::string file;
+  if (extracting && (c == "volume" || c == "extract" || c == "verify" || c == "mesh")) {
+    file = extract_args.input;  // empty for the demo volume: the library's word stays
+  } else if (verifying && c == "volume") {
+    file = verify_args.volume;
+  } else if (verifying && (c == "mesh" || c == "verify")) {
+    file = verify_args.mesh;
+  }
+  if (file.empty()) return e;
+  return saddle::Error(e.code(), file, e.problem(), e.hint());
+}
+
+// CLI11's words for a command it does not know are "A subcommand is required"; a user who
+// typed `saddle extarct` needs to hear that the word is not a command, and which ones exist.
+std::string parse_error_text(const CLI::ParseError& e, const CLI::App& app, int argc, char** argv) {
+  if (app.get_subcommands().empty() && argc > 1 && argv[1][0] != '-') {
+    return fmt::format("unknown command '{}'", saddle::printable(argv[1], 60));
+  }
+  return e.what();
 }
 
 }  // namespace
@@ -63,7 +121,12 @@ int main(int argc, char** argv) {
     for (const CLI::App* command : app.get_subcommands()) {
       help = "saddle " + command->get_name() + " --help";
     }
-    fmt::print(stderr, "saddle: error: {} (hint: see '{}')\n", one_line(e.what()), help);
+    const bool no_command = app.get_subcommands().empty();
+    const std::string text = parse_error_text(e, app, argc, argv);
+    fmt::print(stderr, "saddle: error: {} (hint: {}see '{}')\n", one_line(text),
+               no_command && text.starts_with("unknown command") ? "the commands are extract, info and verify; "
+                                                                 : "",
+               help);
     return saddle::exit_status(saddle::ErrorCode::usage);
   }
 
@@ -73,12 +136,17 @@ int main(int argc, char** argv) {
     if (verify->parsed()) return run_verify(verify_args);
     return saddle::exit_status(saddle::ErrorCode::usage);
   } catch (const saddle::Error& e) {
-    print_error(e);
+    print_error(name_the_file(e, extract_args, verify_args, extract->parsed(), verify->parsed()));
     return saddle::exit_status(e.code());
   } catch (const std::bad_alloc&) {
+    // Not converted by the library (it converts its own phases): name the command's input.
+    const std::string& input = extract->parsed() ? extract_args.input
+                               : info->parsed()  ? info_args.input
+                                                 : verify_args.mesh;
     fmt::print(stderr,
-               "saddle: error: out of memory (hint: use a machine with more memory, or "
-               "crop or downsample the volume)\n");
+               "saddle: error: {}out of memory{} (hint: use a machine with more memory, or "
+               "crop or downsample the volume)\n",
+               input.empty() ? std::string() : one_line(saddle::printable(input, 512)) + ": ", failed_size_text());
     return saddle::exit_status(saddle::ErrorCode::too_large);
   } catch (const std::exception& e) {
     fmt::print(stderr,
