@@ -11,6 +11,8 @@
 // size. The order of vertices and triangles is a function of the volume and threshold only,
 // so any thread count gives the same mesh. Memory beyond input and output: 8 bytes per
 // crossed cell, and a few slices per worker.
+#include <sys/mman.h>
+#include <sys/resource.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -508,11 +510,35 @@ class Kernel {
 
 }  // namespace
 
+namespace {
+// TBB ends the process (std::terminate, exit 134) when it cannot create a worker thread, and
+// under an address-space limit (ulimit -v) creating one fails once the space is used up: each
+// worker takes a stack (4 MB) and, once it allocates, a malloc arena (64 MB of reserved space).
+// So while such a limit is set, the workers are capped at what the space left can hold,
+// probed by reserving it (a PROT_NONE mapping costs no memory). Fewer workers give the same
+// mesh; running out of memory later is a std::bad_alloc, which becomes an Error.
+int workers_that_fit(int workers) {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return workers;
+  constexpr std::size_t per_worker = std::size_t{68} << 20;
+  while (workers > 1) {
+    const std::size_t bytes = static_cast<std::size_t>(workers - 1) * per_worker;
+    void* p = ::mmap(nullptr, bytes, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (p != MAP_FAILED) {
+      ::munmap(p, bytes);
+      break;
+    }
+    workers /= 2;
+  }
+  return workers;
+}
+}  // namespace
+
 int worker_count(int requested) {
   // More workers than hardware threads gain nothing; TBB would cap them anyway (and say so
   // on stderr). The mesh does not depend on the count.
   const int hw = tbb::info::default_concurrency();
-  return requested > 0 ? std::min(requested, hw) : hw;
+  return workers_that_fit(requested > 0 ? std::min(requested, hw) : hw);
 }
 
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
