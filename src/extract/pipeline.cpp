@@ -11,6 +11,8 @@
 // size. The order of vertices and triangles is a function of the volume and threshold only,
 // so any thread count gives the same mesh. Memory beyond input and output: 8 bytes per
 // crossed cell, and a few slices per worker.
+#include <sys/mman.h>
+#include <sys/resource.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -27,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <new>
 #include <thread>
 
 #include "accel/minmax_octree.hpp"
@@ -507,15 +510,41 @@ class Kernel {
 
 }  // namespace
 
+namespace {
+// TBB ends the process (std::terminate, exit 134) when it cannot create a worker thread, and
+// under an address-space limit (ulimit -v) creating one fails once the space is used up: each
+// worker takes a stack (4 MB) and, once it allocates, a malloc arena (64 MB of reserved space).
+// So while such a limit is set, the workers are capped at what the space left can hold,
+// probed by reserving it (a PROT_NONE mapping costs no memory). Fewer workers give the same
+// mesh; running out of memory later is a std::bad_alloc, which becomes an Error.
+int workers_that_fit(int workers) {
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return workers;
+  constexpr std::size_t per_worker = std::size_t{68} << 20;
+  while (workers > 1) {
+    const std::size_t bytes = static_cast<std::size_t>(workers - 1) * per_worker;
+    void* p = ::mmap(nullptr, bytes, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (p != MAP_FAILED) {
+      ::munmap(p, bytes);
+      break;
+    }
+    workers /= 2;
+  }
+  return workers;
+}
+}  // namespace
+
 int worker_count(int requested) {
   // More workers than hardware threads gain nothing; TBB would cap them anyway (and say so
   // on stderr). The mesh does not depend on the count.
   const int hw = tbb::info::default_concurrency();
-  return requested > 0 ? std::min(requested, hw) : hw;
+  return workers_that_fit(requested > 0 ? std::min(requested, hw) : hw);
 }
 
+// A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
+// task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats) {
+         ExtractStats* stats) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
@@ -592,8 +621,12 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
       if (options.values) mesh.values.resize(nv);
       mesh.triangles.resize(nt);
     } catch (const std::bad_alloc&) {
+      const std::uint64_t wanted = nv * (sizeof(Vec3f) * (1 + (options.normals ? 1 : 0)) +
+                                         (options.values ? sizeof(float) : 0)) +
+                                   nt * sizeof(Triangle);
       throw Error(ErrorCode::too_large, "extract",
-                  fmt::format("cannot allocate a mesh of {} vertices and {} triangles", nv, nt));
+                  fmt::format("out of memory: a mesh of {} vertices and {} triangles needs {} bytes", nv, nt, wanted),
+                  "use a machine with more memory, or crop or downsample the volume");
     }
     done = 0;
     arena.execute([&] {
@@ -610,6 +643,12 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
   if (options.progress) options.progress(1.0);
   if (stats) stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return mesh;
+} catch (const std::bad_alloc&) {
+  throw Error(ErrorCode::too_large, "extract",
+              fmt::format("out of memory while extracting the isosurface at iso {} from a {} x {} x {} volume of {} "
+                          "bytes",
+                          iso, volume.dims()[0], volume.dims()[1], volume.dims()[2], volume.sample_count() * scalar_size(volume.type())),
+              "use a machine with more memory, or crop or downsample the volume");
 }
 
 }  // namespace saddle::pipeline

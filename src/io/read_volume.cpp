@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cstring>
+#include <new>
 #include <unordered_set>
 
 #include "io/volume_readers.hpp"
@@ -125,15 +126,23 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
 
 Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info) {
   const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "volume file");
-  Volume volume = io_detail::read_volume_source(source, layout, info);
-  if (info) {
-    // Readers open a detached file twice (checked first, read later): list each once.
-    std::unordered_set<std::string> seen;
-    for (const std::filesystem::path& file : source.opened_files()) {
-      if (seen.insert(file.string()).second) info->files.push_back(file);
+  try {
+    Volume volume = io_detail::read_volume_source(source, layout, info);
+    if (info) {
+      // Readers open a detached file twice (checked first, read later): list each once.
+      std::unordered_set<std::string> seen;
+      for (const std::filesystem::path& file : source.opened_files()) {
+        if (seen.insert(file.string()).second) info->files.push_back(file);
+      }
     }
+    return volume;
+  } catch (const std::bad_alloc&) {
+    // The samples' own allocation says how many bytes it wanted (make_volume); this is any
+    // other: a header's strings, a decode buffer, a file list.
+    throw Error(ErrorCode::too_large, source.context(),
+                fmt::format("out of memory while reading the volume ({} bytes of file)", source.size()),
+                "use a machine with more memory");
   }
-  return volume;
 }
 
 }  // namespace saddle
