@@ -135,8 +135,7 @@ int main(int argc, char** argv) {
     }
     const bool no_command = app.get_subcommands().empty();
     const std::string text = parse_error_text(e, app, argc, argv);
-    eprint("saddle: error: {} (hint: {}see '{}')
-", one_line(text),
+    eprint("saddle: error: {} (hint: {}see '{}')\n", one_line(text),
            no_command && text.starts_with("unknown command") ? "the commands are extract, info and verify; "
                                                             : "",
            help);
