@@ -46,15 +46,34 @@ struct ExtractStats {
 };
 
 // Extracts the isosurface F = iso. Throws Error(usage) for a non-finite iso, Error(bad_input)
-// for a volume with NaN/Inf samples (first index in the message), Error(too_large) when the
-// mesh would need more than 2^32-1 vertices.
+// for an empty (default-constructed) volume or one with NaN/Inf samples (first index in the
+// message), Error(too_large) when the mesh would need more than 2^32-1 vertices.
+//
+// Orientation: triangles wind counter-clockwise seen from the side where F < iso, so their
+// right-hand normals (and the --normals gradient normals) point from F >= iso toward F < iso,
+// i.e. toward decreasing values; `flip` reverses both. For a signed distance field that is
+// negative inside, pass iso 0 and flip = true to get outward normals.
+//
+// Thread safety: extract() may run concurrently from several threads, on the same volume or
+// not, as long as no thread modifies the volume meanwhile.
 Mesh extract(const Volume& volume, double iso, const ExtractOptions& options = {},
              ExtractStats* stats = nullptr);
 
 // Holds a volume's min-max octree so that several thresholds reuse it.
+//
+// Lifetime: the Extractor keeps a reference to `volume`, not a copy (volumes are often
+// gigabytes); the volume must outlive the Extractor and stay unchanged while it is used.
+// A temporary volume would be destroyed at the end of the constructor's full-expression, so
+// constructing from an rvalue does not compile.
+//
+// Thread safety: extract() is const and may be called concurrently from several threads on one
+// Extractor (the octree is only read; each call has its own worker arena and scratch memory);
+// every call returns the same mesh it would return alone.
 class Extractor {
  public:
-  explicit Extractor(const Volume& volume, int threads = 0);  // builds the octree; scans NaN/Inf
+  // Builds the octree; throws as extract() does for an empty volume or NaN/Inf samples.
+  explicit Extractor(const Volume& volume, int threads = 0);
+  Extractor(const Volume&& volume, int threads = 0) = delete;  // catches every rvalue
   ~Extractor();
   Extractor(const Extractor&) = delete;
   Extractor& operator=(const Extractor&) = delete;

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 namespace saddle {
@@ -34,6 +35,27 @@ std::string_view scalar_name(ScalarType t);
 // Accepts the names above and common aliases (uchar, char, ushort, short, uint, int, float,
 // double, u8, f32, ...). Returns nullopt for anything else.
 std::optional<ScalarType> parse_scalar_type(std::string_view name);
+
+// The ScalarType of a C++ sample type; any other type does not compile.
+template <class T>
+constexpr ScalarType scalar_type_of() {
+  using U = std::remove_cv_t<T>;
+  if constexpr (std::is_same_v<U, std::uint8_t>) return ScalarType::u8;
+  else if constexpr (std::is_same_v<U, std::int8_t>) return ScalarType::i8;
+  else if constexpr (std::is_same_v<U, std::uint16_t>) return ScalarType::u16;
+  else if constexpr (std::is_same_v<U, std::int16_t>) return ScalarType::i16;
+  else if constexpr (std::is_same_v<U, std::uint32_t>) return ScalarType::u32;
+  else if constexpr (std::is_same_v<U, std::int32_t>) return ScalarType::i32;
+  else if constexpr (std::is_same_v<U, float>) return ScalarType::f32;
+  else if constexpr (std::is_same_v<U, double>) return ScalarType::f64;
+  else static_assert(sizeof(U) == 0, "not a sample type: use one of ScalarType's C++ types, or bytes()");
+}
+
+namespace detail {
+// Prints what was asked and what is stored, then aborts: reading samples as the wrong type is
+// a programming error no caller can recover from (see Volume::data).
+[[noreturn]] void sample_type_mismatch(ScalarType stored, ScalarType requested) noexcept;
+}  // namespace detail
 
 using Index3 = std::array<std::int64_t, 3>;
 using Vec3d = std::array<double, 3>;
@@ -66,8 +88,16 @@ class Volume {
 
   std::byte* bytes() noexcept { return data_.get(); }
   const std::byte* bytes() const noexcept { return data_.get(); }
-  template <class T> T* data() noexcept { return reinterpret_cast<T*>(data_.get()); }
-  template <class T> const T* data() const noexcept { return reinterpret_cast<const T*>(data_.get()); }
+  // The samples as T, which must match type(): checked in builds without NDEBUG (a mismatch
+  // aborts with both type names); T must be a sample type in every build.
+  template <class T> T* data() noexcept {
+    check_type<T>();
+    return reinterpret_cast<T*>(data_.get());
+  }
+  template <class T> const T* data() const noexcept {
+    check_type<T>();
+    return reinterpret_cast<const T*>(data_.get());
+  }
 
   std::uint64_t linear_index(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
     return static_cast<std::uint64_t>(i + dims_[0] * (j + dims_[1] * k));
@@ -80,6 +110,13 @@ class Volume {
   void set_value(std::uint64_t linear, double v) noexcept;  // converts to the sample type
 
  private:
+  template <class T> void check_type() const noexcept {
+    constexpr ScalarType requested = scalar_type_of<T>();
+#ifndef NDEBUG
+    if (requested != type_) detail::sample_type_mismatch(type_, requested);
+#endif
+    (void)requested;
+  }
   struct FreeBytes { void operator()(std::byte* p) const noexcept; };
   Index3 dims_{0, 0, 0};
   ScalarType type_ = ScalarType::f32;

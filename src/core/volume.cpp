@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <cstring>
@@ -203,3 +204,14 @@ void require_finite(const Volume& v, std::string_view context) {
 }
 
 }  // namespace saddle
+
+namespace saddle::detail {
+
+void sample_type_mismatch(ScalarType stored, ScalarType requested) noexcept {
+  std::fprintf(stderr, "saddle: Volume::data<%.*s>() called on a volume of %.*s samples\n",
+               static_cast<int>(scalar_name(requested).size()), scalar_name(requested).data(),
+               static_cast<int>(scalar_name(stored).size()), scalar_name(stored).data());
+  std::abort();
+}
+
+}  // namespace saddle::detail

@@ -4,8 +4,11 @@
 
 #include <chrono>
 
+#include <fmt/format.h>
+
 #include "accel/minmax_octree.hpp"
 #include "extract/pipeline.hpp"
+#include "saddle/error.hpp"
 
 namespace saddle {
 
@@ -25,8 +28,24 @@ std::optional<Method> parse_method(std::string_view name) {
   return std::nullopt;
 }
 
-Mesh extract(const Volume& volume, double iso, const ExtractOptions& options, ExtractStats* stats) {
+namespace {
+
+// A default-constructed Volume has dims 0 x 0 x 0: without this check the pipeline would size
+// its per-layer arrays by a negative layer count (std::length_error, or worse).
+void require_extractable(const Volume& volume) {
+  const Index3& d = volume.dims();
+  if (d[0] < 2 || d[1] < 2 || d[2] < 2)
+    throw Error(ErrorCode::bad_input, "volume",
+                fmt::format("the volume has {} x {} x {} samples; extraction needs at least 2 along each axis",
+                            d[0], d[1], d[2]),
+                "a default-constructed Volume is empty: construct it with dims and a type, or read one");
   require_finite(volume, "volume");
+}
+
+}  // namespace
+
+Mesh extract(const Volume& volume, double iso, const ExtractOptions& options, ExtractStats* stats) {
+  require_extractable(volume);
   // One threshold: building the octree costs a full pass, as much as the scan it would save.
   return pipeline::run(volume, iso, options, nullptr, stats);
 }
@@ -38,7 +57,7 @@ struct Extractor::Impl {
 };
 
 Extractor::Extractor(const Volume& volume, int threads) {
-  require_finite(volume, "volume");
+  require_extractable(volume);
   const auto start = std::chrono::steady_clock::now();
   accel::MinMaxOctree octree(volume, threads);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -16,6 +16,8 @@
 #include <tbb/parallel_for.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
+#include <tbb/global_control.h>
+#include <tbb/partitioner.h>
 
 #include <fmt/format.h>
 
@@ -23,6 +25,7 @@
 #include <atomic>
 #include <bit>
 #include <limits>
+#include <optional>
 #include <type_traits>
 #include <chrono>
 #include <cmath>
@@ -514,8 +517,27 @@ int worker_count(int requested) {
   return requested > 0 ? std::min(requested, hw) : hw;
 }
 
+// Calls body(k0, k1) over [0, layers): TBB's partition, or exactly `slabs` contiguous slabs.
+template <class Body>
+void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
+  if (slabs <= 0) {
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, layers, 4),
+                      [&](const tbb::blocked_range<std::int64_t>& r) { body(r.begin(), r.end()); });
+    return;
+  }
+  tbb::parallel_for(
+      tbb::blocked_range<int>(0, slabs, 1),
+      [&](const tbb::blocked_range<int>& r) {
+        for (int s = r.begin(); s < r.end(); ++s) {
+          const std::int64_t k0 = layers * s / slabs, k1 = layers * (s + 1) / slabs;
+          if (k0 < k1) body(k0, k1);
+        }
+      },
+      tbb::simple_partitioner());
+}
+
 Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats) {
+         ExtractStats* stats, const Partition& partition) {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
@@ -546,7 +568,11 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
   // Every crossed edge is owned by a cell that contains it, which is then crossed and lies
   // in an active brick: skipping inactive bricks loses no vertex.
 
-  tbb::task_arena arena(worker_count(options.threads));
+  // A forced partition also gets its worker count past the hardware cap.
+  std::optional<tbb::global_control> forced_workers;
+  if (partition.slabs > 0)
+    forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
+  tbb::task_arena arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
   Mesh mesh;
   dispatch_scalar(volume.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;
@@ -563,10 +589,10 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
         options.progress(base + weight * static_cast<double>(done.load()) / static_cast<double>(total));
     };
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, layers, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
-        for (std::int64_t k = r.begin(); k < r.end(); ++k)
+      for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
+        for (std::int64_t k = k0; k < k1; ++k)
           kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], scratch.local());
-        done += r.size();
+        done += k1 - k0;
         report(0.0, 0.4, layers);
       });
     });
@@ -597,9 +623,9 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
     }
     done = 0;
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, layers, 4), [&](const tbb::blocked_range<std::int64_t>& r) {
-        kernel.fill_slab(r.begin(), r.end(), vbase, tbase, counts, records, mesh, scratch.local());
-        done += r.size();
+      for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
+        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch.local());
+        done += k1 - k0;
         report(0.4, 0.6, layers);
       });
     });

@@ -10,9 +10,18 @@ namespace saddle::pipeline {
 // Workers for a requested thread count (0: all hardware threads).
 int worker_count(int requested);
 
+// How the cell layers are cut into units of work. Internal (tests only): the public API lets
+// TBB choose, with at most as many workers as hardware threads, so a small machine could
+// never exercise a many-slab decomposition.
+struct Partition {
+  // 0: TBB's automatic partition. N > 0: exactly N contiguous slabs of layers (some empty
+  // when N exceeds the layer count), run by up to N workers whatever the hardware.
+  int slabs = 0;
+};
+
 // Runs the pipeline on the bricks marked in `active` (nullptr: all bricks, a plain scan).
 // The volume must already have passed require_finite.
 Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats);
+         ExtractStats* stats, const Partition& partition = {});
 
 }  // namespace saddle::pipeline
