@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -42,8 +43,10 @@ struct VolumeInfo {
 
 // Reads any supported volume. Format: by extension (.raw/.bin/other with --dims => raw), then
 // by magic. Throws Error(bad_input) on any problem, Error(too_large) on absurd sizes.
+// `progress`, when set, is called on the calling thread with fractions of the sample data
+// read, non-decreasing from 0 to 1; the last call, with 1, comes once the volume is complete.
 Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout = {},
-                   VolumeInfo* info = nullptr);
+                   VolumeInfo* info = nullptr, const std::function<void(double)>& progress = {});
 
 enum class MeshFormat : std::uint8_t { ply, obj, stl, off };
 // By extension (.ply, .obj, .stl, .off, case-insensitive); nullopt if unknown.
@@ -52,6 +55,9 @@ std::optional<MeshFormat> mesh_format_from_path(const std::filesystem::path& pat
 struct MeshWriteOptions {
   std::optional<MeshFormat> format;  // default: from the extension
   bool ascii = false;                // PLY only: ASCII instead of binary little-endian
+  // When set, called on the calling thread with the fraction written, non-decreasing from 0
+  // to 1 (1 once the file is in place). Text sizes are estimated, so the last step may jump.
+  std::function<void(double)> progress;
 };
 
 // Writes atomically: a temporary file in the same directory, then rename. On any failure

@@ -21,6 +21,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -59,6 +60,9 @@ struct VerifyOptions {
   int max_triangles_per_cell = 24;
   // At most this many offending cells are listed in the report (all are counted).
   std::size_t max_listed_cells = 64;
+  // When set, called on the calling thread with the fraction of the work done, after each
+  // stage of the checks: non-decreasing, from 0 to 1 (1 when the report is complete).
+  std::function<void(double)> progress;
 };
 
 // One check. `name` is stable (documented in verify_mesh below); `summary` says in words what

@@ -143,6 +143,7 @@ void AtomicFile::write(const void* data, std::size_t size) {
   }
   const char* bytes = static_cast<const char*>(data);
   total_ += size;
+  if (observer_) observer_(total_);
   if (size >= kBufferSize / 2) {
     flush_buffer();
     write_fully(bytes, size);

@@ -69,6 +69,8 @@ class AtomicFile {
 
   // Bytes accepted by write() so far.
   std::size_t bytes_written() const noexcept { return total_; }
+  // Called with bytes_written() after every write() (for progress reports); may be empty.
+  void set_observer(std::function<void(std::size_t)> observer) { observer_ = std::move(observer); }
 
  private:
   void flush_buffer();
@@ -86,6 +88,7 @@ class AtomicFile {
   std::size_t buffered_ = 0;
   std::size_t total_ = 0;    // accepted by write()
   std::size_t on_disk_ = 0;  // handed to the kernel successfully
+  std::function<void(std::size_t)> observer_;
 };
 
 // Runs `produce` on an AtomicFile for `target`, then commits. If `produce` throws (anything),

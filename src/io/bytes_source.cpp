@@ -2,6 +2,8 @@
 // cursor, zlib/gzip inflation (RFC 1950 / RFC 1952 via zlib) and base64 (RFC 4648 §4).
 #include "io/bytes_source.hpp"
 
+#include "io/read_progress.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -88,11 +90,13 @@ void ByteSource::read_exact(std::uint64_t offset, void* dst, std::uint64_t n, st
                                offset, size_));
   }
   auto* out = static_cast<char*>(dst);
-  // Chunked so that a multi-gigabyte read never asks the stream for more than it can count.
-  constexpr std::uint64_t chunk = std::uint64_t{1} << 30;
+  // Chunked so that a multi-gigabyte read never asks the stream for more than it can count,
+  // and so that read_volume's progress moves during one large read.
+  constexpr std::uint64_t chunk = std::uint64_t{1} << 24;
   while (n > 0) {
     const auto step = static_cast<std::size_t>(std::min(n, chunk));
     read_some(offset, out, step);
+    read_progress_add(step);
     out += step;
     offset += step;
     n -= step;
@@ -272,8 +276,9 @@ std::size_t Inflater::read_some(unsigned char* dst, std::size_t n, std::string_v
 void Inflater::read_exact(void* dst, std::uint64_t n, std::string_view what) {
   auto* out = static_cast<unsigned char*>(dst);
   while (n > 0) {
-    const auto step = static_cast<std::size_t>(std::min<std::uint64_t>(n, std::uint64_t{1} << 30));
+    const auto step = static_cast<std::size_t>(std::min<std::uint64_t>(n, std::uint64_t{1} << 24));
     const std::size_t got = read_some(out, step, what);
+    read_progress_add(got);
     if (got < step) {
       fail(source_->context(), fmt::format("truncated: the compressed stream holds {} bytes of {}, {} short of what "
                                            "the header says", produced_, what, n - got));

@@ -3,6 +3,7 @@ set(io_mesh_SOURCES
   atomic_file.cpp
   mesh_read.cpp
   mesh_write.cpp
+  write_progress.cpp
   mesh_ply.cpp
   mesh_obj.cpp
   mesh_stl.cpp

@@ -8,6 +8,7 @@
 #include <cctype>
 
 #include "io/mesh_formats.hpp"
+#include "io/write_progress.hpp"
 #include "saddle/io.hpp"
 
 namespace saddle {
@@ -76,7 +77,9 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
                 "use one of .ply, .obj, .stl, .off");
   }
   io::check_mesh(mesh, path);
+  io::WriteProgress progress(options.progress, io::estimated_file_bytes(mesh, *format, options.ascii));
   io::write_file_atomically(path, [&](io::AtomicFile& file) {
+    progress.attach(file);
     switch (*format) {
       case MeshFormat::ply: io::write_ply(mesh, file, options.ascii); return;
       case MeshFormat::obj: io::write_obj(mesh, file); return;
@@ -84,6 +87,7 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
       case MeshFormat::off: io::write_off(mesh, file); return;
     }
   });
+  progress.done();
 }
 
 }  // namespace saddle

@@ -6,6 +6,7 @@
 
 #include <cstring>
 
+#include "io/read_progress.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 #include "saddle/io.hpp"
@@ -122,9 +123,13 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
 
 }  // namespace io_detail
 
-Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info) {
+Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info,
+                   const std::function<void(double)>& progress) {
+  io_detail::ReadProgressScope scope(progress);
   const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "volume file");
-  return io_detail::read_volume_source(source, layout, info);
+  Volume volume = io_detail::read_volume_source(source, layout, info);
+  scope.finish();
+  return volume;
 }
 
 }  // namespace saddle

@@ -13,6 +13,7 @@
 #include <type_traits>
 
 #include "core/dispatch.hpp"
+#include "io/read_progress.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 
@@ -184,6 +185,7 @@ Volume make_volume(const GridHeader& header, const std::string& context) {
                 fmt::format("the volume needs {} bytes, more than this machine's {} bytes of memory", bytes, memory));
   }
   Volume v(header.dims, header.type, context);
+  read_progress_total(bytes);
   v.set_spacing(header.spacing, context);
   v.set_origin(header.origin, context);
   for (double d : header.direction) {
@@ -218,6 +220,7 @@ void read_ascii_samples(ByteCursor& cursor, std::byte* dst, ScalarType type, std
                                   quote_value(token), at, scalar_name(type)));
       }
       std::memcpy(dst + i * sizeof(T), &*v, sizeof(T));
+      if ((i + 1) % 65536 == 0) read_progress_add(65536 * sizeof(T));
     }
   });
 }

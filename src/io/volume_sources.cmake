@@ -2,6 +2,7 @@
 set(io_volume_SOURCES
   read_volume.cpp
   bytes_source.cpp
+  read_progress.cpp
   volume_common.cpp
   volume_raw.cpp
   volume_nrrd.cpp

@@ -13,6 +13,13 @@
 
 namespace saddle {
 
+namespace {
+// Where each stage ends, as a fraction of a whole run: welding; hygiene and cell assignment;
+// crossings; the per-cell partition and topology checks; the rest is geometry. Averages of
+// the stage times on the demo volume (160^3), avg152T1 and carotid.
+constexpr double kVerifyStageEnd[4] = {0.18, 0.43, 0.49, 0.86};
+}  // namespace
+
 VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
@@ -43,24 +50,33 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   report.input_vertices = mesh.positions.size();
   report.input_triangles = mesh.triangles.size();
 
+  auto progress = [&](double fraction) {
+    if (options.progress) options.progress(fraction);
+  };
+  progress(0.0);
   verify_detail::WeldResult weld;
   const verify_detail::WorkMesh work = verify_detail::build_work_mesh(grid, volume, mesh, options, threads, weld);
   report.welded_vertices = work.info.size();
+  progress(kVerifyStageEnd[0]);
 
   verify_detail::check_hygiene(grid, volume, work, weld, options, threads, report);
   const verify_detail::CellAssignment cells =
       verify_detail::assign_triangles_to_cells(grid, work, threads);
+  progress(kVerifyStageEnd[1]);
   // check_cells counts the crossed cells that triangles_per_cell reports, so it runs first and
   // triangles_per_cell is slotted into its documented place, before crossings.
   const std::size_t hygiene_checks = report.checks.size();
   verify_detail::check_crossings(grid, work, threads, report);
+  progress(kVerifyStageEnd[2]);
   verify_detail::check_cells(grid, work, cells, options, threads, report);
+  progress(kVerifyStageEnd[3]);
   verify_detail::check_cell_sizes(grid, cells, options, report);
   std::rotate(report.checks.begin() + static_cast<std::ptrdiff_t>(hygiene_checks), report.checks.end() - 1,
               report.checks.end());
   if (options.check_geometry) verify_detail::check_geometry(grid, work, cells, threads, report);
 
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  progress(1.0);
   return report;
 }
 

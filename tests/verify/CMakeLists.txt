@@ -6,3 +6,4 @@ saddle_add_test(verify_peer_test peer_meshes_test.cpp)
 saddle_add_test(verify_independence_test independence_test.cpp)
 target_compile_definitions(verify_independence_test PRIVATE
   SADDLE_VERIFY_SOURCE_DIR="${PROJECT_SOURCE_DIR}/src/verify")
+saddle_add_test(verify_progress_test verify_progress_test.cpp)
