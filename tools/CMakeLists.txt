@@ -4,6 +4,7 @@ add_executable(saddle_cli
   cli_extract.cpp
   cli_info.cpp
   cli_verify.cpp
+  mesh_capabilities.cpp
   progress.cpp)
 set_target_properties(saddle_cli PROPERTIES OUTPUT_NAME saddle)
 saddle_warnings(saddle_cli)

@@ -5,6 +5,7 @@
 // is read and scanned for NaN/Inf (by the Extractor), and only then are meshes extracted and
 // written, each atomically by saddle::write_mesh.
 #include <algorithm>
+#include <cstdlib>
 #include <cstdio>
 #include <string>
 #include <thread>
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "mesh_capabilities.hpp"
 #include "progress.hpp"
 #include "saddle/error.hpp"
 #include "saddle/extract.hpp"
@@ -81,10 +83,7 @@ MeshWriteOptions write_options(const ExtractArgs& args) {
     throw Error(ErrorCode::usage, args.output, "cannot tell the mesh format from the file name",
                 "end it in .ply, .obj, .stl or .off");
   }
-  if (args.ascii && *format == MeshFormat::stl) {
-    throw Error(ErrorCode::usage, "--ascii", "applies to PLY output only",
-                "drop --ascii, or write .ply, .obj or .off (OBJ and OFF are always text)");
-  }
+  require_format_supports(*format, {args.normals, args.values, args.ascii});
   MeshWriteOptions options;
   options.format = format;
   options.ascii = args.ascii && *format == MeshFormat::ply;
@@ -93,7 +92,9 @@ MeshWriteOptions write_options(const ExtractArgs& args) {
 
 Volume read_input(const ExtractArgs& args) {
   if (args.input.empty()) return make_demo_volume();
-  Volume volume = read_volume(args.input, to_layout(args.layout));
+  ProgressBar bar(fmt::format("saddle: reading {}", args.input), !args.quiet);
+  Volume volume = read_volume(args.input, to_layout(args.layout), nullptr, bar.callback());
+  bar.finish();
   // Extraction works in the axis-aligned frame; a rotated scan would otherwise come out
   // silently misplaced in world space.
   if (!volume.axis_aligned() && !args.quiet) {
@@ -103,6 +104,26 @@ Volume read_input(const ExtractArgs& args) {
                args.input);
   }
   return volume;
+}
+
+// --iso takes every value up to the next option, so in `--iso 100 150 head.nrrd` it also
+// receives the input file; a last value that is not a number is that file when no other INPUT
+// was given (options run after the positional INPUT has been stored).
+void parse_isos(const std::vector<std::string>& texts, ExtractArgs& args) {
+  for (std::size_t i = 0; i < texts.size(); ++i) {
+    const std::string& text = texts[i];
+    char* end = nullptr;
+    const double value = text.empty() ? 0.0 : std::strtod(text.c_str(), &end);
+    if (!text.empty() && *end == '\0') {
+      args.isos.push_back(value);
+      continue;
+    }
+    if (i + 1 == texts.size() && i > 0 && args.input.empty()) {
+      args.input = text;
+      continue;
+    }
+    throw CLI::ValidationError("--iso", fmt::format("'{}' is not a number", text));
+  }
 }
 
 int resolved_threads(int requested) {
@@ -123,10 +144,13 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
       ->type_name("");
   add_layout_options(*command, args.layout);
   command
-      ->add_option("--iso", args.isos,
-                   "Threshold; repeat for several surfaces (required with INPUT; demo: 0)")
+      ->add_option_function<std::vector<std::string>>(
+          "--iso", [&args](const std::vector<std::string>& texts) { parse_isos(texts, args); },
+          "Threshold(s): --iso 100 150 or --iso 100 --iso 150, one surface each "
+          "(required with INPUT; demo: 0)")
       ->type_name("T")
-      ->allow_extra_args(false);
+      ->expected(1, CLI::detail::expected_max_vector_size)
+      ->allow_extra_args(true);
   command
       ->add_option("-o,--output", args.output,
                    "Mesh file (.ply .obj .stl .off); with several --iso put {iso} in the name, "
@@ -137,15 +161,20 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
       ->type_name("M")
       ->check(method_validator())
       ->capture_default_str();
-  command->add_flag("--normals", args.normals, "Write per-vertex normals (from the gradient)");
-  command->add_flag("--values", args.values, "Write per-vertex sample values");
+  command->add_flag("--normals", args.normals,
+                    "Write per-vertex normals from the gradient (.ply .obj only)");
+  command->add_flag("--values", args.values,
+                    "Write each vertex's interpolated value, i.e. T up to edge clamping (.ply only)");
   command->add_flag("--flip", args.flip, "Reverse orientation: normals toward increasing values");
-  command->add_flag("--ascii", args.ascii, "ASCII PLY instead of binary little-endian");
+  command->add_flag("--ascii", args.ascii,
+                    "ASCII PLY instead of binary little-endian (.obj .off are text; not .stl)");
   command->add_option("--threads", args.threads, "Worker threads (0: all hardware threads)")
       ->type_name("N")
       ->check(at_least(0))
       ->capture_default_str();
-  command->add_flag("-q,--quiet", args.quiet, "No progress bar and no summary line");
+  command->add_flag("-q,--quiet", args.quiet,
+                    "No progress bar, summary line or warnings (errors and verify failures "
+                    "are still printed)");
   command->add_flag("--verify", args.verify,
                     "Check each mesh with saddle's independent verifier; exit 1 if one fails");
   command
@@ -201,8 +230,9 @@ int run_extract(const ExtractArgs& args) {
     options.values = args.values;
     options.flip = args.flip;
     options.threads = args.threads;
-    ProgressBar bar(fmt::format("saddle: iso {}", format_number(iso)), !args.quiet);
-    options.progress = [&bar](double fraction) { bar.update(fraction); };
+    const std::string phase = fmt::format("saddle: iso {}: ", format_number(iso));
+    ProgressBar bar(phase + "extracting", !args.quiet);
+    options.progress = bar.callback();
 
     ExtractStats stats;
     const Stopwatch extract_clock;
@@ -210,9 +240,13 @@ int run_extract(const ExtractArgs& args) {
     const double extract_seconds = extract_clock.seconds();
     bar.finish();
 
+    ProgressBar write_bar(phase + "writing", !args.quiet);
+    MeshWriteOptions write_with_progress = mesh_options;
+    write_with_progress.progress = write_bar.callback();
     const Stopwatch write_clock;
-    write_mesh(mesh, outputs[i], mesh_options);
+    write_mesh(mesh, outputs[i], write_with_progress);
     const double write_seconds = write_clock.seconds();
+    write_bar.finish();
 
     nlohmann::ordered_json entry = {
         {"input", args.input.empty() ? "(demo)" : args.input},
@@ -243,8 +277,11 @@ int run_extract(const ExtractArgs& args) {
       verify_options.threads = args.threads;
       verify_options.normals =
           args.flip ? NormalDirection::toward_increasing : NormalDirection::toward_decreasing;
+      ProgressBar verify_bar(phase + "verifying", !args.quiet);
+      verify_options.progress = verify_bar.callback();
       const Stopwatch verify_clock;
       const VerifyReport report = verify_mesh(volume, iso, mesh, verify_options);
+      verify_bar.finish();
       entry["verify_seconds"] = verify_clock.seconds();
       entry["verify_passed"] = report.passed();
       verdict = report.passed() ? ", verified" : ", VERIFY FAILED";

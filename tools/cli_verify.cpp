@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
+#include "progress.hpp"
 #include "saddle/io.hpp"
 #include "saddle/verify.hpp"
 #include "saddle/volume.hpp"
@@ -55,7 +56,10 @@ int run_verify(const VerifyArgs& args) {
   require_finite_threshold(args.iso);
   if (!args.json_path.empty()) require_output_directory(args.json_path);
 
-  const Volume volume = read_volume(args.volume, to_layout(args.layout));
+  // Progress goes to stderr (a terminal only): stdout carries the report.
+  ProgressBar read_bar(fmt::format("saddle: reading {}", args.volume), true);
+  const Volume volume = read_volume(args.volume, to_layout(args.layout), nullptr, read_bar.callback());
+  read_bar.finish();
   const Mesh mesh = read_mesh(args.mesh);
 
   VerifyOptions options;
@@ -66,7 +70,10 @@ int run_verify(const VerifyArgs& args) {
   options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing
                     : args.normals == "either"   ? NormalDirection::either
                                                  : NormalDirection::toward_decreasing;
+  ProgressBar verify_bar("saddle: verifying", true);
+  options.progress = verify_bar.callback();
   const VerifyReport report = verify_mesh(volume, args.iso, mesh, options);
+  verify_bar.finish();
 
   const std::string text = report.text();
   fmt::print("{}{}", text, !text.empty() && text.back() == '\n' ? "" : "\n");

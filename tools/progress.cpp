@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 
 #include <fmt/format.h>
 
@@ -22,28 +23,45 @@ int terminal_columns() {
   return 80;
 }
 
+double quiet_seconds() {
+  const char* text = std::getenv("SADDLE_PROGRESS_DELAY");
+  if (!text || !*text) return kQuietSeconds;
+  char* end = nullptr;
+  const double value = std::strtod(text, &end);
+  return *end == '\0' && std::isfinite(value) && value >= 0.0 ? value : kQuietSeconds;
+}
+
+double clamp_fraction(double fraction) {
+  return std::clamp(std::isfinite(fraction) ? fraction : 0.0, 0.0, 1.0);
+}
+
 }  // namespace
 
+std::string render_progress(std::string_view label, double fraction, int columns) {
+  const double clamped = clamp_fraction(fraction);
+  // " [" + bar + "] " + "100%" around the label.
+  const int reserved = static_cast<int>(label.size()) + 8;
+  const int width = std::clamp(columns - reserved - 1, 10, 50);
+  const int filled = static_cast<int>(clamped * width);
+  return fmt::format("\r{} [{}{}] {:3d}%", label, std::string(static_cast<std::size_t>(filled), '#'),
+                     std::string(static_cast<std::size_t>(width - filled), ' '),
+                     static_cast<int>(clamped * 1000.0) / 10);
+}
+
 ProgressBar::ProgressBar(std::string label, bool enabled)
-    : label_(std::move(label)), enabled_(enabled && ::isatty(STDERR_FILENO) == 1) {}
+    : label_(std::move(label)),
+      enabled_(enabled && ::isatty(STDERR_FILENO) == 1),
+      delay_seconds_(enabled_ ? quiet_seconds() : kQuietSeconds) {}
 
 ProgressBar::~ProgressBar() { finish(); }
 
 void ProgressBar::update(double fraction) {
   if (!enabled_) return;
   const double now = clock_.seconds();
-  if (now < kQuietSeconds) return;
-  const double clamped = std::clamp(std::isfinite(fraction) ? fraction : 0.0, 0.0, 1.0);
-  const int permille = static_cast<int>(clamped * 1000.0);
+  if (now < delay_seconds_) return;
+  const int permille = static_cast<int>(clamp_fraction(fraction) * 1000.0);
   if (drawn_ && (permille == last_permille_ || now - last_draw_seconds_ < kRedrawSeconds)) return;
-
-  // "label [" + bar + "] 100%" must fit one line, or the terminal wraps and '\r' stops working.
-  const int reserved = static_cast<int>(label_.size()) + 8;
-  const int width = std::clamp(terminal_columns() - reserved - 1, 10, 50);
-  const int filled = static_cast<int>(clamped * width);
-  fmt::print(stderr, "\r{} [{}{}] {:3d}%", label_,
-             std::string(static_cast<std::size_t>(filled), '#'),
-             std::string(static_cast<std::size_t>(width - filled), ' '), permille / 10);
+  fmt::print(stderr, "{}", render_progress(label_, fraction, terminal_columns()));
   std::fflush(stderr);
   drawn_ = true;
   last_permille_ = permille;

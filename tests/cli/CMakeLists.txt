@@ -4,6 +4,12 @@ saddle_add_test(cli_test
   cli_basics_test.cpp
   cli_extract_test.cpp
   cli_info_test.cpp
-  cli_verify_test.cpp)
+  cli_verify_test.cpp
+  cli_output_options_test.cpp)
 # The tests run the program, so building them must build it too.
 add_dependencies(cli_test saddle_cli)
+
+# The progress bar's frames, compiled from the program's own source.
+saddle_add_test(cli_progress_test progress_render_test.cpp ${PROJECT_SOURCE_DIR}/tools/progress.cpp)
+target_include_directories(cli_progress_test PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+target_link_libraries(cli_progress_test PRIVATE CLI11::CLI11)
