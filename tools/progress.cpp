@@ -39,9 +39,17 @@ double clamp_fraction(double fraction) {
 
 std::string render_progress(std::string_view label, double fraction, int columns) {
   const double clamped = clamp_fraction(fraction);
+  // A long label (a deep input path) keeps its end, where the file name is.
+  constexpr int kMinWidth = 10;
+  const int room = std::max(columns - 1 - 8 - kMinWidth, 4);
+  std::string shortened;
+  if (static_cast<int>(label.size()) > room) {
+    shortened = "..." + std::string(label.substr(label.size() - static_cast<std::size_t>(room - 3)));
+    label = shortened;
+  }
   // " [" + bar + "] " + "100%" around the label.
   const int reserved = static_cast<int>(label.size()) + 8;
-  const int width = std::clamp(columns - reserved - 1, 10, 50);
+  const int width = std::clamp(columns - reserved - 1, kMinWidth, 50);
   const int filled = static_cast<int>(clamped * width);
   return fmt::format("\r{} [{}{}] {:3d}%", label, std::string(static_cast<std::size_t>(filled), '#'),
                      std::string(static_cast<std::size_t>(width - filled), ' '),

@@ -11,7 +11,8 @@ namespace saddle::cli {
 
 // One frame of the bar: "\r" + "label [#####     ]  45%", at most `columns` - 1 characters
 // after the "\r" (a full line would wrap on some terminals and '\r' would stop working).
-// `fraction` is clamped to [0, 1]; NaN counts as 0.
+// `fraction` is clamped to [0, 1]; NaN counts as 0. A label too long for the line is cut at
+// the front ("...end/of/path.raw").
 std::string render_progress(std::string_view label, double fraction, int columns);
 
 // Draws render_progress() frames on stderr, redrawing in place. It stays silent unless stderr

@@ -210,7 +210,7 @@ PtyResult run_on_pty(const std::vector<std::string>& args, const fs::path& cwd) 
   argv.push_back(nullptr);
   int master = -1;
   winsize size{};
-  size.ws_col = 100;
+  size.ws_col = 200;
   size.ws_row = 24;
   const pid_t pid = ::forkpty(&master, nullptr, nullptr, &size);
   if (pid < 0) return {};
@@ -245,8 +245,9 @@ TEST_F(CliProgress, ExtractDrawsABarForEveryPhaseOnATerminal) {
   const PtyResult r = run_on_pty(concat({"extract", kBucky, "--iso", "128", "-o", "b.ply", "--verify"}, kBuckyLayout),
                                  dir_);
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const char* phase : {"\rsaddle: reading " SADDLE_TEST_DATA "/real/bucky/Bucky.raw [", "\rsaddle: iso 128: extracting [",
-                            "\rsaddle: iso 128: writing [", "\rsaddle: iso 128: verifying ["})
+  // The reading label ends in the input path (cut at the front if the line is too short).
+  for (const char* phase : {"/Bucky.raw [", "\rsaddle: iso 128: extracting [", "\rsaddle: iso 128: writing [",
+                            "\rsaddle: iso 128: verifying ["})
     EXPECT_NE(r.output.find(phase), std::string::npos) << phase << " in " << r.output;
   // Every bar is erased again, and the summary line starts clean.
   EXPECT_NE(r.output.find("\r\033[Ksaddle: "), std::string::npos) << r.output;

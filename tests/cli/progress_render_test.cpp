@@ -28,15 +28,20 @@ TEST(ProgressRender, OutOfRangeAndNanAreClamped) {
 
 TEST(ProgressRender, FrameFitsANarrowTerminalLine) {
   const std::string label = "saddle: iso 100: extracting";
-  for (int columns : {40, 50, 60, 80, 200}) {
+  for (int columns : {30, 40, 50, 60, 80, 200}) {
     const std::string frame = render_progress(label, 0.3, columns);
     const std::size_t visible = frame.size() - 1;  // without the leading '\r'
-    EXPECT_LE(visible, static_cast<std::size_t>(std::max(columns - 1, static_cast<int>(label.size()) + 18)))
-        << columns;
-    if (columns >= static_cast<int>(label.size()) + 19) {
-      EXPECT_LT(visible, static_cast<std::size_t>(columns));
-    }
+    EXPECT_LT(visible, static_cast<std::size_t>(columns)) << columns;
+    EXPECT_NE(frame.find("]  30%"), std::string::npos) << frame;
   }
+}
+
+TEST(ProgressRender, LongLabelKeepsItsEnd) {
+  const std::string label = "saddle: reading /data/scans/2024/patient-0042/series-7/head-ct-full-resolution.nrrd";
+  const std::string frame = render_progress(label, 0.5, 60);
+  EXPECT_EQ(frame.size() - 1, 59u);
+  EXPECT_EQ(frame.substr(0, 4), "\r...");
+  EXPECT_NE(frame.find("full-resolution.nrrd ["), std::string::npos) << frame;
 }
 
 }  // namespace
