@@ -78,7 +78,9 @@ TEST_F(CliOutputOptions, EveryFormatOptionCombinationIsHonouredOrRefusedWithExit
     const Mesh mesh = read_mesh(path(c.file));
     ASSERT_GT(mesh.triangle_count(), 0u);
     const std::string option = c.option;
-    if (option == "--normals") EXPECT_EQ(mesh.normals.size(), mesh.vertex_count());
+    if (option == "--normals") {
+      EXPECT_EQ(mesh.normals.size(), mesh.vertex_count());
+    }
     if (option == "--values") {
       const PlyHeader header = read_ply_header(path(c.file));
       EXPECT_NE(std::find(header.vertex_properties.begin(), header.vertex_properties.end(), "value"),
