@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "console.hpp"
 #include "output_guard.hpp"
+#include "progress.hpp"
 #include "saddle/io.hpp"
 #include "saddle/verify.hpp"
 #include "saddle/volume.hpp"
@@ -69,8 +70,11 @@ int run_verify(const VerifyArgs& args) {
   const NamedFile mesh_input{"the mesh", args.mesh};
   require_outputs_spare_inputs(outputs, {{"the input volume", args.volume}, mesh_input});
 
+  // Progress goes to stderr (a terminal only): stdout carries the report.
+  ProgressBar read_bar(fmt::format("saddle: reading {}", args.volume), true);
   VolumeInfo info;
-  const Volume volume = read_volume(args.volume, to_layout(args.layout), &info);
+  const Volume volume = read_volume(args.volume, to_layout(args.layout), &info, read_bar.callback());
+  read_bar.finish();
   std::vector<NamedFile> inputs = volume_inputs(args.volume, info.files);
   inputs.push_back(mesh_input);
   require_outputs_spare_inputs(outputs, inputs);
@@ -84,7 +88,10 @@ int run_verify(const VerifyArgs& args) {
   options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing
                     : args.normals == "either"   ? NormalDirection::either
                                                  : NormalDirection::toward_decreasing;
+  ProgressBar verify_bar("saddle: verifying", true);
+  options.progress = verify_bar.callback();
   const VerifyReport report = verify_mesh(volume, args.iso, mesh, options);
+  verify_bar.finish();
 
   std::string text = report.text();
   if (text.empty() || text.back() != '\n') text.push_back('\n');

@@ -8,6 +8,7 @@
 #include <cctype>
 
 #include "io/mesh_formats.hpp"
+#include "io/write_progress.hpp"
 #include "saddle/io.hpp"
 
 namespace saddle {
@@ -85,9 +86,12 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
                 "use one of .ply, .obj, .stl, .off");
   }
   io::check_mesh(mesh, path);
+  io::WriteProgress progress(options.progress, io::estimated_file_bytes(mesh, *format, options.ascii));
   io::write_file_atomically(path, [&](io::AtomicFile& file) {
+    progress.attach(file);
     io::write_format(mesh, *format, options.ascii, file);
   });
+  progress.done();
 }
 
 void write_mesh_to_descriptor(const Mesh& mesh, int fd, const std::string& name,
@@ -97,9 +101,13 @@ void write_mesh_to_descriptor(const Mesh& mesh, int fd, const std::string& name,
                 "set MeshWriteOptions::format (saddle extract: --format)");
   }
   io::check_mesh(mesh, name);
+  io::WriteProgress progress(options.progress,
+                            io::estimated_file_bytes(mesh, *options.format, options.ascii));
   io::AtomicFile file(fd, name);
+  progress.attach(file);
   io::write_format(mesh, *options.format, options.ascii, file);
   file.commit();
+  progress.done();
 }
 
 }  // namespace saddle

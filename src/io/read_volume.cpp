@@ -8,6 +8,7 @@
 #include <new>
 #include <unordered_set>
 
+#include "io/read_progress.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 #include "saddle/io.hpp"
@@ -124,7 +125,9 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
 
 }  // namespace io_detail
 
-Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info) {
+Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info,
+                   const std::function<void(double)>& progress) {
+  io_detail::ReadProgressScope scope(progress);
   const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "volume file");
   try {
     Volume volume = io_detail::read_volume_source(source, layout, info);
@@ -135,6 +138,7 @@ Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout
         if (seen.insert(file.string()).second) info->files.push_back(file);
       }
     }
+    scope.finish();
     return volume;
   } catch (const std::bad_alloc&) {
     // The samples' own allocation says how many bytes it wanted (make_volume); this is any

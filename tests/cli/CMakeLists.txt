@@ -7,7 +7,8 @@ saddle_add_test(cli_test
   cli_verify_test.cpp
   cli_outputs_test.cpp
   cli_streams_test.cpp
-  cli_errors_test.cpp)
+  cli_errors_test.cpp
+  cli_output_options_test.cpp)
 # The tests run the program, so building them must build it too.
 add_dependencies(cli_test saddle_cli)
 
@@ -15,3 +16,9 @@ add_dependencies(cli_test saddle_cli)
 saddle_add_test(cli_readme_test cli_runner.cpp cli_readme_test.cpp)
 target_compile_definitions(cli_readme_test PRIVATE SADDLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_readme_test saddle_cli)
+
+# The progress bar's frames, compiled from the program's own source.
+saddle_add_test(cli_progress_test progress_render_test.cpp ${PROJECT_SOURCE_DIR}/tools/progress.cpp
+                ${PROJECT_SOURCE_DIR}/tools/console.cpp)
+target_include_directories(cli_progress_test PRIVATE ${PROJECT_SOURCE_DIR}/tools)
+target_link_libraries(cli_progress_test PRIVATE CLI11::CLI11)
