@@ -28,6 +28,9 @@ find_package(CLI11 REQUIRED)
 # only the header layout (nifti1.h, from libnifti2-dev) is used, found directly.
 find_path(NIFTI1_INCLUDE_DIR nifti1.h PATH_SUFFIXES nifti REQUIRED)
 find_package(Threads REQUIRED)
+# verify's self-intersection check: exact (filtered) predicates, header-only, used by one
+# translation unit (src/verify/self_intersections.cpp).
+find_package(CGAL REQUIRED)
 
 if(SADDLE_SANITIZE)
   add_compile_options(-fsanitize=${SADDLE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)

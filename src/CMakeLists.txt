@@ -17,7 +17,20 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/case_tables.inc
   DEPENDS saddle_gen_tables
   COMMENT "Generating the case tables")
 
-add_library(saddle ${SADDLE_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/generated/case_tables.inc)
+# The one translation unit that uses CGAL (exact predicates for verify's self-intersection
+# check) is an object library: CGAL's compile flags (-frounding-math) stay on that file, and
+# only its link dependencies (GMP, MPFR) reach the library.
+set(SADDLE_EXACT_SOURCES)
+foreach(src IN LISTS verify_EXACT_SOURCES)
+  list(APPEND SADDLE_EXACT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/verify/${src})
+endforeach()
+add_library(saddle_exact OBJECT ${SADDLE_EXACT_SOURCES})
+saddle_warnings(saddle_exact)
+target_include_directories(saddle_exact PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(saddle_exact PRIVATE CGAL::CGAL fmt::fmt)
+set_target_properties(saddle_exact PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(saddle ${SADDLE_SOURCES} $<TARGET_OBJECTS:saddle_exact> ${CMAKE_CURRENT_BINARY_DIR}/generated/case_tables.inc)
 add_library(saddle::saddle ALIAS saddle)
 saddle_warnings(saddle)
 target_include_directories(saddle
@@ -26,5 +39,5 @@ target_include_directories(saddle
 target_compile_definitions(saddle PUBLIC SADDLE_VERSION_STRING="${PROJECT_VERSION}")
 target_link_libraries(saddle
   PUBLIC Threads::Threads
-  PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json)
+  PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json $<LINK_ONLY:CGAL::CGAL>)
 set_target_properties(saddle PROPERTIES POSITION_INDEPENDENT_CODE ON)

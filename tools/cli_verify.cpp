@@ -43,6 +43,8 @@ CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
       ->capture_default_str();
   command->add_flag("--skip-geometry", args.skip_geometry,
                     "Check topology only, not vertex positions");
+  command->add_flag("--skip-self-intersections", args.skip_self_intersections,
+                    "Do not test triangle pairs for intersections");
   command->add_option("--threads", args.threads, "Worker threads (0: all hardware threads)")
       ->type_name("N")
       ->check(at_least(0))
@@ -62,6 +64,7 @@ int run_verify(const VerifyArgs& args) {
   options.index_coords = args.index_coords;
   if (args.tolerance) options.edge_tolerance = *args.tolerance;
   options.check_geometry = !args.skip_geometry;
+  options.check_self_intersections = !args.skip_self_intersections;
   options.threads = args.threads;
   options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing
                     : args.normals == "either"   ? NormalDirection::either

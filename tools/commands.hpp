@@ -50,6 +50,7 @@ struct VerifyArgs {
   std::optional<double> tolerance;
   std::string normals = "decreasing";
   bool skip_geometry = false;
+  bool skip_self_intersections = false;
   int threads = 0;
 };
 CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args);

@@ -48,6 +48,9 @@ struct VerifyOptions {
   // Criterion (a), sampled at every vertex, every triangle centroid, every true edge crossing
   // and a few exact surface points per crossed cell.
   bool check_geometry = true;
+  // The "self_intersections" check: no two triangles share a point other than a common vertex
+  // or a point of a common edge (exact predicates).
+  bool check_self_intersections = true;
   // Worker threads; 0 = all hardware threads. The report is identical for any value.
   int threads = 0;
   NormalDirection normals = NormalDirection::toward_decreasing;
@@ -80,8 +83,20 @@ struct OffendingCell {
   std::string problem;                  // what failed, e.g. "mesh C=2 L=2 chi=2, true C=1 L=2 chi=0"
 };
 
+// Two triangles that share a point which is neither a common vertex nor on a common edge.
+struct IntersectingPair {
+  std::array<std::uint64_t, 2> triangles{};               // input triangle indices, first < second
+  std::array<std::array<std::uint32_t, 3>, 2> vertices{};  // their input vertex indices
+  std::array<Index3, 2> cells{};       // the cell each triangle was assigned to (see
+                                       // triangles_per_cell); {-1, -1, -1} when it spans cells
+};
+
 struct VerifyReport {
   std::vector<VerifyCheck> checks;
+  // The first intersecting pairs (at most VerifyOptions::max_listed_cells, in triangle order)
+  // and how many there are in all.
+  std::vector<IntersectingPair> intersecting_pairs;
+  std::uint64_t intersecting_pair_count = 0;
   std::vector<OffendingCell> offending_cells;  // at most VerifyOptions::max_listed_cells
   std::uint64_t offending_cell_count = 0;      // all offending cells (a cell flagged by
                                                // several checks counts once per check)
@@ -118,6 +133,10 @@ struct VerifyReport {
 //   topology             per cell: components, boundary loops and Euler characteristic of the
 //                        mesh piece equal those of the isosurface (analyze_cell)
 //   geometry             criterion (a), sampled both ways (skipped unless check_geometry)
+//   self_intersections   no two triangles meet except in a common vertex or along a common edge,
+//                        decided with exact predicates on the welded mesh in index coordinates
+//                        (skipped unless check_self_intersections); triangles with collinear
+//                        corners are left to degenerate_triangles
 // Throws Error(usage) for a non-finite iso or invalid options, Error(bad_input) for a volume
 // with NaN/Inf samples, a triangle index out of range or non-finite positions.
 VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh,

@@ -235,6 +235,7 @@ struct WorkMesh {
   std::vector<VertexInfo> info;                   // per welded vertex
   std::vector<Triangle> triangles;                // welded indices, repeated-index ones removed
   std::vector<std::uint8_t> used;                 // per welded vertex: referenced by a triangle
+  std::vector<std::uint32_t> source_triangle;     // per triangle: its index in the input mesh
 };
 
 struct WeldResult {
@@ -306,6 +307,11 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
 // geometry (geometry.cpp).
 void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
                     int threads, VerifyReport& report);
+
+// self_intersections (self_intersections.cpp, the only file that uses CGAL).
+void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                              const Mesh& input, const VerifyOptions& options, int threads,
+                              VerifyReport& report);
 
 // "1234567" -> "1,234,567" for report lines.
 std::string group_digits(std::uint64_t n);

@@ -55,6 +55,14 @@ std::string VerifyReport::json() const {
                      {"problem", o.problem}});
   j["offending_cells"] = std::move(cells);
   j["offending_cell_count"] = offending_cell_count;
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const IntersectingPair& p : intersecting_pairs) {
+    nlohmann::json pair_cells = nlohmann::json::array();
+    for (const Index3& c : p.cells) pair_cells.push_back(c[0] < 0 ? nlohmann::json(nullptr) : nlohmann::json(c));
+    pairs.push_back({{"triangles", p.triangles}, {"vertices", p.vertices}, {"cells", std::move(pair_cells)}});
+  }
+  j["intersecting_pairs"] = std::move(pairs);
+  j["intersecting_pair_count"] = intersecting_pair_count;
   j["input_vertices"] = input_vertices;
   j["input_triangles"] = input_triangles;
   j["welded_vertices"] = welded_vertices;

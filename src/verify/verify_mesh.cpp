@@ -59,6 +59,8 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   std::rotate(report.checks.begin() + static_cast<std::ptrdiff_t>(hygiene_checks), report.checks.end() - 1,
               report.checks.end());
   if (options.check_geometry) verify_detail::check_geometry(grid, work, cells, threads, report);
+  if (options.check_self_intersections)
+    verify_detail::check_self_intersections(grid, work, cells, mesh, options, threads, report);
 
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

@@ -225,6 +225,7 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const Volume& volume, const Mes
   work.used.assign(next, 0);
   std::vector<std::uint8_t> input_used(nv, 0);
   work.triangles.reserve(mesh.triangles.size());
+  work.source_triangle.reserve(mesh.triangles.size());
   for (const Triangle& t : mesh.triangles) {
     for (std::uint32_t v : t) input_used[v] = 1;
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
@@ -238,6 +239,7 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const Volume& volume, const Mes
     }
     for (std::uint32_t v : w) work.used[v] = 1;
     work.triangles.push_back(w);
+    work.source_triangle.push_back(static_cast<std::uint32_t>(&t - mesh.triangles.data()));
   }
   for (std::uint8_t u : input_used) weld.unreferenced += u == 0;
   return work;

@@ -6,3 +6,8 @@ saddle_add_test(verify_peer_test peer_meshes_test.cpp)
 saddle_add_test(verify_independence_test independence_test.cpp)
 target_compile_definitions(verify_independence_test PRIVATE
   SADDLE_VERIFY_SOURCE_DIR="${PROJECT_SOURCE_DIR}/src/verify")
+# The self-intersection check, on hand-made meshes, the committed issue-9 cell mesh and through
+# the program (it runs the built saddle binary, like the cli suite).
+saddle_add_test(verify_self_intersections_test self_intersections_test.cpp test_mesher.cpp
+  ${PROJECT_SOURCE_DIR}/tests/cli/cli_runner.cpp)
+add_dependencies(verify_self_intersections_test saddle_cli)

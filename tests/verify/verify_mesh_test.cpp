@@ -80,7 +80,7 @@ TEST(Verify, ChecksAreReportedInTheDocumentedOrder) {
   EXPECT_EQ(names, (std::vector<std::string>{"welded", "degenerate_triangles", "duplicate_triangles",
                                              "manifold_edges", "manifold_vertices", "holes", "orientation",
                                              "normals", "triangles_per_cell", "crossings", "partition",
-                                             "topology", "geometry"}));
+                                             "topology", "geometry", "self_intersections"}));
   VerifyOptions no_geometry;
   no_geometry.check_geometry = false;
   EXPECT_EQ(verify_mesh(v, 0.0, mesh_by_rule(v, 0.0), no_geometry).find("geometry"), nullptr);
