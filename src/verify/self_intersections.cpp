@@ -186,24 +186,25 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
 
   constexpr std::size_t grain = 1 << 14;
   std::vector<std::uint8_t> degenerate(nt, 0);
-  std::vector<Box> boxes(nt);
   parallel_chunks(nt, grain, threads, [&](std::size_t, std::size_t begin, std::size_t end) {
     for (std::size_t t = begin; t < end; ++t) {
       const Triangle& tri = mesh.triangles[t];
       degenerate[t] = CGAL::collinear(pts[tri[0]], pts[tri[1]], pts[tri[2]]) ? 1 : 0;
-      Box& b = boxes[t];
-      for (std::size_t a = 0; a < 3; ++a) {
-        const double x = mesh.index_pos[tri[0]][a], y = mesh.index_pos[tri[1]][a], z = mesh.index_pos[tri[2]][a];
-        b.lo[a] = std::min({x, y, z});
-        b.hi[a] = std::max({x, y, z});
-      }
     }
   });
   std::uint64_t degenerate_count = 0;
   for (std::uint8_t d : degenerate) degenerate_count += d;
-
-  std::vector<std::uint64_t> cell_of(nt, kNoCell);
-  for (std::size_t i = 0; i < cells.cells.size(); ++i) cell_of[cells.triangles_by_cell[i]] = cells.cells[i];
+  // Boxes are recomputed where needed rather than stored (the mesh may have millions of triangles).
+  auto box_of = [&](std::uint32_t t) {
+    Box b;
+    const Triangle& tri = mesh.triangles[t];
+    for (std::size_t a = 0; a < 3; ++a) {
+      const double x = mesh.index_pos[tri[0]][a], y = mesh.index_pos[tri[1]][a], z = mesh.index_pos[tri[2]][a];
+      b.lo[a] = std::min({x, y, z});
+      b.hi[a] = std::max({x, y, z});
+    }
+    return b;
+  };
 
   const bool by_cell = cells.spanning.empty() && triangles_in_their_cells(grid, mesh, cells, threads) &&
                        one_vertex_per_grid_edge(grid, mesh);
@@ -234,7 +235,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
         for (std::size_t i = first; i < last; ++i) {
           if (degenerate[tris[i]]) continue;
           for (std::size_t j = i + 1; j < last; ++j)
-            if (!degenerate[tris[j]] && boxes_meet(boxes[tris[i]], boxes[tris[j]])) test(out, tris[i], tris[j]);
+            if (!degenerate[tris[j]] && boxes_meet(box_of(tris[i]), box_of(tris[j]))) test(out, tris[i], tris[j]);
         }
         // Pairs across the cell's three upper faces.
         const Index3 c = grid.cell_of_index(runs.cell[r]);
@@ -255,7 +256,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
             return f;
           };
           bool touches = false;
-          for (std::size_t i = first; i < last && !touches; ++i) touches = boxes[tris[i]].hi[axis] == plane;
+          for (std::size_t i = first; i < last && !touches; ++i) touches = box_of(tris[i]).hi[axis] == plane;
           if (!touches) continue;
           Index3 n = c;
           n[axis] += 1;
@@ -264,10 +265,10 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
           const std::size_t ofirst = runs.begin[static_cast<std::size_t>(other)];
           const std::size_t olast = runs.begin[static_cast<std::size_t>(other) + 1];
           for (std::size_t i = first; i < last; ++i) {
-            if (degenerate[tris[i]] || boxes[tris[i]].hi[axis] != plane) continue;
+            if (degenerate[tris[i]] || box_of(tris[i]).hi[axis] != plane) continue;
             const OnFace fa = on_face(tris[i]);
             for (std::size_t j = ofirst; j < olast; ++j) {
-              if (degenerate[tris[j]] || boxes[tris[j]].lo[axis] != plane) continue;
+              if (degenerate[tris[j]] || box_of(tris[j]).lo[axis] != plane) continue;
               const OnFace fb = on_face(tris[j]);
               auto within = [](const OnFace& x, const OnFace& y) {
                 return x.n <= 2 && std::includes(y.v.begin(), y.v.begin() + y.n, x.v.begin(), x.v.begin() + x.n);
@@ -279,7 +280,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
                   out.pairs.emplace_back(std::min(fa.triangle, fb.triangle), std::max(fa.triangle, fb.triangle));
                 continue;
               }
-              if (boxes_meet(boxes[tris[i]], boxes[tris[j]])) test(out, tris[i], tris[j]);
+              if (boxes_meet(box_of(tris[i]), box_of(tris[j]))) test(out, tris[i], tris[j]);
             }
           }
         }
@@ -287,6 +288,10 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
     });
   } else {
     // Uniform grid over the boxes of the non-degenerate triangles.
+    std::vector<Box> boxes(nt);
+    parallel_chunks(nt, grain, threads, [&](std::size_t, std::size_t begin, std::size_t end) {
+      for (std::size_t t = begin; t < end; ++t) boxes[t] = box_of(static_cast<std::uint32_t>(t));
+    });
     Box all;
     all.lo.fill(std::numeric_limits<double>::infinity());
     all.hi.fill(-std::numeric_limits<double>::infinity());
@@ -362,6 +367,25 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
   }
   std::sort(pairs.begin(), pairs.end());
 
+  // The cell of every triangle of an intersecting pair (kNoCell when it spans cells).
+  std::vector<std::uint32_t> involved;
+  for (const auto& [a, b] : pairs) {
+    involved.push_back(a);
+    involved.push_back(b);
+  }
+  std::sort(involved.begin(), involved.end());
+  involved.erase(std::unique(involved.begin(), involved.end()), involved.end());
+  std::vector<std::uint64_t> involved_cell(involved.size(), kNoCell);
+  if (!involved.empty())
+    for (std::size_t i = 0; i < cells.cells.size(); ++i) {
+      const auto it = std::lower_bound(involved.begin(), involved.end(), cells.triangles_by_cell[i]);
+      if (it != involved.end() && *it == cells.triangles_by_cell[i])
+        involved_cell[static_cast<std::size_t>(it - involved.begin())] = cells.cells[i];
+    }
+  auto cell_of = [&](std::uint32_t t) {
+    return involved_cell[static_cast<std::size_t>(std::lower_bound(involved.begin(), involved.end(), t) - involved.begin())];
+  };
+
   // Cells holding a triangle of an intersecting pair, with their pair count and first pair.
   struct CellHit {
     std::uint64_t cell;
@@ -369,7 +393,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
   };
   std::vector<CellHit> hits;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
-    const std::uint64_t a = cell_of[pairs[p].first], b = cell_of[pairs[p].second];
+    const std::uint64_t a = cell_of(pairs[p].first), b = cell_of(pairs[p].second);
     if (a != kNoCell) hits.push_back({a, p});
     if (b != kNoCell && b != a) hits.push_back({b, p});
   }
@@ -384,7 +408,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
       const std::uint32_t src = mesh.source_triangle[w[k]];
       out.triangles[k] = src;
       out.vertices[k] = input.triangles[src];
-      out.cells[k] = cell_of[w[k]] == kNoCell ? Index3{-1, -1, -1} : grid.cell_of_index(cell_of[w[k]]);
+      out.cells[k] = cell_of(w[k]) == kNoCell ? Index3{-1, -1, -1} : grid.cell_of_index(cell_of(w[k]));
     }
     return out;
   };
