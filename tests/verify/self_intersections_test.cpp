@@ -257,6 +257,26 @@ TEST(SelfIntersections, AnExtractedSphereHasNone) {
   EXPECT_TRUE(r.intersecting_pairs.empty());
 }
 
+// In world coordinates the per-cell candidates serve whenever the mapping back to indices is
+// exact (here: power-of-two spacings, an origin on a coarse binary grid); otherwise the uniform
+// grid does. Either way the extracted sphere has no intersecting pair.
+TEST(SelfIntersections, WorldCoordinatesUseTheCellsWhenTheMappingIsExact) {
+  for (const bool exact : {true, false}) {
+    Volume v = make_volume({16, 16, 16}, [](std::int64_t i, std::int64_t j, std::int64_t k) {
+      const double x = static_cast<double>(i) - 7.3, y = static_cast<double>(j) - 7.6, z = static_cast<double>(k) - 7.9;
+      return std::sqrt(x * x + y * y + z * z);
+    });
+    v.set_spacing(exact ? Vec3d{2.0, 0.5, 4.0} : Vec3d{0.3, 0.7, 1.1});
+    v.set_origin(exact ? Vec3d{-8.0, 16.0, 0.25} : Vec3d{0.1, -0.2, 0.3});
+    const VerifyReport r = verify_mesh(v, 5.5, extract(v, 5.5));
+    const VerifyCheck& c = self_check(r);
+    EXPECT_EQ(c.failed, 0u) << c.summary;
+    EXPECT_NE(c.summary.find(exact ? "(within a cell and across a cell face)" : "(overlapping boxes on a uniform grid)"),
+              std::string::npos)
+        << c.summary;
+  }
+}
+
 TEST(SelfIntersections, CanBeSkipped) {
   VerifyOptions options;
   options.check_self_intersections = false;
