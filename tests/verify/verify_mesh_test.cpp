@@ -351,10 +351,10 @@ TEST(Verify, TextAndJsonReports) {
   EXPECT_NE(text.find("FAIL topology"), std::string::npos) << text;
   EXPECT_NE(text.find("PASS welded"), std::string::npos) << text;
   EXPECT_NE(text.find("cell (1,1,1) case 36"), std::string::npos) << text;
-  EXPECT_NE(text.find("verdict: FAIL (2 of 13 checks failed: partition, topology)"), std::string::npos) << text;
+  EXPECT_NE(text.find("verdict: FAIL (2 of 14 checks failed: partition, topology)"), std::string::npos) << text;
   const nlohmann::json j = nlohmann::json::parse(r.json());
   EXPECT_FALSE(j["passed"].get<bool>());
-  EXPECT_EQ(j["checks"].size(), 13u);
+  EXPECT_EQ(j["checks"].size(), 14u);
   EXPECT_EQ(j["offending_cells"][0]["cell"], nlohmann::json::array({1, 1, 1}));
   EXPECT_EQ(j["offending_cells"][0]["case_index"], 36);
   EXPECT_EQ(j["offending_cells"][0]["values"].size(), 8u);
