@@ -16,9 +16,10 @@ namespace saddle {
 
 namespace {
 // Where each stage ends, as a fraction of a whole run: welding; hygiene and cell assignment;
-// crossings; the per-cell partition and topology checks; the rest is geometry. Averages of
-// the stage times on the demo volume (160^3), avg152T1 and carotid.
-constexpr double kVerifyStageEnd[4] = {0.18, 0.43, 0.49, 0.86};
+// crossings; the per-cell partition and topology checks; geometry; the rest is the
+// self-intersection check. Averages of the stage times on the demo volume (160^3), avg152T1
+// and carotid, with the self-intersection check taking about a quarter of a run (white noise).
+constexpr double kVerifyStageEnd[5] = {0.13, 0.31, 0.36, 0.63, 0.73};
 }  // namespace
 
 // A function-try-block: std::bad_alloc from any phase, a worker thread's included
@@ -77,6 +78,9 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   std::rotate(report.checks.begin() + static_cast<std::ptrdiff_t>(hygiene_checks), report.checks.end() - 1,
               report.checks.end());
   if (options.check_geometry) verify_detail::check_geometry(grid, work, cells, threads, report);
+  progress(kVerifyStageEnd[4]);
+  if (options.check_self_intersections)
+    verify_detail::check_self_intersections(grid, work, cells, mesh, options, threads, report);
 
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   progress(1.0);

@@ -8,3 +8,8 @@ target_compile_definitions(verify_independence_test PRIVATE
   SADDLE_VERIFY_SOURCE_DIR="${PROJECT_SOURCE_DIR}/src/verify")
 saddle_add_test(verify_parallel_test parallel_chunks_test.cpp)
 saddle_add_test(verify_progress_test verify_progress_test.cpp)
+# The self-intersection check, on hand-made meshes, the committed issue-9 cell mesh and through
+# the program (it runs the built saddle binary, like the cli suite).
+saddle_add_test(verify_self_intersections_test self_intersections_test.cpp test_mesher.cpp
+  ${PROJECT_SOURCE_DIR}/tests/cli/cli_runner.cpp)
+add_dependencies(verify_self_intersections_test saddle_cli)

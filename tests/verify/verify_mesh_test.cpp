@@ -80,7 +80,7 @@ TEST(Verify, ChecksAreReportedInTheDocumentedOrder) {
   EXPECT_EQ(names, (std::vector<std::string>{"welded", "degenerate_triangles", "duplicate_triangles",
                                              "manifold_edges", "manifold_vertices", "holes", "orientation",
                                              "normals", "triangles_per_cell", "crossings", "partition",
-                                             "topology", "geometry"}));
+                                             "topology", "geometry", "self_intersections"}));
   VerifyOptions no_geometry;
   no_geometry.check_geometry = false;
   EXPECT_EQ(verify_mesh(v, 0.0, mesh_by_rule(v, 0.0), no_geometry).find("geometry"), nullptr);
@@ -351,10 +351,10 @@ TEST(Verify, TextAndJsonReports) {
   EXPECT_NE(text.find("FAIL topology"), std::string::npos) << text;
   EXPECT_NE(text.find("PASS welded"), std::string::npos) << text;
   EXPECT_NE(text.find("cell (1,1,1) case 36"), std::string::npos) << text;
-  EXPECT_NE(text.find("verdict: FAIL (2 of 13 checks failed: partition, topology)"), std::string::npos) << text;
+  EXPECT_NE(text.find("verdict: FAIL (2 of 14 checks failed: partition, topology)"), std::string::npos) << text;
   const nlohmann::json j = nlohmann::json::parse(r.json());
   EXPECT_FALSE(j["passed"].get<bool>());
-  EXPECT_EQ(j["checks"].size(), 13u);
+  EXPECT_EQ(j["checks"].size(), 14u);
   EXPECT_EQ(j["offending_cells"][0]["cell"], nlohmann::json::array({1, 1, 1}));
   EXPECT_EQ(j["offending_cells"][0]["case_index"], 36);
   EXPECT_EQ(j["offending_cells"][0]["values"].size(), 8u);
