@@ -28,6 +28,8 @@ find_package(CLI11 REQUIRED)
 # only the header layout (nifti1.h, from libnifti2-dev) is used, found directly.
 find_path(NIFTI1_INCLUDE_DIR nifti1.h PATH_SUFFIXES nifti REQUIRED)
 find_package(Threads REQUIRED)
+# Exact geometric predicates for the embedding check (src/topology/embedding.cpp only).
+find_package(CGAL REQUIRED)
 
 if(SADDLE_SANITIZE)
   add_compile_options(-fsanitize=${SADDLE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)

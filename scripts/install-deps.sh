@@ -5,6 +5,7 @@ set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config
   libtbb-dev libfmt-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libpugixml-dev libnifti2-dev
+  libcgal-dev
   libgtest-dev libbenchmark-dev
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev); fi

@@ -26,5 +26,5 @@ target_include_directories(saddle
 target_compile_definitions(saddle PUBLIC SADDLE_VERSION_STRING="${PROJECT_VERSION}")
 target_link_libraries(saddle
   PUBLIC Threads::Threads
-  PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json)
+  PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB CGAL::CGAL pugixml::pugixml nlohmann_json::nlohmann_json)
 set_target_properties(saddle PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -21,7 +21,8 @@ int main(int argc, char** argv) {
   for (const auto& ci : t.info)
     std::fprintf(f, "  {%uu, %u, %u, %s},\n", ci.base, ci.ambiguous, ci.ambiguous_count, ci.needs_interior ? "true" : "false");
   std::fprintf(f, "};\nconstexpr Entry kEntries[%zu] = {\n", t.entries.size());
-  for (const auto& e : t.entries) std::fprintf(f, "  {%uu, %u, %u, %uu},\n", e.first, e.count, e.interior_count, e.interior_first);
+  for (const auto& e : t.entries)
+    std::fprintf(f, "  {%uu, %u, %u, %u, %uu},\n", e.first, e.count, e.interior_count, e.check, e.interior_first);
   std::fprintf(f, "};\nconstexpr std::uint8_t kPool[%zu] = {", t.pool.size());
   for (std::size_t i = 0; i < t.pool.size(); ++i) std::fprintf(f, "%s%u,", i % 24 ? "" : "\n  ", t.pool[i]);
   std::fprintf(f, "\n};\nconstexpr std::uint16_t kMasks[%zu] = {", t.masks.size() + 1);

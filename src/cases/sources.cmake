@@ -1,1 +1,1 @@
-set(cases_SOURCES triangulation.cpp tables.cpp)
+set(cases_SOURCES triangulation.cpp tables.cpp embed.cpp)

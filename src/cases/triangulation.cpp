@@ -332,6 +332,15 @@ Analysis analyse(unsigned black_mask, unsigned face_join_black, unsigned interio
   return r;
 }
 
+Analysis analyse_entry(unsigned black_mask, unsigned face_join_black, unsigned interior) {
+  Analysis a = analyse(black_mask, face_join_black, interior);
+  for (unsigned fallback : {interior & 3u, interior & 12u, 0u}) {
+    if (a.valid) break;
+    a = analyse(black_mask, face_join_black, fallback);
+  }
+  return a;
+}
+
 TableData generate_tables() {
   TableData t;
   auto& info_ = t.info;
@@ -347,6 +356,9 @@ TableData generate_tables() {
     e.count = static_cast<std::uint8_t>(a.triangles.size());
     e.interior_count = static_cast<std::uint8_t>(a.interior.size());
     e.interior_first = static_cast<std::uint32_t>(masks_.size());
+    e.check = static_cast<std::uint8_t>(a.components.size() > 1 || !a.interior.empty() ||
+                                        std::any_of(a.components.begin(), a.components.end(),
+                                                    [](const std::vector<int>& comp) { return comp.size() > 1; }));
     masks_.insert(masks_.end(), a.interior.begin(), a.interior.end());
     for (const auto& tri : a.triangles) pool_.insert(pool_.end(), tri.begin(), tri.end());
     entries_.push_back(e);

@@ -32,11 +32,13 @@
 #include "accel/minmax_octree.hpp"
 #include "assembly/vertex_ids.hpp"
 #include "cases/cube.hpp"
+#include "cases/embed.hpp"
 #include "cases/triangulation.hpp"
 #include "core/dispatch.hpp"
 #include "extract/pipeline.hpp"
 #include "saddle/error.hpp"
 #include "topology/decide.hpp"
+#include "topology/embedding.hpp"
 
 namespace saddle::pipeline {
 namespace {
@@ -75,8 +77,13 @@ struct LayerCounts {
 struct CellRecord {
   std::uint32_t pos;         // i + nx * j
   std::uint32_t case_entry;  // colouring (low 8 bits) | table entry index << 8
+  // Bit 31 set: the cell's own triangles (Kernel::custom_), bits 8..30 their index in the
+  // layer; otherwise bits 8..31 are the table entry.
+  static constexpr std::uint32_t kCustom = 1u << 31;
   unsigned colouring() const { return case_entry & 0xFFu; }
   std::uint32_t entry() const { return case_entry >> 8; }
+  bool custom() const { return case_entry & kCustom; }
+  std::uint32_t custom_index() const { return (case_entry & ~kCustom) >> 8; }
 };
 
 template <class T>
@@ -162,7 +169,8 @@ class Kernel {
         opt_(o),
         spans_(spans),
         bricks_(bricks),
-        tables_(Tables::get()) {
+        tables_(Tables::get()),
+        custom_(static_cast<std::size_t>(std::max<std::int64_t>(nz_ - 1, 0))) {
     for (int n = 0; n < 8; ++n) {
       const auto p = cube::corner_position(n);
       corner_offset_[n] = p[0] + nx_ * (p[1] + ny_ * p[2]);
@@ -186,6 +194,8 @@ class Kernel {
   void count_layer(std::int64_t k, LayerCounts& out, std::vector<CellRecord>& records, Scratch& scratch) const {
     out = {};
     records.clear();
+    auto& custom = custom_[static_cast<std::size_t>(k)];
+    custom.clear();
     scratch.prepare(nx_, ny_);
     for_cells(k, scratch.cases.data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
       out.edge_vertices += bit_count(kCrossed[c] & owned_edges(i, j, k));
@@ -200,6 +210,15 @@ class Kernel {
         load(i, j, k, s);
         index = decide(c, s);
         ++out.ambiguous;
+        if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom)) {
+          const cases::CellMesh& m = custom.back();
+          records.push_back({static_cast<std::uint32_t>(i + nx_ * j),
+                             c | static_cast<std::uint32_t>(custom.size() - 1) << 8 | CellRecord::kCustom});
+          out.triangles += m.count;
+          out.interior_vertices += m.interior_count;
+          out.max_triangles = std::max<std::uint32_t>(out.max_triangles, m.count);
+          return;
+        }
       }
       const Entry& e = tables_.entry_at(index);
       records.push_back({static_cast<std::uint32_t>(i + nx_ * j), c | index << 8});
@@ -333,6 +352,54 @@ class Kernel {
     return ci.base + (ci.needs_interior ? (faces << 4 | interior) : faces);
   }
 
+  // Embedding (docs/algorithms.md, "Embedding"): the cell's table triangles, at their
+  // positions as the mesh will hold them, tested pairwise with exact predicates; when two
+  // cross, the configuration is re-triangulated at those positions (cases/embed.hpp) and
+  // appended to `custom`. True then. Runs only for entries with several sheets, a tube or an
+  // interior vertex (Entry::check).
+  bool reembed(std::int64_t i, std::int64_t j, std::int64_t k, unsigned c, const double* s, std::uint32_t index,
+               std::vector<cases::CellMesh>& custom) const {
+    const Entry& e = tables_.entry_at(index);
+    cases::CellGeometry g;
+    g.s = s;
+    for (unsigned bits = kCrossed[c]; bits; bits &= bits - 1) {
+      const auto edge = static_cast<std::size_t>(std::countr_zero(bits));
+      const EdgeSlot& slot = kSlots[edge];
+      const std::int64_t pi = i + slot.dx, pj = j + slot.dy, pk = k + slot.dz;
+      const double u = edge_parameter(pi, pj, pk, slot.axis);
+      // The same arithmetic as write_edge_vertex, so the positions are the written ones.
+      double p[3] = {static_cast<double>(pi), static_cast<double>(pj), static_cast<double>(pk)};
+      p[slot.axis] += u;
+      g.positions[edge] = world(p[0], p[1], p[2]);
+      g.edge_local[edge] = {double(slot.dx), double(slot.dy), double(slot.dz)};
+      g.edge_local[edge][static_cast<std::size_t>(slot.axis)] += u;
+    }
+    const std::uint16_t* masks = tables_.interior(e);
+    for (unsigned n = 0; n < e.interior_count; ++n) {
+      double p[3];
+      interior_point(s, masks[n], p);
+      g.positions[cases::kInterior + n] =
+          world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
+    }
+    topology::LocalTri tris[cases::kMaxCellTriangles];
+    const std::uint8_t* t = tables_.triangles(e);
+    for (unsigned n = 0; n < e.count; ++n, t += 3) tris[n] = {t[0], t[1], t[2]};
+    if (topology::intersecting_pairs(g.positions.data(), tris, e.count, 1) == 0) return false;
+    const cases::CaseInfo& ci = tables_.info(c);
+    unsigned faces = 0;
+    for (int f = 0; f < 6; ++f)
+      if ((ci.ambiguous >> f) & 1u) faces |= static_cast<unsigned>(topology::face_joins_black(s, f)) << f;
+    const unsigned interior = ci.needs_interior ? topology::interior_connections(s) : 0u;
+    const cases::Analysis a = cases::analyse_entry(c, faces, interior);
+    g.world = [&](const std::array<double, 3>& p) {
+      return world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
+    };
+    cases::CellMesh m;
+    if (!a.valid || !cases::embed_cell(a, g, m)) return false;
+    custom.push_back(m);
+    return true;
+  }
+
   // Index-space gradient at a sample point (central differences, one-sided at the border).
   std::array<double, 3> gradient(std::int64_t i, std::int64_t j, std::int64_t k) const {
     const std::int64_t idx = index(i, j, k);
@@ -399,11 +466,19 @@ class Kernel {
     }
   }
 
+  // Parameter along the grid edge leaving point (i, j, k) along axis a, clamped.
+  double edge_parameter(std::int64_t i, std::int64_t j, std::int64_t k, int a) const {
+    const std::int64_t stride[3] = {1, nx_, nx_ * ny_};
+    const std::int64_t idx = index(i, j, k);
+    const double f0 = static_cast<double>(data_[idx]), f1 = static_cast<double>(data_[idx + stride[a]]);
+    return std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+  }
+
   void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, std::uint32_t id, Mesh& mesh) const {
     const std::int64_t stride[3] = {1, nx_, nx_ * ny_};
     const std::int64_t idx = index(i, j, k);
     const double f0 = static_cast<double>(data_[idx]), f1 = static_cast<double>(data_[idx + stride[a]]);
-    const double s = std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+    const double s = edge_parameter(i, j, k, a);
     double p[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
     p[a] += s;
     mesh.positions[id] = world(p[0], p[1], p[2]);
@@ -421,7 +496,14 @@ class Kernel {
   // the cell. The trilinear function is evaluated in the monomial form of SPEC §2.
   void write_interior(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, std::uint16_t edges,
                       std::uint32_t id, Mesh& mesh) const {
-    double p[3] = {0, 0, 0};
+    double p[3];
+    interior_point(s, edges, p);
+    write_interior_at(i, j, k, s, p, id, mesh);
+  }
+
+  // Where write_interior puts the interior vertex of `edges`, in cell coordinates.
+  static void interior_point(const double* s, std::uint16_t edges, double* p) {
+    p[0] = p[1] = p[2] = 0;
     int n = 0;
     double scale = 0;
     for (int c = 0; c < 8; ++c) scale = std::max(scale, std::abs(s[c]));
@@ -434,7 +516,7 @@ class Kernel {
       p[2] += e.dz + (e.axis == 2 ? u : 0.0);
       ++n;
     }
-    for (double& c : p) c /= n;
+    for (int a = 0; a < 3; ++a) p[a] /= n;
     const double h = s[0], ce = s[1] - s[0], cf = s[2] - s[0], cg = s[4] - s[0];
     const double cb = s[3] - s[1] - s[2] + s[0], cc = s[6] - s[2] - s[4] + s[0], cd = s[5] - s[1] - s[4] + s[0];
     const double ca = s[7] - s[3] - s[5] - s[6] + s[1] + s[2] + s[4] - s[0];
@@ -452,6 +534,22 @@ class Kernel {
       if (!(gg > 0.0) || std::abs(f) <= 1e-12 * scale) break;
       for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a] - f * g[a] / gg, kEdgeClamp, 1.0 - kEdgeClamp);
     }
+  }
+
+  // Writes an interior vertex at cell point p (its normal and value from the interpolant).
+  void write_interior_at(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, const double* p,
+                         std::uint32_t id, Mesh& mesh) const {
+    const double h = s[0], ce = s[1] - s[0], cf = s[2] - s[0], cg = s[4] - s[0];
+    const double cb = s[3] - s[1] - s[2] + s[0], cc = s[6] - s[2] - s[4] + s[0], cd = s[5] - s[1] - s[4] + s[0];
+    const double ca = s[7] - s[3] - s[5] - s[6] + s[1] + s[2] + s[4] - s[0];
+    auto eval = [&](const double* q, double* g) {
+      const double x = q[0], y = q[1], z = q[2];
+      g[0] = ce + cb * y + cd * z + ca * y * z;
+      g[1] = cf + cb * x + cc * z + ca * x * z;
+      g[2] = cg + cc * y + cd * x + ca * x * y;
+      return h + ce * x + cf * y + cg * z + cb * x * y + cc * y * z + cd * z * x + ca * x * y * z;
+    };
+    double g[3];
     mesh.positions[id] = world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
     if (opt_.normals || opt_.values) {
       const double f = eval(p, g);
@@ -465,7 +563,6 @@ class Kernel {
     std::uint64_t next_interior = interior_base, next_tri = tri_base;
     for (const CellRecord& r : records) {
       const std::int64_t i = r.pos % nx_, j = r.pos / nx_;
-      const Entry& e = tables_.entry_at(r.entry());
       std::uint32_t local[cases::kInterior + cases::kMaxInterior];
       unsigned bits = kCrossed[r.colouring()];
       while (bits) {
@@ -474,6 +571,23 @@ class Kernel {
         const EdgeSlot& slot = kSlots[static_cast<std::size_t>(edge)];
         local[edge] = (slot.dz ? upper : lower).at(i + slot.dx, j + slot.dy, slot.axis);
       }
+      if (r.custom()) {
+        const cases::CellMesh& m = custom_[static_cast<std::size_t>(k)][r.custom_index()];
+        double s[8];
+        load(i, j, k, s);
+        for (unsigned n = 0; n < m.interior_count; ++n) {
+          local[cases::kInterior + n] = static_cast<std::uint32_t>(next_interior++);
+          write_interior_at(i, j, k, s, m.interior[n].data(), local[cases::kInterior + n], mesh);
+        }
+        Triangle* out = mesh.triangles.data() + next_tri;
+        for (unsigned n = 0; n < m.count; ++n) {
+          const auto& t = m.tris[n];
+          out[n] = opt_.flip ? Triangle{local[t[0]], local[t[2]], local[t[1]]} : Triangle{local[t[0]], local[t[1]], local[t[2]]};
+        }
+        next_tri += m.count;
+        continue;
+      }
+      const Entry& e = tables_.entry_at(r.entry());
       if (e.interior_count) {
         double s[8];
         load(i, j, k, s);
@@ -503,6 +617,9 @@ class Kernel {
   Index3 bricks_;
   const Tables& tables_;
   std::int64_t corner_offset_[8];
+  // Per cell layer, the triangles of the cells whose table triangles cross (written by the
+  // one task that counts the layer, read by the fill pass).
+  mutable std::vector<std::vector<cases::CellMesh>> custom_;
 };
 
 }  // namespace

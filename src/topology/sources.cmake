@@ -1,1 +1,1 @@
-set(topology_SOURCES)
+set(topology_SOURCES embedding.cpp)

@@ -33,6 +33,7 @@ TEST(CaseTables, CompiledTablesEqualTheGeneratedOnes) {
     const auto& b = fresh.entries[i];
     ASSERT_EQ(a.count, b.count) << i;
     ASSERT_EQ(a.interior_count, b.interior_count) << i;
+    ASSERT_EQ(a.check, b.check) << i;
     for (unsigned k = 0; k < 3u * a.count; ++k) ASSERT_EQ(t.triangles(a)[k], fresh.pool[3 * b.first + k]) << i;
     for (unsigned k = 0; k < a.interior_count; ++k) ASSERT_EQ(t.interior(a)[k], fresh.masks[b.interior_first + k]) << i;
   }

@@ -1,0 +1,330 @@
+// Embedded re-triangulation of one cell (see embed.hpp).
+#include "cases/embed.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+#include "cases/cube.hpp"
+#include "topology/embedding.hpp"
+
+namespace saddle::cases {
+namespace {
+
+using topology::LocalTri;
+using P3 = std::array<double, 3>;
+
+// Interior edge parameters and points keep this distance from the cell's boundary, as the
+// pipeline's (docs/algorithms.md, "Ties").
+constexpr double kClamp = 1.0 / 256.0;
+
+// In a candidate, ids >= kOwn name the candidate's own interior vertices (renumbered when
+// the candidate is chosen).
+constexpr int kOwn = 100;
+
+// Tests of triangle pairs one cell's search may spend. A bound keeps the worst cell cheap;
+// being a count, not a time, it keeps the result a function of the values only.
+constexpr long kBudget = 40000;
+
+struct Candidate {
+  std::vector<LocalTri> tris;
+  std::vector<P3> interior;      // cell coordinates
+  std::vector<Vec3f> positions;  // as written
+  double score = 0;
+};
+
+bool chord(int a, int b) { return a < kInterior && b < kInterior && cube::edges_share_face(a, b); }
+
+double d2(const Vec3f& a, const Vec3f& b) {
+  double s = 0;
+  for (std::size_t k = 0; k < 3; ++k) s += (double(a[k]) - double(b[k])) * (double(a[k]) - double(b[k]));
+  return s;
+}
+
+LocalTri tri(int a, int b, int c) {
+  return {static_cast<std::uint8_t>(a), static_cast<std::uint8_t>(b), static_cast<std::uint8_t>(c)};
+}
+
+class Builder {
+ public:
+  explicit Builder(CellGeometry& g) : g_(g) {}
+
+  // Position of a vertex id while building a candidate (edge vertex or own interior one).
+  const Vec3f& pos(const Candidate& c, int id) const {
+    return id >= kOwn ? c.positions[static_cast<std::size_t>(id - kOwn)] : g_.positions[static_cast<std::size_t>(id)];
+  }
+  P3 local(const Candidate& c, int id) const {
+    return id >= kOwn ? c.interior[static_cast<std::size_t>(id - kOwn)] : g_.edge_local[static_cast<std::size_t>(id)];
+  }
+  int add_interior(Candidate& c, P3 p) const {
+    project_to_surface(g_.s, kClamp, p.data());
+    c.interior.push_back(p);
+    c.positions.push_back(g_.world(p));
+    return kOwn + static_cast<int>(c.interior.size()) - 1;
+  }
+
+  // Discs: every fan without a face chord (best score first), then a centre vertex.
+  void disc(const std::vector<int>& v, std::vector<Candidate>& out) const {
+    const int n = static_cast<int>(v.size());
+    auto at = [&](int i) { return v[static_cast<std::size_t>(((i % n) + n) % n)]; };
+    if (n == 3) {
+      Candidate c;
+      c.tris.push_back(tri(v[0], v[2], v[1]));
+      out.push_back(std::move(c));
+    }
+    std::vector<Candidate> fans;
+    for (int a = 0; a < n && n > 3; ++a) {
+      bool ok = true;
+      for (int k = 2; k + 1 < n && ok; ++k) ok = !chord(at(a), at(a + k));
+      if (!ok) continue;
+      Candidate c;
+      for (int k = 1; k + 1 < n; ++k) {
+        c.tris.push_back(tri(at(a), at(a + k + 1), at(a + k)));
+        if (k >= 2) c.score += d2(g_.positions[static_cast<std::size_t>(at(a))], g_.positions[static_cast<std::size_t>(at(a + k))]);
+      }
+      fans.push_back(std::move(c));
+    }
+    std::stable_sort(fans.begin(), fans.end(), [](const Candidate& x, const Candidate& y) { return x.score < y.score; });
+    for (auto& f : fans) out.push_back(std::move(f));
+    // Centre vertices: at the loop's centroid, and pulled toward each corner of the loop's
+    // box in turn... kept to the centroid and its halfway points toward each loop vertex.
+    P3 centroid{0, 0, 0};
+    for (int e : v)
+      for (std::size_t k = 0; k < 3; ++k) centroid[k] += g_.edge_local[static_cast<std::size_t>(e)][k] / n;
+    std::vector<P3> starts{centroid};
+    for (int e : v) {
+      P3 q;
+      for (std::size_t k = 0; k < 3; ++k) q[k] = 0.5 * (centroid[k] + g_.edge_local[static_cast<std::size_t>(e)][k]);
+      starts.push_back(q);
+    }
+    for (const P3& st : starts) {
+      Candidate c;
+      const int centre = add_interior(c, st);
+      for (int k = 0; k < n; ++k) c.tris.push_back(tri(centre, at(k + 1), at(k)));
+      out.push_back(std::move(c));
+    }
+    // A centre with a ring halfway to the loop: the surface followed more closely.
+    {
+      Candidate c;
+      const int centre = add_interior(c, centroid);
+      std::vector<int> ring;
+      for (int e : v) {
+        P3 q;
+        const P3 cl = c.interior[0];
+        for (std::size_t k = 0; k < 3; ++k) q[k] = 0.5 * (cl[k] + g_.edge_local[static_cast<std::size_t>(e)][k]);
+        ring.push_back(add_interior(c, q));
+      }
+      const auto R = [&](int k) { return ring[static_cast<std::size_t>(((k % n) + n) % n)]; };
+      if (static_cast<int>(c.interior.size()) <= kMaxInterior) {
+        for (int k = 0; k < n; ++k) {
+          c.tris.push_back(tri(centre, R(k + 1), R(k)));
+          c.tris.push_back(tri(R(k), R(k + 1), at(k)));
+          c.tris.push_back(tri(at(k), R(k + 1), at(k + 1)));
+        }
+        out.push_back(std::move(c));
+      }
+    }
+  }
+
+  // All zips of the annulus between loops a and b (a forward, b backward; see
+  // triangulation.cpp), best score first, at most `keep`.
+  std::vector<Candidate> zips(const Candidate& base, const std::vector<int>& a, const std::vector<int>& b,
+                              std::size_t keep) const {
+    const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
+    auto A = [&](int i) { return a[static_cast<std::size_t>(((i % na) + na) % na)]; };
+    auto B = [&](int j) { return b[static_cast<std::size_t>(((j % nb) + nb) % nb)]; };
+    auto diag = [&](int i, int j) {
+      return static_cast<std::size_t>((((i % na) + na) % na) * nb + (((j % nb) + nb) % nb));
+    };
+    std::vector<Candidate> found;
+    std::vector<LocalTri> path;
+    std::vector<bool> open(static_cast<std::size_t>(na * nb), false);
+    constexpr std::size_t kCap = 4096;
+    auto search = [&](auto&& self, int i, int j, int sa, int sb, double score) -> void {
+      if (found.size() >= kCap) return;
+      if (sa == na && sb == nb) {
+        Candidate c = base;
+        c.tris.insert(c.tris.end(), path.begin(), path.end());
+        c.score = score;
+        found.push_back(std::move(c));
+        return;
+      }
+      const bool last = sa + sb + 1 == na + nb;
+      if (sa < na && (last || (!chord(A(i + 1), B(j)) && !open[diag(i + 1, j)]))) {
+        path.push_back(tri(A(i + 1), A(i), B(j)));
+        open[diag(i + 1, j)] = true;
+        self(self, i + 1, j, sa + 1, sb, score + d2(pos(base, A(i + 1)), pos(base, B(j))));
+        if (!last) open[diag(i + 1, j)] = false;
+        path.pop_back();
+      }
+      if (sb < nb && (last || (!chord(A(i), B(j - 1)) && !open[diag(i, j - 1)]))) {
+        path.push_back(tri(B(j), B(j - 1), A(i)));
+        open[diag(i, j - 1)] = true;
+        self(self, i, j - 1, sa, sb + 1, score + d2(pos(base, A(i)), pos(base, B(j - 1))));
+        if (!last) open[diag(i, j - 1)] = false;
+        path.pop_back();
+      }
+    };
+    for (int i = 0; i < na; ++i)
+      for (int j = 0; j < nb; ++j)
+        if (!chord(A(i), B(j))) {
+          std::fill(open.begin(), open.end(), false);
+          open[diag(i, j)] = true;
+          search(search, i, j, 0, 0, d2(pos(base, A(i)), pos(base, B(j))));
+        }
+    std::stable_sort(found.begin(), found.end(), [](const Candidate& x, const Candidate& y) { return x.score < y.score; });
+    if (found.size() > keep) found.resize(keep);
+    return found;
+  }
+
+  // Tubes: the zips, then rings of interior vertices on the surface between the loops,
+  // each zipped to both loops.
+  void tube(const std::vector<int>& a0, const std::vector<int>& b0, std::vector<Candidate>& out) const {
+    for (auto& z : zips(Candidate{}, a0, b0, 256)) out.push_back(std::move(z));
+    for (int variant = 0; variant < 4; ++variant) {
+      // Ring on the shorter loop (variants 0, 2) or the longer one (1, 3); each ring vertex
+      // starts halfway to the nearest vertex of the other loop (0, 1) or is the loop vertex
+      // moved halfway along the line between the loops' centroids (2, 3).
+      const bool on_shorter = variant % 2 == 0;
+      const bool swap = (a0.size() > b0.size()) == on_shorter;
+      const std::vector<int>& a = swap ? b0 : a0;
+      const std::vector<int>& b = swap ? a0 : b0;
+      const int n = static_cast<int>(a.size());
+      if (n > kMaxInterior) continue;
+      P3 ca{0, 0, 0}, cb{0, 0, 0};
+      for (int e : a)
+        for (std::size_t k = 0; k < 3; ++k) ca[k] += g_.edge_local[static_cast<std::size_t>(e)][k] / double(a.size());
+      for (int e : b)
+        for (std::size_t k = 0; k < 3; ++k) cb[k] += g_.edge_local[static_cast<std::size_t>(e)][k] / double(b.size());
+      Candidate base;
+      std::vector<int> ring_forward;
+      for (int k = 0; k < n; ++k) {
+        const P3& pa = g_.edge_local[static_cast<std::size_t>(a[static_cast<std::size_t>(k)])];
+        P3 q;
+        if (variant < 2) {
+          int nearest = b[0];
+          double best = 1e300;
+          for (int e : b) {
+            const P3& pb = g_.edge_local[static_cast<std::size_t>(e)];
+            const double d = (pa[0] - pb[0]) * (pa[0] - pb[0]) + (pa[1] - pb[1]) * (pa[1] - pb[1]) + (pa[2] - pb[2]) * (pa[2] - pb[2]);
+            if (d < best) {
+              best = d;
+              nearest = e;
+            }
+          }
+          const P3& pb = g_.edge_local[static_cast<std::size_t>(nearest)];
+          for (std::size_t c = 0; c < 3; ++c) q[c] = 0.5 * (pa[c] + pb[c]);
+        } else {
+          for (std::size_t c = 0; c < 3; ++c) q[c] = pa[c] + 0.5 * (cb[c] - ca[c]);
+        }
+        ring_forward.push_back(add_interior(base, q));
+      }
+      std::vector<int> ring_backward(ring_forward.rbegin(), ring_forward.rend());
+      std::rotate(ring_backward.begin(), ring_backward.end() - 1, ring_backward.end());
+      const auto first = zips(base, a, ring_backward, 6);
+      for (const Candidate& f : first) {
+        const auto both = zips(f, ring_forward, b, 6);
+        for (const Candidate& c : both) out.push_back(c);
+      }
+    }
+  }
+
+ private:
+  CellGeometry& g_;
+};
+
+class Search {
+ public:
+  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands) : g_(g), cands_(cands) {}
+
+  bool run(CellMesh& out) {
+    if (!dfs(0)) return false;
+    out.count = static_cast<std::uint8_t>(tris_.size());
+    std::copy(tris_.begin(), tris_.end(), out.tris.begin());
+    out.interior_count = static_cast<std::uint8_t>(interior_.size());
+    std::copy(interior_.begin(), interior_.end(), out.interior.begin());
+    return true;
+  }
+
+ private:
+  bool dfs(std::size_t comp) {
+    if (comp == cands_.size()) return true;
+    for (const Candidate& c : cands_[comp]) {
+      if (budget_ <= 0) return false;
+      if (tris_.size() + c.tris.size() > kMaxCellTriangles) continue;
+      if (interior_.size() + c.interior.size() > kMaxInterior) continue;
+      const int base = kInterior + static_cast<int>(interior_.size());
+      for (std::size_t k = 0; k < c.positions.size(); ++k) g_.positions[static_cast<std::size_t>(base) + k] = c.positions[k];
+      const std::size_t mark = tris_.size();
+      for (LocalTri t : c.tris) {
+        for (auto& id : t)
+          if (id >= kOwn) id = static_cast<std::uint8_t>(base + (id - kOwn));
+        tris_.push_back(t);
+        boxes_.push_back(topology::box_of(g_.positions[t[0]], g_.positions[t[1]], g_.positions[t[2]]));
+      }
+      if (!crosses(mark)) {
+        interior_.insert(interior_.end(), c.interior.begin(), c.interior.end());
+        if (dfs(comp + 1)) return true;
+        interior_.resize(interior_.size() - c.interior.size());
+      }
+      tris_.resize(mark);
+      boxes_.resize(mark);
+    }
+    return false;
+  }
+
+  // Does any triangle from `mark` on meet any other triangle?
+  bool crosses(std::size_t mark) {
+    for (std::size_t i = mark; i < tris_.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j) {
+        if (!topology::boxes_overlap(boxes_[i], boxes_[j])) continue;
+        --budget_;
+        if (topology::triangles_intersect(g_.positions.data(), tris_[i], tris_[j])) return true;
+      }
+    return false;
+  }
+
+  CellGeometry& g_;
+  const std::vector<std::vector<Candidate>>& cands_;
+  std::vector<LocalTri> tris_;
+  std::vector<topology::Box> boxes_;
+  std::vector<P3> interior_;
+  long budget_ = kBudget;
+};
+
+}  // namespace
+
+void project_to_surface(const double* s, double clamp, double* p) {
+  double scale = 0;
+  for (int c = 0; c < 8; ++c) scale = std::max(scale, std::abs(s[c]));
+  const double h = s[0], ce = s[1] - s[0], cf = s[2] - s[0], cg = s[4] - s[0];
+  const double cb = s[3] - s[1] - s[2] + s[0], cc = s[6] - s[2] - s[4] + s[0], cd = s[5] - s[1] - s[4] + s[0];
+  const double ca = s[7] - s[3] - s[5] - s[6] + s[1] + s[2] + s[4] - s[0];
+  for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a], clamp, 1.0 - clamp);
+  for (int it = 0; it < 8; ++it) {
+    const double x = p[0], y = p[1], z = p[2];
+    const double g[3] = {ce + cb * y + cd * z + ca * y * z, cf + cb * x + cc * z + ca * x * z,
+                         cg + cc * y + cd * x + ca * x * y};
+    const double f = h + ce * x + cf * y + cg * z + cb * x * y + cc * y * z + cd * z * x + ca * x * y * z;
+    const double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+    if (!(gg > 0.0) || std::abs(f) <= 1e-12 * scale) break;
+    for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a] - f * g[a] / gg, clamp, 1.0 - clamp);
+  }
+}
+
+bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
+  Builder b(g);
+  std::vector<std::vector<Candidate>> cands;
+  for (const auto& comp : a.components) {
+    cands.emplace_back();
+    if (comp.size() == 1)
+      b.disc(a.loops[static_cast<std::size_t>(comp[0])], cands.back());
+    else
+      b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands.back());
+  }
+  Search search(g, cands);
+  return search.run(out);
+}
+
+}  // namespace saddle::cases

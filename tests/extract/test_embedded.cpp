@@ -1,0 +1,198 @@
+// Embedded meshes: no two triangles of a saddle mesh intersect except at shared vertices and
+// edges, counted with exact predicates on the float positions as written
+// (tests/extract/embedding.hpp). Covers the cell of the issue, every published cell, random
+// values of every configuration (as tests/topology/test_exhaustive.cpp draws them) and
+// near-degenerate ones, and whole volumes, synthetic and real, at several thresholds.
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <map>
+#include <random>
+
+#include "cells_file.hpp"
+#include "embedding.hpp"
+#include "mesh_topology.hpp"
+#include "saddle/extract.hpp"
+#include "saddle/io.hpp"
+#include "volumes.hpp"
+
+namespace saddle {
+namespace {
+
+Volume cell_volume(const std::array<double, 8>& v) {
+  Volume vol({2, 2, 2}, ScalarType::f64);
+  for (int n = 0; n < 8; ++n) vol.set_value(static_cast<std::uint64_t>(n), v[static_cast<std::size_t>(n)]);
+  return vol;
+}
+
+std::uint64_t cell_pairs(const std::array<double, 8>& v, double iso, std::size_t* triangles = nullptr) {
+  const Volume vol = cell_volume(v);
+  ExtractOptions o;
+  o.threads = 1;
+  const Mesh m = extract(vol, iso, o);
+  if (triangles) *triangles = m.triangle_count();
+  return testing::embedding_report(m, vol).pairs;
+}
+
+TEST(Embedded, TheCellOfTheIssueHasNoCrossingTriangles) {
+  const std::array<double, 8> v{0.1286, 0.7971, 0.3533, 0.9283, 0.3951, 0.7204, 0.6903, 0.1523};
+  std::size_t tris = 0;
+  EXPECT_EQ(cell_pairs(v, 0.5, &tris), 0u);
+  EXPECT_LE(tris, 24u);
+}
+
+TEST(Embedded, RandomValuesOfEveryColouring) {
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::map<unsigned, std::uint64_t> bad;
+  std::uint64_t pairs = 0, cells = 0;
+  std::string first;
+  constexpr int kPerColouring = 1000;
+  for (unsigned c = 0; c < 256; ++c)
+    for (int r = 0; r < kPerColouring; ++r) {
+      std::array<double, 8> v;
+      for (int n = 0; n < 8; ++n) {
+        const double x = u(rng);
+        const double scale = (r % 4 == 0 && (n & 1)) ? 0.05 : 1.0;
+        v[static_cast<std::size_t>(n)] = ((c >> n) & 1u) ? scale * (1.0 - x) + 1e-9 : -scale * (x + 1e-9);
+      }
+      const std::uint64_t p = cell_pairs(v, 0.0);
+      pairs += p;
+      if (p) {
+        ++cells;
+        ++bad[c];
+        if (first.empty()) first = fmt::format("case {} values {}", c, fmt::join(v, " "));
+      }
+    }
+  std::string per_case;
+  for (const auto& [c, n] : bad) per_case += fmt::format(" {}:{}", c, n);
+  std::cout << fmt::format("random cells: {} pairs in {} cells; by colouring:{}\n", pairs, cells, per_case);
+  EXPECT_EQ(pairs, 0u) << first;
+}
+
+// Every published cell, the MC33 subcases with tunnels and several sheets among them.
+TEST(Embedded, EveryPublishedCell) {
+  const auto cells = testing::read_cells(SADDLE_TEST_DATA "/cases/cells.txt");
+  ASSERT_GT(cells.size(), 80u);
+  int multi = 0;
+  for (const auto& c : cells) {
+    std::size_t tris = 0;
+    EXPECT_EQ(cell_pairs(c.v, c.iso, &tris), 0u) << c.name << " MC33 " << c.subcase;
+    EXPECT_LE(tris, 24u) << c.name;
+    multi += c.c.value_or(0) > 1 || c.l.value_or(0) > c.c.value_or(0);
+  }
+  EXPECT_GT(multi, 30);  // the sheets and tunnels are well represented
+}
+
+// Threshold within 1e-6 of a face saddle or an interior critical value (as in
+// tests/topology/test_exhaustive.cpp): sheets and tunnel walls nearly touch.
+TEST(Embedded, NearDegenerateCells) {
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uint64_t pairs = 0, cells = 0;
+  std::string first;
+  int made = 0;
+  while (made < 20000) {
+    std::array<double, 8> v;
+    for (auto& x : v) x = u(rng);
+    std::vector<double> crit;
+    for (int f = 0; f < 6; ++f) {
+      const int axis = f / 2, side = f % 2, ua = (axis + 1) % 3, wa = (axis + 2) % 3;
+      const int uw[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+      double q[4];
+      for (int i = 0; i < 4; ++i) {
+        int p[3];
+        p[axis] = side;
+        p[ua] = uw[i][0];
+        p[wa] = uw[i][1];
+        q[i] = v[static_cast<std::size_t>(p[0] + 2 * p[1] + 4 * p[2])];
+      }
+      const double d = q[0] - q[1] + q[2] - q[3];
+      if (d != 0) crit.push_back((q[0] * q[2] - q[1] * q[3]) / d);
+    }
+    const double h = v[0], e = v[1] - v[0], f = v[2] - v[0], g = v[4] - v[0];
+    const double b = v[3] - v[1] - v[2] + v[0], cc = v[6] - v[2] - v[4] + v[0], d = v[5] - v[1] - v[4] + v[0];
+    const double a = v[7] - v[3] - v[5] - v[6] + v[1] + v[2] + v[4] - v[0];
+    if (a != 0) {
+      const double disc = (b * cc - a * f) * (a * g - cc * d) / (a * e - b * d);
+      if (disc > 0)
+        for (double sign : {-1.0, 1.0}) {
+          const double x = (-cc + sign * std::sqrt(disc)) / a;
+          const double y = -(d * x + g) / (a * x + cc);
+          const double z = -(b * y + e) / (a * y + d);
+          if (x > 0 && x < 1 && y > 0 && y < 1 && z > 0 && z < 1)
+            crit.push_back(a * x * y * z + b * x * y + cc * y * z + d * z * x + e * x + f * y + g * z + h);
+        }
+    }
+    if (crit.empty()) continue;
+    const double target = crit[static_cast<std::size_t>(rng() % crit.size())];
+    const double iso = target + (rng() % 2 ? 1e-6 : -1e-6) * 2.0;
+    ++made;
+    const std::uint64_t p = cell_pairs(v, iso);
+    pairs += p;
+    cells += p > 0;
+    if (p && first.empty()) first = fmt::format("values {} iso {}", fmt::join(v, " "), iso);
+  }
+  std::cout << fmt::format("near-degenerate cells: {} pairs in {} cells\n", pairs, cells);
+  EXPECT_EQ(pairs, 0u) << first;
+}
+
+void expect_embedded(const Volume& v, double iso, const std::string& what, bool neighbours = false) {
+  ExtractOptions o;
+  ExtractStats st;
+  const Mesh m = extract(v, iso, o, &st);
+  const auto r = testing::embedding_report(m, v, neighbours);
+  std::cout << fmt::format("{} @ {}: {} triangles, {} crossed cells, max {} per cell, {} intersecting pairs\n", what,
+                           iso, m.triangle_count(), st.crossed_cells, st.max_triangles_per_cell, r.pairs);
+  EXPECT_EQ(r.pairs, 0u) << what << " @ " << iso << ": " << r.first;
+  EXPECT_LE(st.max_triangles_per_cell, 24u) << what;
+}
+
+// White noise is the hardest volume: a third of its cells are ambiguous. Pairs between
+// neighbouring cells are tested too, which checks the per-cell argument on it.
+TEST(Embedded, WhiteNoiseVolume) {
+  const Volume v = testing::white_noise(48, 1);
+  for (double iso : {0.5, 0.0}) expect_embedded(v, iso, "white noise 48", iso == 0.5);
+}
+
+TEST(Embedded, SmoothedNoiseAndGyroid) {
+  expect_embedded(testing::smoothed_noise(64), 0.0, "smoothed noise 64", true);
+  expect_embedded(testing::smoothed_noise(64), 0.05, "smoothed noise 64");
+  expect_embedded(testing::gyroid(64), 0.0, "gyroid 64");
+  expect_embedded(testing::gyroid(64), 0.7, "gyroid 64");
+}
+
+// Every real volume of tests/data/real at three thresholds: an integer one and fractional
+// ones, spread over the value range.
+TEST(Embedded, RealVolumes) {
+  const std::string root = SADDLE_TEST_DATA "/real/";
+  VolumeLayout bucky;
+  bucky.dims = Index3{32, 32, 32};
+  bucky.type = ScalarType::u8;
+  const std::vector<std::pair<std::string, VolumeLayout>> files = {
+      {"bucky/Bucky.raw", bucky},
+      {"nucleon/nucleon.nrrd", {}},
+      {"headsq/quarter.nhdr", {}},
+      {"HeadMRVolume/HeadMRVolume.mhd", {}},
+      {"ironProt/ironProt.vtk", {}},
+      {"carotid/carotid.vtk", {}},
+      {"hydrogen/hydrogen.vti", {}},
+      {"avg152T1/avg152T1_RL_nifti.nii.gz", {}},
+      {"frogtissue/frogtissue.mhd", {}},
+  };
+  for (const auto& [file, layout] : files) {
+    const Volume v = read_volume(root + file, layout);
+    double lo = v.value(0), hi = lo;
+    for (std::uint64_t i = 0; i < v.sample_count(); ++i) {
+      lo = std::min(lo, v.value(i));
+      hi = std::max(hi, v.value(i));
+    }
+    const double span = hi - lo;
+    for (double iso : {std::round(lo + 0.2 * span), lo + 0.45 * span + 0.5, lo + 0.7 * span + 0.25})
+      expect_embedded(v, iso, file);
+  }
+}
+
+}  // namespace
+}  // namespace saddle
