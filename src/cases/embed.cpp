@@ -182,10 +182,13 @@ class Builder {
   // each zipped to both loops.
   void tube(const std::vector<int>& a0, const std::vector<int>& b0, std::vector<Candidate>& out) const {
     for (auto& z : zips(Candidate{}, a0, b0, 256)) out.push_back(std::move(z));
-    for (int variant = 0; variant < 4; ++variant) {
-      // Ring on the shorter loop (variants 0, 2) or the longer one (1, 3); each ring vertex
-      // starts halfway to the nearest vertex of the other loop (0, 1) or is the loop vertex
-      // moved halfway along the line between the loops' centroids (2, 3).
+    for (int variant = 0; variant < 12; ++variant) {
+      // Ring on the shorter loop (even variants) or the longer one (odd); each ring vertex
+      // starts on the way to the nearest vertex of the other loop (variants 0, 1 mod 4) or is
+      // the loop vertex moved along the line between the loops' centroids (2, 3 mod 4);
+      // halfway first, then a quarter and three quarters of the way (a tube near its pinch
+      // has its waist off the middle).
+      const double frac = variant < 4 ? 0.5 : variant < 8 ? 0.25 : 0.75;
       const bool on_shorter = variant % 2 == 0;
       const bool swap = (a0.size() > b0.size()) == on_shorter;
       const std::vector<int>& a = swap ? b0 : a0;
@@ -202,7 +205,7 @@ class Builder {
       for (int k = 0; k < n; ++k) {
         const P3& pa = g_.edge_local[static_cast<std::size_t>(a[static_cast<std::size_t>(k)])];
         P3 q;
-        if (variant < 2) {
+        if (variant % 4 < 2) {
           int nearest = b[0];
           double best = 1e300;
           for (int e : b) {
@@ -214,9 +217,9 @@ class Builder {
             }
           }
           const P3& pb = g_.edge_local[static_cast<std::size_t>(nearest)];
-          for (std::size_t c = 0; c < 3; ++c) q[c] = 0.5 * (pa[c] + pb[c]);
+          for (std::size_t c = 0; c < 3; ++c) q[c] = pa[c] + frac * (pb[c] - pa[c]);
         } else {
-          for (std::size_t c = 0; c < 3; ++c) q[c] = pa[c] + 0.5 * (cb[c] - ca[c]);
+          for (std::size_t c = 0; c < 3; ++c) q[c] = pa[c] + frac * (cb[c] - ca[c]);
         }
         ring_forward.push_back(add_interior(base, q));
       }

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <map>
 #include <random>
 
@@ -183,13 +184,21 @@ TEST(Embedded, RealVolumes) {
   };
   for (const auto& [file, layout] : files) {
     const Volume v = read_volume(root + file, layout);
-    double lo = v.value(0), hi = lo;
-    for (std::uint64_t i = 0; i < v.sample_count(); ++i) {
-      lo = std::min(lo, v.value(i));
-      hi = std::max(hi, v.value(i));
-    }
-    const double span = hi - lo;
-    for (double iso : {std::round(lo + 0.2 * span), lo + 0.45 * span + 0.5, lo + 0.7 * span + 0.25})
+    // Quantiles of the samples above the minimum (the background), from at most ~1M of them.
+    double lo = v.value(std::uint64_t{0});
+    for (std::uint64_t i = 0; i < v.sample_count(); ++i) lo = std::min(lo, v.value(i));
+    std::vector<double> sample;
+    const std::uint64_t step = std::max<std::uint64_t>(1, v.sample_count() / 1000000);
+    for (std::uint64_t i = 0; i < v.sample_count(); i += step)
+      if (v.value(i) > lo) sample.push_back(v.value(i));
+    ASSERT_FALSE(sample.empty()) << file;
+    std::sort(sample.begin(), sample.end());
+    auto q = [&](double f) { return sample[static_cast<std::size_t>(f * double(sample.size() - 1))]; };
+    const bool integral = v.type() != ScalarType::f32 && v.type() != ScalarType::f64;
+    const std::vector<double> isos = integral ? std::vector<double>{std::round(q(0.3)), std::floor(q(0.6)) + 0.5,
+                                                                    std::floor(q(0.9)) + 0.25}
+                                              : std::vector<double>{q(0.3), q(0.6), q(0.9)};
+    for (double iso : isos)
       expect_embedded(v, iso, file);
   }
 }
