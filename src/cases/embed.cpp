@@ -65,9 +65,17 @@ class Builder {
   }
 
   // Discs: every fan without a face chord (best score first), then a centre vertex.
-  void disc(const std::vector<int>& v, std::vector<Candidate>& out) const {
+  // Candidates come in stages, cheapest first, so that most cells never build the costly
+  // ones: 0, no interior vertex; 1, centre vertices and one ring halfway; 2, three more
+  // halfway rings; 3, rings a quarter and three quarters of the way.
+  void disc(const std::vector<int>& v, std::vector<Candidate>& out, int stage) const {
     const int n = static_cast<int>(v.size());
     auto at = [&](int i) { return v[static_cast<std::size_t>(((i % n) + n) % n)]; };
+    if (stage >= 2) return;
+    if (stage == 1) {
+      centres(v, out);
+      return;
+    }
     if (n == 3) {
       Candidate c;
       c.tris.push_back(tri(v[0], v[2], v[1]));
@@ -87,8 +95,13 @@ class Builder {
     }
     std::stable_sort(fans.begin(), fans.end(), [](const Candidate& x, const Candidate& y) { return x.score < y.score; });
     for (auto& f : fans) out.push_back(std::move(f));
-    // Centre vertices: at the loop's centroid, and pulled toward each corner of the loop's
-    // box in turn... kept to the centroid and its halfway points toward each loop vertex.
+  }
+
+  // Centre vertices on the surface, started at the loop's centroid and halfway from it toward
+  // each loop vertex; then a centre with a ring halfway to the loop.
+  void centres(const std::vector<int>& v, std::vector<Candidate>& out) const {
+    const int n = static_cast<int>(v.size());
+    auto at = [&](int i) { return v[static_cast<std::size_t>(((i % n) + n) % n)]; };
     P3 centroid{0, 0, 0};
     for (int e : v)
       for (std::size_t k = 0; k < 3; ++k) centroid[k] += g_.edge_local[static_cast<std::size_t>(e)][k] / n;
@@ -105,7 +118,7 @@ class Builder {
       out.push_back(std::move(c));
     }
     // A centre with a ring halfway to the loop: the surface followed more closely.
-    {
+    if (n + 1 <= kMaxInterior) {
       Candidate c;
       const int centre = add_interior(c, centroid);
       std::vector<int> ring;
@@ -116,38 +129,34 @@ class Builder {
         ring.push_back(add_interior(c, q));
       }
       const auto R = [&](int k) { return ring[static_cast<std::size_t>(((k % n) + n) % n)]; };
-      if (static_cast<int>(c.interior.size()) <= kMaxInterior) {
-        for (int k = 0; k < n; ++k) {
-          c.tris.push_back(tri(centre, R(k + 1), R(k)));
-          c.tris.push_back(tri(R(k), R(k + 1), at(k)));
-          c.tris.push_back(tri(at(k), R(k + 1), at(k + 1)));
-        }
-        out.push_back(std::move(c));
+      for (int k = 0; k < n; ++k) {
+        c.tris.push_back(tri(centre, R(k + 1), R(k)));
+        c.tris.push_back(tri(R(k), R(k + 1), at(k)));
+        c.tris.push_back(tri(at(k), R(k + 1), at(k + 1)));
       }
+      out.push_back(std::move(c));
     }
   }
 
   // All zips of the annulus between loops a and b (a forward, b backward; see
   // triangulation.cpp), best score first, at most `keep`.
   std::vector<Candidate> zips(const Candidate& base, const std::vector<int>& a, const std::vector<int>& b,
-                              std::size_t keep) const {
+                              std::size_t keep, std::size_t cap) const {
     const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
     auto A = [&](int i) { return a[static_cast<std::size_t>(((i % na) + na) % na)]; };
     auto B = [&](int j) { return b[static_cast<std::size_t>(((j % nb) + nb) % nb)]; };
     auto diag = [&](int i, int j) {
       return static_cast<std::size_t>((((i % na) + na) % na) * nb + (((j % nb) + nb) % nb));
     };
-    std::vector<Candidate> found;
+    std::vector<std::pair<double, std::vector<LocalTri>>> found;
     std::vector<LocalTri> path;
     std::vector<bool> open(static_cast<std::size_t>(na * nb), false);
-    constexpr std::size_t kCap = 4096;
+    // Steps explored, bounded too: dead ends (chords, reopened diagonals) cost as much as paths.
+    std::size_t steps = 0;
     auto search = [&](auto&& self, int i, int j, int sa, int sb, double score) -> void {
-      if (found.size() >= kCap) return;
+      if (found.size() >= cap || ++steps > 8 * cap) return;
       if (sa == na && sb == nb) {
-        Candidate c = base;
-        c.tris.insert(c.tris.end(), path.begin(), path.end());
-        c.score = score;
-        found.push_back(std::move(c));
+        found.emplace_back(score, path);
         return;
       }
       const bool last = sa + sb + 1 == na + nb;
@@ -173,16 +182,26 @@ class Builder {
           open[diag(i, j)] = true;
           search(search, i, j, 0, 0, d2(pos(base, A(i)), pos(base, B(j))));
         }
-    std::stable_sort(found.begin(), found.end(), [](const Candidate& x, const Candidate& y) { return x.score < y.score; });
-    if (found.size() > keep) found.resize(keep);
-    return found;
+    std::stable_sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    std::vector<Candidate> out;
+    for (std::size_t k = 0; k < found.size() && k < keep; ++k) {
+      Candidate c = base;
+      c.tris.insert(c.tris.end(), found[k].second.begin(), found[k].second.end());
+      c.score = base.score + found[k].first;
+      out.push_back(std::move(c));
+    }
+    return out;
   }
 
   // Tubes: the zips, then rings of interior vertices on the surface between the loops,
   // each zipped to both loops.
-  void tube(const std::vector<int>& a0, const std::vector<int>& b0, std::vector<Candidate>& out) const {
-    for (auto& z : zips(Candidate{}, a0, b0, 256)) out.push_back(std::move(z));
-    for (int variant = 0; variant < 12; ++variant) {
+  void tube(const std::vector<int>& a0, const std::vector<int>& b0, std::vector<Candidate>& out, int stage) const {
+    if (stage == 0) {
+      for (auto& z : zips(Candidate{}, a0, b0, 32, 128)) out.push_back(std::move(z));
+      return;
+    }
+    const int from = stage == 1 ? 0 : stage == 2 ? 1 : 4, to = stage == 1 ? 1 : stage == 2 ? 4 : 12;
+    for (int variant = from; variant < to; ++variant) {
       // Ring on the shorter loop (even variants) or the longer one (odd); each ring vertex
       // starts on the way to the nearest vertex of the other loop (variants 0, 1 mod 4) or is
       // the loop vertex moved along the line between the loops' centroids (2, 3 mod 4);
@@ -225,9 +244,9 @@ class Builder {
       }
       std::vector<int> ring_backward(ring_forward.rbegin(), ring_forward.rend());
       std::rotate(ring_backward.begin(), ring_backward.end() - 1, ring_backward.end());
-      const auto first = zips(base, a, ring_backward, 6);
+      const auto first = zips(base, a, ring_backward, 4, 64);
       for (const Candidate& f : first) {
-        const auto both = zips(f, ring_forward, b, 6);
+        const auto both = zips(f, ring_forward, b, 4, 64);
         for (const Candidate& c : both) out.push_back(c);
       }
     }
@@ -239,7 +258,8 @@ class Builder {
 
 class Search {
  public:
-  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands) : g_(g), cands_(cands) {}
+  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands, long& budget)
+      : g_(g), cands_(cands), budget_(budget) {}
 
   bool run(CellMesh& out) {
     if (!dfs(0)) return false;
@@ -293,7 +313,7 @@ class Search {
   std::vector<LocalTri> tris_;
   std::vector<topology::Box> boxes_;
   std::vector<P3> interior_;
-  long budget_ = kBudget;
+  long& budget_;
 };
 
 }  // namespace
@@ -318,16 +338,21 @@ void project_to_surface(const double* s, double clamp, double* p) {
 
 bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
   Builder b(g);
-  std::vector<std::vector<Candidate>> cands;
-  for (const auto& comp : a.components) {
-    cands.emplace_back();
-    if (comp.size() == 1)
-      b.disc(a.loops[static_cast<std::size_t>(comp[0])], cands.back());
-    else
-      b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands.back());
+  std::vector<std::vector<Candidate>> cands(a.components.size());
+  long budget = kBudget;
+  for (int stage = 0; stage < 4; ++stage) {
+    for (std::size_t k = 0; k < a.components.size(); ++k) {
+      const auto& comp = a.components[k];
+      if (comp.size() == 1)
+        b.disc(a.loops[static_cast<std::size_t>(comp[0])], cands[k], stage);
+      else
+        b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands[k], stage);
+    }
+    Search search(g, cands, budget);
+    if (search.run(out)) return true;
+    if (budget <= 0) return false;
   }
-  Search search(g, cands);
-  return search.run(out);
+  return false;
 }
 
 }  // namespace saddle::cases

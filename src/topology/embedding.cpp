@@ -5,6 +5,7 @@
 #include <CGAL/intersections.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace saddle::topology {
 namespace {
@@ -40,6 +41,43 @@ bool seg_tri(const P& s0, const P& s1, const P& a, const P& b, const P& c) {
   return CGAL::do_intersect(s, K::Triangle_3(a, b, c));
 }
 
+// Sign of the orientation determinant of (a, b, c, d) when plain double arithmetic
+// certifies it (Shewchuk's static error bound for orient3d, on double input: float positions
+// convert exactly), 0 when it cannot: the caller then asks the exact predicates. Most pairs of
+// a cell are decided here, an order of magnitude faster than the interval filter.
+int certain_orientation(const Vec3f& a, const Vec3f& b, const Vec3f& c, const Vec3f& d) {
+  const double adx = double(a[0]) - d[0], bdx = double(b[0]) - d[0], cdx = double(c[0]) - d[0];
+  const double ady = double(a[1]) - d[1], bdy = double(b[1]) - d[1], cdy = double(c[1]) - d[1];
+  const double adz = double(a[2]) - d[2], bdz = double(b[2]) - d[2], cdz = double(c[2]) - d[2];
+  const double bdxcdy = bdx * cdy, cdxbdy = cdx * bdy, cdxady = cdx * ady, adxcdy = adx * cdy;
+  const double adxbdy = adx * bdy, bdxady = bdx * ady;
+  const double det = adz * (bdxcdy - cdxbdy) + bdz * (cdxady - adxcdy) + cdz * (adxbdy - bdxady);
+  const double permanent = (std::abs(bdxcdy) + std::abs(cdxbdy)) * std::abs(adz) +
+                           (std::abs(cdxady) + std::abs(adxcdy)) * std::abs(bdz) +
+                           (std::abs(adxbdy) + std::abs(bdxady)) * std::abs(cdz);
+  constexpr double eps = 0x1p-53;
+  constexpr double bound = (7.0 + 56.0 * eps) * eps;
+  // Far from underflow the bound is rigorous; near it, leave the sign to the exact test.
+  if (!(permanent > 0x1p-900)) return 0;
+  if (det > bound * permanent) return 1;
+  if (-det > bound * permanent) return -1;
+  return 0;
+}
+
+// True when the vertices of `q` other than those shared with `p` lie certainly, strictly on
+// one side of the plane of `p`: the triangles then meet at most in their shared vertices.
+template <class Id>
+bool certainly_separated(const Vec3f* pos, const std::array<Id, 3>& p, const std::array<Id, 3>& q) {
+  int side = 0;
+  for (const Id v : q) {
+    if (v == p[0] || v == p[1] || v == p[2]) continue;
+    const int o = certain_orientation(pos[p[0]], pos[p[1]], pos[p[2]], pos[v]);
+    if (o == 0 || (side != 0 && o != side)) return false;
+    side = o;
+  }
+  return side != 0;
+}
+
 template <class Id>
 bool intersect(const Vec3f* pos, const std::array<Id, 3>& ta, const std::array<Id, 3>& tb) {
   int shared = 0;
@@ -50,6 +88,17 @@ bool intersect(const Vec3f* pos, const std::array<Id, 3>& ta, const std::array<I
         ia[i] = j;
         ++shared;
       }
+  if (shared < 2 && (certainly_separated(pos, ta, tb) || certainly_separated(pos, tb, ta))) return false;
+  if (shared == 2) {
+    // Two triangles on a common edge that are certainly not coplanar meet only in it.
+    Id x = ta[0], y = tb[0];
+    for (int i = 0; i < 3; ++i) {
+      if (ia[i] < 0) x = ta[static_cast<std::size_t>(i)];
+      const Id w = tb[static_cast<std::size_t>(i)];
+      if (w != ta[0] && w != ta[1] && w != ta[2]) y = w;
+    }
+    if (certain_orientation(pos[ta[0]], pos[ta[1]], pos[ta[2]], pos[y]) != 0 && x != y) return false;
+  }
   const P a[3] = {point(pos[ta[0]]), point(pos[ta[1]]), point(pos[ta[2]])};
   const P b[3] = {point(pos[tb[0]]), point(pos[tb[1]]), point(pos[tb[2]])};
   if (shared == 3) return true;

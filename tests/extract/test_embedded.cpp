@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstring>
 #include <map>
 #include <random>
 
@@ -155,6 +156,21 @@ void expect_embedded(const Volume& v, double iso, const std::string& what, bool 
 TEST(Embedded, WhiteNoiseVolume) {
   const Volume v = testing::white_noise(48, 1);
   for (double iso : {0.5, 0.0}) expect_embedded(v, iso, "white noise 48", iso == 0.5);
+}
+
+// Re-triangulated cells depend on their values only: any thread count gives the same mesh.
+TEST(Embedded, ReTriangulatedMeshIsTheSameForAnyThreadCount) {
+  const Volume v = testing::white_noise(48, 1);
+  ExtractOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  one.normals = two.normals = true;
+  const Mesh a = extract(v, 0.5, one), b = extract(v, 0.5, two);
+  ASSERT_EQ(a.vertex_count(), b.vertex_count());
+  ASSERT_EQ(a.triangle_count(), b.triangle_count());
+  EXPECT_EQ(0, std::memcmp(a.positions.data(), b.positions.data(), a.vertex_count() * sizeof(Vec3f)));
+  EXPECT_EQ(0, std::memcmp(a.normals.data(), b.normals.data(), a.vertex_count() * sizeof(Vec3f)));
+  EXPECT_EQ(0, std::memcmp(a.triangles.data(), b.triangles.data(), a.triangle_count() * sizeof(Triangle)));
 }
 
 TEST(Embedded, SmoothedNoiseAndGyroid) {
