@@ -356,9 +356,18 @@ TableData generate_tables() {
     e.count = static_cast<std::uint8_t>(a.triangles.size());
     e.interior_count = static_cast<std::uint8_t>(a.interior.size());
     e.interior_first = static_cast<std::uint32_t>(masks_.size());
-    e.check = static_cast<std::uint8_t>(a.components.size() > 1 || !a.interior.empty() ||
-                                        std::any_of(a.components.begin(), a.components.end(),
-                                                    [](const std::vector<int>& comp) { return comp.size() > 1; }));
+    // Nothing to check when every component is a corner triangle (a disc of three vertices
+    // cuts off one corner, and two such corners are never adjacent; the corner tetrahedra of
+    // two non-adjacent corners share at most a face diagonal that neither triangle reaches:
+    // docs/algorithms.md, "Embedding").
+    const bool corner_triangles_only =
+        a.interior.empty() && std::all_of(a.components.begin(), a.components.end(), [&](const std::vector<int>& comp) {
+          return comp.size() == 1 && a.loops[static_cast<std::size_t>(comp[0])].size() == 3;
+        });
+    e.check = static_cast<std::uint8_t>(!corner_triangles_only &&
+                                        (a.components.size() > 1 || !a.interior.empty() ||
+                                         std::any_of(a.components.begin(), a.components.end(),
+                                                     [](const std::vector<int>& comp) { return comp.size() > 1; })));
     masks_.insert(masks_.end(), a.interior.begin(), a.interior.end());
     for (const auto& tri : a.triangles) pool_.insert(pool_.end(), tri.begin(), tri.end());
     entries_.push_back(e);
