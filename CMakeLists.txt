@@ -28,8 +28,9 @@ find_package(CLI11 REQUIRED)
 # only the header layout (nifti1.h, from libnifti2-dev) is used, found directly.
 find_path(NIFTI1_INCLUDE_DIR nifti1.h PATH_SUFFIXES nifti REQUIRED)
 find_package(Threads REQUIRED)
-# verify's self-intersection check: exact (filtered) predicates, header-only, used by one
-# translation unit (src/verify/self_intersections.cpp).
+# Exact (filtered) geometric predicates, header-only: verify's self-intersection check
+# (src/verify/self_intersections.cpp) and the extractor's embedding check
+# (src/topology/embedding.cpp), the only two translation units that include CGAL.
 find_package(CGAL REQUIRED)
 
 if(SADDLE_SANITIZE)

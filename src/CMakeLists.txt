@@ -17,12 +17,15 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/case_tables.inc
   DEPENDS saddle_gen_tables
   COMMENT "Generating the case tables")
 
-# The one translation unit that uses CGAL (exact predicates for verify's self-intersection
-# check) is an object library: CGAL's compile flags (-frounding-math) stay on that file, and
-# only its link dependencies (GMP, MPFR) reach the library.
+# The translation units that use CGAL (exact predicates: verify's self-intersection check,
+# the extractor's embedding check), listed by each module as <module>_EXACT_SOURCES, are an
+# object library: CGAL's compile flags (-frounding-math) stay on those files, and only its
+# link dependencies (GMP, MPFR) reach the library.
 set(SADDLE_EXACT_SOURCES)
-foreach(src IN LISTS verify_EXACT_SOURCES)
-  list(APPEND SADDLE_EXACT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/verify/${src})
+foreach(module topology verify)
+  foreach(src IN LISTS ${module}_EXACT_SOURCES)
+    list(APPEND SADDLE_EXACT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${module}/${src})
+  endforeach()
 endforeach()
 add_library(saddle_exact OBJECT ${SADDLE_EXACT_SOURCES})
 saddle_warnings(saddle_exact)
