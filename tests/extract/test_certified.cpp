@@ -32,20 +32,10 @@ std::string failed_checks(const VerifyReport& r) {
   return s;
 }
 
-// Issue 9: today's saddle meshes cross themselves inside some cells with several sheets or a
-// tunnel (tests/verify/self_intersections_test.cpp keeps one as a fixture). Until the extractor
-// makes every cell embedded, the certification leaves the self_intersections check out; the
-// extractor's fix must turn it back on here.
-VerifyOptions certification_options() {
-  VerifyOptions o;
-  o.check_self_intersections = false;
-  return o;
-}
-
 void expect_certified(const Volume& v, double iso, const std::string& what) {
   ExtractStats st;
   const Mesh m = extract(v, iso, {}, &st);
-  const VerifyReport r = verify_mesh(v, iso, m, certification_options());
+  const VerifyReport r = verify_mesh(v, iso, m, VerifyOptions{});
   EXPECT_TRUE(r.passed()) << what << ": " << failed_checks(r);
   EXPECT_EQ(r.crossed_cells, st.crossed_cells) << what;
 }
@@ -115,7 +105,7 @@ TEST(Certified, BaselinesMeasuredOnSyntheticVolumes) {
     for (Method m : {Method::saddle, Method::greedy, Method::mc}) {
       ExtractOptions o;
       o.method = m;
-      const VerifyReport r = verify_mesh(n.v, n.iso, extract(n.v, n.iso, o), certification_options());
+      const VerifyReport r = verify_mesh(n.v, n.iso, extract(n.v, n.iso, o), VerifyOptions{});
       const VerifyCheck* topo = r.find("topology");
       const VerifyCheck* holes = r.find("holes");
       std::cout << fmt::format("{:18} {:7} topology wrong in {} of {} cells, holes {}, verdict {}\n", n.name,
