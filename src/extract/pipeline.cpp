@@ -366,7 +366,7 @@ class Kernel {
   bool reembed(std::int64_t i, std::int64_t j, std::int64_t k, unsigned c, const double* s, std::uint32_t index,
                std::vector<topology::CellMesh>& custom) const {
     const Entry& e = tables_.entry_at(index);
-    cases::CellGeometry g;
+    topology::CellGeometry g;
     g.s = s;
     for (unsigned bits = kCrossed[c]; bits; bits &= bits - 1) {
       const auto edge = static_cast<std::size_t>(std::countr_zero(bits));

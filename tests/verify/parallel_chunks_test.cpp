@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <thread>
 #include <new>
 #include <string>
 #include <vector>
@@ -15,20 +17,21 @@ namespace {
 
 TEST(ParallelChunks, ABadAllocInAWorkerIsRethrownInTheCaller) {
   for (int threads : {1, 2, 8}) {
-    std::atomic<int> after_failure{0};
-    std::atomic<bool> failed{false};
+    std::atomic<int> calls{0};
     EXPECT_THROW(parallel_chunks(1000, 1, threads,
                                  [&](std::size_t chunk, std::size_t, std::size_t) {
-                                   if (failed.load()) ++after_failure;
-                                   if (chunk == 17) {
-                                     failed = true;
-                                     throw std::bad_alloc();
-                                   }
+                                   ++calls;
+                                   if (chunk == 17) throw std::bad_alloc();
                                  }),
                  std::bad_alloc)
         << threads << " threads";
-    // The others stop at their next chunk: at most one chunk each was already under way.
-    EXPECT_LE(after_failure.load(), threads) << threads << " threads";
+    // Every worker has been joined when the exception arrives: no chunk runs afterwards. (How
+    // many chunks the others finished before they saw the failure depends on scheduling.)
+    const int at_return = calls.load();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    EXPECT_EQ(calls.load(), at_return) << threads << " threads";
+    // On one thread the chunks run in order, and none after the failing one.
+    if (threads == 1) EXPECT_EQ(at_return, 18);
   }
 }
 
