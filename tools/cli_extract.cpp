@@ -5,6 +5,7 @@
 // is read and scanned for NaN/Inf (by the Extractor), and only then are meshes extracted and
 // written, each atomically by saddle::write_mesh.
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <string>
 #include <thread>
@@ -94,12 +95,13 @@ MeshWriteOptions write_options(const ExtractArgs& args) {
 Volume read_input(const ExtractArgs& args) {
   if (args.input.empty()) return make_demo_volume();
   Volume volume = read_volume(args.input, to_layout(args.layout));
-  // Extraction works in the axis-aligned frame; a rotated scan would otherwise come out
-  // silently misplaced in world space.
-  if (!volume.axis_aligned() && !args.quiet) {
+  // World coordinates follow the direction matrix; the axis-aligned frame drops it, which
+  // places a flipped or rotated scan elsewhere than its world position: say so.
+  const bool identity = volume.direction() == std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  if (args.frame == "axis-aligned" && !identity && !args.quiet) {
     fmt::print(stderr,
-               "saddle: warning: {} has an oblique orientation; meshes are written in the "
-               "axis-aligned frame origin + index * spacing (see 'saddle info')\n",
+               "saddle: warning: {} has a direction matrix that --frame axis-aligned ignores; "
+               "the mesh is not at its world position (see 'saddle info')\n",
                args.input);
   }
   return volume;
@@ -140,6 +142,14 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
   command->add_flag("--normals", args.normals, "Write per-vertex normals (from the gradient)");
   command->add_flag("--values", args.values, "Write per-vertex sample values");
   command->add_flag("--flip", args.flip, "Reverse orientation: normals toward increasing values");
+  command
+      ->add_option("--frame", args.frame,
+                   "Coordinates of the mesh: world (origin + direction * (spacing * index), in "
+                   "the file's own space), axis-aligned (origin + spacing * index, direction "
+                   "ignored) or index")
+      ->type_name("F")
+      ->check(CLI::IsMember({"world", "axis-aligned", "index"}).description(""))
+      ->capture_default_str();
   command->add_flag("--ascii", args.ascii, "ASCII PLY instead of binary little-endian");
   command->add_option("--threads", args.threads, "Worker threads (0: all hardware threads)")
       ->type_name("N")
@@ -200,6 +210,7 @@ int run_extract(const ExtractArgs& args) {
     options.normals = args.normals;
     options.values = args.values;
     options.flip = args.flip;
+    options.frame = *parse_frame(args.frame);
     options.threads = args.threads;
     ProgressBar bar(fmt::format("saddle: iso {}", format_number(iso)), !args.quiet);
     options.progress = [&bar](double fraction) { bar.update(fraction); };
@@ -241,6 +252,7 @@ int run_extract(const ExtractArgs& args) {
     if (args.verify) {
       VerifyOptions verify_options;
       verify_options.threads = args.threads;
+      verify_options.frame = options.frame;
       verify_options.normals =
           args.flip ? NormalDirection::toward_increasing : NormalDirection::toward_decreasing;
       const Stopwatch verify_clock;

@@ -1,5 +1,6 @@
 // saddle info — what a volume file holds, before choosing a threshold.
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <string>
 
@@ -40,9 +41,33 @@ std::string describe_direction(const Volume& volume) {
                         format_vec(axis_direction(d, axis)));
   }
   if (volume.axis_aligned()) return "axis-aligned with flipped or permuted axes: " + axes;
-  return "OBLIQUE: " + axes +
-         "\n             meshes are written in the axis-aligned frame origin + index * spacing;"
-         " apply this rotation to them yourself";
+  return "OBLIQUE: " + axes;
+}
+
+// The world-frame bounding box of the sample grid (the 8 corner samples through
+// origin + direction * (spacing * index)): where a default 'extract' mesh can lie.
+std::array<Vec3d, 2> world_box(const Volume& volume) {
+  const FrameTransform frame = frame_transform(volume, Frame::world);
+  std::array<Vec3d, 2> box{};
+  for (int corner = 0; corner < 8; ++corner) {
+    Vec3d index{};
+    for (int a = 0; a < 3; ++a)
+      index[static_cast<std::size_t>(a)] =
+          (corner >> a) & 1 ? static_cast<double>(volume.dims()[static_cast<std::size_t>(a)] - 1) : 0.0;
+    const Vec3d p = frame.to_frame(index);
+    for (std::size_t a = 0; a < 3; ++a) {
+      box[0][a] = corner == 0 ? p[a] : std::min(box[0][a], p[a]);
+      box[1][a] = corner == 0 ? p[a] : std::max(box[1][a], p[a]);
+    }
+  }
+  return box;
+}
+
+std::string describe_world_box(const Volume& volume) {
+  const auto box = world_box(volume);
+  return fmt::format("x {} .. {}, y {} .. {}, z {} .. {}", format_number(box[0][0]), format_number(box[1][0]),
+                     format_number(box[0][1]), format_number(box[1][1]), format_number(box[0][2]),
+                     format_number(box[1][2]));
 }
 
 Index3 index3(const Volume& volume, std::uint64_t linear) {
@@ -79,6 +104,8 @@ void print_text(const InfoArgs& args, const Volume& volume, const VolumeInfo& in
   fmt::print("spacing:     {}\n", format_vec(volume.spacing()));
   fmt::print("origin:      {}\n", format_vec(volume.origin()));
   fmt::print("direction:   {}\n", describe_direction(volume));
+  fmt::print("space:       {}\n", info.space.empty() ? "not named by the file" : info.space);
+  fmt::print("world box:   {}\n", describe_world_box(volume));
   if (!info.notes.empty()) fmt::print("notes:       {}\n", info.notes);
   if (has_finite_samples(volume, stats)) {
     fmt::print("range:       {} .. {}\n", format_number(stats.min), format_number(stats.max));
@@ -131,6 +158,8 @@ nlohmann::ordered_json to_json(const InfoArgs& args, const Volume& volume, const
       {"origin", volume.origin()},
       {"direction", volume.direction()},
       {"axis_aligned", volume.axis_aligned()},
+      {"space", info.space},
+      {"world_box", world_box(volume)},
       {"min", finite ? nlohmann::ordered_json(stats.min) : nlohmann::ordered_json(nullptr)},
       {"max", finite ? nlohmann::ordered_json(stats.max) : nlohmann::ordered_json(nullptr)},
       {"nan_count", stats.nan_count},

@@ -26,8 +26,15 @@ CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
       ->required();
   command->add_option("--json", args.json_path, "Also write the report as JSON to REPORT")
       ->type_name("REPORT");
-  command->add_flag("--index-coords", args.index_coords,
-                    "Mesh positions are sample indices, not world coordinates");
+  CLI::Option* frame =
+      command
+          ->add_option("--frame", args.frame,
+                       "Coordinates of the mesh positions: world (what 'extract' writes), "
+                       "axis-aligned or index (see 'extract --frame')")
+          ->type_name("F")
+          ->check(CLI::IsMember({"world", "axis-aligned", "index"}).description(""))
+          ->capture_default_str();
+  command->add_flag("--index-coords", args.index_coords, "Same as --frame index")->excludes(frame);
   command
       ->add_option("--tolerance", args.tolerance,
                    "Largest distance, in cells, of a vertex from the grid edge it sits on "
@@ -59,7 +66,7 @@ int run_verify(const VerifyArgs& args) {
   const Mesh mesh = read_mesh(args.mesh);
 
   VerifyOptions options;
-  options.index_coords = args.index_coords;
+  options.frame = args.index_coords ? Frame::index : *parse_frame(args.frame);
   if (args.tolerance) options.edge_tolerance = *args.tolerance;
   options.check_geometry = !args.skip_geometry;
   options.threads = args.threads;

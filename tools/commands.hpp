@@ -22,6 +22,7 @@ struct ExtractArgs {
   bool normals = false;
   bool values = false;
   bool flip = false;
+  std::string frame = "world";
   bool ascii = false;
   bool quiet = false;
   bool verify = false;
@@ -47,6 +48,7 @@ struct VerifyArgs {
   double iso = 0.0;
   std::string json_path;  // empty: no JSON report
   bool index_coords = false;
+  std::string frame = "world";
   std::optional<double> tolerance;
   std::string normals = "decreasing";
   bool skip_geometry = false;

@@ -26,10 +26,16 @@ std::optional<Method> parse_method(std::string_view name);
 
 struct ExtractOptions {
   Method method = Method::saddle;
-  bool normals = false;   // per-vertex normals from the gradient (world space)
+  bool normals = false;   // per-vertex normals from the gradient (in `frame`, unit length)
   bool values = false;    // per-vertex interpolated sample value (always the threshold, or
                           // the clamped position's value)
   bool flip = false;      // reverse orientation: normals toward black (increasing values)
+  // Frame of the positions and normals. world: origin + D · (spacing ∘ index), D the volume's
+  // direction matrix, in the file's own space (LPS for NRRD/MetaImage, RAS for NIfTI); the
+  // winding is reversed when det D < 0, so that in every frame the right-hand-rule normal and
+  // the gradient normal point from >= iso toward < iso (toward >= iso with flip).
+  // axis_aligned: origin + spacing ∘ index (D ignored). index: sample indices.
+  Frame frame = Frame::world;
   int threads = 0;        // 0: all hardware threads
   // Called from the calling thread with a fraction in [0,1]; may be empty.
   std::function<void(double)> progress;

@@ -37,7 +37,11 @@ std::string_view volume_format_name(VolumeFormat f);
 struct VolumeInfo {
   VolumeFormat format = VolumeFormat::raw;
   std::string encoding;   // "raw", "gzip", "zlib", "ascii", "base64", "appended", ...
-  std::string notes;      // e.g. "oblique orientation: directions ... (mesh is axis-aligned)"
+  std::string notes;      // e.g. "Index axis x points along negative world axes; ..."
+  // The world space the header names, in which direction and origin (and so world-frame
+  // meshes) are expressed: "LPS (NRRD space left-posterior-superior)", "RAS (NIfTI sform, code
+  // 1: scanner)", ...; empty when the file names none. saddle never converts between spaces.
+  std::string space;
 };
 
 // Reads any supported volume. Format: by extension (.raw/.bin/other with --dims => raw), then

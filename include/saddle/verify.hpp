@@ -38,7 +38,12 @@ enum class NormalDirection : std::uint8_t {
 };
 
 struct VerifyOptions {
-  // Mesh positions are index coordinates (i, j, k), not world (origin + index * spacing).
+  // Frame of the mesh positions (saddle/volume.hpp): world, origin + D · (spacing ∘ index),
+  // what saddle extract writes by default; axis_aligned, origin + spacing ∘ index; or index.
+  // Positions are mapped back to index coordinates by the inverse of that affine map, and the
+  // expected normal direction is judged in the frame (a mirroring D reverses the winding).
+  Frame frame = Frame::world;
+  // Shorthand for frame = Frame::index (takes precedence when set).
   bool index_coords = false;
   // Largest distance, in cell units, between a vertex and a grid edge for the vertex to count
   // as lying on that edge (measured perpendicular to the edge, per axis). Must be >= 0 and
@@ -98,7 +103,7 @@ struct VerifyReport {
   std::string json() const;   // the full report as one JSON object
 };
 
-// Checks `mesh` against {F = iso} of `volume` (axis-aligned frame: origin + index * spacing).
+// Checks `mesh` against {F = iso} of `volume`, its positions in options.frame.
 // Checks, in report order:
 //   welded               no two vertices at the same position (float32 coordinates within 2
 //                        units in the last place); the remaining checks run on the mesh welded

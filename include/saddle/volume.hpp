@@ -53,16 +53,22 @@ class Volume {
 
   const Vec3d& spacing() const noexcept { return spacing_; }
   const Vec3d& origin() const noexcept { return origin_; }
-  // Row-major 3x3 matrix whose columns are the world directions of the x, y, z index axes.
-  // Identity unless the file said otherwise; extraction works in the axis-aligned frame
-  // origin + index * spacing and leaves the rotation to the caller (see docs/formats.md).
+  // Row-major 3x3 matrix D whose columns are the world directions of the x, y, z index axes
+  // (unit length as the readers store them; not necessarily orthogonal: a sheared NRRD keeps
+  // its shear). Identity unless the file said otherwise. The sample at index (i, j, k) lies at
+  //     world = origin + D · (spacing ∘ (i, j, k))
+  // in the file's own world space: LPS for NRRD (space left-posterior-superior), MetaImage and
+  // DICOM-derived files, RAS for NIfTI. saddle never converts between spaces; meshes are
+  // written in this one by default (see Frame and docs/formats.md).
   const std::array<double, 9>& direction() const noexcept { return direction_; }
+  // Every column has exactly one non-zero entry (identity, flips and permutations).
   bool axis_aligned() const noexcept;
 
   // Throw Error(bad_input) unless every component is finite and (spacing) > 0.
   void set_spacing(const Vec3d& s, std::string_view context = "volume");
   void set_origin(const Vec3d& o, std::string_view context = "volume");
-  void set_direction(const std::array<double, 9>& d) { direction_ = d; }
+  // Throws what require_valid_direction throws.
+  void set_direction(const std::array<double, 9>& d, std::string_view context = "volume");
 
   std::byte* bytes() noexcept { return data_.get(); }
   const std::byte* bytes() const noexcept { return data_.get(); }
@@ -88,6 +94,40 @@ class Volume {
   std::array<double, 9> direction_{1, 0, 0, 0, 1, 0, 0, 0, 1};
   std::unique_ptr<std::byte[], FreeBytes> data_;
 };
+
+// Throws Error(bad_input) naming `context` when a direction matrix has a non-finite entry or
+// is singular or nearly so (colinear or coplanar axes: |det| of the column-normalised matrix
+// below 1e-6), which would map the grid onto a plane or a line.
+void require_valid_direction(const std::array<double, 9>& d, std::string_view context);
+
+// The coordinate frame of mesh positions (what extract writes and verify reads back).
+enum class Frame : std::uint8_t {
+  world,         // origin + D · (spacing ∘ index): the file's world space (the default)
+  axis_aligned,  // origin + spacing ∘ index: the direction matrix ignored (saddle's frame
+                 // before world coordinates; equal to world when D is the identity)
+  index,         // (i, j, k) sample indices
+};
+std::string_view frame_name(Frame f);                   // "world", "axis-aligned", "index"
+std::optional<Frame> parse_frame(std::string_view name);
+
+// The affine map from index coordinates to a frame, p = offset + R · (scale ∘ index), with R
+// the direction matrix (world frame) or the identity. Kept in this factored form so that an
+// identity R reproduces origin + index * spacing bit for bit.
+struct FrameTransform {
+  Vec3d offset{0, 0, 0};
+  Vec3d scale{1, 1, 1};
+  std::array<double, 9> rotation{1, 0, 0, 0, 1, 0, 0, 0, 1};  // R, row-major
+  std::array<double, 9> inverse{1, 0, 0, 0, 1, 0, 0, 0, 1};   // R^-1, row-major
+  bool mirrored = false;  // det R < 0: the map reverses orientation
+
+  Vec3d to_frame(const Vec3d& index) const noexcept;
+  Vec3d to_index(const Vec3d& p) const noexcept;
+  // An index-space covector (a gradient) in the frame: R^-T · (g / scale).
+  Vec3d covector(const Vec3d& g) const noexcept;
+  // A index-space displacement in the frame: R · (scale ∘ d).
+  Vec3d vector(const Vec3d& d) const noexcept;
+};
+FrameTransform frame_transform(const Volume& v, Frame f);
 
 // One pass over the samples.
 struct VolumeStats {

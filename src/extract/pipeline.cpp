@@ -157,8 +157,8 @@ class Kernel {
         nz_(v.dims()[2]),
         t_(iso),
         black_(iso),
-        origin_(v.origin()),
-        spacing_(v.spacing()),
+        frame_(frame_transform(v, o.frame)),
+        reverse_(o.flip != frame_.mirrored),
         opt_(o),
         spans_(spans),
         bricks_(bricks),
@@ -347,11 +347,11 @@ class Kernel {
     return g;
   }
 
-  // Unit normal from an index-space gradient: the gradient is a covector, so its world
-  // components are divided (not multiplied) by the spacing. Points toward decreasing values
-  // (black -> white) unless flipped.
+  // Unit normal from an index-space gradient: the gradient is a covector, so its frame
+  // components are divided (not multiplied) by the spacing and turned by the inverse transpose
+  // of the direction matrix. Points toward decreasing values (black -> white) unless flipped.
   Vec3f normal_from(const std::array<double, 3>& g) const {
-    double w[3] = {g[0] / spacing_[0], g[1] / spacing_[1], g[2] / spacing_[2]};
+    const Vec3d w = frame_.covector(g);
     const double len = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     const double sign = opt_.flip ? 1.0 : -1.0;
     if (!(len > 0.0)) return {0.0f, 0.0f, 0.0f};
@@ -360,8 +360,8 @@ class Kernel {
   }
 
   Vec3f world(double x, double y, double z) const {
-    return {static_cast<float>(origin_[0] + x * spacing_[0]), static_cast<float>(origin_[1] + y * spacing_[1]),
-            static_cast<float>(origin_[2] + z * spacing_[2])};
+    const Vec3d p = frame_.to_frame({x, y, z});
+    return {static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2])};
   }
 
   // Edges cell (i, j, k) owns (see kOwnBase).
@@ -485,7 +485,7 @@ class Kernel {
       }
       const std::uint8_t* t = tables_.triangles(e);
       Triangle* out = mesh.triangles.data() + next_tri;
-      if (opt_.flip)
+      if (reverse_)
         for (unsigned n = 0; n < e.count; ++n, t += 3) out[n] = {local[t[0]], local[t[2]], local[t[1]]};
       else
         for (unsigned n = 0; n < e.count; ++n, t += 3) out[n] = {local[t[0]], local[t[1]], local[t[2]]};
@@ -497,7 +497,10 @@ class Kernel {
   std::int64_t nx_, ny_, nz_;
   double t_;
   BlackTest<T> black_;
-  Vec3d origin_, spacing_;
+  FrameTransform frame_;
+  // Reversed vertex order: --flip, or a mirroring direction matrix (det < 0), under which the
+  // index-space winding would otherwise face the other way in the frame.
+  bool reverse_;
   const ExtractOptions& opt_;
   const std::vector<std::vector<Span>>& spans_;
   Index3 bricks_;

@@ -177,6 +177,7 @@ void require_data(const std::string& context, std::uint64_t needed, std::uint64_
 
 Volume make_volume(const GridHeader& header, const std::string& context) {
   require_dims(header.dims, context, "the header");
+  require_valid_direction(header.direction, context);
   const std::uint64_t bytes = checked_byte_count(header.dims, header.type, context);
   const std::uint64_t memory = physical_memory_bytes();
   if (bytes > memory) {
@@ -186,10 +187,7 @@ Volume make_volume(const GridHeader& header, const std::string& context) {
   Volume v(header.dims, header.type, context);
   v.set_spacing(header.spacing, context);
   v.set_origin(header.origin, context);
-  for (double d : header.direction) {
-    if (!std::isfinite(d)) fail(context, "the orientation (direction) matrix has a non-finite entry");
-  }
-  v.set_direction(header.direction);
+  v.set_direction(header.direction, context);
   return v;
 }
 
@@ -272,12 +270,14 @@ void note_orientation(const Direction& d, VolumeInfo& info) {
       if (d[4 * a] < 0) flipped += flipped.empty() ? std::string(1, "xyz"[a]) : std::string(", ") + "xyz"[a];
     }
     add_note(info, fmt::format("Index axis {} points along negative world axes; the direction matrix records the "
-                               "sign and the mesh is built at origin + index * spacing.", flipped));
+                               "sign and meshes are written in world coordinates, origin + direction * (spacing * "
+                               "index).", flipped));
     return;
   }
   add_note(info, fmt::format("{} orientation: the index axes x, y, z point along {}, {}, {} in world space; the "
-                             "direction matrix records it and the mesh is built axis-aligned at origin + index * "
-                             "spacing.", permutation ? "Permuted" : "Oblique", column(0), column(1), column(2)));
+                             "direction matrix records it and meshes are written in world coordinates, origin + "
+                             "direction * (spacing * index).", permutation ? "Permuted" : "Oblique", column(0),
+                             column(1), column(2)));
 }
 
 std::string_view trim(std::string_view s) noexcept {

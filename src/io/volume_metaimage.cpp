@@ -224,6 +224,8 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
     }
     set_axes_from_vectors(grid, axes, context, where(*m));
   }
+  // MetaImage names no world space; ITK, which writes most of these files, works in LPS.
+  info.space = "not named by the file (ITK writes MetaImage in LPS)";
   if (const Entry* msb = find_synonym(h, {"BinaryDataByteOrderMSB", "ElementByteOrderMSB", "ByteOrderMSB"}, context,
                                       false)) {
     grid.endian = boolean(*msb, context) ? Endian::big : Endian::little;

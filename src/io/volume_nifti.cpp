@@ -24,6 +24,18 @@ namespace {
 
 static_assert(sizeof(nifti_1_header) == 348, "nifti1.h header layout");
 
+// The NIFTI_XFORM_* meaning of a qform_code or sform_code, for `saddle info`.
+std::string xform_name(short code) {
+  switch (code) {
+    case 1: return ": scanner";
+    case 2: return ": aligned";
+    case 3: return ": Talairach";
+    case 4: return ": MNI-152";
+    case 5: return ": template";
+    default: return "";
+  }
+}
+
 [[noreturn]] void fail(const std::string& context, std::string problem, std::string hint = {}) {
   throw Error(ErrorCode::bad_input, context, std::move(problem), std::move(hint));
 }
@@ -170,16 +182,18 @@ Volume read_nifti(const ByteSource& source, const VolumeLayout& layout, VolumeIn
     }
     const Vec3d pixdim_spacing = grid.spacing;
     set_axes_from_vectors(grid, axes, context, "the sform (srow_x, srow_y, srow_z)");
-    // The sform carries its own scale; keep pixdim as the spacing and say so if they differ.
+    // The sform is the whole index-to-world map (method 3 of nifti1.h), its scale included:
+    // the spacing is its axis lengths, so that world coordinates are the sform's. pixdim may
+    // disagree (it is not part of method 3); say so.
     for (std::size_t a = 0; a < 3; ++a) {
       if (std::abs(grid.spacing[a] - pixdim_spacing[a]) > 1e-4 * pixdim_spacing[a]) {
         add_note(info, fmt::format("The sform's axis lengths {:.6g} {:.6g} {:.6g} differ from pixdim {:.6g} {:.6g} "
-                                   "{:.6g}; the spacing is taken from pixdim.", grid.spacing[0], grid.spacing[1],
+                                   "{:.6g}; the spacing is taken from the sform.", grid.spacing[0], grid.spacing[1],
                                    grid.spacing[2], pixdim_spacing[0], pixdim_spacing[1], pixdim_spacing[2]));
         break;
       }
     }
-    grid.spacing = pixdim_spacing;
+    info.space = fmt::format("RAS (NIfTI sform, code {}{})", h.sform_code, xform_name(h.sform_code));
   } else if (h.qform_code > 0) {
     const double b = h.quatern_b, c = h.quatern_c, d = h.quatern_d;
     double a2 = 1.0 - (b * b + c * c + d * d);
@@ -201,6 +215,9 @@ Volume read_nifti(const ByteSource& source, const VolumeLayout& layout, VolumeIn
     for (double o : grid.origin) {
       if (!std::isfinite(o)) fail(context, "qoffset_x/y/z is not finite");
     }
+    info.space = fmt::format("RAS (NIfTI qform, code {}{})", h.qform_code, xform_name(h.qform_code));
+  } else {
+    info.space = "none (NIfTI qform_code and sform_code are 0: index coordinates times pixdim)";
   }
   if (grid.direction != identity_direction) {
     add_note(info, "NIfTI world coordinates are RAS+ (x right, y anterior, z superior).");

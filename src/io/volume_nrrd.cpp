@@ -252,6 +252,15 @@ int space_dimension_of(const Field& f, const std::string& context) {
   fail(context, fmt::format("{}: unknown space {}", where("space", f), quote_value(f.value)));
 }
 
+// For `saddle info`: the space a (valid, 3D) 'space' field names, with its short form.
+std::string nrrd_space_label(const Field& f) {
+  const std::string s = lowercase(f.value);
+  if (s == "left-posterior-superior" || s == "lps") return "LPS (NRRD space left-posterior-superior)";
+  if (s == "right-anterior-superior" || s == "ras") return "RAS (NRRD space right-anterior-superior)";
+  if (s == "left-anterior-superior" || s == "las") return "LAS (NRRD space left-anterior-superior)";
+  return "NRRD space " + s;
+}
+
 struct DataFiles {
   std::vector<std::string> names;  // empty: data attached to the header
   std::optional<int> subdim;
@@ -383,7 +392,10 @@ Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInf
                               "allows only one", spacings->line, directions->line));
   }
   int space_dim = 0;
-  if (const Field* space = find(h, "space")) space_dim = space_dimension_of(*space, context);
+  if (const Field* space = find(h, "space")) {
+    space_dim = space_dimension_of(*space, context);
+    info.space = nrrd_space_label(*space);
+  }
   if (const Field* sd = find(h, "space dimension")) {
     const std::int64_t n = int_field(*sd, "space dimension", context);
     if (space_dim != 0 && n != space_dim) {

@@ -127,6 +127,9 @@ void sort_small(T* first, int count) {
 // two partitions are equal iff their canonical labels are equal.
 std::array<std::uint8_t, 8> canonical_labels(const std::array<std::uint8_t, 8>& labels);
 
+// The frame the mesh positions are in (index_coords is the older spelling of Frame::index).
+inline Frame mesh_frame(const VerifyOptions& options) { return options.index_coords ? Frame::index : options.frame; }
+
 // ---------------------------------------------------------------------------------------------
 // Deterministic parallel loop: [0, count) is cut into chunks of `grain`; workers take chunks in
 // any order, but each chunk's result lands in its own slot, so callers that merge slots in

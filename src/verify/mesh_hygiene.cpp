@@ -70,7 +70,7 @@ void check_hygiene(const SampleGrid& grid, const Volume& volume, const WorkMesh&
                                     : std::string())));
 
   // degenerate_triangles (zero area measured in world coordinates)
-  const Vec3d& spacing = volume.spacing();
+  const FrameTransform frame = frame_transform(volume, mesh_frame(options));
   constexpr std::size_t grain = 1 << 15;
   const std::size_t chunks = chunk_count(nt, grain);
   std::vector<std::uint64_t> zero_area(chunks, 0);
@@ -78,11 +78,8 @@ void check_hygiene(const SampleGrid& grid, const Volume& volume, const WorkMesh&
   parallel_chunks(nt, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     for (std::size_t t = begin; t < end; ++t) {
       const Triangle& tri = mesh.triangles[t];
-      // World edge vectors: index differences scaled by the spacing.
-      auto world_edge = [&](std::uint32_t to) {
-        const auto d = sub(mesh.index_pos[to], mesh.index_pos[tri[0]]);
-        return std::array<double, 3>{d[0] * spacing[0], d[1] * spacing[1], d[2] * spacing[2]};
-      };
+      // Edge vectors in the mesh's frame: index differences through the frame's linear map.
+      auto world_edge = [&](std::uint32_t to) { return frame.vector(sub(mesh.index_pos[to], mesh.index_pos[tri[0]])); };
       const auto n = cross(world_edge(tri[1]), world_edge(tri[2]));
       const double twice_area = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
       if (twice_area == 0.0) {
@@ -93,8 +90,9 @@ void check_hygiene(const SampleGrid& grid, const Volume& volume, const WorkMesh&
       for (std::size_t a = 0; a < 3; ++a)
         centroid[a] = (mesh.index_pos[tri[0]][a] + mesh.index_pos[tri[1]][a] + mesh.index_pos[tri[2]][a]) / 3.0;
       const auto g = grid.gradient(centroid);
-      // World gradient = index gradient / spacing, component-wise.
-      const double dot = n[0] * g[0] / spacing[0] + n[1] * g[1] / spacing[1] + n[2] * g[2] / spacing[2];
+      // The gradient in the frame is a covector: divided by the spacing, turned by R^-T.
+      const Vec3d w = frame.covector(g);
+      const double dot = n[0] * w[0] + n[1] * w[1] + n[2] * w[2];
       if (dot < 0.0) agree_area[chunk] += twice_area;
       else if (dot > 0.0) oppose_area[chunk] += twice_area;
     }

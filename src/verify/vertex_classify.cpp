@@ -140,20 +140,23 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const Volume& volume, const Mes
                     "remove NaN/Inf vertices before verifying");
 
   // Index coordinates and classification of every input vertex.
-  const Vec3d& origin = volume.origin();
-  const Vec3d& spacing = volume.spacing();
+  const FrameTransform frame = frame_transform(volume, mesh_frame(options));
   WorkMesh work;
   work.index_pos.resize(nv);
   work.info.resize(nv);
   parallel_chunks(nv, 1 << 14, threads, [&](std::size_t, std::size_t begin, std::size_t end) {
     for (std::size_t v = begin; v < end; ++v) {
+      const Vec3d p{mesh.positions[v][0], mesh.positions[v][1], mesh.positions[v][2]};
+      work.index_pos[v] = frame.to_index(p);
+      // The float32 rounding happens in the frame, per coordinate; its size in index units
+      // along axis a is |row a of the inverse map| applied to the per-coordinate ulps.
+      Vec3d ulp{};
+      for (std::size_t b = 0; b < 3; ++b) ulp[b] = std::ldexp(std::max(1.0, std::abs(p[b])), -23);
       std::array<double, 3> face_tol{};
       for (std::size_t a = 0; a < 3; ++a) {
-        const double c = static_cast<double>(mesh.positions[v][a]);
-        const double world = options.index_coords ? origin[a] + c * spacing[a] : c;
-        work.index_pos[v][a] = options.index_coords ? c : (c - origin[a]) / spacing[a];
-        const double world_ulp = std::ldexp(std::max(1.0, std::abs(world)), -23);
-        face_tol[a] = std::min(options.edge_tolerance, kFaceUlps * world_ulp / spacing[a]);
+        double index_ulp = 0.0;
+        for (std::size_t b = 0; b < 3; ++b) index_ulp += std::abs(frame.inverse[3 * a + b]) * ulp[b];
+        face_tol[a] = std::min(options.edge_tolerance, kFaceUlps * index_ulp / frame.scale[a]);
       }
       work.info[v] = classify_vertex(grid, work.index_pos[v], options.edge_tolerance, face_tol);
     }

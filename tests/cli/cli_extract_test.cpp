@@ -143,13 +143,18 @@ TEST_F(CliExtract, StatsFileIsAnArrayWhenThereAreSeveralThresholds) {
   EXPECT_EQ(stats[1].at("output"), "isosurface-iso128.ply");
 }
 
-TEST_F(CliExtract, ObliqueVolumeWarnsThatTheMeshIsAxisAligned) {
-  const CliResult r = run({"extract", SADDLE_TEST_DATA "/cli/oblique.nrrd", "--iso", "35"});
+TEST_F(CliExtract, ObliqueVolumeWarnsOnlyWhenTheAxisAlignedFrameDropsItsRotation) {
+  const CliResult world = run({"extract", SADDLE_TEST_DATA "/cli/oblique.nrrd", "--iso", "35"});
+  ASSERT_EQ(world.status, 0) << world.err;
+  EXPECT_EQ(world.err.find("warning: "), std::string::npos) << world.err;
+  const CliResult r = run({"extract", SADDLE_TEST_DATA "/cli/oblique.nrrd", "--iso", "35", "--frame", "axis-aligned"});
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.err.find("warning: "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("oblique"), std::string::npos) << r.err;
-  EXPECT_TRUE(
-      run({"extract", SADDLE_TEST_DATA "/cli/oblique.nrrd", "--iso", "35", "-q"}).err.empty());
+  EXPECT_NE(r.err.find("saddle: warning: " SADDLE_TEST_DATA "/cli/oblique.nrrd has a direction matrix that --frame "
+                       "axis-aligned ignores"),
+            std::string::npos)
+      << r.err;
+  EXPECT_TRUE(run({"extract", SADDLE_TEST_DATA "/cli/oblique.nrrd", "--iso", "35", "--frame", "axis-aligned", "-q"})
+                  .err.empty());
 }
 
 // --- failures: exit status, one line on stderr, and no file left behind -----------------------

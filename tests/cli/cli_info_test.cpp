@@ -90,7 +90,7 @@ TEST_F(CliInfo, ObliqueOrientationIsReportedClearly) {
   const CliResult text = run({"info", kOblique});
   ASSERT_EQ(text.status, 0) << text.err;
   EXPECT_NE(text.out.find("OBLIQUE"), std::string::npos) << text.out;
-  EXPECT_NE(text.out.find("axis-aligned frame"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("world box:"), std::string::npos) << text.out;
 
   const nlohmann::json j = info_json(run({"info", kOblique, "--json"}));
   EXPECT_FALSE(j.at("axis_aligned").get<bool>());
