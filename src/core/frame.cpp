@@ -75,8 +75,8 @@ void require_valid_direction(const std::array<double, 9>& d, std::string_view co
   if (!(std::abs(det) >= 1e-6)) {
     const auto column = [&](std::size_t c) { return fmt::format("({:.6g}, {:.6g}, {:.6g})", d[c], d[3 + c], d[6 + c]); };
     throw Error(ErrorCode::bad_input, std::string(context),
-                fmt::format("the direction matrix is singular: the index axes x {}, y {}, z {} are colinear or "
-                            "coplanar (determinant {:.3g})",
+                fmt::format("the direction matrix is singular: the index axes x, y, z point along {}, {}, {}, "
+                            "which are colinear or coplanar (determinant {:.3g})",
                             column(0), column(1), column(2), det),
                 "each index axis needs its own, independent world direction");
   }
