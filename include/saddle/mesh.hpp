@@ -46,7 +46,8 @@ bool operator==(const UninitializedAllocator<T>&, const UninitializedAllocator<U
 template <class T>
 using Buffer = std::vector<T, UninitializedAllocator<T>>;
 
-// Positions are world coordinates (origin + index * spacing). `normals` and `values` are
+// Positions are in the frame ExtractOptions::frame chose: by default world coordinates,
+// origin + D · (spacing ∘ index) (saddle/volume.hpp). `normals` and `values` are
 // either empty or hold one entry per vertex. Counts are 64-bit (size_t); vertex indices are
 // 32-bit, which suffices for up to 4,294,967,295 vertices (48 GB of positions); extraction
 // reports Error(too_large) beyond that.

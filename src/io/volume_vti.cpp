@@ -229,6 +229,14 @@ Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
     }
     grid.origin[r] = p;
   }
+  // VTK applies Direction as given; keep that world map but store it, as every reader does,
+  // as unit columns with their lengths moved into the spacing.
+  if (grid.direction != identity_direction) {
+    std::array<Vec3d, 3> axes{};
+    for (std::size_t a = 0; a < 3; ++a)
+      for (std::size_t r = 0; r < 3; ++r) axes[a][r] = grid.direction[3 * r + a] * grid.spacing[a];
+    set_axes_from_vectors(grid, axes, context, "<ImageData Direction>");
+  }
 
   // ---- the array
   const pugi::xml_node point_data = piece.child("PointData");

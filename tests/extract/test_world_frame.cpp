@@ -112,6 +112,25 @@ std::string metaimage_file(const Mat3& d) {
   return h + sample_bytes();
 }
 
+// VTK XML ImageData, ascii; Direction row-major as VTK writes it, each column scaled by
+// `column_scale` and the spacing divided by it (the same world map).
+std::string vti_file(const Mat3& d, double column_scale = 1.0) {
+  std::string x = "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\">\n";
+  const std::string extent = fmt::format("0 {} 0 {} 0 {}", kDims[0] - 1, kDims[1] - 1, kDims[2] - 1);
+  std::string direction;
+  for (double v : d) {
+    if (!direction.empty()) direction += ' ';
+    direction += num(v * column_scale);
+  }
+  x += fmt::format("<ImageData WholeExtent=\"{}\" Origin=\"{} {} {}\" Spacing=\"{} {} {}\" Direction=\"{}\">\n", extent,
+                   num(kOrigin[0]), num(kOrigin[1]), num(kOrigin[2]), num(kSpacing[0] / column_scale),
+                   num(kSpacing[1] / column_scale), num(kSpacing[2] / column_scale), direction);
+  x += fmt::format("<Piece Extent=\"{}\"><PointData Scalars=\"f\"><DataArray type=\"Float32\" Name=\"f\" "
+                   "format=\"ascii\">\n", extent);
+  for (float f : sphere_samples()) x += fmt::format("{:.9g} ", f);
+  return x + "\n</DataArray></PointData></Piece></ImageData></VTKFile>\n";
+}
+
 // NIfTI-1 fields at their nifti1.h byte offsets, little-endian.
 struct NiftiGeometry {
   short qform_code = 0, sform_code = 0;
@@ -265,6 +284,17 @@ TEST_F(WorldFrame, MetaImageFlipPermutationAndObliqueRotation) {
   expect_world_mesh(write("oblique.mha", metaimage_file(kOblique)), kOblique, 1e-6);
 }
 
+TEST_F(WorldFrame, VtiFlipPermutationAndObliqueRotation) {
+  expect_world_mesh(write("flip.vti", vti_file(kFlip)), kFlip, 1e-6);
+  expect_world_mesh(write("perm.vti", vti_file(kPermutation)), kPermutation, 1e-6);
+  expect_world_mesh(write("oblique.vti", vti_file(kOblique)), kOblique, 1e-6);
+  // Direction columns of length 2 with half the spacing: the same world map, stored as unit
+  // columns and the full spacing.
+  const Volume scaled = read_volume(write("scaled.vti", vti_file(kPermutation, 2.0)));
+  EXPECT_EQ(scaled.direction(), kPermutation);
+  for (std::size_t a = 0; a < 3; ++a) EXPECT_NEAR(scaled.spacing()[a], kSpacing[a], 1e-12);
+}
+
 TEST_F(WorldFrame, NiftiSformFlipPermutationAndObliqueRotation) {
   // The sform is stored in float32: compare at that precision.
   expect_world_mesh(write("flip.nii", nifti_file(sform(kFlip))), kFlip, 1e-5);
@@ -335,6 +365,32 @@ TEST_F(WorldFrame, NiftiSformWinsOverQformAndGivesTheSpacing) {
   for (std::size_t a = 0; a < 3; ++a) EXPECT_NEAR(v.spacing()[a], 2.0 * kSpacing[a], 1e-6);
   EXPECT_NE(info.notes.find("the spacing is taken from the sform"), std::string::npos) << info.notes;
   EXPECT_EQ(info.space, "RAS (NIfTI sform, code 2: aligned)");
+}
+
+TEST_F(WorldFrame, IdentityDirectionGivesTheSameMeshInWorldAndAxisAlignedFrames) {
+  Volume volume = index_volume();
+  volume.set_spacing(kSpacing);
+  volume.set_origin(kOrigin);
+  ExtractOptions options;
+  options.normals = true;
+  const Mesh world = extract(volume, 0.0, options);
+  options.frame = Frame::axis_aligned;
+  const Mesh axis = extract(volume, 0.0, options);
+  EXPECT_EQ(world.positions, axis.positions);
+  EXPECT_EQ(world.normals, axis.normals);
+  EXPECT_EQ(world.triangles, axis.triangles);
+}
+
+TEST_F(WorldFrame, ReadersNameTheirWorldSpace) {
+  VolumeInfo info;
+  read_volume(write("flip.nrrd", nrrd_file(kFlip)), {}, &info);
+  EXPECT_EQ(info.space, "LPS (NRRD space left-posterior-superior)");
+  read_volume(write("flip.mha", metaimage_file(kFlip)), {}, &info);
+  EXPECT_EQ(info.space, "not named by the file (ITK writes MetaImage in LPS)");
+  read_volume(write("q.nii", nifti_file(qform({0.5f, 0.5f, 0.5f}, 1.0f))), {}, &info);
+  EXPECT_EQ(info.space, "RAS (NIfTI qform, code 1: scanner)");
+  read_volume(write("none.nii", nifti_file(NiftiGeometry{})), {}, &info);
+  EXPECT_EQ(info.space, "none (NIfTI qform_code and sform_code are 0: index coordinates times pixdim)");
 }
 
 TEST_F(WorldFrame, AxisAlignedAndIndexFramesIgnoreTheDirection) {
