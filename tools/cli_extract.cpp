@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <cstdio>
 #include <string>
@@ -114,11 +115,12 @@ Volume read_input(const ExtractArgs& args, VolumeInfo& info) {
   ProgressBar bar(fmt::format("saddle: reading {}", args.input), !args.quiet);
   Volume volume = read_volume(args.input, to_layout(args.layout), &info, bar.callback());
   bar.finish();
-  // Extraction works in the axis-aligned frame; a rotated scan would otherwise come out
-  // silently misplaced in world space.
-  if (!volume.axis_aligned() && !args.quiet) {
-    eprint("saddle: warning: {} has an oblique orientation; meshes are written in the "
-               "axis-aligned frame origin + index * spacing (see 'saddle info')\n",
+  // World coordinates follow the direction matrix; the axis-aligned frame drops it, which
+  // places a flipped or rotated scan elsewhere than its world position: say so.
+  const bool identity = volume.direction() == std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  if (args.frame == "axis-aligned" && !identity && !args.quiet) {
+    eprint("saddle: warning: {} has a direction matrix that --frame axis-aligned ignores; "
+           "the mesh is not at its world position (see 'saddle info')\n",
            args.input);
   }
   return volume;
@@ -189,6 +191,14 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
   command->add_flag("--values", args.values,
                     "Write each vertex's interpolated value, i.e. T up to edge clamping (.ply only)");
   command->add_flag("--flip", args.flip, "Reverse orientation: normals toward increasing values");
+  command
+      ->add_option("--frame", args.frame,
+                   "Coordinates of the mesh: world (origin + direction * (spacing * index), in "
+                   "the file's own space), axis-aligned (origin + spacing * index, direction "
+                   "ignored) or index")
+      ->type_name("F")
+      ->check(CLI::IsMember({"world", "axis-aligned", "index"}).description(""))
+      ->capture_default_str();
   command->add_flag("--ascii", args.ascii,
                     "ASCII PLY instead of binary little-endian (.obj .off are text; not .stl)");
   command->add_option("--threads", args.threads, "Worker threads (0: all hardware threads)")
@@ -268,6 +278,7 @@ int run_extract(const ExtractArgs& args) {
     options.normals = args.normals;
     options.values = args.values;
     options.flip = args.flip;
+    options.frame = *parse_frame(args.frame);
     options.threads = args.threads;
     const std::string phase = fmt::format("saddle: iso {}: ", format_number(iso));
     ProgressBar bar(phase + "extracting", !args.quiet);
@@ -318,6 +329,7 @@ int run_extract(const ExtractArgs& args) {
     if (args.verify) {
       VerifyOptions verify_options;
       verify_options.threads = args.threads;
+      verify_options.frame = options.frame;
       verify_options.normals =
           args.flip ? NormalDirection::toward_increasing : NormalDirection::toward_decreasing;
       ProgressBar verify_bar(phase + "verifying", !args.quiet);

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <map>
 #include <random>
@@ -17,6 +18,7 @@
 #include "mesh_topology.hpp"
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
+#include "saddle/verify.hpp"
 #include "volumes.hpp"
 
 namespace saddle {
@@ -171,6 +173,31 @@ TEST(Embedded, ReTriangulatedMeshIsTheSameForAnyThreadCount) {
   EXPECT_EQ(0, std::memcmp(a.positions.data(), b.positions.data(), a.vertex_count() * sizeof(Vec3f)));
   EXPECT_EQ(0, std::memcmp(a.normals.data(), b.normals.data(), a.vertex_count() * sizeof(Vec3f)));
   EXPECT_EQ(0, std::memcmp(a.triangles.data(), b.triangles.data(), a.triangle_count() * sizeof(Triangle)));
+}
+
+// A mirroring direction matrix (det < 0) reverses every triangle's vertex order in the world
+// frame, the re-triangulated cells' included: the world mesh is the axis-aligned one with each
+// triangle reversed, and it passes verify (orientation, self-intersections) in its own frame.
+TEST(Embedded, MirroredObliqueFrameReversesReTriangulatedCellsToo) {
+  Volume v = testing::white_noise(32, 3);
+  const double c = std::cos(0.3), s = std::sin(0.3);
+  // A rotation about z followed by a mirror of x: columns (c, s, 0), (-s, c, 0), (0, 0, -1).
+  v.set_direction({c, -s, 0, s, c, 0, 0, 0, -1});
+  v.set_spacing({0.5, 0.75, 1.25});
+  v.set_origin({-10, 4, 2.5});
+  ExtractOptions world, axis;
+  axis.frame = Frame::axis_aligned;
+  ExtractStats st;
+  const Mesh w = extract(v, 0.5, world, &st), a = extract(v, 0.5, axis);
+  ASSERT_GT(st.ambiguous_cells, 0u);
+  ASSERT_EQ(w.triangle_count(), a.triangle_count());
+  for (std::size_t n = 0; n < w.triangle_count(); ++n) {
+    const Triangle& tw = w.triangles[n];
+    const Triangle& ta = a.triangles[n];
+    ASSERT_EQ(tw, (Triangle{ta[0], ta[2], ta[1]})) << "triangle " << n;
+  }
+  const VerifyReport r = verify_mesh(v, 0.5, w, VerifyOptions{});
+  EXPECT_TRUE(r.passed()) << r.text();
 }
 
 TEST(Embedded, SmoothedNoiseAndGyroid) {
