@@ -192,7 +192,7 @@ TEST(Layering, TheModuleTableIsReadFromTheDocument) {
                                                  "verify", "tools"}));
   EXPECT_EQ(r.uses.at("core"), std::set<std::string>{});
   EXPECT_EQ(r.uses.at("accel"), std::set<std::string>{"core"});
-  EXPECT_EQ(r.uses.at("topology"), std::set<std::string>{"cases"});
+  EXPECT_EQ(r.uses.at("topology"), (std::set<std::string>{"cases", "core"}));
   EXPECT_EQ(r.uses.at("extract"), (std::set<std::string>{"core", "io", "cases", "topology", "assembly", "accel"}));
   EXPECT_EQ(r.uses.at("verify"), std::set<std::string>{"core"});
   EXPECT_EQ(r.public_only, std::set<std::string>{"tools"});

@@ -111,8 +111,12 @@ TEST(Certified, BaselinesMeasuredOnSyntheticVolumes) {
       std::cout << fmt::format("{:18} {:7} topology wrong in {} of {} cells, holes {}, verdict {}\n", n.name,
                                method_name(m), topo->failed, topo->tested, holes->failed, r.passed() ? "pass" : "fail");
       EXPECT_TRUE(r.find("manifold_edges")->passed) << n.name << " " << method_name(m);
-      if (m != Method::mc) EXPECT_TRUE(holes->passed) << n.name << " " << method_name(m);
-      if (m == Method::saddle) EXPECT_TRUE(r.passed()) << n.name;
+      if (m != Method::mc) {
+        EXPECT_TRUE(holes->passed) << n.name << " " << method_name(m);
+      }
+      if (m == Method::saddle) {
+        EXPECT_TRUE(r.passed()) << n.name;
+      }
     }
 }
 

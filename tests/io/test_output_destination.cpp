@@ -63,7 +63,7 @@ TEST(OutputDestination, LinkLoopIsAnOutputError) {
     EXPECT_EQ(e.code(), ErrorCode::output);
     EXPECT_EQ(e.problem(), "more than 40 symbolic links to follow (a link loop?)");
   }
-  EXPECT_THROW(write_mesh(cube_mesh(), dir / "a", {MeshFormat::ply, false}), Error);
+  EXPECT_THROW(write_mesh(cube_mesh(), dir / "a", {MeshFormat::ply, false, {}}), Error);
   EXPECT_EQ(dir.entries(), (std::set<std::string>{"a", "b"}));
 }
 
@@ -190,7 +190,7 @@ TEST(MeshToDescriptor, FailedWriteNamesTheDestination) {
   const int fd = ::open("/dev/full", O_WRONLY);
   ASSERT_GE(fd, 0);
   try {
-    write_mesh_to_descriptor(cube_mesh(), fd, "standard output", {MeshFormat::stl, false});
+    write_mesh_to_descriptor(cube_mesh(), fd, "standard output", {MeshFormat::stl, false, {}});
     ADD_FAILURE() << "no error on a full device";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::output);

@@ -31,7 +31,9 @@ TEST(ParallelChunks, ABadAllocInAWorkerIsRethrownInTheCaller) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     EXPECT_EQ(calls.load(), at_return) << threads << " threads";
     // On one thread the chunks run in order, and none after the failing one.
-    if (threads == 1) EXPECT_EQ(at_return, 18);
+    if (threads == 1) {
+      EXPECT_EQ(at_return, 18);
+    }
   }
 }
 
