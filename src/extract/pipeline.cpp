@@ -45,6 +45,7 @@
 #include "topology/decide.hpp"
 #include "topology/embed.hpp"
 #include "topology/embedding.hpp"
+#include "topology/trilinear.hpp"
 
 namespace saddle::pipeline {
 namespace {
@@ -511,8 +512,6 @@ class Kernel {
   static void interior_point(const double* s, std::uint16_t edges, double* p) {
     p[0] = p[1] = p[2] = 0;
     int n = 0;
-    double scale = 0;
-    for (int c = 0; c < 8; ++c) scale = std::max(scale, std::abs(s[c]));
     for (unsigned bits = edges; bits; bits &= bits - 1) {
       const EdgeSlot& e = kSlots[static_cast<std::size_t>(std::countr_zero(bits))];
       const int c0 = e.dx + 2 * e.dy + 4 * e.dz, c1 = c0 + (1 << e.axis);
@@ -523,42 +522,16 @@ class Kernel {
       ++n;
     }
     for (int a = 0; a < 3; ++a) p[a] /= n;
-    const double h = s[0], ce = s[1] - s[0], cf = s[2] - s[0], cg = s[4] - s[0];
-    const double cb = s[3] - s[1] - s[2] + s[0], cc = s[6] - s[2] - s[4] + s[0], cd = s[5] - s[1] - s[4] + s[0];
-    const double ca = s[7] - s[3] - s[5] - s[6] + s[1] + s[2] + s[4] - s[0];
-    auto eval = [&](const double* q, double* g) {
-      const double x = q[0], y = q[1], z = q[2];
-      g[0] = ce + cb * y + cd * z + ca * y * z;
-      g[1] = cf + cb * x + cc * z + ca * x * z;
-      g[2] = cg + cc * y + cd * x + ca * x * y;
-      return h + ce * x + cf * y + cg * z + cb * x * y + cc * y * z + cd * z * x + ca * x * y * z;
-    };
-    double g[3];
-    for (int it = 0; it < 6; ++it) {
-      const double f = eval(p, g);
-      const double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-      if (!(gg > 0.0) || std::abs(f) <= 1e-12 * scale) break;
-      for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a] - f * g[a] / gg, kEdgeClamp, 1.0 - kEdgeClamp);
-    }
+    topology::newton_to_surface(topology::Trilinear(s), s, kEdgeClamp, 6, p);
   }
 
   // Writes an interior vertex at cell point p (its normal and value from the interpolant).
   void write_interior_at(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, const double* p,
                          std::uint32_t id, Mesh& mesh) const {
-    const double h = s[0], ce = s[1] - s[0], cf = s[2] - s[0], cg = s[4] - s[0];
-    const double cb = s[3] - s[1] - s[2] + s[0], cc = s[6] - s[2] - s[4] + s[0], cd = s[5] - s[1] - s[4] + s[0];
-    const double ca = s[7] - s[3] - s[5] - s[6] + s[1] + s[2] + s[4] - s[0];
-    auto eval = [&](const double* q, double* g) {
-      const double x = q[0], y = q[1], z = q[2];
-      g[0] = ce + cb * y + cd * z + ca * y * z;
-      g[1] = cf + cb * x + cc * z + ca * x * z;
-      g[2] = cg + cc * y + cd * x + ca * x * y;
-      return h + ce * x + cf * y + cg * z + cb * x * y + cc * y * z + cd * z * x + ca * x * y * z;
-    };
-    double g[3];
     mesh.positions[id] = world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
     if (opt_.normals || opt_.values) {
-      const double f = eval(p, g);
+      double g[3];
+      const double f = topology::Trilinear(s).value_and_gradient(p, g);
       if (opt_.normals) mesh.normals[id] = normal_from({g[0], g[1], g[2]});
       if (opt_.values) mesh.values[id] = static_cast<float>(f + t_);
     }

@@ -8,6 +8,7 @@
 
 #include "cases/cube.hpp"
 #include "topology/embedding.hpp"
+#include "topology/trilinear.hpp"
 
 namespace saddle::topology {
 using namespace saddle::cases;
@@ -319,21 +320,8 @@ class Search {
 }  // namespace
 
 void project_to_surface(const double* s, double clamp, double* p) {
-  double scale = 0;
-  for (int c = 0; c < 8; ++c) scale = std::max(scale, std::abs(s[c]));
-  const double h = s[0], ce = s[1] - s[0], cf = s[2] - s[0], cg = s[4] - s[0];
-  const double cb = s[3] - s[1] - s[2] + s[0], cc = s[6] - s[2] - s[4] + s[0], cd = s[5] - s[1] - s[4] + s[0];
-  const double ca = s[7] - s[3] - s[5] - s[6] + s[1] + s[2] + s[4] - s[0];
   for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a], clamp, 1.0 - clamp);
-  for (int it = 0; it < 8; ++it) {
-    const double x = p[0], y = p[1], z = p[2];
-    const double g[3] = {ce + cb * y + cd * z + ca * y * z, cf + cb * x + cc * z + ca * x * z,
-                         cg + cc * y + cd * x + ca * x * y};
-    const double f = h + ce * x + cf * y + cg * z + cb * x * y + cc * y * z + cd * z * x + ca * x * y * z;
-    const double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
-    if (!(gg > 0.0) || std::abs(f) <= 1e-12 * scale) break;
-    for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a] - f * g[a] / gg, clamp, 1.0 - clamp);
-  }
+  newton_to_surface(Trilinear(s), s, clamp, 8, p);
 }
 
 bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
