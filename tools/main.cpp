@@ -29,7 +29,8 @@ std::atomic<std::size_t> g_failed_allocation{0};
 
 // The program's operator new: the standard one (malloc, the new-handler loop, bad_alloc),
 // recording the size that could not be had. Replacing it in the program, not the library,
-// leaves library users' allocators alone; operator new[] and the nothrow forms call this one.
+// leaves library users' allocators alone; operator new[] and the nothrow forms call this one,
+// as the array and sized forms of delete call the delete below.
 void* operator new(std::size_t size) {
   if (size == 0) size = 1;
   for (;;) {
@@ -42,6 +43,16 @@ void* operator new(std::size_t size) {
     handler();
   }
 }
+
+// The matching deallocation: memory from the operator new above comes from malloc, so it goes
+// back with free. (Replacing only new would pair malloc with the runtime's own delete, which
+// AddressSanitizer reports as an alloc-dealloc mismatch.)
+// GCC cannot see that this operator new is malloc and warns on every inlined delete.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace {
 
