@@ -29,8 +29,11 @@ std::atomic<std::size_t> g_failed_allocation{0};
 
 // The program's operator new: the standard one (malloc, the new-handler loop, bad_alloc),
 // recording the size that could not be had. Replacing it in the program, not the library,
-// leaves library users' allocators alone; operator new[] and the nothrow forms call this one,
-// as the array and sized forms of delete call the delete below.
+// leaves library users' allocators alone. Every unaligned form of new and delete is replaced
+// together, so that all of them pair malloc with free: the runtime's nothrow new (used by
+// std::stable_sort's buffer, for one) or its delete would otherwise meet memory from the other
+// allocator, which AddressSanitizer reports as an alloc-dealloc mismatch. The aligned forms are
+// left to the runtime, whole.
 void* operator new(std::size_t size) {
   if (size == 0) size = 1;
   for (;;) {
@@ -43,15 +46,25 @@ void* operator new(std::size_t size) {
     handler();
   }
 }
+void* operator new[](std::size_t size) { return ::operator new(size); }
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return ::operator new(size);
+  } catch (const std::bad_alloc&) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t size, const std::nothrow_t& tag) noexcept { return ::operator new(size, tag); }
 
-// The matching deallocation: memory from the operator new above comes from malloc, so it goes
-// back with free. (Replacing only new would pair malloc with the runtime's own delete, which
-// AddressSanitizer reports as an alloc-dealloc mismatch.)
-// GCC cannot see that this operator new is malloc and warns on every inlined delete.
+// GCC cannot see that the operator new above is malloc and warns on every inlined delete.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 #pragma GCC diagnostic pop
 
 namespace {

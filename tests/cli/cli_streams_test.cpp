@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <poll.h>
 #include <sys/inotify.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -174,13 +175,28 @@ int signal_while_writing(const fs::path& dir, int signal_number) {
   if (pid <= 0 || watch < 0) return -1;
   bool started = false;
   alignas(inotify_event) char buffer[4096];
+  // Waits for the temporary file, but not for ever: a child that ends before writing (a
+  // crash, an error) is reported with its status instead of hanging the suite.
   while (!started) {
-    const ssize_t n = ::read(watch, buffer, sizeof buffer);
-    if (n <= 0) break;
-    for (ssize_t at = 0; at < n;) {
-      const auto* event = reinterpret_cast<const inotify_event*>(buffer + at);
-      if (event->len > 0 && std::strncmp(event->name, ".out.ply.tmp-", 13) == 0) started = true;
-      at += static_cast<ssize_t>(sizeof(inotify_event) + event->len);
+    pollfd ready{watch, POLLIN, 0};
+    if (::poll(&ready, 1, 200) > 0) {
+      const ssize_t n = ::read(watch, buffer, sizeof buffer);
+      if (n <= 0) break;
+      for (ssize_t at = 0; at < n;) {
+        const auto* event = reinterpret_cast<const inotify_event*>(buffer + at);
+        if (event->len > 0 && std::strncmp(event->name, ".out.ply.tmp-", 13) == 0) started = true;
+        at += static_cast<ssize_t>(sizeof(inotify_event) + event->len);
+      }
+      continue;
+    }
+    int status = 0;
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      ::close(watch);
+      ADD_FAILURE() << "the program ended before writing: "
+                    << (WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
+                                          : "signal " + std::to_string(WTERMSIG(status)))
+                    << "; stderr: " << read_file(dir / "err.txt");
+      return -1;
     }
   }
   EXPECT_TRUE(started) << "no temporary file appeared";
