@@ -25,11 +25,7 @@
 namespace saddle {
 namespace {
 
-Volume cell_volume(const std::array<double, 8>& v) {
-  Volume vol({2, 2, 2}, ScalarType::f64);
-  for (int n = 0; n < 8; ++n) vol.set_value(static_cast<std::uint64_t>(n), v[static_cast<std::size_t>(n)]);
-  return vol;
-}
+using testing::cell_volume;
 
 std::uint64_t cell_pairs(const std::array<double, 8>& v, double iso, std::size_t* triangles = nullptr) {
   const Volume vol = cell_volume(v);

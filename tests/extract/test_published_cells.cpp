@@ -8,15 +8,12 @@
 #include "cells_file.hpp"
 #include "mesh_topology.hpp"
 #include "saddle/extract.hpp"
+#include "volumes.hpp"
 
 namespace saddle {
 namespace {
 
-Volume cell_volume(const std::array<double, 8>& v) {
-  Volume vol({2, 2, 2}, ScalarType::f64);
-  for (int n = 0; n < 8; ++n) vol.set_value(static_cast<std::uint64_t>(n), v[static_cast<std::size_t>(n)]);
-  return vol;
-}
+using testing::cell_volume;
 
 // The cell at the centre of a 4x4x4 grid whose outer samples are white.
 Volume closed_volume(const std::array<double, 8>& v, double iso) {

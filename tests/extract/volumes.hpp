@@ -1,7 +1,9 @@
 // Synthetic volumes for the whole-volume tests and benchmarks.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <random>
 
@@ -17,6 +19,13 @@ Volume make_volume(Index3 dims, ScalarType type, F&& f) {
     for (std::int64_t y = 0; y < dims[1]; ++y)
       for (std::int64_t x = 0; x < dims[0]; ++x) v.set_value(idx++, f(x, y, z));
   return v;
+}
+
+// One cell: corner values v[n], n = x + 2y + 4z (cases/cube.hpp).
+inline Volume cell_volume(const std::array<double, 8>& v) {
+  Volume vol({2, 2, 2}, ScalarType::f64);
+  for (int n = 0; n < 8; ++n) vol.set_value(static_cast<std::uint64_t>(n), v[static_cast<std::size_t>(n)]);
+  return vol;
 }
 
 inline Volume white_noise(std::int64_t n, std::uint32_t seed = 1) {
