@@ -192,6 +192,20 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
                     "Write each vertex's interpolated value, i.e. T up to edge clamping (.ply only)");
   command->add_flag("--flip", args.flip, "Reverse orientation: normals toward increasing values");
   command
+      ->add_option("--smooth", args.smooth,
+                   "Constrained Taubin smoothing, N iterations: vertices stay on their grid "
+                   "edges and in their cells, the topology is kept (normals then from the mesh)")
+      ->type_name("N")
+      ->check(at_least(0))
+      ->capture_default_str();
+  command
+      ->add_option("--interpolant", args.interpolant,
+                   "Surface the vertices lie on: trilinear, or smoothstep (a C1 trimonotonic "
+                   "interpolant; same topology)")
+      ->type_name("I")
+      ->check(CLI::IsMember({"trilinear", "smoothstep"}).description(""))
+      ->capture_default_str();
+  command
       ->add_option("--frame", args.frame,
                    "Coordinates of the mesh: world (origin + direction * (spacing * index), in "
                    "the file's own space), axis-aligned (origin + spacing * index, direction "
@@ -280,6 +294,8 @@ int run_extract(const ExtractArgs& args) {
     options.flip = args.flip;
     options.frame = *parse_frame(args.frame);
     options.threads = args.threads;
+    options.smooth = args.smooth;
+    options.interpolant = *parse_interpolant(args.interpolant);
     const std::string phase = fmt::format("saddle: iso {}: ", format_number(iso));
     ProgressBar bar(phase + "extracting", !args.quiet);
     options.progress = bar.callback();
@@ -323,6 +339,10 @@ int run_extract(const ExtractArgs& args) {
         {"max_triangles_per_cell", stats.max_triangles_per_cell},
         {"visited_bricks", stats.visited_bricks},
         {"total_bricks", stats.total_bricks},
+        {"interpolant", args.interpolant},
+        {"smooth_iterations", args.smooth},
+        {"smooth_seconds", stats.smooth_seconds},
+        {"held_vertices", stats.held_vertices},
     };
 
     std::string verdict;

@@ -55,6 +55,12 @@ CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
       ->type_name("DIR")
       ->check(CLI::IsMember({"decreasing", "increasing", "either"}).description(""))
       ->capture_default_str();
+  command
+      ->add_option("--max-displacement", args.max_displacement,
+                   "Fail the geometry check when a vertex is farther than X cells from the "
+                   "trilinear surface (default: no limit; the largest displacement is reported)")
+      ->type_name("X")
+      ->check(CLI::Range(0.0, 1e300).description(""));
   command->add_flag("--skip-geometry", args.skip_geometry,
                     "Check topology only, not vertex positions");
   command->add_flag("--skip-self-intersections", args.skip_self_intersections,
@@ -93,6 +99,7 @@ int run_verify(const VerifyArgs& args) {
   options.frame = args.index_coords ? Frame::index : *parse_frame(args.frame);
   if (args.tolerance) options.edge_tolerance = *args.tolerance;
   options.check_geometry = !args.skip_geometry;
+  if (args.max_displacement) options.max_displacement = *args.max_displacement;
   options.check_self_intersections = !args.skip_self_intersections;
   options.threads = args.threads;
   options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing

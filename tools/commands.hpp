@@ -29,6 +29,8 @@ struct ExtractArgs {
   bool verify = false;
   int threads = 0;
   std::string stats_path;  // empty: no statistics file
+  int smooth = 0;
+  std::string interpolant = "trilinear";
 };
 CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args);
 int run_extract(const ExtractArgs& args);
@@ -54,6 +56,7 @@ struct VerifyArgs {
   std::string normals = "decreasing";
   bool skip_geometry = false;
   bool skip_self_intersections = false;
+  std::optional<double> max_displacement;
   int threads = 0;
 };
 CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args);

@@ -24,6 +24,17 @@ enum class Method : std::uint8_t { mc, greedy, saddle };
 std::string_view method_name(Method m);
 std::optional<Method> parse_method(std::string_view name);
 
+// Where vertices are placed (docs/algorithms.md, "Trimonotonic interpolants"). The topology
+// decisions are those of the trilinear interpolant in every case: a trimonotonic interpolant
+// F(w(x), w(y), w(z)) with a strictly increasing weight w of [0, 1] onto itself has the same
+// sign pattern, face decisions and interior connections in every cell.
+//   trilinear   vertices on the trilinear surface (the default)
+//   smoothstep  vertices on the surface of F(w(x), w(y), w(z)), w(u) = 3u^2 - 2u^3, a C^1
+//               interpolant of the samples
+enum class Interpolant : std::uint8_t { trilinear, smoothstep };
+std::string_view interpolant_name(Interpolant i);
+std::optional<Interpolant> parse_interpolant(std::string_view name);
+
 struct ExtractOptions {
   Method method = Method::saddle;
   bool normals = false;   // per-vertex normals from the gradient (in `frame`, unit length)
@@ -37,6 +48,15 @@ struct ExtractOptions {
   // axis_aligned: origin + spacing ∘ index (D ignored). index: sample indices.
   Frame frame = Frame::world;
   int threads = 0;        // 0: all hardware threads
+  Interpolant interpolant = Interpolant::trilinear;
+  // Constrained Taubin smoothing, this many λ/μ iterations (0: none; docs/algorithms.md,
+  // "Constrained smoothing"): every edge vertex stays on its own crossed grid edge and every
+  // interior vertex inside its cell, at least kSmoothMargin of a cell from their ends and
+  // faces; moves that would make two triangles of a cell cross or collapse are backed off.
+  // The topology certificate is kept. With smoothing or a non-trilinear interpolant, `normals`
+  // are the area-weighted normals of the triangles around each vertex and `values` the
+  // interpolant's value at the vertex.
+  int smooth = 0;
   // Called from the calling thread with a fraction in [0,1]; may be empty.
   std::function<void(double)> progress;
 };
@@ -48,10 +68,21 @@ struct ExtractStats {
   std::uint32_t max_triangles_per_cell = 0;
   std::uint64_t visited_bricks = 0;      // bricks the min-max octree let through
   std::uint64_t total_bricks = 0;
+  // Vertices moved after extraction (smoothing, a non-trilinear interpolant) that had to stay
+  // where they were at least once because the move would have made a cell's triangles cross
+  // or collapse.
+  std::uint64_t held_vertices = 0;
+  double smooth_seconds = 0.0;           // of `seconds`, the time spent moving vertices
   double seconds = 0.0;
 };
 
-// Extracts the isosurface F = iso. Throws Error(usage) for a non-finite iso, Error(bad_input)
+// How far (in cells) moved vertices keep from the samples at the ends of their edge and from
+// the faces of their cell: 1/256, the extractor's own clamp, more than verify's default edge
+// tolerance (1e-3), so that a moved vertex is never taken for one on a neighbouring edge.
+inline constexpr double kSmoothMargin = 1.0 / 256.0;
+
+// Extracts the isosurface F = iso. Throws Error(usage) for a non-finite iso or a negative
+// `smooth`, Error(bad_input)
 // for an empty (default-constructed) volume or one with NaN/Inf samples (first index in the
 // message), Error(too_large) when the mesh would need more than 2^32-1 vertices.
 //

@@ -22,6 +22,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -54,6 +55,11 @@ struct VerifyOptions {
   // Criterion (a), sampled at every vertex, every triangle centroid, every true edge crossing
   // and a few exact surface points per crossed cell.
   bool check_geometry = true;
+  // The geometry check also fails when a vertex is farther than this (in cells) from the
+  // trilinear surface (VerifyReport::max_displacement). Unlimited by default: a mesh moved on
+  // its carriers (saddle extract --smooth, --interpolant smoothstep) still meets criterion (a)
+  // and keeps every topological check, and the check states how far it was moved.
+  double max_displacement = std::numeric_limits<double>::infinity();
   // The "self_intersections" check: no two triangles share a point other than a common vertex
   // or a point of a common edge (exact predicates).
   bool check_self_intersections = true;
@@ -113,6 +119,11 @@ struct VerifyReport {
   std::uint64_t input_vertices = 0, input_triangles = 0;
   std::uint64_t welded_vertices = 0;           // distinct vertices after welding by position
   std::uint64_t crossed_cells = 0, crossed_edges = 0;
+  // The largest displacement of a vertex from the trilinear surface, in cells (index units),
+  // measured by the geometry check (0 when it is skipped): for a vertex on a crossed grid
+  // edge, its distance along the edge to the edge's crossing; for an interior vertex, the
+  // first-order distance |F - t| / |grad F| at its position, at most the cell diagonal sqrt 3.
+  double max_displacement = 0.0;
   double seconds = 0.0;
 
   bool passed() const;                                  // every check passed
@@ -141,7 +152,8 @@ struct VerifyReport {
 //                        mesh partitions the sample points as {F >= t} / {F < t} does
 //   topology             per cell: components, boundary loops and Euler characteristic of the
 //                        mesh piece equal those of the isosurface (analyze_cell)
-//   geometry             criterion (a), sampled both ways (skipped unless check_geometry)
+//   geometry             criterion (a), sampled both ways, and the largest vertex displacement
+//                        against options.max_displacement (skipped unless check_geometry)
 //   self_intersections   no two triangles meet except in a common vertex or along a common edge,
 //                        decided with exact predicates on the welded mesh in index coordinates
 //                        (skipped unless check_self_intersections); triangles with collinear

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <functional>
 #include <new>
 #include <optional>
 
@@ -12,6 +13,7 @@
 
 #include "accel/minmax_octree.hpp"
 #include "extract/pipeline.hpp"
+#include "extract/smooth.hpp"
 #include "saddle/error.hpp"
 
 namespace saddle {
@@ -32,6 +34,20 @@ std::optional<Method> parse_method(std::string_view name) {
   return std::nullopt;
 }
 
+std::string_view interpolant_name(Interpolant i) {
+  switch (i) {
+    case Interpolant::trilinear: return "trilinear";
+    case Interpolant::smoothstep: return "smoothstep";
+  }
+  return "trilinear";
+}
+
+std::optional<Interpolant> parse_interpolant(std::string_view name) {
+  if (name == "trilinear") return Interpolant::trilinear;
+  if (name == "smoothstep") return Interpolant::smoothstep;
+  return std::nullopt;
+}
+
 namespace {
 
 // A default-constructed Volume has dims 0 x 0 x 0: without this check the pipeline would size
@@ -46,12 +62,45 @@ void require_extractable(const Volume& volume) {
   require_finite(volume, "volume");
 }
 
+// The pipeline, then (when asked for) the vertex moves of extract/smooth.hpp. Extraction
+// takes the first half of the progress range when vertices are moved afterwards.
+Mesh extract_and_move(const Volume& volume, double iso, const ExtractOptions& options,
+                      const std::vector<std::uint8_t>* active, ExtractStats* stats) {
+  if (options.smooth < 0)
+    throw Error(ErrorCode::usage, "smooth", fmt::format("{} smoothing iterations: the count must be >= 0", options.smooth));
+  if (options.smooth == 0 && options.interpolant == Interpolant::trilinear)
+    return pipeline::run(volume, iso, options, active, stats);
+  const auto start = std::chrono::steady_clock::now();
+  ExtractOptions first = options;
+  first.normals = first.values = false;  // computed for the final positions instead
+  if (options.progress) first.progress = [&](double f) { options.progress(0.5 * f); };
+  pipeline::Carriers carriers;
+  ExtractStats st;
+  Mesh mesh = pipeline::run(volume, iso, first, active, &st, {}, &carriers);
+  const auto moving = std::chrono::steady_clock::now();
+  std::function<void(double)> progress;
+  if (options.progress) progress = [&](double f) { options.progress(0.5 + 0.5 * f); };
+  try {
+    st.held_vertices = smooth::apply(volume, iso, options, carriers, mesh, progress).held_vertices;
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::too_large, "extract",
+                fmt::format("out of memory while smoothing a mesh of {} vertices", mesh.vertex_count()),
+                "use a machine with more memory, or smooth a cropped volume");
+  }
+  const auto end = std::chrono::steady_clock::now();
+  st.smooth_seconds = std::chrono::duration<double>(end - moving).count();
+  st.seconds = std::chrono::duration<double>(end - start).count();
+  if (options.progress) options.progress(1.0);
+  if (stats) *stats = st;
+  return mesh;
+}
+
 }  // namespace
 
 Mesh extract(const Volume& volume, double iso, const ExtractOptions& options, ExtractStats* stats) {
   require_extractable(volume);
   // One threshold: building the octree costs a full pass, as much as the scan it would save.
-  return pipeline::run(volume, iso, options, nullptr, stats);
+  return extract_and_move(volume, iso, options, nullptr, stats);
 }
 
 struct Extractor::Impl {
@@ -82,7 +131,7 @@ Extractor::~Extractor() = default;
 Mesh Extractor::extract(double iso, const ExtractOptions& options, ExtractStats* stats) const {
   std::vector<std::uint8_t> active;
   impl_->octree.query(iso, active);
-  return pipeline::run(impl_->volume, iso, options, &active, stats);
+  return extract_and_move(impl_->volume, iso, options, &active, stats);
 }
 
 double Extractor::octree_build_seconds() const noexcept { return impl_->build_seconds; }

@@ -164,7 +164,7 @@ template <class T>
 class Kernel {
  public:
   Kernel(const Volume& v, double iso, const ExtractOptions& o, const std::vector<std::vector<Span>>& spans,
-         const Index3& bricks)
+         const Index3& bricks, Carriers* carriers)
       : data_(v.data<T>()),
         nx_(v.dims()[0]),
         ny_(v.dims()[1]),
@@ -177,7 +177,8 @@ class Kernel {
         spans_(spans),
         bricks_(bricks),
         tables_(Tables::get()),
-        custom_(static_cast<std::size_t>(std::max<std::int64_t>(nz_ - 1, 0))) {
+        custom_(static_cast<std::size_t>(std::max<std::int64_t>(nz_ - 1, 0))),
+        carriers_(carriers) {
     for (int n = 0; n < 8; ++n) {
       const auto p = cube::corner_position(n);
       corner_offset_[n] = p[0] + nx_ * (p[1] + ny_ * p[2]);
@@ -489,6 +490,10 @@ class Kernel {
     double p[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
     p[a] += s;
     mesh.positions[id] = world(p[0], p[1], p[2]);
+    if (carriers_) {
+      carriers_->vertex[id] = static_cast<std::uint64_t>(3 * idx + a);
+      carriers_->index_position[id] = {p[0], p[1], p[2]};
+    }
     if (opt_.normals) {
       const auto g0 = gradient(i, j, k);
       const auto g1 = gradient(i + (a == 0), j + (a == 1), k + (a == 2));
@@ -529,6 +534,11 @@ class Kernel {
   void write_interior_at(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, const double* p,
                          std::uint32_t id, Mesh& mesh) const {
     mesh.positions[id] = world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
+    if (carriers_) {
+      carriers_->vertex[id] = Carriers::kInteriorBit | static_cast<std::uint64_t>(index(i, j, k));
+      carriers_->index_position[id] = {static_cast<double>(i) + p[0], static_cast<double>(j) + p[1],
+                                       static_cast<double>(k) + p[2]};
+    }
     if (opt_.normals || opt_.values) {
       double g[3];
       const double f = topology::Trilinear(s).value_and_gradient(p, g);
@@ -563,6 +573,7 @@ class Kernel {
           const auto& t = m.tris[n];
           out[n] = reverse_ ? Triangle{local[t[0]], local[t[2]], local[t[1]]} : Triangle{local[t[0]], local[t[1]], local[t[2]]};
         }
+        if (carriers_) std::fill_n(carriers_->triangle_cell.data() + next_tri, m.count, static_cast<std::uint64_t>(index(i, j, k)));
         next_tri += m.count;
         continue;
       }
@@ -582,6 +593,7 @@ class Kernel {
         for (unsigned n = 0; n < e.count; ++n, t += 3) out[n] = {local[t[0]], local[t[2]], local[t[1]]};
       else
         for (unsigned n = 0; n < e.count; ++n, t += 3) out[n] = {local[t[0]], local[t[1]], local[t[2]]};
+      if (carriers_) std::fill_n(carriers_->triangle_cell.data() + next_tri, e.count, static_cast<std::uint64_t>(index(i, j, k)));
       next_tri += e.count;
     }
   }
@@ -602,6 +614,7 @@ class Kernel {
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
+  Carriers* carriers_;  // nullptr unless a later pass moves vertices
 };
 
 }  // namespace
@@ -659,7 +672,7 @@ void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
 // task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats, const Partition& partition) try {
+         ExtractStats* stats, const Partition& partition, Carriers* carriers) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
@@ -698,7 +711,7 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
   Mesh mesh;
   dispatch_scalar(volume.type(), [&](auto tag) {
     using T = typename decltype(tag)::type;
-    Kernel<T> kernel(volume, iso, options, spans, bricks);
+    Kernel<T> kernel(volume, iso, options, spans, bricks, carriers);
     const std::int64_t layers = kernel.cell_layers();
     std::vector<LayerCounts> counts(static_cast<std::size_t>(layers));
     std::vector<std::vector<CellRecord>> records(static_cast<std::size_t>(layers));
@@ -739,6 +752,11 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
       if (options.normals) mesh.normals.resize(nv);
       if (options.values) mesh.values.resize(nv);
       mesh.triangles.resize(nt);
+      if (carriers) {
+        carriers->vertex.resize(nv);
+        carriers->index_position.resize(nv);
+        carriers->triangle_cell.resize(nt);
+      }
     } catch (const std::bad_alloc&) {
       const std::uint64_t wanted = nv * (sizeof(Vec3f) * (1 + (options.normals ? 1 : 0)) +
                                          (options.values ? sizeof(float) : 0)) +

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -19,9 +20,21 @@ struct Partition {
   int slabs = 0;
 };
 
+// What each vertex and triangle lies on, recorded for the passes that move vertices after
+// extraction (extract/smooth.hpp); only when asked for, so plain extraction pays nothing.
+struct Carriers {
+  // Edge vertex: 3 * (linear index of the edge's lower sample) + axis. Interior vertex:
+  // kInteriorBit | linear index of its cell's corner 0.
+  static constexpr std::uint64_t kInteriorBit = std::uint64_t{1} << 63;
+  Buffer<std::uint64_t> vertex;
+  Buffer<std::array<double, 3>> index_position;  // the vertex as written, in index coordinates
+  Buffer<std::uint64_t> triangle_cell;           // linear index of the cell's corner 0
+};
+
 // Runs the pipeline on the bricks marked in `active` (nullptr: all bricks, a plain scan).
-// The volume must already have passed require_finite.
+// The volume must already have passed require_finite. `carriers`, when given, is filled for
+// every vertex and triangle.
 Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats, const Partition& partition = {});
+         ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr);
 
 }  // namespace saddle::pipeline

@@ -66,8 +66,40 @@ class CellBits {
 
 }  // namespace
 
+// How far vertex v is from the trilinear surface (VerifyReport::max_displacement), in cells.
+double displacement(const SampleGrid& grid, const WorkMesh& mesh, std::size_t v) {
+  const VertexInfo& info = mesh.info[v];
+  if (info.kind == VertexKind::edge) {
+    const Index3& l = info.lower;
+    Index3 u = l;
+    u[info.axis] += 1;
+    const double f0 = grid.value(l[0], l[1], l[2]), f1 = grid.value(u[0], u[1], u[2]);
+    return std::abs(info.param - (grid.iso() - f0) / (f1 - f0));
+  }
+  if (info.kind != VertexKind::interior) return 0.0;  // the crossings check reports those
+  const std::array<double, 8> s = grid.cell_values(info.lower);
+  P3 q{};
+  for (std::size_t a = 0; a < 3; ++a) q[a] = std::clamp(mesh.index_pos[v][a] - static_cast<double>(info.lower[a]), 0.0, 1.0);
+  const double x = q[0], y = q[1], z = q[2];
+  double f = 0.0;
+  P3 g{0, 0, 0};
+  for (int n = 0; n < 8; ++n) {
+    const double wx = (n & 1) ? x : 1 - x, wy = (n & 2) ? y : 1 - y, wz = (n & 4) ? z : 1 - z;
+    const double sx = (n & 1) ? 1.0 : -1.0, sy = (n & 2) ? 1.0 : -1.0, sz = (n & 4) ? 1.0 : -1.0;
+    const double value = s[static_cast<std::size_t>(n)];
+    f += value * wx * wy * wz;
+    g[0] += value * sx * wy * wz;
+    g[1] += value * wx * sy * wz;
+    g[2] += value * wx * wy * sz;
+  }
+  f -= grid.iso();
+  const double diagonal = std::sqrt(3.0), len = std::sqrt(dot(g, g));
+  if (f == 0.0) return 0.0;
+  return len > 0.0 ? std::min(std::abs(f) / len, diagonal) : diagonal;
+}
+
 void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
-                    int threads, VerifyReport& report) {
+                    int threads, double max_displacement, VerifyReport& report) {
   const Index3& d = grid.dims();
   const double iso = grid.iso();
   const std::uint64_t cell_count = grid.cell_count();
@@ -255,16 +287,29 @@ void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssi
     surface_far += surf_far[c];
   }
 
+  double largest = 0.0;
+  std::uint64_t displaced = 0;
+  for (std::size_t v = 0; v < mesh.info.size(); ++v) {
+    if (!mesh.used[v]) continue;
+    const double dv = displacement(grid, mesh, v);
+    largest = std::max(largest, dv);
+    displaced += dv > max_displacement;
+  }
+  report.max_displacement = largest;
+
   VerifyCheck check;
   check.name = "geometry";
   check.tested = mesh_samples + surface_samples;
-  check.failed = mesh_far + surface_far;
+  check.failed = mesh_far + surface_far + displaced;
   check.passed = check.failed == 0;
   check.summary = fmt::format(
       "{} of {} mesh samples (vertices, centroids) have no isosurface point within one cell; {} of {} "
-      "isosurface samples (edge crossings, in-cell points) have no mesh point within one cell",
+      "isosurface samples (edge crossings, in-cell points) have no mesh point within one cell; "
+      "largest vertex displacement {:.3g} cells",
       group_digits(mesh_far), group_digits(mesh_samples), group_digits(surface_far),
-      group_digits(surface_samples));
+      group_digits(surface_samples), largest);
+  if (std::isfinite(max_displacement))
+    check.summary += fmt::format(" ({} vertices beyond {:.3g})", group_digits(displaced), max_displacement);
   report.checks.push_back(std::move(check));
 }
 

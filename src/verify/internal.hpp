@@ -333,7 +333,7 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
                  const VerifyOptions& options, int threads, VerifyReport& report);
 // geometry (geometry.cpp).
 void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
-                    int threads, VerifyReport& report);
+                    int threads, double max_displacement, VerifyReport& report);
 
 // self_intersections (self_intersections.cpp, the only file that uses CGAL).
 void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,

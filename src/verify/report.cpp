@@ -68,6 +68,7 @@ std::string VerifyReport::json() const {
   j["welded_vertices"] = welded_vertices;
   j["crossed_cells"] = crossed_cells;
   j["crossed_edges"] = crossed_edges;
+  j["max_displacement"] = max_displacement;
   j["seconds"] = seconds;
   return j.dump(2);
 }

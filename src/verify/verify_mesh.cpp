@@ -39,6 +39,10 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   if (!(options.normal_agreement >= 0.0 && options.normal_agreement <= 1.0))
     throw Error(ErrorCode::usage, "verify",
                 fmt::format("normal agreement {} is outside [0, 1]", options.normal_agreement));
+  if (!(options.max_displacement >= 0.0))
+    throw Error(ErrorCode::usage, "verify",
+                fmt::format("maximum displacement {} is not a distance >= 0", options.max_displacement),
+                "the distance is in cell units; leave it unset for no limit");
   for (std::int64_t d : volume.dims())
     if (d < 2)
       throw Error(ErrorCode::bad_input, "verify", fmt::format("volume dimension {} is below 2", d));
@@ -77,7 +81,7 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   verify_detail::check_cell_sizes(grid, cells, options, report);
   std::rotate(report.checks.begin() + static_cast<std::ptrdiff_t>(hygiene_checks), report.checks.end() - 1,
               report.checks.end());
-  if (options.check_geometry) verify_detail::check_geometry(grid, work, cells, threads, report);
+  if (options.check_geometry) verify_detail::check_geometry(grid, work, cells, threads, options.max_displacement, report);
   progress(kVerifyStageEnd[4]);
   if (options.check_self_intersections)
     verify_detail::check_self_intersections(grid, work, cells, mesh, options, threads, report);
