@@ -12,6 +12,7 @@
 
 #include "topology/embedding.hpp"
 #include "topology/monotone.hpp"
+#include "topology/trilinear.hpp"
 
 namespace saddle::smooth {
 namespace {
@@ -110,8 +111,13 @@ class Mover {
       const Carrier& c = carrier_[v];
       P3 y = x_[v];
       if (c.axis == kInterior) {
-        // The trilinear point p has F(p) = t, so W^-1(p) lies on G = F o W.
-        for (std::size_t a = 0; a < 3; ++a) y[a] = c.lo[a] + topology::weight_inverse(weight_, x_[v][a] - c.lo[a]);
+        // The trilinear point p has F(p) = t, so W^-1(p) lies on G = F o W; the pipeline kept p
+        // the margin inside the cell in F's coordinates, which W^-1 stretches near the faces,
+        // so Newton steps on G (kept the margin inside in G's coordinates) finish the job.
+        P3 q{};
+        for (std::size_t a = 0; a < 3; ++a) q[a] = topology::weight_inverse(weight_, x_[v][a] - c.lo[a]);
+        project_on_interpolant(c, q);
+        for (std::size_t a = 0; a < 3; ++a) y[a] = c.lo[a] + q[a];
       } else {
         const auto a = static_cast<std::size_t>(c.axis);
         const double f0 = volume_.value(c.edge_start), f1 = volume_.value(c.edge_start + stride(c.axis));
@@ -207,6 +213,28 @@ class Mover {
     // The pipeline's own conversion (Kernel::world), so the checked positions are the written ones.
     const Vec3d w = frame_.to_frame({p[0], p[1], p[2]});
     return {static_cast<float>(w[0]), static_cast<float>(w[1]), static_cast<float>(w[2])};
+  }
+
+  // Newton steps on G(q) = F(W(q)) - t from cell point q, inside [margin, 1 - margin]^3, until
+  // |G| is within rounding of the cell's values.
+  void project_on_interpolant(const Carrier& c, P3& q) const {
+    double s[8], scale = 0.0;
+    for (int n = 0; n < 8; ++n) {
+      s[n] = volume_.value(static_cast<std::int64_t>(c.lo[0]) + (n & 1), static_cast<std::int64_t>(c.lo[1]) + ((n >> 1) & 1),
+                           static_cast<std::int64_t>(c.lo[2]) + ((n >> 2) & 1)) -
+             iso_;
+      scale = std::max(scale, std::abs(s[n]));
+    }
+    const topology::Trilinear f(s);
+    for (int it = 0; it < 8; ++it) {
+      double w[3], g[3];
+      for (std::size_t a = 0; a < 3; ++a) w[a] = topology::weight(weight_, q[a]);
+      const double value = f.value_and_gradient(w, g);
+      for (std::size_t a = 0; a < 3; ++a) g[a] *= topology::weight_derivative(weight_, q[a]);
+      const double gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2];
+      if (!(gg > 0.0) || std::abs(value) <= 1e-12 * scale) break;
+      for (std::size_t a = 0; a < 3; ++a) q[a] = std::clamp(q[a] - value * g[a] / gg, kSmoothMargin, 1.0 - kSmoothMargin);
+    }
   }
 
   // The interpolant's value at vertex v: along the edge for an edge vertex, in the cell for an

@@ -35,11 +35,12 @@ inline double weight_derivative(Weight w, double u) {
   return 1.0;
 }
 
-// The u in [0, 1] with w(u) = v, for v in [0, 1] (clamped there first). Smoothstep's inverse
+// The u in [0, 1] with w(u) = v, for v in [0, 1] (0 at or below 0, 1 at or above 1). Smoothstep's inverse
 // in closed form, u = 1/2 - sin(asin(1 - 2v) / 3) (the cubic's trigonometric root in [0, 1]),
 // then one Newton step, which brings it to rounding where w' is not tiny.
 inline double weight_inverse(Weight w, double v) {
-  v = std::clamp(v, 0.0, 1.0);
+  if (!(v > 0.0)) return 0.0;
+  if (v >= 1.0) return 1.0;
   switch (w) {
     case Weight::linear: return v;
     case Weight::smoothstep: {

@@ -1,1 +1,2 @@
 saddle_add_test(test_topology_exhaustive test_exhaustive.cpp)
+saddle_add_test(test_topology_monotone test_monotone.cpp)
