@@ -490,10 +490,7 @@ class Kernel {
     double p[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
     p[a] += s;
     mesh.positions[id] = world(p[0], p[1], p[2]);
-    if (carriers_) {
-      carriers_->vertex[id] = static_cast<std::uint64_t>(3 * idx + a);
-      carriers_->index_position[id] = {p[0], p[1], p[2]};
-    }
+    if (carriers_) carriers_->vertex[id] = static_cast<std::uint64_t>(3 * idx + a);
     if (opt_.normals) {
       const auto g0 = gradient(i, j, k);
       const auto g1 = gradient(i + (a == 0), j + (a == 1), k + (a == 2));
@@ -534,11 +531,7 @@ class Kernel {
   void write_interior_at(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, const double* p,
                          std::uint32_t id, Mesh& mesh) const {
     mesh.positions[id] = world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
-    if (carriers_) {
-      carriers_->vertex[id] = Carriers::kInteriorBit | static_cast<std::uint64_t>(index(i, j, k));
-      carriers_->index_position[id] = {static_cast<double>(i) + p[0], static_cast<double>(j) + p[1],
-                                       static_cast<double>(k) + p[2]};
-    }
+    if (carriers_) carriers_->vertex[id] = Carriers::kInteriorBit | static_cast<std::uint64_t>(index(i, j, k));
     if (opt_.normals || opt_.values) {
       double g[3];
       const double f = topology::Trilinear(s).value_and_gradient(p, g);
@@ -754,7 +747,6 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
       mesh.triangles.resize(nt);
       if (carriers) {
         carriers->vertex.resize(nv);
-        carriers->index_position.resize(nv);
         carriers->triangle_cell.resize(nt);
       }
     } catch (const std::bad_alloc&) {

@@ -1,6 +1,5 @@
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -27,8 +26,7 @@ struct Carriers {
   // kInteriorBit | linear index of its cell's corner 0.
   static constexpr std::uint64_t kInteriorBit = std::uint64_t{1} << 63;
   Buffer<std::uint64_t> vertex;
-  Buffer<std::array<double, 3>> index_position;  // the vertex as written, in index coordinates
-  Buffer<std::uint64_t> triangle_cell;           // linear index of the cell's corner 0
+  Buffer<std::uint64_t> triangle_cell;  // linear index of the cell's corner 0
 };
 
 // Runs the pipeline on the bricks marked in `active` (nullptr: all bricks, a plain scan).

@@ -32,9 +32,8 @@ constexpr std::size_t kMaxRun = 64;
 // Where one vertex may be: on the edge from `lo` along `axis`, or (axis == kInterior) in the
 // cell whose corner 0 is `lo`.
 struct Carrier {
-  P3 lo{};
-  int axis = kInterior;
-  std::uint64_t edge_start = 0;  // linear index of the edge's lower sample (edge vertices)
+  std::array<std::int32_t, 3> lo{};
+  std::int32_t axis = kInterior;
 };
 
 // Compressed rows: row r is items[offset[r], offset[r + 1]).
@@ -44,19 +43,6 @@ struct Rows {
   const std::uint32_t* begin(std::size_t r) const { return items.data() + offset[r]; }
   const std::uint32_t* end(std::size_t r) const { return items.data() + offset[r + 1]; }
 };
-
-// Rows from (row, item) pairs, each row sorted and without repeats; built sequentially so the
-// order never depends on threads.
-Rows make_rows(std::size_t rows, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& pairs) {
-  Rows r;
-  r.offset.assign(rows + 1, 0);
-  for (const auto& p : pairs) ++r.offset[p.first + 1];
-  for (std::size_t i = 0; i < rows; ++i) r.offset[i + 1] += r.offset[i];
-  r.items.resize(pairs.size());
-  std::vector<std::uint64_t> next(r.offset.begin(), r.offset.end() - 1);
-  for (const auto& p : pairs) r.items[next[p.first]++] = p.second;
-  return r;
-}
 
 class Mover {
  public:
@@ -81,14 +67,17 @@ class Mover {
         linear = code & ~pipeline::Carriers::kInteriorBit;
         c.axis = kInterior;
       } else {
-        c.axis = static_cast<int>(code % 3);
+        c.axis = static_cast<std::int32_t>(code % 3);
         linear = code / 3;
-        c.edge_start = linear;
       }
       const auto nx = static_cast<std::uint64_t>(d[0]), ny = static_cast<std::uint64_t>(d[1]);
-      c.lo = {static_cast<double>(linear % nx), static_cast<double>(linear / nx % ny),
-              static_cast<double>(linear / (nx * ny))};
-      x_[v] = carriers.index_position[v];
+      c.lo = {static_cast<std::int32_t>(linear % nx), static_cast<std::int32_t>(linear / nx % ny),
+              static_cast<std::int32_t>(linear / (nx * ny))};
+      // The written position back in index coordinates (to rounding; the carrier's own
+      // coordinates exactly).
+      const Vec3f& w = mesh.positions[v];
+      const Vec3d q = frame_.to_index({w[0], w[1], w[2]});
+      x_[v] = clamp_to_carrier(v, {q[0], q[1], q[2]});
     }
     for (int a = 0; a < 3; ++a) {
       P3 e{0, 0, 0};
@@ -115,13 +104,13 @@ class Mover {
         // the margin inside the cell in F's coordinates, which W^-1 stretches near the faces,
         // so Newton steps on G (kept the margin inside in G's coordinates) finish the job.
         P3 q{};
-        for (std::size_t a = 0; a < 3; ++a) q[a] = topology::weight_inverse(weight_, x_[v][a] - c.lo[a]);
+        for (std::size_t a = 0; a < 3; ++a) q[a] = topology::weight_inverse(weight_, x_[v][a] - lo(c, a));
         project_on_interpolant(c, q);
-        for (std::size_t a = 0; a < 3; ++a) y[a] = c.lo[a] + q[a];
+        for (std::size_t a = 0; a < 3; ++a) y[a] = lo(c, a) + q[a];
       } else {
         const auto a = static_cast<std::size_t>(c.axis);
-        const double f0 = volume_.value(c.edge_start), f1 = volume_.value(c.edge_start + stride(c.axis));
-        y[a] = c.lo[a] + topology::weight_inverse(weight_, (iso_ - f0) / (f1 - f0));
+        const double f0 = volume_.value(edge_start(c)), f1 = volume_.value(edge_start(c) + stride(c.axis));
+        y[a] = lo(c, a) + topology::weight_inverse(weight_, (iso_ - f0) / (f1 - f0));
       }
       return clamp_to_carrier(v, y);
     });
@@ -131,10 +120,10 @@ class Mover {
     for (int it = 0; it < iterations; ++it) {
       for (const double factor : {kLambda, kMu}) {
         propose([&](std::size_t v) {
-          const std::size_t n = static_cast<std::size_t>(neighbours_.offset[v + 1] - neighbours_.offset[v]);
+          const std::size_t n = neighbour_count_[v];
           if (n == 0) return x_[v];
           P3 mean{0, 0, 0};
-          for (const std::uint32_t* u = neighbours_.begin(v); u != neighbours_.end(v); ++u)
+          for (const std::uint32_t* u = neighbours_.begin(v); u != neighbours_.begin(v) + n; ++u)
             for (std::size_t a = 0; a < 3; ++a) mean[a] += x_[*u][a];
           P3 y = x_[v];
           const Carrier& c = carrier_[v];
@@ -198,13 +187,19 @@ class Mover {
     return axis == 0 ? 1u : axis == 1 ? static_cast<std::uint64_t>(d[0]) : static_cast<std::uint64_t>(d[0] * d[1]);
   }
 
+  static double lo(const Carrier& c, std::size_t a) { return static_cast<double>(c.lo[a]); }
+  std::uint64_t edge_start(const Carrier& c) const {
+    const auto& d = volume_.dims();
+    return static_cast<std::uint64_t>(c.lo[0] + d[0] * (c.lo[1] + d[1] * std::int64_t{c.lo[2]}));
+  }
+
   P3 clamp_to_carrier(std::size_t v, P3 y) const {
     const Carrier& c = carrier_[v];
     for (std::size_t a = 0; a < 3; ++a) {
       if (c.axis == kInterior || static_cast<int>(a) == c.axis)
-        y[a] = std::clamp(y[a], c.lo[a] + kSmoothMargin, c.lo[a] + 1.0 - kSmoothMargin);
+        y[a] = std::clamp(y[a], lo(c, a) + kSmoothMargin, lo(c, a) + 1.0 - kSmoothMargin);
       else
-        y[a] = c.lo[a];
+        y[a] = lo(c, a);
     }
     return y;
   }
@@ -220,8 +215,8 @@ class Mover {
   void project_on_interpolant(const Carrier& c, P3& q) const {
     double s[8], scale = 0.0;
     for (int n = 0; n < 8; ++n) {
-      s[n] = volume_.value(static_cast<std::int64_t>(c.lo[0]) + (n & 1), static_cast<std::int64_t>(c.lo[1]) + ((n >> 1) & 1),
-                           static_cast<std::int64_t>(c.lo[2]) + ((n >> 2) & 1)) -
+      s[n] = volume_.value(std::int64_t{c.lo[0]} + (n & 1), std::int64_t{c.lo[1]} + ((n >> 1) & 1),
+                           std::int64_t{c.lo[2]} + ((n >> 2) & 1)) -
              iso_;
       scale = std::max(scale, std::abs(s[n]));
     }
@@ -243,13 +238,13 @@ class Mover {
     const Carrier& c = carrier_[v];
     if (c.axis != kInterior) {
       const auto a = static_cast<std::size_t>(c.axis);
-      const double f0 = volume_.value(c.edge_start), f1 = volume_.value(c.edge_start + stride(c.axis));
-      return f0 + topology::weight(weight_, x_[v][a] - c.lo[a]) * (f1 - f0);
+      const double f0 = volume_.value(edge_start(c)), f1 = volume_.value(edge_start(c) + stride(c.axis));
+      return f0 + topology::weight(weight_, x_[v][a] - lo(c, a)) * (f1 - f0);
     }
-    const auto i = static_cast<std::int64_t>(c.lo[0]), j = static_cast<std::int64_t>(c.lo[1]),
-               k = static_cast<std::int64_t>(c.lo[2]);
+    const auto i = std::int64_t{c.lo[0]}, j = std::int64_t{c.lo[1]},
+               k = std::int64_t{c.lo[2]};
     P3 w{};
-    for (std::size_t a = 0; a < 3; ++a) w[a] = topology::weight(weight_, x_[v][a] - c.lo[a]);
+    for (std::size_t a = 0; a < 3; ++a) w[a] = topology::weight(weight_, x_[v][a] - lo(c, a));
     double f = 0.0;
     for (int n = 0; n < 8; ++n) {
       const int bx = n & 1, by = (n >> 1) & 1, bz = (n >> 2) & 1;
@@ -264,58 +259,74 @@ class Mover {
   // along the boundary, so that boundary curves are smoothed as curves.
   void build_neighbours() {
     const std::size_t nv = x_.size();
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
-    pairs.reserve(mesh_.triangles.size() * 6);
+    Rows raw;
+    raw.offset.assign(nv + 1, 0);
     for (const Triangle& t : mesh_.triangles)
-      for (int e = 0; e < 3; ++e) {
-        const std::uint32_t a = t[static_cast<std::size_t>(e)], b = t[static_cast<std::size_t>((e + 1) % 3)];
-        pairs.emplace_back(a, b);
-        pairs.emplace_back(b, a);
-      }
-    Rows raw = make_rows(nv, pairs);
-    pairs.clear();
-    std::vector<std::uint32_t> row;
-    for (std::size_t v = 0; v < nv; ++v) {
-      row.assign(raw.begin(v), raw.end(v));
-      std::sort(row.begin(), row.end());
-      bool boundary = false;
-      std::vector<std::uint32_t> all, rim;
-      for (std::size_t i = 0; i < row.size();) {
-        std::size_t j = i;
-        while (j < row.size() && row[j] == row[i]) ++j;
-        all.push_back(row[i]);
-        if (j - i == 1) {  // the edge v-row[i] has one triangle
-          boundary = true;
-          rim.push_back(row[i]);
+      for (const std::uint32_t v : t) raw.offset[v + 1] += 2;
+    for (std::size_t v = 0; v < nv; ++v) raw.offset[v + 1] += raw.offset[v];
+    raw.items.resize(raw.offset[nv]);
+    {
+      std::vector<std::uint64_t> next(raw.offset.begin(), raw.offset.end() - 1);
+      for (const Triangle& t : mesh_.triangles)
+        for (std::size_t e = 0; e < 3; ++e) {
+          const std::uint32_t a = t[e], b = t[(e + 1) % 3];
+          raw.items[next[a]++] = b;
+          raw.items[next[b]++] = a;
         }
-        i = j;
-      }
-      for (const std::uint32_t u : boundary ? rim : all) pairs.emplace_back(static_cast<std::uint32_t>(v), u);
     }
-    neighbours_ = make_rows(nv, pairs);
+    // Per vertex: its neighbours sorted, each once; a neighbour seen once is across an edge
+    // of one triangle. Kept in place at the front of the vertex's raw row.
+    std::vector<std::uint8_t> kept(nv);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+      for (std::size_t v = r.begin(); v < r.end(); ++v) {
+        std::uint32_t* row = raw.items.data() + raw.offset[v];
+        const std::size_t n = static_cast<std::size_t>(raw.offset[v + 1] - raw.offset[v]);
+        std::sort(row, row + n);
+        std::size_t rim = 0;
+        for (std::size_t i = 0; i < n;) {
+          std::size_t j = i;
+          while (j < n && row[j] == row[i]) ++j;
+          if (j - i == 1) ++rim;
+          i = j;
+        }
+        const bool boundary = rim > 0;
+        std::size_t out = 0;
+        for (std::size_t i = 0; i < n;) {
+          std::size_t j = i;
+          while (j < n && row[j] == row[i]) ++j;
+          if (!boundary || j - i == 1) row[out++] = row[i];
+          i = j;
+        }
+        // At most 4 cells of at most 24 triangles meet at a vertex: far below 255.
+        kept[v] = static_cast<std::uint8_t>(std::min<std::size_t>(out, 255));
+      }
+    });
+    neighbours_ = std::move(raw);
+    neighbour_count_ = std::move(kept);
   }
 
   // Runs of triangles of one cell (the pipeline writes them cell by cell) with two or more
   // triangles: a lone triangle has its three vertices on the edges at one corner and can
-  // neither cross nor collapse. Then, per vertex, the runs it belongs to.
+  // neither cross nor collapse.
   void build_cells(const pipeline::Carriers& carriers) {
     const std::size_t nt = mesh_.triangles.size();
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
     for (std::size_t t = 0; t < nt;) {
       std::size_t u = t;
-      while (u < nt && carriers.triangle_cell[u] == carriers.triangle_cell[t]) ++u;
+      while (u < nt && u - t < kMaxRun && carriers.triangle_cell[u] == carriers.triangle_cell[t]) ++u;
       if (u - t >= 2) {
-        const auto run = static_cast<std::uint32_t>(run_begin_.size());
         run_begin_.push_back(t);
-        run_end_.push_back(u);
-        for (std::size_t n = t; n < u; ++n)
-          for (const std::uint32_t v : mesh_.triangles[n]) pairs.emplace_back(v, run);
+        run_count_.push_back(static_cast<std::uint8_t>(u - t));
       }
       t = u;
     }
-    std::sort(pairs.begin(), pairs.end());
-    pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-    vertex_runs_ = make_rows(x_.size(), pairs);
+  }
+
+  // True when a vertex of run r has state `s`.
+  bool run_has(std::size_t r, std::uint8_t s) const {
+    for (std::size_t t = run_begin_[r]; t < run_begin_[r] + run_count_[r]; ++t)
+      for (const std::uint32_t v : mesh_.triangles[t])
+        if (moved_[v] == s) return true;
+    return false;
   }
 
   // True when two triangles of run r cross or one collapses at `positions`.
@@ -324,7 +335,7 @@ class Mover {
     Vec3f local[kMaxRun * 3];
     topology::LocalTri tris[kMaxRun];
     std::size_t n_ids = 0, n_tris = 0;
-    for (std::size_t t = run_begin_[r]; t < run_end_[r] && n_tris < kMaxRun; ++t) {
+    for (std::size_t t = run_begin_[r]; t < run_begin_[r] + run_count_[r]; ++t) {
       topology::LocalTri& lt = tris[n_tris++];
       for (std::size_t c = 0; c < 3; ++c) {
         const std::uint32_t v = mesh_.triangles[t][c];
@@ -348,47 +359,48 @@ class Mover {
   template <class Target>
   void propose(const Target& target) {
     const std::size_t nv = x_.size();
-    std::vector<P3> y(nv);
-    std::vector<std::uint8_t> moved(nv, 0);
-    Buffer<Vec3f> positions;
+    // Scratch kept across steps (every element is written below before it is read).
+    std::vector<P3>& y = next_;
+    std::vector<std::uint8_t>& moved = moved_;
+    Buffer<Vec3f>& positions = next_positions_;
+    y.resize(nv);
+    moved.resize(nv);
     positions.resize(nv);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nv, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
       for (std::size_t v = r.begin(); v < r.end(); ++v) {
         y[v] = target(v);
         positions[v] = world(y[v]);
-        moved[v] = positions[v] != mesh_.positions[v];
-        if (!moved[v]) y[v] = x_[v];
+        moved[v] = positions[v] != mesh_.positions[v] ? kMoved : kStill;
+        if (moved[v] == kStill) y[v] = x_[v];
       }
     });
-    // Runs to test: those with a moved vertex; later rounds, those touching a vertex just held.
-    std::vector<std::uint8_t> test(run_begin_.size(), 0);
-    for (std::size_t v = 0; v < nv; ++v)
-      if (moved[v])
-        for (const std::uint32_t* r = vertex_runs_.begin(v); r != vertex_runs_.end(v); ++r) test[*r] = 1;
+    // Rounds: test the runs with a moved vertex (first round) or a vertex held in the round
+    // before (kJustHeld); hold every moved vertex of a failing run.
     std::vector<std::uint8_t> fails(run_begin_.size(), 0);
+    std::vector<std::uint32_t> just_held;
+    std::uint8_t wanted = kMoved;
     for (;;) {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, test.size(), 256),
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, fails.size(), 256),
                         [&](const tbb::blocked_range<std::size_t>& r) {
                           for (std::size_t n = r.begin(); n < r.end(); ++n)
-                            fails[n] = test[n] && run_fails(n, positions);
+                            fails[n] = run_has(n, wanted) && run_fails(n, positions);
                         });
-      std::fill(test.begin(), test.end(), std::uint8_t{0});
-      bool any = false;
+      for (const std::uint32_t v : just_held) moved[v] = kStill;
+      just_held.clear();
       for (std::size_t r = 0; r < fails.size(); ++r) {
         if (!fails[r]) continue;
-        fails[r] = 0;
-        for (std::size_t t = run_begin_[r]; t < run_end_[r]; ++t)
+        for (std::size_t t = run_begin_[r]; t < run_begin_[r] + run_count_[r]; ++t)
           for (const std::uint32_t v : mesh_.triangles[t]) {
-            if (!moved[v]) continue;  // a cell failing with none of its vertices moved is not ours to fix
-            moved[v] = 0;
+            if (moved[v] != kMoved) continue;  // a cell failing with none of its vertices moved is not ours to fix
+            moved[v] = kJustHeld;
             held_[v] = 1;
             y[v] = x_[v];
             positions[v] = mesh_.positions[v];
-            for (const std::uint32_t* q = vertex_runs_.begin(v); q != vertex_runs_.end(v); ++q) test[*q] = 1;
-            any = true;
+            just_held.push_back(v);
           }
       }
-      if (!any) break;
+      if (just_held.empty()) break;
+      wanted = kJustHeld;
     }
     x_.swap(y);
     mesh_.positions.swap(positions);
@@ -404,10 +416,15 @@ class Mover {
   double metric_[3][3] = {};      // their dot products
   std::vector<Carrier> carrier_;
   std::vector<P3> x_;             // current positions, index coordinates
-  Rows neighbours_;
-  std::vector<std::size_t> run_begin_, run_end_;
-  Rows vertex_runs_;
+  Rows neighbours_;                        // row v begins with its neighbours ...
+  std::vector<std::uint8_t> neighbour_count_;  // ... this many of them
+  std::vector<std::uint64_t> run_begin_;  // first triangle of each run
+  std::vector<std::uint8_t> run_count_;   // its triangles
+  static constexpr std::uint8_t kStill = 0, kMoved = 1, kJustHeld = 2;
   std::vector<std::uint8_t> held_;
+  std::vector<P3> next_;
+  std::vector<std::uint8_t> moved_;
+  Buffer<Vec3f> next_positions_;
 };
 
 }  // namespace
