@@ -62,7 +62,8 @@ TEST_F(CliSmooth, MaxDisplacementFailsTheGeometryCheckOnly) {
   EXPECT_NE(v.out.find("PASS topology"), std::string::npos) << v.out;
   EXPECT_NE(v.out.find("vertices beyond 0.01)"), std::string::npos) << v.out;
   ASSERT_EQ(run(with_layout({"extract", "ball.raw", "-q", "-o", "plain.ply"})).status, 0);
-  EXPECT_EQ(run(with_layout({"verify", "ball.raw", "plain.ply", "--max-displacement", "0.01"})).status, 0);
+  // The unsmoothed label-map mesh has every vertex at its crossing, the midpoint.
+  EXPECT_EQ(run(with_layout({"verify", "ball.raw", "plain.ply", "--max-displacement", "0"})).status, 0);
 }
 
 TEST_F(CliSmooth, SameBytesForAnyThreadCount) {

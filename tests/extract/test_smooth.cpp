@@ -67,39 +67,89 @@ void expect_on_carrier(const Vec3f& before, const Vec3f& after) {
   }
 }
 
-double rms_distance_to_sphere(const Mesh& m) {
-  const double c = 0.5 * static_cast<double>(kN - 1);
+// The figures of docs/algorithms.md ("Constrained smoothing"), computed as
+// scripts/smoothing_figures.py computes them: the shapes are exact distance fields.
+struct Shape {
+  bool torus = false;
+  double distance(const std::array<double, 3>& p) const {
+    const double c = 0.5 * static_cast<double>(kN - 1);
+    const double x = p[0] - c, y = p[1] - c, z = p[2] - c;
+    if (!torus) return std::sqrt(x * x + y * y + z * z) - kRadius;
+    const double ring = std::sqrt(x * x + y * y) - 13.0;
+    return std::sqrt(ring * ring + z * z) - 5.2;
+  }
+  std::array<double, 3> normal(const std::array<double, 3>& p) const {
+    const double c = 0.5 * static_cast<double>(kN - 1);
+    std::array<double, 3> q{p[0] - c, p[1] - c, p[2] - c};
+    if (torus) {
+      const double ring = std::sqrt(q[0] * q[0] + q[1] * q[1]);
+      q[0] -= q[0] * 13.0 / ring;
+      q[1] -= q[1] * 13.0 / ring;
+    }
+    const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
+    return {q[0] / len, q[1] / len, q[2] / len};
+  }
+  Volume label_map() const {
+    return testing::make_volume({kN, kN, kN}, ScalarType::u8, [&](auto x, auto y, auto z) {
+      return distance({static_cast<double>(x), static_cast<double>(y), static_cast<double>(z)}) <= 0 ? 1.0 : 0.0;
+    });
+  }
+};
+
+struct Figures {
+  double rms_distance = 0, max_distance = 0, rms_normal_deg = 0, mean_radius_ratio = 0, min_angle_p5_deg = 0;
+};
+
+Figures figures(const Shape& shape, const Mesh& m) {
+  Figures f;
   double sum = 0;
   for (const Vec3f& p : m.positions) {
-    const double d = std::hypot(p[0] - c, p[1] - c, p[2] - c) - kRadius;
+    const double d = shape.distance({p[0], p[1], p[2]});
     sum += d * d;
+    f.max_distance = std::max(f.max_distance, std::abs(d));
   }
-  return std::sqrt(sum / static_cast<double>(m.vertex_count()));
-}
-
-// Area-weighted RMS angle (degrees) between triangle normals and the sphere's outward normal.
-double rms_normal_error(const Mesh& m) {
-  const double c = 0.5 * static_cast<double>(kN - 1);
-  double sum = 0, area = 0;
+  f.rms_distance = std::sqrt(sum / static_cast<double>(m.vertex_count()));
+  double angle_sum = 0, area_sum = 0, ratio_sum = 0;
+  std::vector<double> min_angles;
   for (const Triangle& t : m.triangles) {
-    const auto& a = m.positions[t[0]];
-    const auto& b = m.positions[t[1]];
-    const auto& d = m.positions[t[2]];
-    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
-    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
-    const double len = std::hypot(n[0], n[1], n[2]);
-    const double g[3] = {(a[0] + b[0] + d[0]) / 3 - c, (a[1] + b[1] + d[1]) / 3 - c, (a[2] + b[2] + d[2]) / 3 - c};
-    const double glen = std::hypot(g[0], g[1], g[2]);
-    const double cosine = std::clamp((n[0] * g[0] + n[1] * g[1] + n[2] * g[2]) / (len * glen), -1.0, 1.0);
+    std::array<double, 3> v[3];
+    for (std::size_t k = 0; k < 3; ++k)
+      for (std::size_t a = 0; a < 3; ++a) v[k][a] = m.positions[t[k]][a];
+    auto sub = [](const std::array<double, 3>& a, const std::array<double, 3>& b) {
+      return std::array<double, 3>{a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    };
+    auto norm = [](const std::array<double, 3>& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); };
+    const auto u = sub(v[1], v[0]), w = sub(v[2], v[0]);
+    const std::array<double, 3> n{u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    const double area = 0.5 * norm(n);
+    const std::array<double, 3> centroid{(v[0][0] + v[1][0] + v[2][0]) / 3, (v[0][1] + v[1][1] + v[2][1]) / 3,
+                                         (v[0][2] + v[1][2] + v[2][2]) / 3};
+    const auto g = shape.normal(centroid);
+    const double cosine = std::clamp((n[0] * g[0] + n[1] * g[1] + n[2] * g[2]) / (2 * area), -1.0, 1.0);
     const double angle = std::acos(cosine) * 180.0 / M_PI;
-    sum += 0.5 * len * angle * angle;
-    area += 0.5 * len;
+    angle_sum += area * angle * angle;
+    area_sum += area;
+    const double la = norm(sub(v[1], v[2])), lb = norm(sub(v[2], v[0])), lc = norm(sub(v[0], v[1]));
+    const double s = (la + lb + lc) / 2, inradius = area / s, circumradius = la * lb * lc / (4 * area);
+    ratio_sum += 2 * inradius / circumradius;
+    auto corner = [](double x, double y, double z) {
+      return std::acos(std::clamp((y * y + z * z - x * x) / (2 * y * z), -1.0, 1.0)) * 180.0 / M_PI;
+    };
+    min_angles.push_back(std::min({corner(la, lb, lc), corner(lb, lc, la), corner(lc, la, lb)}));
   }
-  return std::sqrt(sum / area);
+  f.rms_normal_deg = std::sqrt(angle_sum / area_sum);
+  f.mean_radius_ratio = ratio_sum / static_cast<double>(m.triangle_count());
+  // numpy's default percentile: linear between the closest ranks.
+  std::sort(min_angles.begin(), min_angles.end());
+  const double rank = 0.05 * static_cast<double>(min_angles.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(rank));
+  const double frac = rank - static_cast<double>(lo);
+  f.min_angle_p5_deg = min_angles[lo] + frac * (min_angles[std::min(lo + 1, min_angles.size() - 1)] - min_angles[lo]);
+  return f;
 }
 
 TEST(Smooth, LabelMapMeshPassesEveryVerifyCheckAndReportsItsDisplacement) {
-  const Volume v = label_sphere();
+  const Volume v = Shape{}.label_map();
   const VerifyReport before = verify_index(v, 0.5, extract_index(v, 0.5, 0));
   expect_all_checks_pass(before);
   EXPECT_EQ(before.max_displacement, 0.0);  // binary samples: every crossing at the midpoint
@@ -174,15 +224,30 @@ TEST(Smooth, SameBytesForAnyThreadCountAndForTheExtractor) {
 }
 
 TEST(Smooth, StaircaseOfAVoxelisedSphereGetsCloserToTheSphere) {
-  // The figures of docs/algorithms.md ("Constrained smoothing"), same sphere as
-  // scripts/smoothing_figures.py.
-  const Volume v = label_sphere();
-  const Mesh before = extract_index(v, 0.5, 0);
-  const Mesh after = extract_index(v, 0.5, 10);
-  EXPECT_NEAR(rms_distance_to_sphere(before), 0.199, 0.0015);
-  EXPECT_NEAR(rms_distance_to_sphere(after), 0.144, 0.0015);
-  EXPECT_NEAR(rms_normal_error(before), 22.2, 0.1);
-  EXPECT_NEAR(rms_normal_error(after), 14.3, 0.1);
+  // The table of docs/algorithms.md, "Constrained smoothing", to its printed digits.
+  struct Row {
+    bool torus;
+    int smooth;
+    Figures expected;
+  };
+  const Row rows[] = {
+      {false, 0, {0.199, 0.448, 22.2, 0.799, 30.0}}, {false, 10, {0.144, 0.378, 14.3, 0.775, 25.3}},
+      {false, 40, {0.138, 0.409, 13.5, 0.772, 24.6}}, {true, 0, {0.193, 0.427, 21.0, 0.803, 30.0}},
+      {true, 10, {0.135, 0.330, 13.5, 0.780, 25.0}},  {true, 40, {0.125, 0.376, 12.6, 0.776, 24.1}},
+  };
+  for (const Row& row : rows) {
+    const Shape shape{row.torus};
+    const Volume v = shape.label_map();
+    ExtractStats stats;
+    const Figures f = figures(shape, extract_index(v, 0.5, row.smooth, 0, &stats));
+    SCOPED_TRACE(::testing::Message() << (row.torus ? "torus" : "sphere") << " --smooth " << row.smooth);
+    EXPECT_EQ(stats.held_vertices, 0u);
+    EXPECT_NEAR(f.rms_distance, row.expected.rms_distance, 0.0005);
+    EXPECT_NEAR(f.max_distance, row.expected.max_distance, 0.0005);
+    EXPECT_NEAR(f.rms_normal_deg, row.expected.rms_normal_deg, 0.05);
+    EXPECT_NEAR(f.mean_radius_ratio, row.expected.mean_radius_ratio, 0.0005);
+    EXPECT_NEAR(f.min_angle_p5_deg, row.expected.min_angle_p5_deg, 0.05);
+  }
 }
 
 TEST(Smooth, NormalsAreTheAreaWeightedTriangleNormals) {
