@@ -1,7 +1,7 @@
 # The library: one target built from every module's sources. Each module lists its own
 # sources in <module>/sources.cmake (explicit lists, no globbing).
 set(SADDLE_SOURCES)
-foreach(module core io cases topology assembly accel extract verify)
+foreach(module core io cases topology assembly accel measure extract verify)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${module}/sources.cmake)
   foreach(src IN LISTS ${module}_SOURCES)
     list(APPEND SADDLE_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${module}/${src})

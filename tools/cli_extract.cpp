@@ -24,7 +24,9 @@
 #include "progress.hpp"
 #include "saddle/error.hpp"
 #include "saddle/extract.hpp"
+#include "measures_report.hpp"
 #include "saddle/io.hpp"
+#include "saddle/measure.hpp"
 #include "saddle/verify.hpp"
 #include "saddle/volume.hpp"
 
@@ -103,7 +105,7 @@ MeshWriteOptions write_options(const ExtractArgs& args) {
     throw Error(ErrorCode::usage, args.output, "cannot tell the mesh format from the file name",
                 "end it in .ply, .obj, .stl or .off, or give --format");
   }
-  require_format_supports(*format, {args.normals, args.values, args.ascii});
+  require_format_supports(*format, {args.normals, args.values, args.ascii, args.components});
   MeshWriteOptions options;
   options.format = format;
   options.ascii = args.ascii && *format == MeshFormat::ply;
@@ -214,6 +216,21 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
       ->add_option("--stats", args.stats_path,
                    "Write timings and counts as JSON (an array when several --iso; '-': stdout)")
       ->type_name("FILE");
+  command->add_flag("--closed", args.closed,
+                    "Close the surface on the volume's box faces: every component a closed solid "
+                    "(not with --method mc)");
+  command->add_option("--largest", args.largest, "Keep the N components of largest area")
+      ->type_name("N")
+      ->check(CLI::PositiveNumber.description(""));
+  command->add_option("--min-triangles", args.min_triangles, "Keep components of at least K triangles")
+      ->type_name("K");
+  command
+      ->add_option("--min-volume", args.min_volume,
+                   "Keep closed components enclosing at least V (world units cubed; needs --closed)")
+      ->type_name("V")
+      ->check(CLI::NonNegativeNumber.description(""));
+  command->add_flag("--components", args.components,
+                    "Write each vertex's and face's component id (PLY property 'component')");
   command->footer(exit_code_footer());
   return command;
 }
@@ -227,6 +244,18 @@ int run_extract(const ExtractArgs& args) {
                 "name the volume file, or drop the layout flags to use the demo volume");
   }
   const Method method = *parse_method(args.method);
+  if (args.closed && method == Method::mc) {
+    throw Error(ErrorCode::usage, "--closed", "the mc method can crack on ambiguous faces, so its mesh cannot be closed into a solid",
+                "use --method saddle (the default) or greedy");
+  }
+  if (args.min_volume > 0.0 && !args.closed) {
+    throw Error(ErrorCode::usage, "--min-volume", "only closed components enclose a volume",
+                "add --closed, or filter with --largest or --min-triangles");
+  }
+  ComponentFilter filter;
+  filter.largest = args.largest;
+  filter.min_triangles = args.min_triangles;
+  filter.min_volume = args.min_volume;
   const MeshWriteOptions mesh_options = write_options(args);
   const bool several = isos.size() > 1;
   std::vector<fs::path> outputs;
@@ -280,15 +309,23 @@ int run_extract(const ExtractArgs& args) {
     options.flip = args.flip;
     options.frame = *parse_frame(args.frame);
     options.threads = args.threads;
+    options.closed = args.closed;
     const std::string phase = fmt::format("saddle: iso {}: ", format_number(iso));
     ProgressBar bar(phase + "extracting", !args.quiet);
     options.progress = bar.callback();
 
     ExtractStats stats;
     const Stopwatch extract_clock;
-    const Mesh mesh = extractor->extract(iso, options, &stats);
+    Mesh full = extractor->extract(iso, options, &stats);
     const double extract_seconds = extract_clock.seconds();
     bar.finish();
+    // The filters keep or drop whole components; --verify (below, after writing) certifies
+    // the complete surface, which leaves every property of the components kept as it was.
+    FilterSummary filtered;
+    std::optional<Mesh> kept;
+    if (filter.active()) kept = filter_components(full, filter, &filtered);
+    Mesh& mesh = kept ? *kept : full;
+    if (args.components) attach_components(mesh);
 
     ProgressBar write_bar(phase + "writing", !args.quiet);
     MeshWriteOptions write_with_progress = mesh_options;
@@ -325,17 +362,27 @@ int run_extract(const ExtractArgs& args) {
         {"total_bricks", stats.total_bricks},
     };
 
+    entry["closed"] = args.closed;
+    if (filter.active()) {
+      entry["kept_components"] = filtered.kept_components;
+      entry["dropped_components"] = filtered.dropped_components;
+      entry["dropped_triangles"] = filtered.dropped_triangles;
+    }
+    // Measuring sorts every edge: only when the statistics are asked for.
+    if (!args.stats_path.empty()) entry["measures"] = measures_json(measure_mesh(mesh));
+
     std::string verdict;
     if (args.verify) {
       VerifyOptions verify_options;
       verify_options.threads = args.threads;
       verify_options.frame = options.frame;
+      verify_options.closed = args.closed;
       verify_options.normals =
           args.flip ? NormalDirection::toward_increasing : NormalDirection::toward_decreasing;
       ProgressBar verify_bar(phase + "verifying", !args.quiet);
       verify_options.progress = verify_bar.callback();
       const Stopwatch verify_clock;
-      const VerifyReport report = verify_mesh(volume, iso, mesh, verify_options);
+      const VerifyReport report = verify_mesh(volume, iso, full, verify_options);
       verify_bar.finish();
       entry["verify_seconds"] = verify_clock.seconds();
       entry["verify_passed"] = report.passed();
@@ -355,6 +402,11 @@ int run_extract(const ExtractArgs& args) {
              group_digits(mesh.vertex_count()), group_digits(mesh.triangle_count()),
              extract_seconds, method_name(method), format_number(iso), verdict,
              outputs[i].string());
+      if (filter.active()) {
+        eprint("saddle: kept {} of {} components ({} triangles dropped)\n", group_digits(filtered.kept_components),
+               group_digits(filtered.kept_components + filtered.dropped_components),
+               group_digits(filtered.dropped_triangles));
+      }
       if (mesh.triangle_count() == 0) {
         eprint(
             "saddle: warning: no surface at iso {}; the threshold may lie outside "

@@ -9,7 +9,9 @@
 
 #include "commands.hpp"
 #include "console.hpp"
+#include "measures_report.hpp"
 #include "saddle/io.hpp"
+#include "saddle/measure.hpp"
 #include "saddle/volume.hpp"
 
 namespace saddle::cli {
@@ -180,8 +182,8 @@ nlohmann::ordered_json to_json(const InfoArgs& args, const Volume& volume, const
 
 CLI::App* add_info_command(CLI::App& app, InfoArgs& args) {
   CLI::App* command =
-      app.add_subcommand("info", "Describe a volume file: layout, range, histogram");
-  command->add_option("FILE", args.input, "Volume file (any format 'extract' reads)")
+      app.add_subcommand("info", "Describe a volume file (layout, range, histogram) or a mesh file (components and their measures)");
+  command->add_option("FILE", args.input, "Volume file (any format 'extract' reads), or a mesh (.ply .obj .stl .off)")
       ->type_name("")
       ->required();
   add_layout_options(*command, args.layout);
@@ -194,7 +196,43 @@ CLI::App* add_info_command(CLI::App& app, InfoArgs& args) {
   return command;
 }
 
+namespace {
+
+const char* mesh_format_name(MeshFormat format) {
+  switch (format) {
+    case MeshFormat::ply: return "ply";
+    case MeshFormat::obj: return "obj";
+    case MeshFormat::stl: return "stl";
+    case MeshFormat::off: return "off";
+  }
+  return "?";
+}
+
+// A mesh file: its size, then its components and their measures (saddle/measure.hpp).
+int run_info_mesh(const InfoArgs& args, MeshFormat format) {
+  const Mesh mesh = read_mesh(args.input);
+  const MeshMeasures measures = measure_mesh(mesh);
+  if (args.json) {
+    nlohmann::ordered_json doc = {{"file", args.input},
+                                  {"format", mesh_format_name(format)},
+                                  {"vertices", mesh.vertex_count()},
+                                  {"triangles", mesh.triangle_count()}};
+    const nlohmann::ordered_json measured = measures_json(measures);
+    for (const auto& [key, value] : measured.items()) doc[key] = value;
+    print_out(doc.dump(2) + "\n");
+  } else {
+    print_out(fmt::format("file:        {}\nformat:      {} mesh\nvertices:    {}\ntriangles:   {}\n", args.input,
+                          mesh_format_name(format), group_digits(mesh.vertex_count()),
+                          group_digits(mesh.triangle_count())) +
+              measures_text(measures));
+  }
+  return 0;
+}
+
+}  // namespace
+
 int run_info(const InfoArgs& args) {
+  if (const std::optional<MeshFormat> format = mesh_format_from_path(args.input)) return run_info_mesh(args, *format);
   VolumeInfo info;
   const Volume volume = read_volume(args.input, to_layout(args.layout), &info);
   const VolumeStats stats = compute_stats(volume, args.bins);

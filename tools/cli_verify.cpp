@@ -59,6 +59,12 @@ CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
                     "Check topology only, not vertex positions");
   command->add_flag("--skip-self-intersections", args.skip_self_intersections,
                     "Do not test triangle pairs for intersections");
+  command->add_flag("--closed", args.closed,
+                    "The mesh is a closed solid (extract --closed): check the caps, closedness and "
+                    "the enclosed volume too");
+  command->add_flag("--subset", args.subset,
+                    "The mesh holds only some components (extract --largest, --min-triangles, "
+                    "--min-volume): skip the checks against the whole surface");
   command->add_option("--threads", args.threads, "Worker threads (0: all hardware threads)")
       ->type_name("N")
       ->check(at_least(0))
@@ -95,6 +101,8 @@ int run_verify(const VerifyArgs& args) {
   options.check_geometry = !args.skip_geometry;
   options.check_self_intersections = !args.skip_self_intersections;
   options.threads = args.threads;
+  options.closed = args.closed;
+  options.subset = args.subset;
   options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing
                     : args.normals == "either"   ? NormalDirection::either
                                                  : NormalDirection::toward_decreasing;

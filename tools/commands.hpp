@@ -29,6 +29,11 @@ struct ExtractArgs {
   bool verify = false;
   int threads = 0;
   std::string stats_path;  // empty: no statistics file
+  bool closed = false;
+  std::size_t largest = 0;          // 0: keep every component
+  std::uint64_t min_triangles = 0;
+  double min_volume = 0.0;
+  bool components = false;          // write per-vertex and per-face component ids
 };
 CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args);
 int run_extract(const ExtractArgs& args);
@@ -55,6 +60,8 @@ struct VerifyArgs {
   bool skip_geometry = false;
   bool skip_self_intersections = false;
   int threads = 0;
+  bool closed = false;
+  bool subset = false;
 };
 CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args);
 int run_verify(const VerifyArgs& args);

@@ -33,6 +33,11 @@ void require_format_supports(MeshFormat format, const MeshRequest& request) {
                 fmt::format("{} files cannot store per-vertex values", extension(format)),
                 "write .ply, or drop --values");
   }
+  if (request.components && format != MeshFormat::ply) {
+    throw Error(ErrorCode::usage, "--components",
+                fmt::format("{} files cannot store per-vertex and per-face component ids", extension(format)),
+                "write .ply, or drop --components ('saddle info MESH' lists the components of any mesh)");
+  }
   if (request.ascii && format == MeshFormat::stl) {
     throw Error(ErrorCode::usage, "--ascii", ".stl files are written in binary only",
                 "write .ply with --ascii, or .obj or .off (always text), or drop --ascii");

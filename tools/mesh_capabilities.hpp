@@ -15,6 +15,7 @@ struct MeshRequest {
   bool normals = false;  // --normals: per-vertex normals (PLY, OBJ)
   bool values = false;   // --values: per-vertex values (PLY)
   bool ascii = false;    // --ascii: a text file (PLY as ASCII; OBJ and OFF always; not STL)
+  bool components = false;  // --components: per-vertex and per-face component ids (PLY)
 };
 
 // Throws Error(usage) with the option as context when `format` cannot store what `request`

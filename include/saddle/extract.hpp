@@ -30,6 +30,15 @@ struct ExtractOptions {
   bool values = false;    // per-vertex interpolated sample value (always the threshold, or
                           // the clamped position's value)
   bool flip = false;      // reverse orientation: normals toward black (increasing values)
+  // Close the surface on the volume's box faces, so that every component is a closed,
+  // oriented, manifold surface bounding the solid {F >= iso} ∩ box ({F < iso} ∩ box with
+  // flip). The caps are the solid's part of each box face, bounded by the surface's own
+  // boundary edges there (for the saddle method: the asymptotic decider of the face's bilinear
+  // interpolant), welded to it; their vertices at sample points come after the surface's, their
+  // triangles after its triangles, so the open mesh is a prefix of the closed one. Cap vertices
+  // get the box's outward normal (`normals`) and their sample value (`values`). Needs a
+  // crack-free method: Error(usage) for Method::mc, whose ambiguous interior faces can crack.
+  bool closed = false;
   // Frame of the positions and normals. world: origin + D · (spacing ∘ index), D the volume's
   // direction matrix, in the file's own space (LPS for NRRD/MetaImage, RAS for NIfTI); the
   // winding is reversed when det D < 0, so that in every frame the right-hand-rule normal and

@@ -48,7 +48,9 @@ using Buffer = std::vector<T, UninitializedAllocator<T>>;
 
 // Positions are in the frame ExtractOptions::frame chose: by default world coordinates,
 // origin + D · (spacing ∘ index) (saddle/volume.hpp). `normals` and `values` are
-// either empty or hold one entry per vertex. Counts are 64-bit (size_t); vertex indices are
+// either empty or hold one entry per vertex; `vertex_component` and `triangle_component`
+// (saddle/measure.hpp, attach_components) are either empty or hold one id per vertex and per
+// triangle. Counts are 64-bit (size_t); vertex indices are
 // 32-bit, which suffices for up to 4,294,967,295 vertices (48 GB of positions); extraction
 // reports Error(too_large) beyond that.
 struct Mesh {
@@ -56,11 +58,14 @@ struct Mesh {
   Buffer<Vec3f> normals;
   Buffer<float> values;
   Buffer<Triangle> triangles;
+  Buffer<std::uint32_t> vertex_component;
+  Buffer<std::uint32_t> triangle_component;
 
   std::size_t vertex_count() const noexcept { return positions.size(); }
   std::size_t triangle_count() const noexcept { return triangles.size(); }
   bool has_normals() const noexcept { return !normals.empty(); }
   bool has_values() const noexcept { return !values.empty(); }
+  bool has_components() const noexcept { return !vertex_component.empty(); }
 };
 
 }  // namespace saddle

@@ -59,6 +59,26 @@ struct VerifyOptions {
   bool check_self_intersections = true;
   // Worker threads; 0 = all hardware threads. The report is identical for any value.
   int threads = 0;
+  // The mesh is a closed solid (extract --closed): the surface inside the box plus caps on the
+  // box faces. Triangles with all three corners on one box face plane (within 1e-4 cells) are
+  // caps; every check above runs on the rest (the surface), and the closed checks on the whole
+  // mesh: closed (no boundary edge), manifold_edges, manifold_vertices, orientation,
+  // degenerate and duplicate triangles, caps, enclosed_volume, self_intersections (see
+  // verify_mesh). The solid is {F >= t} ∩ box when normals face decreasing values, {F < t} ∩
+  // box when they face increasing ones.
+  bool closed = false;
+  // The mesh holds only some components of the surface (extract --largest, --min-triangles,
+  // --min-volume): the checks that compare it with the whole surface — crossings, partition,
+  // topology, geometry, the caps' coverage and enclosed_volume — are left out (a "subset"
+  // line says so), and what holds for every component on its own is checked: hygiene,
+  // manifoldness, holes or closedness, orientation, normals, triangles per cell,
+  // self-intersections.
+  bool subset = false;
+  // enclosed_volume passes when |mesh volume - solid volume| <= volume_tolerance * crossed
+  // cells + the quadrature's own error estimate + 1e-9 of the box (rounding), in cell units. The mesh's solid and the true one
+  // can differ only inside crossed cells, so 1 is a bound no correct mesh can exceed; the
+  // default is far tighter than that and still far above what saddle's meshes reach.
+  double volume_tolerance = 0.05;
   NormalDirection normals = NormalDirection::toward_decreasing;
   // The "normals" check passes when at least this area-weighted fraction of the triangles
   // points the expected way (sampled against the gradient at each centroid).
@@ -113,6 +133,9 @@ struct VerifyReport {
   std::uint64_t input_vertices = 0, input_triangles = 0;
   std::uint64_t welded_vertices = 0;           // distinct vertices after welding by position
   std::uint64_t crossed_cells = 0, crossed_edges = 0;
+  // With VerifyOptions::closed: the mesh's signed enclosed volume and the solid's volume from
+  // the independent integration, in cell units (index space), and the allowed difference.
+  double mesh_volume = 0.0, solid_volume = 0.0, volume_bound = 0.0;
   double seconds = 0.0;
 
   bool passed() const;                                  // every check passed
@@ -146,6 +169,19 @@ struct VerifyReport {
 //                        decided with exact predicates on the welded mesh in index coordinates
 //                        (skipped unless check_self_intersections); triangles with collinear
 //                        corners are left to degenerate_triangles
+// With options.closed, in this order: welded, degenerate_triangles, duplicate_triangles,
+// manifold_edges, manifold_vertices (whole mesh); closed (no edge with one triangle);
+// orientation (whole mesh); holes, normals, triangles_per_cell, crossings, partition, topology,
+// geometry (the surface without its caps); then
+//   caps                 every cap vertex at a sample point is a sample of the solid, and
+//                        every sample of the solid on the box faces is a cap vertex
+//   enclosed_volume      the signed volume the mesh encloses (divergence theorem, index space)
+//                        equals the solid's volume, integrated independently: exactly along z
+//                        (the interpolant is linear there) and by a 16 x 16 midpoint rule
+//                        across each crossed cell, within options.volume_tolerance per crossed
+//                        cell plus the quadrature's error estimate (16 x 16 against 8 x 8)
+//   self_intersections   on the whole mesh, caps included
+// With options.subset, the whole-surface checks are replaced by one passing "subset" line.
 // Throws Error(usage) for a non-finite iso or invalid options, Error(bad_input) for a volume
 // with NaN/Inf samples, a triangle index out of range or non-finite positions.
 VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh,

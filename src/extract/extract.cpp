@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "accel/minmax_octree.hpp"
+#include "extract/closed.hpp"
 #include "extract/pipeline.hpp"
 #include "saddle/error.hpp"
 
@@ -46,12 +47,26 @@ void require_extractable(const Volume& volume) {
   require_finite(volume, "volume");
 }
 
+// Marching cubes leaves cracks on ambiguous interior faces: caps cannot make such a mesh a
+// closed solid, so the request is refused rather than half done.
+void require_closable(const ExtractOptions& options) {
+  if (options.closed && options.method == Method::mc)
+    throw Error(ErrorCode::usage, "--closed", "the mc method can crack on ambiguous faces, so its mesh cannot be closed into a solid",
+                "use --method saddle (the default) or greedy");
+}
+
+Mesh finish(const Volume& volume, double iso, const ExtractOptions& options, Mesh mesh) {
+  if (options.closed) closing::close_on_box(volume, iso, options, mesh);
+  return mesh;
+}
+
 }  // namespace
 
 Mesh extract(const Volume& volume, double iso, const ExtractOptions& options, ExtractStats* stats) {
   require_extractable(volume);
+  require_closable(options);
   // One threshold: building the octree costs a full pass, as much as the scan it would save.
-  return pipeline::run(volume, iso, options, nullptr, stats);
+  return finish(volume, iso, options, pipeline::run(volume, iso, options, nullptr, stats));
 }
 
 struct Extractor::Impl {
@@ -80,9 +95,10 @@ Extractor::Extractor(const Volume& volume, int threads) {
 Extractor::~Extractor() = default;
 
 Mesh Extractor::extract(double iso, const ExtractOptions& options, ExtractStats* stats) const {
+  require_closable(options);
   std::vector<std::uint8_t> active;
   impl_->octree.query(iso, active);
-  return pipeline::run(impl_->volume, iso, options, &active, stats);
+  return finish(impl_->volume, iso, options, pipeline::run(impl_->volume, iso, options, &active, stats));
 }
 
 double Extractor::octree_build_seconds() const noexcept { return impl_->build_seconds; }

@@ -770,4 +770,6 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
               "use a machine with more memory, or crop or downsample the volume");
 }
 
+double edge_clamp() { return kEdgeClamp; }
+
 }  // namespace saddle::pipeline

@@ -10,6 +10,10 @@ namespace saddle::pipeline {
 // Workers for a requested thread count (0: all hardware threads).
 int worker_count(int requested);
 
+// The clamp of edge parameters into [c, 1 - c] (pipeline.cpp): the closing of a surface on the
+// box (closed.cpp) recomputes the positions of the vertices on the box faces with it.
+double edge_clamp();
+
 // How the cell layers are cut into units of work. Internal (tests only): the public API lets
 // TBB choose, with at most as many workers as hardware threads, so a small machine could
 // never exercise a many-slab decomposition.

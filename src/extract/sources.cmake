@@ -1,1 +1,1 @@
-set(extract_SOURCES pipeline.cpp extract.cpp)
+set(extract_SOURCES pipeline.cpp extract.cpp closed.cpp)

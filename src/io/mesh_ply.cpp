@@ -567,15 +567,17 @@ void write_header(const Mesh& mesh, OutputBuffer& out, bool ascii) {
                  ascii ? "ascii" : "binary_little_endian", writer_banner(), mesh.vertex_count());
   if (mesh.has_normals()) out.append("property float nx\nproperty float ny\nproperty float nz\n");
   if (mesh.has_values()) out.append("property float value\n");
-  fmt::format_to(out.appender(),
-                 "element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
-                 mesh.triangle_count());
+  if (mesh.has_components()) out.append("property uint component\n");
+  fmt::format_to(out.appender(), "element face {}\nproperty list uchar uint vertex_indices\n", mesh.triangle_count());
+  if (mesh.has_components()) out.append("property uint component\n");
+  out.append("end_header\n");
 }
 
 void write_binary_body(const Mesh& mesh, OutputBuffer& out) {
   const bool normals = mesh.has_normals();
   const bool values = mesh.has_values();
-  const std::size_t record = 12 + (normals ? 12 : 0) + (values ? 4 : 0);
+  const bool components = mesh.has_components();
+  const std::size_t record = 12 + (normals ? 12 : 0) + (values ? 4 : 0) + (components ? 4 : 0);
   const std::size_t vertices = mesh.vertex_count();
   for (std::size_t first = 0; first < vertices; first += kRecordsPerBatch) {
     const std::size_t last = std::min(vertices, first + kRecordsPerBatch);
@@ -595,19 +597,27 @@ void write_binary_body(const Mesh& mesh, OutputBuffer& out) {
         store_le(p, mesh.values[v]);
         p += 4;
       }
+      if (components) {
+        store_le(p, mesh.vertex_component[v]);
+        p += 4;
+      }
     }
     out.flush_if_full();
   }
 
-  constexpr std::size_t kFaceRecord = 1 + 3 * 4;
+  const std::size_t face_record = 1 + 3 * 4 + (components ? 4 : 0);
   const std::size_t triangles = mesh.triangle_count();
   for (std::size_t first = 0; first < triangles; first += kRecordsPerBatch) {
     const std::size_t last = std::min(triangles, first + kRecordsPerBatch);
-    char* p = out.claim((last - first) * kFaceRecord);
+    char* p = out.claim((last - first) * face_record);
     for (std::size_t t = first; t < last; ++t) {
       *p++ = 3;
       for (std::uint32_t index : mesh.triangles[t]) {
         store_le(p, index);
+        p += 4;
+      }
+      if (components) {
+        store_le(p, mesh.triangle_component[t]);
         p += 4;
       }
     }
@@ -627,11 +637,15 @@ void write_ascii_body(const Mesh& mesh, OutputBuffer& out) {
       fmt::format_to(out.appender(), FMT_COMPILE(" {} {} {}"), n[0], n[1], n[2]);
     }
     if (values) fmt::format_to(out.appender(), FMT_COMPILE(" {}"), mesh.values[v]);
+    if (mesh.has_components()) fmt::format_to(out.appender(), FMT_COMPILE(" {}"), mesh.vertex_component[v]);
     out.append("\n");
     out.flush_if_full();
   }
-  for (const Triangle& t : mesh.triangles) {
-    fmt::format_to(out.appender(), FMT_COMPILE("3 {} {} {}\n"), t[0], t[1], t[2]);
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const Triangle& t = mesh.triangles[i];
+    fmt::format_to(out.appender(), FMT_COMPILE("3 {} {} {}"), t[0], t[1], t[2]);
+    if (mesh.has_components()) fmt::format_to(out.appender(), FMT_COMPILE(" {}"), mesh.triangle_component[i]);
+    out.append("\n");
     out.flush_if_full();
   }
 }

@@ -38,6 +38,14 @@ void check_mesh(const Mesh& mesh, const std::filesystem::path& path) {
                             vertices),
                 "values must be empty or one per vertex");
   }
+  if (mesh.has_components() && (mesh.vertex_component.size() != vertices ||
+                                 mesh.triangle_component.size() != mesh.triangle_count())) {
+    throw Error(ErrorCode::usage, path.string(),
+                fmt::format("the mesh has {} vertex and {} triangle component ids for {} vertices and {} triangles",
+                            mesh.vertex_component.size(), mesh.triangle_component.size(), vertices,
+                            mesh.triangle_count()),
+                "component ids must be empty or one per vertex and one per triangle");
+  }
   // One pass over the indices costs far less than writing them; it guarantees that every file
   // saddle writes can be read back.
   const auto bad = std::find_if(mesh.triangles.begin(), mesh.triangles.end(),

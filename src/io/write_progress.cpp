@@ -8,14 +8,15 @@ namespace saddle::io {
 std::uint64_t estimated_file_bytes(const Mesh& mesh, MeshFormat format, bool ascii) {
   const std::uint64_t v = mesh.vertex_count(), t = mesh.triangle_count();
   const std::uint64_t n = mesh.has_normals() ? 1 : 0, s = mesh.has_values() ? 1 : 0;
+  const std::uint64_t c = mesh.has_components() ? 1 : 0;
   // Shortest float text is about 9 characters plus a separator; an index has as many digits
   // as the vertex count.
   constexpr std::uint64_t kFloat = 10;
   const auto digits = static_cast<std::uint64_t>(v > 0 ? std::floor(std::log10(static_cast<double>(v))) + 1 : 1);
   switch (format) {
     case MeshFormat::ply:
-      if (!ascii) return 256 + v * (12 + 12 * n + 4 * s) + t * 13;
-      return 256 + v * kFloat * (3 + 3 * n + s) + t * (2 + 3 * (digits + 1));
+      if (!ascii) return 256 + v * (12 + 12 * n + 4 * s + 4 * c) + t * (13 + 4 * c);
+      return 256 + v * kFloat * (3 + 3 * n + s) + (v + t) * c * (digits + 1) + t * (2 + 3 * (digits + 1));
     case MeshFormat::stl: return 84 + 50 * t;
     case MeshFormat::obj:
       return 64 + v * (2 + 3 * kFloat) + n * v * (3 + 3 * kFloat) + t * (2 + 3 * (1 + digits) * (n ? 2 : 1) + 2 * n * 3);

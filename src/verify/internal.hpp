@@ -340,6 +340,19 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
                               const Mesh& input, const VerifyOptions& options, int threads,
                               VerifyReport& report);
 
+// The volume of {F >= t} ∩ box in cell units (closed_checks.cpp): non-crossed cells exactly, each
+// crossed cell by the exact length along z integrated with a 16 x 16 midpoint rule; `error` is
+// the sum over crossed cells of |16 x 16 - 8 x 8|, the rule's own error estimate.
+struct SolidVolume {
+  double volume = 0.0, error = 0.0;
+  std::uint64_t crossed_cells = 0;
+};
+SolidVolume integrate_black_volume(const SampleGrid& grid, int threads);
+
+// verify_mesh with options.closed (closed_checks.cpp); options already validated.
+VerifyReport verify_closed(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
+                           int threads);
+
 // "1234567" -> "1,234,567" for report lines.
 std::string group_digits(std::uint64_t n);
 

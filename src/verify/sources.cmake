@@ -9,6 +9,7 @@ set(verify_SOURCES
   cell_checks.cpp
   geometry.cpp
   report.cpp
-  verify_mesh.cpp)
+  verify_mesh.cpp
+  closed_checks.cpp)
 # Compiled on its own with CGAL's flags (-frounding-math), which the other files must not get.
 set(verify_EXACT_SOURCES self_intersections.cpp)

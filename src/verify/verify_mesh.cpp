@@ -15,6 +15,9 @@
 namespace saddle {
 
 namespace {
+void progress_done(const VerifyOptions& options) {
+  if (options.progress) options.progress(1.0);
+}
 // Where each stage ends, as a fraction of a whole run: welding; hygiene and cell assignment;
 // crossings; the per-cell partition and topology checks; geometry; the rest is the
 // self-intersection check. Averages of the stage times on the demo volume (160^3), avg152T1
@@ -45,9 +48,18 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   if (mesh.positions.size() >= (std::size_t{1} << 31))
     throw Error(ErrorCode::too_large, "verify",
                 fmt::format("{} vertices: verify handles up to 2^31 - 1", mesh.positions.size()));
+  if (!(options.volume_tolerance >= 0.0))
+    throw Error(ErrorCode::usage, "verify", fmt::format("volume tolerance {} is negative", options.volume_tolerance),
+                "it is in cell volumes per crossed cell; the default is 0.05");
   require_finite(volume, "volume");
 
   const int threads = verify_detail::resolve_threads(options.threads);
+  if (options.closed) {
+    VerifyReport closed = verify_detail::verify_closed(volume, iso, mesh, options, threads);
+    closed.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    progress_done(options);
+    return closed;
+  }
   const verify_detail::SampleGrid grid(volume, iso);
 
   VerifyReport report;
@@ -70,14 +82,26 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   // check_cells counts the crossed cells that triangles_per_cell reports, so it runs first and
   // triangles_per_cell is slotted into its documented place, before crossings.
   const std::size_t hygiene_checks = report.checks.size();
-  verify_detail::check_crossings(grid, work, threads, report);
-  progress(kVerifyStageEnd[2]);
-  verify_detail::check_cells(grid, work, cells, options, threads, report);
+  if (!options.subset) {
+    verify_detail::check_crossings(grid, work, threads, report);
+    progress(kVerifyStageEnd[2]);
+    verify_detail::check_cells(grid, work, cells, options, threads, report);
+  }
   progress(kVerifyStageEnd[3]);
   verify_detail::check_cell_sizes(grid, cells, options, report);
   std::rotate(report.checks.begin() + static_cast<std::ptrdiff_t>(hygiene_checks), report.checks.end() - 1,
               report.checks.end());
-  if (options.check_geometry) verify_detail::check_geometry(grid, work, cells, threads, report);
+  if (options.subset) {
+    // A filtered mesh lacks the components it dropped: what compares it with the whole surface
+    // cannot hold, and is not claimed.
+    VerifyCheck subset;
+    subset.name = "subset";
+    subset.summary = "the mesh holds some components of the surface: crossings, partition, topology, geometry, "
+                     "caps and enclosed_volume not checked";
+    report.checks.push_back(std::move(subset));
+  } else if (options.check_geometry) {
+    verify_detail::check_geometry(grid, work, cells, threads, report);
+  }
   progress(kVerifyStageEnd[4]);
   if (options.check_self_intersections)
     verify_detail::check_self_intersections(grid, work, cells, mesh, options, threads, report);

@@ -188,12 +188,13 @@ std::set<std::string> generated_files() {
 
 TEST(Layering, TheModuleTableIsReadFromTheDocument) {
   const Rules r = parse_rules(read_text(kRoot / kDoc));
-  EXPECT_EQ(r.modules, (std::vector<std::string>{"core", "io", "cases", "topology", "assembly", "accel", "extract",
-                                                 "verify", "tools"}));
+  EXPECT_EQ(r.modules, (std::vector<std::string>{"core", "io", "cases", "topology", "assembly", "accel", "measure",
+                                                 "extract", "verify", "tools"}));
   EXPECT_EQ(r.uses.at("core"), std::set<std::string>{});
   EXPECT_EQ(r.uses.at("accel"), std::set<std::string>{"core"});
   EXPECT_EQ(r.uses.at("topology"), (std::set<std::string>{"cases", "core"}));
-  EXPECT_EQ(r.uses.at("extract"), (std::set<std::string>{"core", "io", "cases", "topology", "assembly", "accel"}));
+  EXPECT_EQ(r.uses.at("extract"),
+            (std::set<std::string>{"core", "io", "cases", "topology", "assembly", "accel", "measure"}));
   EXPECT_EQ(r.uses.at("verify"), std::set<std::string>{"core"});
   EXPECT_EQ(r.public_only, std::set<std::string>{"tools"});
   EXPECT_EQ(r.header_owner.at("saddle/volume.hpp"), "core");

@@ -1,0 +1,1 @@
+set(measure_SOURCES measure.cpp)

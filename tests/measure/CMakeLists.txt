@@ -1,0 +1,2 @@
+saddle_add_test(test_measure test_measure.cpp)
+saddle_add_test(test_measure_analytic test_analytic.cpp)
