@@ -49,18 +49,17 @@ std::string measures_text(const MeshMeasures& measures) {
   for (const ComponentMeasures& c : measures.components) closed += c.closed;
   fmt::format_to(out, "components:  {} ({} closed)\n", group_digits(measures.components.size()),
                  group_digits(closed));
-  fmt::format_to(out, "area:        {}\n", format_number(measures.area));
+  fmt::format_to(out, "area:        {:.7g}\n", measures.area);
   fmt::format_to(out, "volume:      {}\n",
-                 measures.volume ? format_number(*measures.volume) : std::string("none (not every component is closed)"));
+                 measures.volume ? fmt::format("{:.7g}", *measures.volume) : std::string("none (not every component is closed)"));
   for (std::size_t id = 0; id < measures.components.size(); ++id) {
     const ComponentMeasures& c = measures.components[id];
-    fmt::format_to(out, "  #{}: {} triangles, area {}, {}, chi {}, genus {}, box {} {} {} .. {} {} {}\n", id,
-                   group_digits(c.triangles), format_number(c.area),
-                   c.volume ? "volume " + format_number(*c.volume)
+    fmt::format_to(out, "  #{}: {} triangles, area {:.7g}, {}, chi {}, genus {}, box {:.7g} {:.7g} {:.7g} .. {:.7g} {:.7g} {:.7g}\n",
+                   id, group_digits(c.triangles), c.area,
+                   c.volume ? fmt::format("volume {:.7g}", *c.volume)
                             : fmt::format("open ({} boundary loops)", c.boundary_loops),
-                   c.euler, c.genus ? std::to_string(*c.genus) : std::string("-"), format_number(c.box[0][0]),
-                   format_number(c.box[0][1]), format_number(c.box[0][2]), format_number(c.box[1][0]),
-                   format_number(c.box[1][1]), format_number(c.box[1][2]));
+                   c.euler, c.genus ? std::to_string(*c.genus) : std::string("-"), c.box[0][0], c.box[0][1],
+                   c.box[0][2], c.box[1][0], c.box[1][1], c.box[1][2]);
   }
   return text;
 }

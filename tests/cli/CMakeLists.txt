@@ -13,6 +13,10 @@ saddle_add_test(cli_test
 # The tests run the program, so building them must build it too.
 add_dependencies(cli_test saddle_cli)
 
+# Closed solids, component filters and measures (extract --closed ..., verify --closed, info MESH).
+saddle_add_test(cli_solids_test cli_runner.cpp cli_solids_test.cpp)
+add_dependencies(cli_solids_test saddle_cli)
+
 # The README's examples, run as printed (it reads README.md from the source tree).
 saddle_add_test(cli_readme_test cli_runner.cpp cli_readme_test.cpp)
 target_compile_definitions(cli_readme_test PRIVATE SADDLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
