@@ -76,8 +76,13 @@ TEST(Closed, ABallCutByTheBoxBecomesOneClosedSolidOfGenusZero) {
 
 TEST(Closed, TheOpenMeshIsAPrefixOfTheClosedOne) {
   const Volume v = testing::smoothed_noise(14);
-  const Mesh open = extract(v, 0.0);
-  const Mesh m = closed_mesh(v, 0.0);
+  ExtractOptions o;
+  o.normals = true;
+  const Mesh open = extract(v, 0.0, o);
+  o.closed = true;
+  const Mesh m = extract(v, 0.0, o);
+  // The surface's vertices on the rim keep their gradient normals.
+  EXPECT_EQ(std::memcmp(m.normals.data(), open.normals.data(), open.normals.size() * sizeof(Vec3f)), 0);
   ASSERT_GT(m.triangles.size(), open.triangles.size());
   ASSERT_GE(m.positions.size(), open.positions.size());
   EXPECT_EQ(std::memcmp(m.positions.data(), open.positions.data(), open.positions.size() * sizeof(Vec3f)), 0);
@@ -196,6 +201,21 @@ TEST(Closed, AFullySolidVolumeIsItsBox) {
   EXPECT_EQ(mm.components[0].genus, 0);
   EXPECT_TRUE(verify_closed(v, 5.0, m).passed()) << verify_closed(v, 5.0, m).text();
   EXPECT_TRUE(closed_mesh(v, 6.0).triangles.empty());  // nothing solid: nothing to close
+  // At a box corner, the normal is the sum of the three faces' normals, normalized.
+  ExtractOptions o;
+  o.closed = true;
+  o.normals = true;
+  const Mesh n = extract(v, 5.0, o);
+  const float d = static_cast<float>(1.0 / std::sqrt(3.0));
+  bool corner_seen = false;
+  for (std::size_t i = 0; i < n.positions.size(); ++i)
+    if (n.positions[i] == Vec3f{0.0f, 0.0f, 0.0f}) {
+      corner_seen = true;
+      EXPECT_NEAR(n.normals[i][0], -d, 1e-6f);
+      EXPECT_NEAR(n.normals[i][1], -d, 1e-6f);
+      EXPECT_NEAR(n.normals[i][2], -d, 1e-6f);
+    }
+  EXPECT_TRUE(corner_seen);
 }
 
 TEST(Closed, MarchingCubesIsRefused) {
