@@ -31,6 +31,11 @@ struct ExtractArgs {
   std::string stats_path;  // empty: no statistics file
   int smooth = 0;
   std::string interpolant = "trilinear";
+  bool closed = false;
+  std::size_t largest = 0;          // 0: keep every component
+  std::uint64_t min_triangles = 0;
+  double min_volume = 0.0;
+  bool components = false;          // write per-vertex and per-face component ids
 };
 CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args);
 int run_extract(const ExtractArgs& args);
@@ -58,6 +63,8 @@ struct VerifyArgs {
   bool skip_self_intersections = false;
   std::optional<double> max_displacement;
   int threads = 0;
+  bool closed = false;
+  bool subset = false;
 };
 CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args);
 int run_verify(const VerifyArgs& args);

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "accel/minmax_octree.hpp"
+#include "extract/closed.hpp"
 #include "extract/pipeline.hpp"
 #include "extract/smooth.hpp"
 #include "saddle/error.hpp"
@@ -62,14 +63,30 @@ void require_extractable(const Volume& volume) {
   require_finite(volume, "volume");
 }
 
+// Marching cubes leaves cracks on ambiguous interior faces: caps cannot make such a mesh a
+// closed solid, so the request is refused rather than half done.
+void require_closable(const ExtractOptions& options) {
+  if (options.closed && options.method == Method::mc)
+    throw Error(ErrorCode::usage, "--closed", "the mc method can crack on ambiguous faces, so its mesh cannot be closed into a solid",
+                "use --method saddle (the default) or greedy");
+  // The caps weld to the surface's rim vertices where the pipeline put them; moved vertices
+  // (smoothing, a trimonotonic interpolant) would no longer meet them.
+  if (options.closed && (options.smooth != 0 || options.interpolant != Interpolant::trilinear))
+    throw Error(ErrorCode::usage, "--closed", "closed solids are built from the unmoved surface: --smooth and --interpolant cannot be combined with --closed",
+                "drop --smooth / --interpolant, or --closed");
+}
+
 // The pipeline, then (when asked for) the vertex moves of extract/smooth.hpp. Extraction
 // takes the first half of the progress range when vertices are moved afterwards.
 Mesh extract_and_move(const Volume& volume, double iso, const ExtractOptions& options,
                       const std::vector<std::uint8_t>* active, ExtractStats* stats) {
   if (options.smooth < 0)
     throw Error(ErrorCode::usage, "smooth", fmt::format("{} smoothing iterations: the count must be >= 0", options.smooth));
-  if (options.smooth == 0 && options.interpolant == Interpolant::trilinear)
-    return pipeline::run(volume, iso, options, active, stats);
+  if (options.smooth == 0 && options.interpolant == Interpolant::trilinear) {
+    Mesh mesh = pipeline::run(volume, iso, options, active, stats);
+    if (options.closed) closing::close_on_box(volume, iso, options, mesh);
+    return mesh;
+  }
   const auto start = std::chrono::steady_clock::now();
   ExtractOptions first = options;
   first.normals = first.values = false;  // computed for the final positions instead
@@ -99,6 +116,7 @@ Mesh extract_and_move(const Volume& volume, double iso, const ExtractOptions& op
 
 Mesh extract(const Volume& volume, double iso, const ExtractOptions& options, ExtractStats* stats) {
   require_extractable(volume);
+  require_closable(options);
   // One threshold: building the octree costs a full pass, as much as the scan it would save.
   return extract_and_move(volume, iso, options, nullptr, stats);
 }
@@ -129,6 +147,7 @@ Extractor::Extractor(const Volume& volume, int threads) {
 Extractor::~Extractor() = default;
 
 Mesh Extractor::extract(double iso, const ExtractOptions& options, ExtractStats* stats) const {
+  require_closable(options);
   std::vector<std::uint8_t> active;
   impl_->octree.query(iso, active);
   return extract_and_move(impl_->volume, iso, options, &active, stats);
