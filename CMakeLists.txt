@@ -27,6 +27,11 @@ find_package(CLI11 REQUIRED)
 # Debian 12's NIFTIConfig.cmake points at a library path that the package does not ship, so
 # only the header layout (nifti1.h, from libnifti2-dev) is used, found directly.
 find_path(NIFTI1_INCLUDE_DIR nifti1.h PATH_SUFFIXES nifti REQUIRED)
+# TIFF stacks (libtiff-dev) and HDF5 datasets (libhdf5-dev, the C library only).
+find_package(TIFF REQUIRED)
+# FindHDF5 checks the C library with a C test program: C must be enabled for it.
+enable_language(C)
+find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
 # Exact (filtered) geometric predicates, header-only: verify's self-intersection check
 # (src/verify/self_intersections.cpp) and the extractor's embedding check

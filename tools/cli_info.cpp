@@ -1,8 +1,11 @@
 // saddle info — what a volume file holds, before choosing a threshold.
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <iterator>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -110,6 +113,13 @@ std::string text_report(const InfoArgs& args, const Volume& volume, const Volume
   fmt::format_to(out, "direction:   {}\n", describe_direction(volume));
   fmt::format_to(out, "space:       {}\n", info.space.empty() ? "not named by the file" : info.space);
   fmt::format_to(out, "world box:   {}\n", describe_world_box(volume));
+  if (info.rescale) {
+    const double intercept = info.rescale->intercept;
+    fmt::format_to(out, "rescale:     value = {} * stored {} {} ({}); stored {}, read as {}\n",
+                   format_number(info.rescale->slope), intercept < 0 ? '-' : '+',
+                   format_number(std::abs(intercept)), info.rescale->source,
+                   scalar_name(info.rescale->stored_type), scalar_name(volume.type()));
+  }
   if (!info.notes.empty()) fmt::format_to(out, "notes:       {}\n", info.notes);
   if (has_finite_samples(volume, stats)) {
     fmt::format_to(out, "range:       {} .. {}\n", format_number(stats.min),
@@ -147,6 +157,43 @@ std::string text_report(const InfoArgs& args, const Volume& volume, const Volume
   return text;
 }
 
+nlohmann::ordered_json rescale_json(const VolumeInfo& info) {
+  if (!info.rescale) return nullptr;
+  return {{"slope", info.rescale->slope},
+          {"intercept", info.rescale->intercept},
+          {"stored_type", std::string(scalar_name(info.rescale->stored_type))},
+          {"source", info.rescale->source}};
+}
+
+// `saddle info FILE.h5` without a dataset: the datasets, so that one can be named.
+int list_datasets(const InfoArgs& args) {
+  const std::vector<VolumeDataset> datasets = list_volume_datasets(args.input);
+  auto shape_text = [](const std::vector<std::uint64_t>& shape) {
+    std::string s;
+    for (std::size_t i = 0; i < shape.size(); ++i) s += fmt::format("{}{}", i ? " x " : "", shape[i]);
+    return shape.empty() ? std::string("scalar") : s;
+  };
+  if (args.json) {
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const auto& d : datasets) {
+      list.push_back({{"path", d.path}, {"shape", d.shape}, {"type", d.type}, {"readable", d.readable}});
+    }
+    print_out(nlohmann::ordered_json{{"file", args.input}, {"format", "hdf5"}, {"datasets", list}}.dump(2) + "\n");
+    return 0;
+  }
+  std::string text = fmt::format("file:        {}\nformat:      hdf5\n", args.input);
+  std::size_t readable = 0;
+  for (const auto& d : datasets) readable += d.readable ? 1 : 0;
+  fmt::format_to(std::back_inserter(text), "3D datasets: {} (of {} datasets; read one as FILE:/path)\n", readable,
+                 datasets.size());
+  for (const auto& d : datasets) {
+    if (!d.readable) continue;
+    fmt::format_to(std::back_inserter(text), "  {}  shape {} (z y x)  {}\n", d.path, shape_text(d.shape), d.type);
+  }
+  print_out(text);
+  return 0;
+}
+
 nlohmann::ordered_json to_json(const InfoArgs& args, const Volume& volume, const VolumeInfo& info,
                                const VolumeStats& stats) {
   const bool finite = has_finite_samples(volume, stats);
@@ -166,6 +213,7 @@ nlohmann::ordered_json to_json(const InfoArgs& args, const Volume& volume, const
       {"direction", volume.direction()},
       {"axis_aligned", volume.axis_aligned()},
       {"space", info.space},
+      {"rescale", rescale_json(info)},
       {"world_box", world_box(volume)},
       {"min", finite ? nlohmann::ordered_json(stats.min) : nlohmann::ordered_json(nullptr)},
       {"max", finite ? nlohmann::ordered_json(stats.max) : nlohmann::ordered_json(nullptr)},
@@ -195,6 +243,8 @@ CLI::App* add_info_command(CLI::App& app, InfoArgs& args) {
 }
 
 int run_info(const InfoArgs& args) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(args.input, ec) && is_hdf5_input(args.input)) return list_datasets(args);
   VolumeInfo info;
   const Volume volume = read_volume(args.input, to_layout(args.layout), &info);
   const VolumeStats stats = compute_stats(volume, args.bins);

@@ -2,7 +2,9 @@
 //
 // Volume formats (chosen by extension, then by magic bytes): raw (no header), NRRD (.nrrd,
 // .nhdr), MetaImage (.mha, .mhd), VTK legacy STRUCTURED_POINTS (.vtk), VTK XML ImageData (.vti),
-// NIfTI-1 (.nii, .nii.gz). Mesh formats (chosen by extension): PLY, OBJ, STL, OFF.
+// NIfTI-1 and NIfTI-2 (.nii, .nii.gz) and Analyze-style .hdr/.img pairs, TIFF (a multi-page
+// file, a directory or a printf-style pattern of 2D files), HDF5 (FILE.h5:/path/to/dataset),
+// and "-" for a raw or NRRD stream on standard input. Mesh formats (chosen by extension): PLY, OBJ, STL, OFF.
 // Every failure throws saddle::Error naming the file and the problem; nothing reads out of
 // bounds whatever the bytes.
 #pragma once
@@ -33,7 +35,7 @@ struct VolumeLayout {
   std::optional<Vec3d> origin;
 };
 
-enum class VolumeFormat : std::uint8_t { raw, nrrd, metaimage, vtk_legacy, vtk_xml, nifti };
+enum class VolumeFormat : std::uint8_t { raw, nrrd, metaimage, vtk_legacy, vtk_xml, nifti, tiff, hdf5 };
 std::string_view volume_format_name(VolumeFormat f);
 
 // What a reader learnt beyond the samples (for `saddle info`).
@@ -50,7 +52,30 @@ struct VolumeInfo {
   // meshes) are expressed: "LPS (NRRD space left-posterior-superior)", "RAS (NIfTI sform, code
   // 1: scanner)", ...; empty when the file names none. saddle never converts between spaces.
   std::string space;
+  // A linear map the reader applied to the stored samples, value = slope * stored + intercept
+  // (NIfTI scl_slope/scl_inter); absent when the samples are as stored. The volume's type is
+  // the stored one when the results are integers that fit it, else wider (docs/formats.md).
+  struct Rescale {
+    double slope = 1.0;
+    double intercept = 0.0;
+    ScalarType stored_type = ScalarType::u8;
+    std::string source;  // the header fields, e.g. "NIfTI scl_slope, scl_inter"
+  };
+  std::optional<Rescale> rescale;
 };
+
+// One dataset of an HDF5 file, as `saddle info FILE.h5` lists them.
+struct VolumeDataset {
+  std::string path;                    // "/group/name"
+  std::vector<std::uint64_t> shape;    // HDF5 order: slowest axis first
+  std::string type;                    // "uint16", "float32", or what HDF5 calls an unsupported one
+  bool readable = false;               // 3D, of a sample type saddle keeps
+};
+// Every dataset of an HDF5 file, in name order. Throws Error(bad_input) when the file is not
+// one HDF5 can open.
+std::vector<VolumeDataset> list_volume_datasets(const std::filesystem::path& file);
+// True when `path` names an HDF5 file (by its signature), with or without ":/dataset".
+bool is_hdf5_input(const std::filesystem::path& path);
 
 // Reads any supported volume. Format: by extension (.raw/.bin/other with --dims => raw), then
 // by magic. Throws Error(bad_input) on any problem, Error(too_large) on absurd sizes.

@@ -23,6 +23,8 @@ std::string_view volume_format_name(VolumeFormat f) {
     case VolumeFormat::vtk_legacy: return "vtk_legacy";
     case VolumeFormat::vtk_xml: return "vtk_xml";
     case VolumeFormat::nifti: return "nifti";
+    case VolumeFormat::tiff: return "tiff";
+    case VolumeFormat::hdf5: return "hdf5";
   }
   return "unknown";
 }
@@ -64,6 +66,9 @@ std::optional<VolumeFormat> volume_format_from_extension(const std::filesystem::
   if (ends_with(name, ".vtk")) return VolumeFormat::vtk_legacy;
   if (ends_with(name, ".vti")) return VolumeFormat::vtk_xml;
   if (ends_with(name, ".raw") || ends_with(name, ".bin")) return VolumeFormat::raw;
+  if (ends_with(name, ".hdr") || ends_with(name, ".img")) return VolumeFormat::nifti;  // a .hdr/.img pair
+  if (ends_with(name, ".tif") || ends_with(name, ".tiff")) return VolumeFormat::tiff;
+  if (ends_with(name, ".h5") || ends_with(name, ".hdf5") || ends_with(name, ".he5")) return VolumeFormat::hdf5;
   return std::nullopt;
 }
 
@@ -83,6 +88,12 @@ std::optional<VolumeFormat> sniff_volume_format(const ByteSource& source) {
       std::memcmp(head.data() + 344, "n+1", 4) == 0) {
     return VolumeFormat::nifti;
   }
+  if (head.size() >= 540 && std::memcmp(head.data() + 4, "n+2\0\r\n\032\n", 8) == 0) return VolumeFormat::nifti;
+  if (h.substr(0, 4) == std::string_view("II*\0", 4) || h.substr(0, 4) == std::string_view("MM\0*", 4) ||
+      h.substr(0, 4) == std::string_view("II+\0", 4) || h.substr(0, 4) == std::string_view("MM\0+", 4)) {
+    return VolumeFormat::tiff;
+  }
+  if (has_hdf5_signature(source)) return VolumeFormat::hdf5;
   if (head.size() >= 2 && static_cast<unsigned char>(head[0]) == 0x1f && static_cast<unsigned char>(head[1]) == 0x8b) {
     // A gzip stream: a .nii.gz under another name if its first bytes are a NIfTI-1 header.
     try {
@@ -90,6 +101,9 @@ std::optional<VolumeFormat> sniff_volume_format(const ByteSource& source) {
       unsigned char b[4];
       inflater.read_exact(b, 4, "the first bytes");
       if (is_nifti_header(b)) return VolumeFormat::nifti;
+      const bool nifti2 = (b[0] == 0x1c && b[1] == 0x02 && b[2] == 0 && b[3] == 0) ||
+                          (b[0] == 0 && b[1] == 0 && b[2] == 0x02 && b[3] == 0x1c);
+      if (nifti2) return VolumeFormat::nifti;
     } catch (const Error&) {
       return std::nullopt;  // not a readable gzip stream: not a format we know
     }
@@ -119,6 +133,8 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
     case VolumeFormat::vtk_legacy: return read_vtk_legacy(source, layout, out);
     case VolumeFormat::vtk_xml: return read_vti(source, layout, out);
     case VolumeFormat::nifti: return read_nifti(source, layout, out);
+    case VolumeFormat::tiff: return read_tiff(source, layout, out);
+    case VolumeFormat::hdf5: return read_hdf5(source, {}, layout, out);
   }
   throw Error(ErrorCode::internal, source.context(), "unhandled volume format");
 }
@@ -128,6 +144,29 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
 Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info,
                    const std::function<void(double)>& progress) {
   io_detail::ReadProgressScope scope(progress);
+  // Inputs that are not one file read from its start: standard input, an HDF5 dataset, a TIFF
+  // stack. Each reader fills info->files itself.
+  if (path == "-" || io_detail::split_hdf5_input(path) || io_detail::is_tiff_stack_input(path)) {
+    VolumeInfo local;
+    VolumeInfo& out = info ? *info : local;
+    out = VolumeInfo{};
+    try {
+      Volume volume = [&] {
+        if (path == "-") return io_detail::read_volume_stream(0, "standard input", layout, out);
+        if (const auto split = io_detail::split_hdf5_input(path)) {
+          const auto source = io_detail::ByteSource::open_file(split->first, "HDF5 file");
+          out.files.push_back(split->first);
+          return io_detail::read_hdf5(source, split->second, layout, out);
+        }
+        return io_detail::read_tiff_stack(path, layout, out);
+      }();
+      scope.finish();
+      return volume;
+    } catch (const std::bad_alloc&) {
+      throw Error(ErrorCode::too_large, path.string(), "out of memory while reading the volume",
+                  "use a machine with more memory");
+    }
+  }
   const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "volume file");
   try {
     Volume volume = io_detail::read_volume_source(source, layout, info);

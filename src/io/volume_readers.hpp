@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "io/bytes_source.hpp"
@@ -37,6 +38,25 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
 Volume read_vtk_legacy(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
 Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
 Volume read_nifti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+// volume_tiff.cpp: a single- or multi-page TIFF file; a directory or printf-style pattern of
+// 2D TIFF files (is_tiff_stack_input says whether a path is one).
+Volume read_tiff(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+bool is_tiff_stack_input(const std::filesystem::path& path);
+Volume read_tiff_stack(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo& info);
+// volume_hdf5.cpp: one dataset of an HDF5 file (`dataset` empty: the only 3D one).
+Volume read_hdf5(const ByteSource& source, const std::string& dataset, const VolumeLayout& layout, VolumeInfo& info);
+bool has_hdf5_signature(const ByteSource& source);
+// "FILE.h5:/path" -> (FILE.h5, "/path") when FILE.h5 is an existing regular file.
+std::optional<std::pair<std::filesystem::path, std::string>> split_hdf5_input(const std::filesystem::path& path);
+// volume_stdin.cpp: raw or NRRD from a descriptor that cannot seek; `context` names it.
+Volume read_volume_stream(int fd, const std::string& context, const VolumeLayout& layout, VolumeInfo& info);
+
+// The type apply_rescale gives samples of `stored` type whose range is [stored_min, stored_max].
+ScalarType rescaled_type(ScalarType stored, double slope, double intercept, double stored_min, double stored_max);
+// Returns the samples as slope * stored + intercept, in rescaled_type's type, and records the
+// map in info.rescale and info.notes (`fields` names the header fields it came from).
+Volume apply_rescale(Volume stored, double slope, double intercept, std::string_view fields,
+                     const std::string& context, VolumeInfo& info);
 
 // The format a file's name implies (case-insensitive, ".nii.gz" included), if any.
 std::optional<VolumeFormat> volume_format_from_extension(const std::filesystem::path& path);

@@ -9,4 +9,8 @@ set(io_volume_SOURCES
   volume_metaimage.cpp
   volume_vtk_legacy.cpp
   volume_vti.cpp
-  volume_nifti.cpp)
+  volume_nifti.cpp
+  volume_rescale.cpp
+  volume_tiff.cpp
+  volume_hdf5.cpp
+  volume_stdin.cpp)

@@ -1,4 +1,4 @@
-// NIfTI-1: byte order from sizeof_hdr, qform and sform, scaling reported but not applied, gzip
+// NIfTI-1: byte order from sizeof_hdr, qform and sform, scaling applied, gzip
 // (multi-member too), and one clear error for each malformed fixture.
 #include <gtest/gtest.h>
 
@@ -9,10 +9,11 @@
 namespace saddle::test {
 namespace {
 
-TEST(NiftiReader, ReadsLittleEndianWithQformAndReportsScaling) {
+TEST(NiftiReader, ReadsLittleEndianWithQformAndAppliesScaling) {
   VolumeInfo info;
   const Volume v = read_volume(volume_fixture("nifti/ramp_le.nii"), {}, &info);
-  EXPECT_TRUE(is_ramp(v, ScalarType::i16));  // stored values, not 2 * stored + 1
+  ASSERT_EQ(v.type(), ScalarType::f32);  // int16 * 2 + 1: a slope other than 1 gives float32
+  for (int i = 0; i < 12; ++i) EXPECT_EQ(v.value(static_cast<std::uint64_t>(i)), 2 * ramp_value(ScalarType::i16, i) + 1);
   EXPECT_EQ(info.encoding, "raw");
   EXPECT_EQ(v.spacing(), (Vec3d{1.5, 2, 2.5}));
   EXPECT_EQ(v.origin(), (Vec3d{10, 20, 30}));
@@ -21,7 +22,10 @@ TEST(NiftiReader, ReadsLittleEndianWithQformAndReportsScaling) {
   EXPECT_NEAR(v.direction()[1], -1, 1e-6);
   EXPECT_NEAR(v.direction()[8], 1, 1e-6);
   EXPECT_NE(info.notes.find("value = 2 * stored + 1"), std::string::npos) << info.notes;
-  EXPECT_NE(info.notes.find("kept as stored"), std::string::npos) << info.notes;
+  EXPECT_NE(info.notes.find("stored int16, read as float32"), std::string::npos) << info.notes;
+  ASSERT_TRUE(info.rescale.has_value());
+  EXPECT_EQ(info.rescale->slope, 2.0);
+  EXPECT_EQ(info.rescale->intercept, 1.0);
 }
 
 TEST(NiftiReader, ReadsBigEndianGzipWithFlippedSform) {
@@ -73,6 +77,7 @@ TEST(NiftiReader, CallerOffsetReplacesVoxOffset) {
   layout.header_skip = 352;
   VolumeInfo info;
   EXPECT_TRUE(is_ramp(read_volume(volume_fixture("nifti/voxoffset.nii"), layout, &info), ScalarType::i16));
+  EXPECT_FALSE(info.rescale.has_value());
   EXPECT_NE(info.notes.find("replaces vox_offset"), std::string::npos) << info.notes;
 }
 

@@ -498,7 +498,9 @@ def dispatch_fixtures():
     write("dispatch/mha.volume", (ROOT / "metaimage/ramp_local.mha").read_bytes())
     write("dispatch/vtk.volume", (ROOT / "vtk/ramp_binary.vtk").read_bytes())
     write("dispatch/vti.volume", (ROOT / "vti/ramp_binary.vti").read_bytes())
-    write("dispatch/nii.volume", (ROOT / "nifti/ramp_le.nii").read_bytes())
+    # ramp_le.nii without its scaling (scl_slope 0), so that the samples are the ramp itself.
+    write("dispatch/nii.volume", nifti_header(qform=1, quat=(0, 0, math.sqrt(0.5), 10, 20, 30)) + bytes(4)
+          + pack("int16"))
     write("dispatch/niigz.volume", (ROOT / "nifti/ramp_be.nii.gz").read_bytes())
     write("dispatch/RAMP.NRRD", (ROOT / "nrrd/ramp_big.nrrd").read_bytes())
     write("dispatch/ramp.Nii.Gz", (ROOT / "nifti/ramp_be.nii.gz").read_bytes())
