@@ -7,6 +7,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SADDLE_BUILD_FUZZERS needs clang's libFuzzer: configure with -DCMAKE_CXX_COMPILER=clang++")
 endif()
 
+# tiff, hdf5 and analyze seed from tests/data/volumes/{tiff,hdf5,nifti2} (fuzz/corpus/<family>).
 # The library is what is being fuzzed: give it coverage instrumentation and AddressSanitizer.
 set(saddle_fuzz_flags -fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer)
 target_compile_options(saddle PRIVATE ${saddle_fuzz_flags})
@@ -19,7 +20,7 @@ function(saddle_add_fuzzer name source)
   target_link_libraries(${name} PRIVATE saddle::saddle)
 endfunction()
 
-foreach(family raw nrrd metaimage vtk_legacy vti nifti)
+foreach(family raw nrrd metaimage vtk_legacy vti nifti tiff hdf5 analyze)
   saddle_add_fuzzer(fuzz_volume_${family} fuzz_volume_${family}.cpp)
 endforeach()
 

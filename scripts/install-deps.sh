@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# Installs everything saddle needs to build and test on Debian 12 (bookworm).
+# Installs everything saddle needs to build and test on Debian 12 (bookworm). gcc: FindHDF5
+# checks libhdf5 with a C program.
 # Usage: scripts/install-deps.sh [--bench]   (--bench adds VTK for the peer benchmarks)
 set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config
   libtbb-dev libfmt-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libpugixml-dev libnifti2-dev
   libcgal-dev
+  gcc libtiff-dev libhdf5-dev
   libgtest-dev libbenchmark-dev
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev); fi

@@ -285,14 +285,14 @@ Volume read_dataset(hid_t file, std::string dataset, const std::string& context,
   geometry.origin = layout.origin;
   apply_layout(grid, geometry, info);
   const std::uint64_t bytes = checked_byte_count(grid.dims, grid.type, context);
-  // Chunked data may be compressed, but never beyond deflate's ratio: refuse a header whose
-  // storage cannot hold the samples before allocating them (unallocated chunks read as the
-  // fill value, so a dataset with no storage at all is allowed: HDF5 fills it).
+  // A header whose storage cannot back the samples is refused before allocating them: chunks
+  // may be compressed and some never written (read as the fill value), so the bound is loose,
+  // 65536 bytes of samples per stored byte; a dataset with no storage at all is all fill value
+  // and is left to HDF5.
   const hsize_t stored = H5Dget_storage_size(ds.get());
-  if (stored > 0 && stored < UINT64_MAX / max_inflate_ratio) {
-    require_data(context, bytes, stored * max_inflate_ratio,
-                 fmt::format("{} stores {} bytes, which inflate to at most {}", where, stored,
-                             stored * max_inflate_ratio));
+  if (stored > 0 && stored < UINT64_MAX / 65536) {
+    require_data(context, bytes, stored * 65536,
+                 fmt::format("{} stores {} bytes, which cannot hold more than {}", where, stored, stored * 65536));
   }
   Volume volume = make_volume(grid, context);
   info.encoding = fmt::format("hdf5 {}", printable(dataset, 200));

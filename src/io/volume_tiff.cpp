@@ -271,6 +271,22 @@ std::optional<Vec3d> imagej_spacing(TIFF* tif, const ImageJ& ij, const std::stri
   return s;
 }
 
+// Refuses, before the volume is allocated, sizes the file cannot back: an uncompressed first
+// page must be in the file, and no samples come from fewer than 1/65536 of their bytes
+// (deflate's limit is about 1/1032; LZW, LZMA and ZSTD runs of zeros reach a few thousand:
+// the bound leaves room for them and still stops a 100-byte file claiming gigabytes). Pages
+// after the first are checked as they are read (their size must be the first's).
+void require_plausible_size(TIFF* tif, std::uint64_t page_bytes, std::uint64_t bytes, std::uint64_t file_size,
+                            const std::string& context) {
+  std::uint16_t compression = COMPRESSION_NONE;
+  TIFFGetFieldDefaulted(tif, TIFFTAG_COMPRESSION, &compression);
+  if (compression == COMPRESSION_NONE) {
+    require_data(context, page_bytes, file_size, fmt::format("the uncompressed file has {}", file_size));
+  }
+  const std::uint64_t bound = file_size > UINT64_MAX / 65536 ? UINT64_MAX : file_size * 65536;
+  require_data(context, bytes, bound, fmt::format("a {}-byte TIFF decodes to at most {}", file_size, bound));
+}
+
 void refuse_layout_overrides(const VolumeLayout& layout, const std::string& context) {
   if (layout.dims || layout.type || layout.endian || layout.header_skip) {
     throw Error(ErrorCode::usage, context,
@@ -356,12 +372,8 @@ Volume read_tiff(const ByteSource& source, const VolumeLayout& layout, VolumeInf
   const GridHeader grid = grid_for(first, pages, spacing, layout, info);
   checked_byte_count(grid.dims, grid.type, context);
   const std::uint64_t page_bytes = std::uint64_t{first.width} * first.height * scalar_size(first.type);
-  // A page's samples cannot exceed what its compressed strips could hold: refuse a header whose
-  // sizes the file cannot back before allocating the whole volume.
-  const std::uint64_t bound =
-      source.size() > UINT64_MAX / max_inflate_ratio ? UINT64_MAX : source.size() * max_inflate_ratio;
-  require_data(context, checked_mul(page_bytes, pages, context, "the sample bytes"), bound,
-               fmt::format("a {}-byte TIFF decodes to at most {}", source.size(), bound));
+  require_plausible_size(tif, page_bytes, checked_mul(page_bytes, pages, context, "the sample bytes"), source.size(),
+                         context);
   Volume volume = make_volume(grid, context);
   for (std::uint32_t page = 0; page < pages; ++page) {
     if (page > 0) {
@@ -441,6 +453,8 @@ Volume read_tiff_stack(const std::filesystem::path& path, const VolumeLayout& la
     const PageLayout p = describe_page(file, source.context(), 0, 1);
     if (z == 0) {
       first = p;
+      const std::uint64_t bytes = std::uint64_t{p.width} * p.height * scalar_size(p.type);
+      require_plausible_size(file.get(), bytes, bytes, source.size(), source.context());
       const std::optional<Vec3d> spacing = imagej_spacing(file.get(), read_imagej(file.get()), source.context(), info);
       const GridHeader grid = grid_for(first, slices, spacing, layout, info);
       checked_byte_count(grid.dims, grid.type, context);

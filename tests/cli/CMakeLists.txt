@@ -9,7 +9,8 @@ saddle_add_test(cli_test
   cli_streams_test.cpp
   cli_errors_test.cpp
   cli_output_options_test.cpp
-  cli_world_frame_test.cpp)
+  cli_world_frame_test.cpp
+  cli_volume_formats_test.cpp)
 # The tests run the program, so building them must build it too.
 add_dependencies(cli_test saddle_cli)
 

@@ -199,6 +199,9 @@ TEST(TiffReader, RejectsEachMalformedFileNamingItAndThePage) {
       {"tiff/mixed_types.tif", ErrorCode::bad_input, {"page 2 of 2 is 32 x 32 uint16, but page 1 is 32 x 32 uint8"}},
       {"tiff/int64.tif", ErrorCode::bad_input, {"page 1 of 2 has 64-bit signed integer samples"}},
       {"tiff/hyperstack.tif", ErrorCode::bad_input, {"ImageJ hyperstack with 2 channels"}},
+      {"tiff/absurd_deflate.tif", ErrorCode::bad_input,
+       {"header says 18000000 bytes of data, a 246-byte TIFF decodes to at most 16121856"}},
+      {"tiff/absurd_none.tif", ErrorCode::bad_input, {"header says 9000000 bytes of data, the uncompressed file has 246"}},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.file);

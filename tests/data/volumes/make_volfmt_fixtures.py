@@ -37,6 +37,22 @@ def clean(d):
 
 
 # ------------------------------------------------------------------------------------ TIFF
+def claimed_tiff(width, height, compression):
+    """A little-endian TIFF of two identical IFDs whose one strip is 10 bytes, whatever the size."""
+    entries = [(256, 4, width), (257, 4, height), (258, 3, 8), (259, 3, compression), (262, 3, 1),
+               (273, 4, 8), (277, 3, 1), (278, 4, height), (279, 4, 10)]
+    ifd_size = 2 + 12 * len(entries) + 4
+    first = 8 + 10
+    out = bytearray(b"II*\0" + struct.pack("<I", first) + bytes(10))
+    for i in range(2):
+        next_ifd = first + ifd_size if i == 0 else 0
+        out += struct.pack("<H", len(entries))
+        for tag, typ, value in entries:
+            out += struct.pack("<HHI", tag, typ, 1) + (struct.pack("<HH", value, 0) if typ == 3 else struct.pack("<I", value))
+        out += struct.pack("<I", next_ifd)
+    return bytes(out)
+
+
 def tiff_fixtures():
     t = clean("tiff")
     b = bucky()
@@ -68,6 +84,9 @@ def tiff_fixtures():
         w.write(b[1].astype(np.uint16), photometric="minisblack")
     tifffile.imwrite(t / "int64.tif", b[:2].astype(np.int64), photometric="minisblack")
     tifffile.imwrite(t / "hyperstack.tif", np.stack([b[:4], b[:4]], axis=1), imagej=True, metadata={"axes": "ZCYX"})  # (z, c, y, x)
+    # Two pages claiming 3000 x 3000 samples from 10 bytes of strip data: refused before allocating.
+    for name, compression in (("absurd_deflate.tif", 8), ("absurd_none.tif", 1)):
+        (t / name).write_bytes(claimed_tiff(3000, 3000, compression))
     m = t / "stack_mismatch"
     m.mkdir()
     tifffile.imwrite(m / "a1.tif", b[0], photometric="minisblack")
