@@ -42,18 +42,27 @@ void silence_hdf5() {
   H5Eclear2(H5E_DEFAULT);
 }
 
-// The deepest description on HDF5's error stack (the most specific one), or `fallback`.
+// The most telling description on HDF5's error stack: one about a filter when there is one (a
+// missing compression plugin is reported under a failed plugin-directory search), else the
+// deepest, most specific one; `fallback` when the stack is empty.
 std::string hdf5_reason(std::string_view fallback) {
-  std::string reason;
+  std::vector<std::string> descriptions;
   H5Ewalk2(
       H5E_DEFAULT, H5E_WALK_UPWARD,
-      [](unsigned n, const H5E_error2_t* e, void* data) -> herr_t {
-        if (n == 0 && e && e->desc) *static_cast<std::string*>(data) = e->desc;
+      [](unsigned, const H5E_error2_t* e, void* data) -> herr_t {
+        if (e && e->desc) static_cast<std::vector<std::string>*>(data)->push_back(e->desc);
         return 0;
       },
-      &reason);
+      &descriptions);
   H5Eclear2(H5E_DEFAULT);
-  return printable(reason.empty() ? std::string(fallback) : reason, 200);
+  std::string reason = descriptions.empty() ? std::string(fallback) : descriptions.front();
+  for (const std::string& d : descriptions) {
+    if (d.find("filter") != std::string::npos) {
+      reason = d;
+      break;
+    }
+  }
+  return printable(reason, 200);
 }
 
 // An HDF5 identifier closed with its own close function.

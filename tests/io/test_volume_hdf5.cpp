@@ -172,6 +172,7 @@ TEST(Hdf5Reader, RejectsEachBadDatasetOrFileInOneLine) {
       {file, file, ErrorCode::bad_input, {"the file has 6 3D datasets", "name one"}},
       {h5("truncated.h5"), h5("truncated.h5"), ErrorCode::bad_input, {"HDF5 cannot open the file", "truncated"}},
       {h5("truncated.h5") + ":/volume", h5("truncated.h5"), ErrorCode::bad_input, {"HDF5 cannot open the file"}},
+      {h5("lzf.h5") + ":/v", h5("lzf.h5"), ErrorCode::bad_input, {"dataset /v cannot be read", "filter"}},
       {shared_volume("h5py/vlen_string_s390x.h5"), shared_volume("h5py/vlen_string_s390x.h5"), ErrorCode::bad_input,
        {"the file has no 3D dataset of a sample type saddle reads (5 datasets in all)"}},
   };

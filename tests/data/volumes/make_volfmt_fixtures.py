@@ -87,6 +87,11 @@ def tiff_fixtures():
     # Two pages claiming 3000 x 3000 samples from 10 bytes of strip data: refused before allocating.
     for name, compression in (("absurd_deflate.tif", 8), ("absurd_none.tif", 1)):
         (t / name).write_bytes(claimed_tiff(3000, 3000, compression))
+    cmap = np.tile(np.arange(256, dtype=np.uint16) * 257, (3, 1))
+    tifffile.imwrite(t / "palette.tif", b[:2], photometric="palette", colormap=cmap)
+    tifffile.imwrite(t / "bilevel.tif", b[:2] > 128, photometric="minisblack")
+    tifffile.imwrite(t / "imagej_contiguous.tif", b[:2], description="ImageJ=1.53c\nimages=5\nslices=5\n",
+                     photometric="minisblack", metadata=None)
     m = t / "stack_mismatch"
     m.mkdir()
     tifffile.imwrite(m / "a1.tif", b[0], photometric="minisblack")
@@ -122,6 +127,9 @@ def hdf5_fixtures():
     with h5py.File(h / "single.h5", "w") as f:
         f.create_dataset("only", data=headmr().astype(np.float64) * 0.5, chunks=(7, 31, 48), compression="gzip")
         f.create_dataset("label", data=np.arange(5))
+    # LZF is h5py's own filter, absent from libhdf5: the read fails with HDF5's reason.
+    with h5py.File(h / "lzf.h5", "w") as f:
+        f.create_dataset("v", data=b[:4], chunks=(2, 16, 16), compression="lzf")
     data = (h / "bucky.h5").read_bytes()
     (h / "truncated.h5").write_bytes(data[:3000])
 
