@@ -27,6 +27,12 @@ find_package(CLI11 REQUIRED)
 # Debian 12's NIFTIConfig.cmake points at a library path that the package does not ship, so
 # only the header layout (nifti1.h, from libnifti2-dev) is used, found directly.
 find_path(NIFTI1_INCLUDE_DIR nifti1.h PATH_SUFFIXES nifti REQUIRED)
+# DICOM (GDCM, linked privately: src/io/volume_dicom.cpp). Debian's GDCMConfig.cmake would look
+# for VTK for its vtkgdcm bindings and add its include and link directories to every target;
+# both are skipped, and only its imported targets (gdcmMSFF and what it needs) are used.
+set(GDCM_SKIP_USE_VTK ON)
+set(GDCM_USE_FILE_INCLUDED 1)
+find_package(GDCM REQUIRED)
 find_package(Threads REQUIRED)
 # Exact (filtered) geometric predicates, header-only: verify's self-intersection check
 # (src/verify/self_intersections.cpp) and the extractor's embedding check

@@ -6,6 +6,7 @@ packages=(
   cmake ninja-build g++ pkg-config
   libtbb-dev libfmt-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libpugixml-dev libnifti2-dev
   libcgal-dev
+  libgdcm-dev
   libgtest-dev libbenchmark-dev
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev); fi

@@ -42,5 +42,6 @@ target_include_directories(saddle
 target_compile_definitions(saddle PUBLIC SADDLE_VERSION_STRING="${PROJECT_VERSION}")
 target_link_libraries(saddle
   PUBLIC Threads::Threads
-  PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json $<LINK_ONLY:CGAL::CGAL>)
+  PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json $<LINK_ONLY:CGAL::CGAL>
+          gdcmMSFF)
 set_target_properties(saddle PROPERTIES POSITION_INDEPENDENT_CODE ON)

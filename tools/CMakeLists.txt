@@ -5,6 +5,7 @@ add_executable(saddle_cli
   output_guard.cpp
   cli_extract.cpp
   cli_info.cpp
+  cli_dicom.cpp
   cli_verify.cpp
   mesh_capabilities.cpp
   progress.cpp)

@@ -72,6 +72,13 @@ void add_layout_options(CLI::App& command, LayoutArgs& args) {
   args.origin_option = command.add_option("--origin", args.origin, "World position of sample 0")
                            ->type_name("OX OY OZ")
                            ->group(group);
+  const std::string dicom = "DICOM";
+  command.add_option("--series", args.dicom_series, "SeriesInstanceUID to read from a DICOM directory (default: the largest)")
+      ->type_name("UID")
+      ->group(dicom);
+  command.add_flag("--accept-tilt", args.dicom_accept_tilt,
+                   "Build a gantry-tilted DICOM series with a sheared direction matrix instead of refusing it")
+      ->group(dicom);
 }
 
 VolumeLayout to_layout(const LayoutArgs& args) {
@@ -84,6 +91,8 @@ VolumeLayout to_layout(const LayoutArgs& args) {
   if (args.header_skip_option->count() > 0) layout.header_skip = args.header_skip;
   if (args.spacing_option->count() > 0) layout.spacing = args.spacing;
   if (args.origin_option->count() > 0) layout.origin = args.origin;
+  layout.dicom_series = args.dicom_series;
+  layout.dicom_accept_tilt = args.dicom_accept_tilt;
   return layout;
 }
 

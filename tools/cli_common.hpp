@@ -25,6 +25,8 @@ struct LayoutArgs {
   std::uint64_t header_skip = 0;
   std::array<double, 3> spacing{};
   std::array<double, 3> origin{};
+  std::string dicom_series;
+  bool dicom_accept_tilt = false;
 
   CLI::Option* dims_option = nullptr;
   CLI::Option* type_option = nullptr;

@@ -117,6 +117,10 @@ Volume read_input(const ExtractArgs& args, VolumeInfo& info) {
   bar.finish();
   // World coordinates follow the direction matrix; the axis-aligned frame drops it, which
   // places a flipped or rotated scan elsewhere than its world position: say so.
+  if (info.dicom && info.dicom->series.size() > 1 && !args.quiet) {
+    eprint("saddle: note: {}: {} series; built {} (pick another with --series UID, listed by 'saddle info')\n",
+           args.input, info.dicom->series.size(), info.dicom->chosen_uid);
+  }
   const bool identity = volume.direction() == std::array<double, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1};
   if (args.frame == "axis-aligned" && !identity && !args.quiet) {
     eprint("saddle: warning: {} has a direction matrix that --frame axis-aligned ignores; "

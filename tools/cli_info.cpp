@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_dicom.hpp"
 #include "commands.hpp"
 #include "console.hpp"
 #include "saddle/io.hpp"
@@ -110,6 +111,7 @@ std::string text_report(const InfoArgs& args, const Volume& volume, const Volume
   fmt::format_to(out, "direction:   {}\n", describe_direction(volume));
   fmt::format_to(out, "space:       {}\n", info.space.empty() ? "not named by the file" : info.space);
   fmt::format_to(out, "world box:   {}\n", describe_world_box(volume));
+  if (info.dicom) text += dicom_text(*info.dicom);
   if (!info.notes.empty()) fmt::format_to(out, "notes:       {}\n", info.notes);
   if (has_finite_samples(volume, stats)) {
     fmt::format_to(out, "range:       {} .. {}\n", format_number(stats.min),
@@ -173,6 +175,7 @@ nlohmann::ordered_json to_json(const InfoArgs& args, const Volume& volume, const
       {"inf_count", stats.inf_count},
       {"first_nonfinite", first},
       {"histogram", {{"min", stats.min}, {"max", stats.max}, {"counts", stats.histogram}}},
+      {"dicom", info.dicom ? dicom_json(*info.dicom) : nlohmann::ordered_json(nullptr)},
   };
 }
 

@@ -2,7 +2,7 @@
 //
 // Volume formats (chosen by extension, then by magic bytes): raw (no header), NRRD (.nrrd,
 // .nhdr), MetaImage (.mha, .mhd), VTK legacy STRUCTURED_POINTS (.vtk), VTK XML ImageData (.vti),
-// NIfTI-1 (.nii, .nii.gz). Mesh formats (chosen by extension): PLY, OBJ, STL, OFF.
+// NIfTI-1 (.nii, .nii.gz), DICOM (a file, or a directory of series; docs/formats.md). Mesh formats (chosen by extension): PLY, OBJ, STL, OFF.
 // Every failure throws saddle::Error naming the file and the problem; nothing reads out of
 // bounds whatever the bytes.
 #pragma once
@@ -31,10 +31,37 @@ struct VolumeLayout {
   std::optional<std::uint64_t> header_skip;  // bytes to skip before the samples (raw)
   std::optional<Vec3d> spacing;
   std::optional<Vec3d> origin;
+  // DICOM: the SeriesInstanceUID to build when a directory holds several series (empty: the
+  // only one, or the one with the most images), and whether a stack whose slices step
+  // sideways (gantry tilt) is built with a sheared direction matrix instead of refused.
+  std::string dicom_series;
+  bool dicom_accept_tilt = false;
 };
 
-enum class VolumeFormat : std::uint8_t { raw, nrrd, metaimage, vtk_legacy, vtk_xml, nifti };
+enum class VolumeFormat : std::uint8_t { raw, nrrd, metaimage, vtk_legacy, vtk_xml, nifti, dicom };
 std::string_view volume_format_name(VolumeFormat f);
+
+// One DICOM series found in the input (a file or a directory).
+struct DicomSeries {
+  std::string uid;          // SeriesInstanceUID
+  std::string modality;     // CT, MR, RTDOSE, ...
+  std::string description;  // SeriesDescription (may be empty)
+  std::uint64_t images = 0; // 2D images: one per file, or the frames of multi-frame files
+  Index3 dims{0, 0, 0};     // columns, rows, images
+  std::uint64_t files = 0;
+};
+
+// What the DICOM reader found and did: every series, the one built, and the rescale applied.
+struct DicomInfo {
+  std::vector<DicomSeries> series;  // ordered by UID
+  std::string chosen_uid;           // the series the volume is
+  // The stored-to-real map value = slope * stored + intercept (RescaleSlope/Intercept, or
+  // DoseGridScaling for RT dose); per-frame values that differ are listed by range.
+  double slope_min = 1, slope_max = 1, intercept_min = 0, intercept_max = 0;
+  bool rescaled = false;            // the samples are the rescaled values (not the identity)
+  std::string stored_type;          // sample type of the pixel data before rescaling
+  bool tilted = false;              // the slices step sideways: a sheared direction matrix
+};
 
 // What a reader learnt beyond the samples (for `saddle info`).
 struct VolumeInfo {
@@ -50,6 +77,7 @@ struct VolumeInfo {
   // meshes) are expressed: "LPS (NRRD space left-posterior-superior)", "RAS (NIfTI sform, code
   // 1: scanner)", ...; empty when the file names none. saddle never converts between spaces.
   std::string space;
+  std::optional<DicomInfo> dicom;  // set by the DICOM reader only
 };
 
 // Reads any supported volume. Format: by extension (.raw/.bin/other with --dims => raw), then

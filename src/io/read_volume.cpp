@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "io/read_progress.hpp"
+#include "io/volume_dicom.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 #include "saddle/io.hpp"
@@ -23,6 +24,7 @@ std::string_view volume_format_name(VolumeFormat f) {
     case VolumeFormat::vtk_legacy: return "vtk_legacy";
     case VolumeFormat::vtk_xml: return "vtk_xml";
     case VolumeFormat::nifti: return "nifti";
+    case VolumeFormat::dicom: return "dicom";
   }
   return "unknown";
 }
@@ -64,6 +66,7 @@ std::optional<VolumeFormat> volume_format_from_extension(const std::filesystem::
   if (ends_with(name, ".vtk")) return VolumeFormat::vtk_legacy;
   if (ends_with(name, ".vti")) return VolumeFormat::vtk_xml;
   if (ends_with(name, ".raw") || ends_with(name, ".bin")) return VolumeFormat::raw;
+  if (ends_with(name, ".dcm")) return VolumeFormat::dicom;
   return std::nullopt;
 }
 
@@ -79,6 +82,7 @@ std::optional<VolumeFormat> sniff_volume_format(const ByteSource& source) {
     return VolumeFormat::vtk_xml;
   }
   if (looks_like_metaimage(text)) return VolumeFormat::metaimage;
+  if (has_dicom_magic(h)) return VolumeFormat::dicom;
   if (head.size() >= 348 && is_nifti_header(reinterpret_cast<const unsigned char*>(head.data())) &&
       std::memcmp(head.data() + 344, "n+1", 4) == 0) {
     return VolumeFormat::nifti;
@@ -119,6 +123,7 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
     case VolumeFormat::vtk_legacy: return read_vtk_legacy(source, layout, out);
     case VolumeFormat::vtk_xml: return read_vti(source, layout, out);
     case VolumeFormat::nifti: return read_nifti(source, layout, out);
+    case VolumeFormat::dicom: return read_dicom(source, layout, out);
   }
   throw Error(ErrorCode::internal, source.context(), "unhandled volume format");
 }
@@ -128,6 +133,19 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
 Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo* info,
                    const std::function<void(double)>& progress) {
   io_detail::ReadProgressScope scope(progress);
+  if (io_detail::is_dicom_directory(path)) {
+    VolumeInfo local;
+    VolumeInfo& out = info ? *info : local;
+    out = VolumeInfo{};
+    try {
+      Volume volume = io_detail::read_dicom_directory(path, layout, out);
+      scope.finish();
+      return volume;
+    } catch (const std::bad_alloc&) {
+      throw Error(ErrorCode::too_large, path.string(), "out of memory while reading the DICOM series",
+                  "use a machine with more memory");
+    }
+  }
   const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "volume file");
   try {
     Volume volume = io_detail::read_volume_source(source, layout, info);

@@ -9,4 +9,6 @@ set(io_volume_SOURCES
   volume_metaimage.cpp
   volume_vtk_legacy.cpp
   volume_vti.cpp
-  volume_nifti.cpp)
+  volume_nifti.cpp
+  volume_dicom.cpp
+  dicom_stack.cpp)

@@ -1,0 +1,24 @@
+// The DICOM reader (GDCM): one file (single- or multi-frame) or a directory of series.
+#pragma once
+
+#include <filesystem>
+#include <string_view>
+
+#include "io/bytes_source.hpp"
+#include "saddle/io.hpp"
+#include "saddle/volume.hpp"
+
+namespace saddle::io_detail {
+
+// "DICM" at byte 128, after the preamble (PS3.10 7.1).
+bool has_dicom_magic(std::string_view head) noexcept;
+// A directory that holds at least one file with the DICOM magic or a .dcm name (searched
+// recursively).
+bool is_dicom_directory(const std::filesystem::path& path);
+
+// One DICOM file, from a file or from memory (the fuzzer).
+Volume read_dicom(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+// Every DICOM file below `directory`; builds one series (layout.dicom_series, or the largest).
+Volume read_dicom_directory(const std::filesystem::path& directory, const VolumeLayout& layout, VolumeInfo& info);
+
+}  // namespace saddle::io_detail
