@@ -114,6 +114,7 @@ auto guarded(const std::string& context, const std::string& what, F&& body) -> d
 struct ChildReport {
   int outcome = -1;  // 0 done, 1 saddle::Error, 2 out of memory, 3 anything else
   int code = 0;
+  std::size_t current = 0;
   char problem[2048] = {};
   char hint[512] = {};
 };
@@ -144,17 +145,19 @@ void copy_text(char* dst, std::size_t capacity, const std::string& text) {
 
 // Runs `body` in a child process; returns when it finished, rethrows the Error it threw, and
 // turns a crash into Error(bad_input) about `file`.
+// `body` receives the report, whose `current` it sets to the index of the file it works on,
+// and `names` names those files for a crash.
 template <class F>
-void run_isolated(const std::string& context, const std::string& file, F&& body) {
+void run_isolated(const std::string& context, const std::vector<std::string>& names, F&& body) {
   SharedMapping shared(sizeof(ChildReport));
   auto* report = new (shared.data()) ChildReport();
   const pid_t pid = ::fork();
-  if (pid < 0) fail(context, fmt::format("{}: cannot start a process to read it: {}", file, std::strerror(errno)));
+  if (pid < 0) fail(context, fmt::format("cannot start a process to read the DICOM files: {}", std::strerror(errno)));
   if (pid == 0) {
     const int devnull = ::open("/dev/null", O_WRONLY);
     if (devnull >= 0) ::dup2(devnull, STDERR_FILENO);
     try {
-      body();
+      body(*report);
       report->outcome = 0;
     } catch (const Error& e) {
       report->outcome = 1;
@@ -170,8 +173,9 @@ void run_isolated(const std::string& context, const std::string& file, F&& body)
   }
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) fail(context, fmt::format("{}: lost the process reading it", file));
+    if (errno != EINTR) fail(context, "lost the process reading the DICOM files");
   }
+  const std::string file = report->current < names.size() ? names[report->current] : std::string("a file");
   if (WIFSIGNALED(status)) {
     const int sig = WTERMSIG(status);
     fail(context,
@@ -404,6 +408,31 @@ Header parse_header(const Input& input, const gdcm::DataSet& ds, const std::stri
   return h;
 }
 
+// GDCM pads uncompressed pixel data that the file cuts short with zeros (a warning, no
+// error), which would put a black band into the volume. The element is found as the last
+// PixelData tag of the file (an icon sequence may hold an earlier one) and its declared length
+// compared with the bytes after it.
+void require_whole_pixel_data(const std::string& bytes, const gdcm::TransferSyntax& ts, const std::string& context,
+                              const std::string& file) {
+  if (ts.IsEncapsulated()) return;
+  const bool big = ts == gdcm::TransferSyntax::ExplicitVRBigEndian;
+  const bool explicit_vr = ts.IsExplicit();
+  const std::string tag = big ? std::string("\x7f\xe0\x00\x10", 4) : std::string("\xe0\x7f\x10\x00", 4);
+  const std::size_t at = bytes.rfind(tag);
+  if (at == std::string::npos) return;
+  const std::size_t length_at = at + (explicit_vr ? 8 : 4);
+  if (length_at + 4 > bytes.size()) return;
+  const auto* b = reinterpret_cast<const unsigned char*>(bytes.data() + length_at);
+  const std::uint32_t length = big ? (std::uint32_t{b[0]} << 24 | std::uint32_t{b[1]} << 16 | std::uint32_t{b[2]} << 8 | b[3])
+                                   : (std::uint32_t{b[3]} << 24 | std::uint32_t{b[2]} << 16 | std::uint32_t{b[1]} << 8 | b[0]);
+  if (length == 0xffffffffu) return;  // undefined length: not native data
+  const std::uint64_t present = bytes.size() - (length_at + 4);
+  if (length > present) {
+    fail(context, fmt::format("{}: the pixel data is cut short: its element says {} bytes, the file holds {}", file,
+                              length, present));
+  }
+}
+
 Header read_header(const Input& input, const std::string& context) {
   const std::shared_ptr<const std::string> bytes = load_file(input, context);
   const auto parse = [&] {
@@ -411,10 +440,10 @@ Header read_header(const Input& input, const std::string& context) {
     gdcm::Reader reader;
     reader.SetStream(stream);
     if (!reader.Read()) fail(context, fmt::format("{}: not a DICOM file GDCM can read", printable(input.name)));
+    require_whole_pixel_data(*bytes, reader.GetFile().GetHeader().GetDataSetTransferSyntax(), context,
+                             printable(input.name));
     return parse_header(input, reader.GetFile().GetDataSet(), context);
   };
-  // Parsing is cheap: once in a child to learn that GDCM survives the file, then for real.
-  run_isolated(context, printable(input.name), [&] { guarded(context, printable(input.name), parse); });
   return guarded(context, printable(input.name), parse);
 }
 
@@ -481,7 +510,9 @@ Decoded decode_here(const Header& h, const std::string& context) {
         (pi != gdcm::PhotometricInterpretation::MONOCHROME1 && pi != gdcm::PhotometricInterpretation::MONOCHROME2)) {
       fail(context,
            fmt::format("{}: {} with {} samples per pixel is not a grey-scale image", file,
-                       printable(gdcm::PhotometricInterpretation::GetPIString(pi) ? gdcm::PhotometricInterpretation::GetPIString(pi) : "?"),
+                       std::string(trim(gdcm::PhotometricInterpretation::GetPIString(pi)
+                                            ? gdcm::PhotometricInterpretation::GetPIString(pi)
+                                            : "?")),
                        pf.GetSamplesPerPixel()),
            "saddle reads MONOCHROME1 and MONOCHROME2 images");
     }
@@ -553,41 +584,6 @@ Decoded decode_here(const Header& h, const std::string& context) {
   });
 }
 
-// Decodes in a child process (see run_isolated): the pixels come back through a shared
-// mapping large enough for 8-byte samples, the widest GDCM hands out.
-Decoded decode(const Header& h, const std::string& context) {
-  struct Meta {
-    ScalarType type;
-    unsigned bits_stored;
-    bool is_signed;
-    std::uint64_t bytes;
-    char syntax[256];
-  };
-  const std::uint64_t most = static_cast<std::uint64_t>(h.columns) * static_cast<std::uint64_t>(h.rows) *
-                             static_cast<std::uint64_t>(h.frames) * 8;
-  SharedMapping meta_memory(sizeof(Meta));
-  auto* meta = new (meta_memory.data()) Meta{};
-  SharedMapping pixels(static_cast<std::size_t>(most));
-  const std::string file = printable(h.input.name);
-  run_isolated(context, file, [&] {
-    Decoded d = decode_here(h, context);
-    if (d.pixels.size() > pixels.size()) fail(context, fmt::format("{}: more pixel data than the image holds", file));
-    std::memcpy(pixels.data(), d.pixels.data(), d.pixels.size());
-    meta->type = d.type;
-    meta->bits_stored = d.bits_stored;
-    meta->is_signed = d.is_signed;
-    meta->bytes = d.pixels.size();
-    copy_text(meta->syntax, sizeof meta->syntax, d.syntax);
-  });
-  Decoded out;
-  out.type = meta->type;
-  out.bits_stored = meta->bits_stored;
-  out.is_signed = meta->is_signed;
-  out.syntax = meta->syntax;
-  out.pixels.assign(pixels.data(), pixels.data() + meta->bytes);
-  return out;
-}
-
 // ---- building the volume ------------------------------------------------------------------------
 template <class F>
 void dispatch(ScalarType type, F&& f) {
@@ -635,34 +631,55 @@ Volume build_series(const std::vector<Header>& files, const std::string& uid, co
   const std::uint64_t slice_samples =
       static_cast<std::uint64_t>(grid.dims[0]) * static_cast<std::uint64_t>(grid.dims[1]);
 
-  // Decode file by file into a grid of the stored type.
-  std::optional<Volume> stored;
-  std::optional<Decoded> format;  // the first file's, which every other must match
-  std::set<std::string> syntaxes;
-  std::size_t last_file = std::numeric_limits<std::size_t>::max();
-  Decoded decoded;
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto [f, frame] = source[i];
-    if (f != last_file) {
-      decoded = decode(files[f], context);
-      last_file = f;
-      syntaxes.insert(decoded.syntax);
-      if (!format) {
-        format = Decoded{decoded.type, decoded.bits_stored, decoded.is_signed, {}, {}};
-        grid.type = decoded.type;
-        stored.emplace(make_volume(grid, context));
-      } else if (decoded.type != format->type || decoded.bits_stored != format->bits_stored) {
-        fail(context, fmt::format("mixed pixel formats in the series: {} holds {} ({} bits stored), {} holds {} ({} "
-                                  "bits stored)",
-                                  images[0].name, scalar_name(format->type), format->bits_stored,
-                                  printable(files[f].input.name), scalar_name(decoded.type), decoded.bits_stored));
+  // Decode file by file, in one child process (see run_isolated), into a shared grid laid out
+  // as the volume, with room for 8-byte samples (the widest GDCM hands out).
+  struct Meta {
+    ScalarType type;
+    unsigned bits_stored;
+    char syntaxes[512];
+  };
+  const std::uint64_t samples = slice_samples * static_cast<std::uint64_t>(n);
+  SharedMapping meta_memory(sizeof(Meta));
+  auto* meta = new (meta_memory.data()) Meta{};
+  SharedMapping grid_memory(static_cast<std::size_t>(checked_mul(samples, 8, context, "the decoded pixel data")));
+  std::vector<std::string> names;
+  for (const Header& h : files) names.push_back(printable(h.input.name));
+  run_isolated(context, names, [&](ChildReport& report) {
+    std::optional<Decoded> format;  // the first file's, which every other must match
+    std::set<std::string> syntaxes;
+    std::size_t last_file = std::numeric_limits<std::size_t>::max();
+    Decoded decoded;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto [f, frame] = source[i];
+      if (f != last_file) {
+        report.current = f;
+        decoded = decode_here(files[f], context);
+        last_file = f;
+        syntaxes.insert(decoded.syntax);
+        if (!format) {
+          format = Decoded{decoded.type, decoded.bits_stored, decoded.is_signed, {}, {}};
+        } else if (decoded.type != format->type || decoded.bits_stored != format->bits_stored) {
+          fail(context, fmt::format("mixed pixel formats in the series: {} holds {} ({} bits stored), {} holds {} "
+                                    "({} bits stored)",
+                                    images[0].name, scalar_name(format->type), format->bits_stored,
+                                    printable(files[f].input.name), scalar_name(decoded.type), decoded.bits_stored));
+        }
       }
+      const std::uint64_t bytes = slice_samples * scalar_size(decoded.type);
+      std::memcpy(grid_memory.data() + slice_of[i] * bytes,
+                  decoded.pixels.data() + static_cast<std::uint64_t>(frame) * bytes, static_cast<std::size_t>(bytes));
     }
-    const std::uint64_t bytes = slice_samples * scalar_size(grid.type);
-    std::memcpy(stored->bytes() + slice_of[i] * bytes, decoded.pixels.data() + static_cast<std::uint64_t>(frame) * bytes,
-                static_cast<std::size_t>(bytes));
-    read_progress_add(bytes);
-  }
+    meta->type = format->type;
+    meta->bits_stored = format->bits_stored;
+    std::string joined;
+    for (const std::string& s : syntaxes) joined += (joined.empty() ? "" : ", ") + s;
+    copy_text(meta->syntaxes, sizeof meta->syntaxes, joined);
+  });
+  grid.type = meta->type;
+  Volume stored_volume = make_volume(grid, context);
+  std::memcpy(stored_volume.bytes(), grid_memory.data(), static_cast<std::size_t>(stored_volume.byte_count()));
+  read_progress_add(stored_volume.byte_count());
+  std::optional<Volume> stored(std::move(stored_volume));
 
   DicomInfo dicom;
   dicom.chosen_uid = uid;
@@ -681,7 +698,7 @@ Volume build_series(const std::vector<Header>& files, const std::string& uid, co
   }
   info.format = VolumeFormat::dicom;
   info.space = "LPS (DICOM patient coordinates)";
-  for (const std::string& s : syntaxes) info.encoding += (info.encoding.empty() ? "" : ", ") + s;
+  info.encoding = meta->syntaxes;
   if (stack.pixel_spacing_missing && !layout.spacing) {
     add_note(info, "The images carry no PixelSpacing: the in-plane spacing is 1 (give --spacing to set it).");
   }
@@ -744,6 +761,15 @@ Volume build_series(const std::vector<Header>& files, const std::string& uid, co
 Volume read_inputs(const std::vector<Input>& inputs, const VolumeLayout& layout, VolumeInfo& info,
                    const std::string& context) {
   silence_gdcm();
+  // Parsing is cheap: once in a child to learn that GDCM survives every file, then for real.
+  std::vector<std::string> names;
+  for (const Input& input : inputs) names.push_back(printable(input.name));
+  run_isolated(context, names, [&](ChildReport& report) {
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      report.current = i;
+      read_header(inputs[i], context);
+    }
+  });
   std::vector<Header> files;
   files.reserve(inputs.size());
   for (const Input& input : inputs) files.push_back(read_header(input, context));
