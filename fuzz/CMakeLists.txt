@@ -19,7 +19,7 @@ function(saddle_add_fuzzer name source)
   target_link_libraries(${name} PRIVATE saddle::saddle)
 endfunction()
 
-foreach(family raw nrrd metaimage vtk_legacy vti nifti)
+foreach(family raw nrrd metaimage vtk_legacy vti nifti dicom)
   saddle_add_fuzzer(fuzz_volume_${family} fuzz_volume_${family}.cpp)
 endforeach()
 

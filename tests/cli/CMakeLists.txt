@@ -13,6 +13,11 @@ saddle_add_test(cli_test
 # The tests run the program, so building them must build it too.
 add_dependencies(cli_test saddle_cli)
 
+# DICOM input: the tests write their series with GDCM (tests/io/dicom_writer.hpp).
+saddle_add_test(cli_dicom_test cli_runner.cpp cli_dicom_test.cpp)
+target_link_libraries(cli_dicom_test PRIVATE gdcmMSFF)
+add_dependencies(cli_dicom_test saddle_cli)
+
 # The README's examples, run as printed (it reads README.md from the source tree).
 saddle_add_test(cli_readme_test cli_runner.cpp cli_readme_test.cpp)
 target_compile_definitions(cli_readme_test PRIVATE SADDLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
