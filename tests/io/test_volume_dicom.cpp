@@ -154,7 +154,9 @@ TEST_F(DicomTest, EveryTransferSyntaxOfMrSmallDecodesToPydicomsValues) {
                        Case{"MR_small_bigendian.dcm", "Explicit VR Big Endian"},
                        Case{"MR_small_RLE.dcm", "RLE Lossless"},
                        Case{"MR_small_jp2klossless.dcm", "JPEG 2000 Image Compression (Lossless Only)"},
-                       Case{"MR_small_jpeg_ls_lossless.dcm", "JPEG-LS Lossless Image Compression"}}) {
+                       Case{"MR_small_jpeg_ls_lossless.dcm", "JPEG-LS Lossless Image Compression"},
+                       // 128 bytes of padding after the samples: allowed (DICOM pads elements).
+                       Case{"MR_small_padded.dcm", "Explicit VR Little Endian"}}) {
     const fs::path dir = dir_ / c.file;
     two_slices(dicom_data(c.file), dir);
     VolumeInfo info;
@@ -507,4 +509,44 @@ TEST_F(DicomTest, ADirectoryOfOtherFilesIsNotDicom) {
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::bad_input);
   }
+}
+
+TEST_F(DicomTest, APositionOffTheLineIsRefused) {
+  test::SeriesSpec spec;
+  spec.position = [](int k) { return std::array<double, 3>{k == 20 ? 0.5 : 0.0, 0, 1.0 * k}; };
+  spec.name = [](int k) { return fmt::format("p{:02d}.dcm", k); };
+  test::write_series(head_volume(), dir_, spec);
+  EXPECT_EQ(read_error(dir_),
+            "the slice positions do not lie on one line: p20.dcm is 0.5 mm off the line from p00.dcm to p41.dcm");
+}
+
+TEST_F(DicomTest, NoPixelSpacingMeansOneWithANoteAndRawFlagsAreIgnoredWithANote) {
+  test::SeriesSpec spec;
+  spec.name = [](int k) { return fmt::format("n{:02d}.dcm", k); };
+  test::write_series(head_volume(), dir_, spec);
+  for (int k = 0; k < 42; ++k) {
+    const fs::path f = dir_ / fmt::format("n{:02d}.dcm", k);
+    test::rewrite_dicom(f, f, {}, {test::kTagPixelSpacing});
+  }
+  VolumeLayout layout;
+  layout.dims = Index3{2, 2, 2};
+  VolumeInfo info;
+  const Volume v = read_volume(dir_, layout, &info);
+  EXPECT_EQ(v.dims(), (Index3{48, 62, 42}));
+  EXPECT_EQ(v.spacing(), (Vec3d{1, 1, 1}));
+  EXPECT_NE(info.notes.find("The images carry no PixelSpacing: the in-plane spacing is 1"), std::string::npos)
+      << info.notes;
+  EXPECT_NE(info.notes.find("--dims, --type, --endian and --header-skip do not apply to DICOM and were ignored."),
+            std::string::npos)
+      << info.notes;
+}
+
+TEST_F(DicomTest, MixedPixelFormatsAreRefused) {
+  two_slices(dicom_data("MR_small.dcm"), dir_);
+  // slice1 as 16-bit stored in 12 bits.
+  test::rewrite_dicom(dir_ / "slice1.dcm", dir_ / "slice1.dcm", {{gdcm::Tag(0x0028, 0x0101), gdcm::VR::US, "12"},
+                                                                {gdcm::Tag(0x0028, 0x0102), gdcm::VR::US, "11"}});
+  EXPECT_EQ(read_error(dir_),
+            "mixed pixel formats in the series: slice0.dcm holds int16 (16 bits stored), slice1.dcm holds int16 (12 "
+            "bits stored)");
 }
