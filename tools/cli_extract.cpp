@@ -117,7 +117,7 @@ Volume read_input(const ExtractArgs& args, VolumeInfo& info) {
   bar.finish();
   // World coordinates follow the direction matrix; the axis-aligned frame drops it, which
   // places a flipped or rotated scan elsewhere than its world position: say so.
-  if (info.dicom && info.dicom->series.size() > 1 && !args.quiet) {
+  if (info.dicom && info.dicom->series.size() > 1 && args.layout.dicom_series.empty() && !args.quiet) {
     eprint("saddle: note: {}: {} series; built {} (pick another with --series UID, listed by 'saddle info')\n",
            args.input, info.dicom->series.size(), info.dicom->chosen_uid);
   }

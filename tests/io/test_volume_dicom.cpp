@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -16,7 +18,9 @@
 #include <gdcmImageWriter.h>
 #include <gdcmSequenceOfItems.h>
 
+#include "io/bytes_source.hpp"
 #include "io/dicom_writer.hpp"
+#include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
@@ -549,4 +553,42 @@ TEST_F(DicomTest, MixedPixelFormatsAreRefused) {
   EXPECT_EQ(read_error(dir_),
             "mixed pixel formats in the series: slice0.dcm holds int16 (16 bits stored), slice1.dcm holds int16 (12 "
             "bits stored)");
+}
+
+TEST(DicomErrors, DamagedCopiesOfRealFilesAreErrorsNeverCrashes) {
+  // What the fuzz target (fuzz/fuzz_volume_dicom.cpp) checks, on a fixed sample: bytes
+  // overwritten or the file cut short anywhere, read from memory as the fuzzer reads them.
+  // Kept small: GDCM spends seconds on some damaged length fields.
+  std::mt19937 random(12);
+  int volumes = 0, errors = 0;
+  for (const char* name : {"MR_small.dcm", "rtdose.dcm", "MR_small_RLE.dcm", "MR_small_jpeg_ls_lossless.dcm"}) {
+    std::ifstream in(dicom_data(name), std::ios::binary);
+    std::stringstream buffer;
+    buffer << in.rdbuf();
+    const std::string original = buffer.str();
+    for (int trial = 0; trial < 6; ++trial) {
+      std::string bytes = original;
+      if (trial % 4 == 0) {
+        bytes.resize(std::uniform_int_distribution<std::size_t>(0, bytes.size())(random));
+      } else {
+        for (int hit = 0; hit < 1 + trial % 7; ++hit) {
+          bytes[std::uniform_int_distribution<std::size_t>(0, bytes.size() - 1)(random)] =
+              static_cast<char>(std::uniform_int_distribution<int>(0, 255)(random));
+        }
+      }
+      const auto source = io_detail::ByteSource::from_memory(bytes, "damaged.dcm");
+      try {
+        VolumeInfo info;
+        const Volume v = io_detail::read_volume_source(source, {}, &info);
+        EXPECT_EQ(v.byte_count(), v.sample_count() * scalar_size(v.type()));
+        ++volumes;
+      } catch (const Error& e) {
+        EXPECT_TRUE(e.code() == ErrorCode::bad_input || e.code() == ErrorCode::too_large) << e.what();
+        EXPECT_EQ(e.context(), "damaged.dcm");
+        ++errors;
+      }
+    }
+  }
+  EXPECT_EQ(volumes + errors, 24);
+  EXPECT_GT(errors, 0);
 }
