@@ -32,6 +32,12 @@ find_package(TIFF REQUIRED)
 # FindHDF5 checks the C library with a C test program: C must be enabled for it.
 enable_language(C)
 find_package(HDF5 REQUIRED COMPONENTS C)
+# DICOM (GDCM, linked privately: src/io/volume_dicom.cpp). Debian's GDCMConfig.cmake would look
+# for VTK for its vtkgdcm bindings and add its include and link directories to every target;
+# both are skipped, and only its imported targets (gdcmMSFF and what it needs) are used.
+set(GDCM_SKIP_USE_VTK ON)
+set(GDCM_USE_FILE_INCLUDED 1)
+find_package(GDCM REQUIRED)
 find_package(Threads REQUIRED)
 # Exact (filtered) geometric predicates, header-only: verify's self-intersection check
 # (src/verify/self_intersections.cpp) and the extractor's embedding check

@@ -43,5 +43,5 @@ target_compile_definitions(saddle PUBLIC SADDLE_VERSION_STRING="${PROJECT_VERSIO
 target_link_libraries(saddle
   PUBLIC Threads::Threads
   PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json $<LINK_ONLY:CGAL::CGAL>
-          TIFF::TIFF HDF5::HDF5)
+          TIFF::TIFF HDF5::HDF5 gdcmMSFF)
 set_target_properties(saddle PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -6,6 +6,7 @@ add_executable(saddle_cli
   cli_extract.cpp
   cli_info.cpp
   cli_measures.cpp
+  cli_dicom.cpp
   cli_verify.cpp
   mesh_capabilities.cpp
   progress.cpp)

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_dicom.hpp"
 #include "commands.hpp"
 #include "console.hpp"
 #include "measures_report.hpp"
@@ -122,6 +123,7 @@ std::string text_report(const InfoArgs& args, const Volume& volume, const Volume
                    format_number(std::abs(intercept)), info.rescale->source,
                    scalar_name(info.rescale->stored_type), scalar_name(volume.type()));
   }
+  if (info.dicom) text += dicom_text(*info.dicom);
   if (!info.notes.empty()) fmt::format_to(out, "notes:       {}\n", info.notes);
   if (has_finite_samples(volume, stats)) {
     fmt::format_to(out, "range:       {} .. {}\n", format_number(stats.min),
@@ -223,6 +225,7 @@ nlohmann::ordered_json to_json(const InfoArgs& args, const Volume& volume, const
       {"inf_count", stats.inf_count},
       {"first_nonfinite", first},
       {"histogram", {{"min", stats.min}, {"max", stats.max}, {"counts", stats.histogram}}},
+      {"dicom", info.dicom ? dicom_json(*info.dicom) : nlohmann::ordered_json(nullptr)},
   };
 }
 

@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "io/read_progress.hpp"
+#include "io/volume_dicom.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 #include "saddle/io.hpp"
@@ -25,6 +26,7 @@ std::string_view volume_format_name(VolumeFormat f) {
     case VolumeFormat::nifti: return "nifti";
     case VolumeFormat::tiff: return "tiff";
     case VolumeFormat::hdf5: return "hdf5";
+    case VolumeFormat::dicom: return "dicom";
   }
   return "unknown";
 }
@@ -69,6 +71,7 @@ std::optional<VolumeFormat> volume_format_from_extension(const std::filesystem::
   if (ends_with(name, ".hdr") || ends_with(name, ".img")) return VolumeFormat::nifti;  // a .hdr/.img pair
   if (ends_with(name, ".tif") || ends_with(name, ".tiff")) return VolumeFormat::tiff;
   if (ends_with(name, ".h5") || ends_with(name, ".hdf5") || ends_with(name, ".he5")) return VolumeFormat::hdf5;
+  if (ends_with(name, ".dcm")) return VolumeFormat::dicom;
   return std::nullopt;
 }
 
@@ -84,6 +87,7 @@ std::optional<VolumeFormat> sniff_volume_format(const ByteSource& source) {
     return VolumeFormat::vtk_xml;
   }
   if (looks_like_metaimage(text)) return VolumeFormat::metaimage;
+  if (has_dicom_magic(h)) return VolumeFormat::dicom;
   if (head.size() >= 348 && is_nifti_header(reinterpret_cast<const unsigned char*>(head.data())) &&
       std::memcmp(head.data() + 344, "n+1", 4) == 0) {
     return VolumeFormat::nifti;
@@ -135,6 +139,7 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
     case VolumeFormat::nifti: return read_nifti(source, layout, out);
     case VolumeFormat::tiff: return read_tiff(source, layout, out);
     case VolumeFormat::hdf5: return read_hdf5(source, {}, layout, out);
+    case VolumeFormat::dicom: return read_dicom(source, layout, out);
   }
   throw Error(ErrorCode::internal, source.context(), "unhandled volume format");
 }
@@ -145,14 +150,17 @@ Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout
                    const std::function<void(double)>& progress) {
   io_detail::ReadProgressScope scope(progress);
   // Inputs that are not one file read from its start: standard input, an HDF5 dataset, a TIFF
-  // stack. Each reader fills info->files itself.
-  if (path == "-" || io_detail::split_hdf5_input(path) || io_detail::is_tiff_stack_input(path)) {
+  // stack, a DICOM directory. Each reader fills info->files itself. (A directory without DICOM
+  // files is left to the TIFF stack reader.)
+  const bool dicom_directory = path != "-" && io_detail::is_dicom_directory(path);
+  if (path == "-" || dicom_directory || io_detail::split_hdf5_input(path) || io_detail::is_tiff_stack_input(path)) {
     VolumeInfo local;
     VolumeInfo& out = info ? *info : local;
     out = VolumeInfo{};
     try {
       Volume volume = [&] {
         if (path == "-") return io_detail::read_volume_stream(0, "standard input", layout, out);
+        if (dicom_directory) return io_detail::read_dicom_directory(path, layout, out);
         if (const auto split = io_detail::split_hdf5_input(path)) {
           const auto source = io_detail::ByteSource::open_file(split->first, "HDF5 file");
           out.files.push_back(split->first);

@@ -13,4 +13,7 @@ set(io_volume_SOURCES
   volume_rescale.cpp
   volume_tiff.cpp
   volume_hdf5.cpp
-  volume_stdin.cpp)
+  volume_stdin.cpp
+
+  volume_dicom.cpp
+  dicom_stack.cpp)

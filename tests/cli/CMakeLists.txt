@@ -18,6 +18,10 @@ add_dependencies(cli_test saddle_cli)
 # Closed solids, component filters and measures (extract --closed ..., verify --closed, info MESH).
 saddle_add_test(cli_solids_test cli_runner.cpp cli_solids_test.cpp)
 add_dependencies(cli_solids_test saddle_cli)
+# DICOM input: the tests write their series with GDCM (tests/io/dicom_writer.hpp).
+saddle_add_test(cli_dicom_test cli_runner.cpp cli_dicom_test.cpp)
+target_link_libraries(cli_dicom_test PRIVATE gdcmMSFF)
+add_dependencies(cli_dicom_test saddle_cli)
 
 # The README's examples, run as printed (it reads README.md from the source tree).
 saddle_add_test(cli_readme_test cli_runner.cpp cli_readme_test.cpp)
