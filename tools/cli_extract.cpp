@@ -88,6 +88,8 @@ std::optional<MeshFormat> format_named(const std::string& name) {
   if (name == "obj") return MeshFormat::obj;
   if (name == "stl") return MeshFormat::stl;
   if (name == "off") return MeshFormat::off;
+  if (name == "vtp") return MeshFormat::vtp;
+  if (name == "glb") return MeshFormat::glb;
   return std::nullopt;
 }
 
@@ -97,11 +99,11 @@ MeshWriteOptions write_options(const ExtractArgs& args) {
       !args.format.empty() ? format_named(args.format) : mesh_format_from_path(args.output);
   if (!format && is_stdout(args.output)) {
     throw Error(ErrorCode::usage, "-o -", "standard output has no extension to tell the format",
-                "add --format ply, obj, stl or off");
+                "add --format ply, obj, stl, off, vtp or glb");
   }
   if (!format) {
     throw Error(ErrorCode::usage, args.output, "cannot tell the mesh format from the file name",
-                "end it in .ply, .obj, .stl or .off, or give --format");
+                "end it in .ply, .obj, .stl, .off, .vtp or .glb, or give --format");
   }
   require_format_supports(*format, {args.normals, args.values, args.ascii});
   MeshWriteOptions options;
@@ -173,23 +175,23 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
       ->allow_extra_args(true);
   command
       ->add_option("-o,--output", args.output,
-                   "Mesh file (.ply .obj .stl .off; '-': stdout, with --format); with several "
+                   "Mesh file (.ply .obj .stl .off .vtp .glb; '-': stdout, with --format); with several "
                    "--iso put {iso} in the name, or -iso<T> is inserted before the extension")
       ->type_name("OUT")
       ->capture_default_str();
   command
       ->add_option("--format", args.format,
                    "Mesh format, overriding the extension; required with -o - (stdout)")
-      ->type_name("ply|obj|stl|off")
-      ->check(CLI::IsMember({"ply", "obj", "stl", "off"}).description(""));
+      ->type_name("ply|obj|stl|off|vtp|glb")
+      ->check(CLI::IsMember({"ply", "obj", "stl", "off", "vtp", "glb"}).description(""));
   command->add_option("--method", args.method, "mc, greedy or saddle (topologically correct)")
       ->type_name("M")
       ->check(method_validator())
       ->capture_default_str();
   command->add_flag("--normals", args.normals,
-                    "Write per-vertex normals from the gradient (.ply .obj only)");
+                    "Write per-vertex normals from the gradient (.ply .obj .vtp .glb)");
   command->add_flag("--values", args.values,
-                    "Write each vertex's interpolated value, i.e. T up to edge clamping (.ply only)");
+                    "Write each vertex's interpolated value, i.e. T up to edge clamping (.ply .vtp .glb)");
   command->add_flag("--flip", args.flip, "Reverse orientation: normals toward increasing values");
   command
       ->add_option("--frame", args.frame,
@@ -200,7 +202,7 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
       ->check(CLI::IsMember({"world", "axis-aligned", "index"}).description(""))
       ->capture_default_str();
   command->add_flag("--ascii", args.ascii,
-                    "ASCII PLY instead of binary little-endian (.obj .off are text; not .stl)");
+                    "ASCII PLY instead of binary little-endian (.obj .off are text; not .stl .vtp .glb)");
   command->add_option("--threads", args.threads, "Worker threads (0: all hardware threads)")
       ->type_name("N")
       ->check(at_least(0))

@@ -14,6 +14,8 @@ const char* extension(MeshFormat format) {
     case MeshFormat::obj: return ".obj";
     case MeshFormat::stl: return ".stl";
     case MeshFormat::off: return ".off";
+    case MeshFormat::vtp: return ".vtp";
+    case MeshFormat::glb: return ".glb";
   }
   return "?";
 }
@@ -26,15 +28,18 @@ void require_format_supports(MeshFormat format, const MeshRequest& request) {
   if (request.normals && (format == MeshFormat::stl || format == MeshFormat::off)) {
     throw Error(ErrorCode::usage, "--normals",
                 fmt::format("{} files cannot store per-vertex normals", extension(format)),
-                "write .ply or .obj, or drop --normals");
+                "write .ply, .obj, .vtp or .glb, or drop --normals");
   }
-  if (request.values && format != MeshFormat::ply) {
+  if (request.values && format != MeshFormat::ply && format != MeshFormat::vtp &&
+      format != MeshFormat::glb) {
     throw Error(ErrorCode::usage, "--values",
                 fmt::format("{} files cannot store per-vertex values", extension(format)),
-                "write .ply, or drop --values");
+                "write .ply, .vtp or .glb, or drop --values");
   }
-  if (request.ascii && format == MeshFormat::stl) {
-    throw Error(ErrorCode::usage, "--ascii", ".stl files are written in binary only",
+  if (request.ascii && (format == MeshFormat::stl || format == MeshFormat::vtp ||
+                        format == MeshFormat::glb)) {
+    throw Error(ErrorCode::usage, "--ascii",
+                fmt::format("{} files are written in binary only", extension(format)),
                 "write .ply with --ascii, or .obj or .off (always text), or drop --ascii");
   }
 }

@@ -2,7 +2,8 @@
 //
 // Volume formats (chosen by extension, then by magic bytes): raw (no header), NRRD (.nrrd,
 // .nhdr), MetaImage (.mha, .mhd), VTK legacy STRUCTURED_POINTS (.vtk), VTK XML ImageData (.vti),
-// NIfTI-1 (.nii, .nii.gz). Mesh formats (chosen by extension): PLY, OBJ, STL, OFF.
+// NIfTI-1 (.nii, .nii.gz). Mesh formats (chosen by extension): PLY, OBJ, STL, OFF; written
+// only: VTK XML PolyData (.vtp) and glTF 2.0 binary (.glb).
 // Every failure throws saddle::Error naming the file and the problem; nothing reads out of
 // bounds whatever the bytes.
 #pragma once
@@ -59,8 +60,8 @@ struct VolumeInfo {
 Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout = {},
                    VolumeInfo* info = nullptr, const std::function<void(double)>& progress = {});
 
-enum class MeshFormat : std::uint8_t { ply, obj, stl, off };
-// By extension (.ply, .obj, .stl, .off, case-insensitive); nullopt if unknown.
+enum class MeshFormat : std::uint8_t { ply, obj, stl, off, vtp, glb };
+// By extension (.ply, .obj, .stl, .off, .vtp, .glb, case-insensitive); nullopt if unknown.
 std::optional<MeshFormat> mesh_format_from_path(const std::filesystem::path& path);
 
 struct MeshWriteOptions {

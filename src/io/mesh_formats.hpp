@@ -246,6 +246,8 @@ void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii);
 void write_obj(const Mesh& mesh, AtomicFile& file);
 void write_stl(const Mesh& mesh, AtomicFile& file);
 void write_off(const Mesh& mesh, AtomicFile& file);
+void write_vtp(const Mesh& mesh, AtomicFile& file);  // mesh_vtp.cpp
+void write_glb(const Mesh& mesh, AtomicFile& file);  // mesh_glb.cpp
 
 // Appends the fan (v0, v[i], v[i+1]) of a polygon to `triangles`: the triangulation every
 // reader uses for faces of more than three corners. Polygons of fewer than three are skipped.

@@ -221,6 +221,12 @@ Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path) {
     case MeshFormat::obj: return io::read_obj(file);
     case MeshFormat::stl: return io::read_stl(file);
     case MeshFormat::off: return io::read_off(file);
+    case MeshFormat::vtp:
+    case MeshFormat::glb:
+      throw Error(ErrorCode::bad_input, file.name(),
+                  fmt::format("saddle writes {} meshes but does not read them",
+                              *format == MeshFormat::vtp ? ".vtp" : ".glb"),
+                  "write the mesh as .ply to check it with saddle verify");
   }
   throw Error(ErrorCode::internal, file.name(), "unhandled mesh format");
 }

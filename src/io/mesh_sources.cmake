@@ -7,4 +7,6 @@ set(io_mesh_SOURCES
   mesh_ply.cpp
   mesh_obj.cpp
   mesh_stl.cpp
-  mesh_off.cpp)
+  mesh_off.cpp
+  mesh_vtp.cpp
+  mesh_glb.cpp)

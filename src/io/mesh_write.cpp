@@ -2,8 +2,8 @@
 // is written, so that a malformed mesh never produces a file a reader would reject.
 //
 // Every writer goes through AtomicFile (atomic_file.hpp): the target appears complete or not
-// at all. The per-format writers live in mesh_ply.cpp, mesh_obj.cpp, mesh_stl.cpp and
-// mesh_off.cpp.
+// at all. The per-format writers live in mesh_ply.cpp, mesh_obj.cpp, mesh_stl.cpp,
+// mesh_off.cpp, mesh_vtp.cpp and mesh_glb.cpp.
 #include <algorithm>
 #include <cctype>
 
@@ -58,6 +58,8 @@ void write_format(const Mesh& mesh, MeshFormat format, bool ascii, AtomicFile& f
     case MeshFormat::obj: write_obj(mesh, file); return;
     case MeshFormat::stl: write_stl(mesh, file); return;
     case MeshFormat::off: write_off(mesh, file); return;
+    case MeshFormat::vtp: write_vtp(mesh, file); return;
+    case MeshFormat::glb: write_glb(mesh, file); return;
   }
 }
 
@@ -72,6 +74,8 @@ std::optional<MeshFormat> mesh_format_from_path(const std::filesystem::path& pat
   if (extension == ".obj") return MeshFormat::obj;
   if (extension == ".stl") return MeshFormat::stl;
   if (extension == ".off") return MeshFormat::off;
+  if (extension == ".vtp") return MeshFormat::vtp;
+  if (extension == ".glb") return MeshFormat::glb;
   return std::nullopt;
 }
 
@@ -83,7 +87,7 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
     throw Error(ErrorCode::usage, path.string(),
                 fmt::format("cannot tell the mesh format from the extension '{}'",
                             path.extension().string()),
-                "use one of .ply, .obj, .stl, .off");
+                "use one of .ply, .obj, .stl, .off, .vtp, .glb");
   }
   io::check_mesh(mesh, path);
   io::WriteProgress progress(options.progress, io::estimated_file_bytes(mesh, *format, options.ascii));

@@ -20,6 +20,9 @@ std::uint64_t estimated_file_bytes(const Mesh& mesh, MeshFormat format, bool asc
     case MeshFormat::obj:
       return 64 + v * (2 + 3 * kFloat) + n * v * (3 + 3 * kFloat) + t * (2 + 3 * (1 + digits) * (n ? 2 : 1) + 2 * n * 3);
     case MeshFormat::off: return 64 + v * 3 * kFloat + t * (2 + 3 * (digits + 1));
+    // Compressed: the size is known only once written; floats shrink little, indices more.
+    case MeshFormat::vtp: return 1024 + v * (10 + 10 * n + 3 * s) + t * 8;
+    case MeshFormat::glb: return 1024 + v * (12 + 12 * n + 4 * s) + t * 12;
   }
   return 1;
 }

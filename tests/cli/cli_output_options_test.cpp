@@ -45,21 +45,21 @@ const Combination kCombinations[] = {
     {"m.ply", "--ascii", ""},
     {"m.obj", "--normals", ""},
     {"m.obj", "--values",
-     "saddle: error: --values: .obj files cannot store per-vertex values (hint: write .ply, or drop --values)"},
+     "saddle: error: --values: .obj files cannot store per-vertex values (hint: write .ply, .vtp or .glb, or drop --values)"},
     {"m.obj", "--ascii", ""},
     {"m.stl", "--normals",
-     "saddle: error: --normals: .stl files cannot store per-vertex normals (hint: write .ply or .obj, or drop "
+     "saddle: error: --normals: .stl files cannot store per-vertex normals (hint: write .ply, .obj, .vtp or .glb, or drop "
      "--normals)"},
     {"m.stl", "--values",
-     "saddle: error: --values: .stl files cannot store per-vertex values (hint: write .ply, or drop --values)"},
+     "saddle: error: --values: .stl files cannot store per-vertex values (hint: write .ply, .vtp or .glb, or drop --values)"},
     {"m.stl", "--ascii",
      "saddle: error: --ascii: .stl files are written in binary only (hint: write .ply with --ascii, or .obj or .off "
      "(always text), or drop --ascii)"},
     {"m.off", "--normals",
-     "saddle: error: --normals: .off files cannot store per-vertex normals (hint: write .ply or .obj, or drop "
+     "saddle: error: --normals: .off files cannot store per-vertex normals (hint: write .ply, .obj, .vtp or .glb, or drop "
      "--normals)"},
     {"m.off", "--values",
-     "saddle: error: --values: .off files cannot store per-vertex values (hint: write .ply, or drop --values)"},
+     "saddle: error: --values: .off files cannot store per-vertex values (hint: write .ply, .vtp or .glb, or drop --values)"},
     {"m.off", "--ascii", ""},
 };
 

@@ -292,7 +292,7 @@ TEST_F(CliOutputs, DashWithoutFormatIsAUsageError) {
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err,
             "saddle: error: -o -: standard output has no extension to tell the format (hint: "
-            "add --format ply, obj, stl or off)\n");
+            "add --format ply, obj, stl, off, vtp or glb)\n");
   EXPECT_TRUE(r.out.empty());
 }
 
