@@ -106,6 +106,18 @@ MeshWriteOptions write_options(const ExtractArgs& args) {
                 "end it in .ply, .obj, .stl, .off, .vtp or .glb, or give --format");
   }
   require_format_supports(*format, {args.normals, args.values, args.ascii});
+  // Binary bytes on a terminal garble it (and may send it control sequences) and help no one;
+  // a user who really wants them there can pipe through cat.
+  const bool binary = *format == MeshFormat::stl || *format == MeshFormat::vtp ||
+                      *format == MeshFormat::glb || (*format == MeshFormat::ply && !args.ascii);
+  if (binary && is_stdout(args.output) && ::isatty(STDOUT_FILENO) == 1) {
+    throw Error(ErrorCode::usage, "-o -",
+                fmt::format("standard output is a terminal and {} output is binary; nothing was "
+                            "written",
+                            args.format),
+                "redirect it to a file (> mesh) or a pipe, or choose text: --format obj, off, or "
+                "ply with --ascii");
+  }
   MeshWriteOptions options;
   options.format = format;
   options.ascii = args.ascii && *format == MeshFormat::ply;
@@ -231,6 +243,14 @@ int run_extract(const ExtractArgs& args) {
   const Method method = *parse_method(args.method);
   const MeshWriteOptions mesh_options = write_options(args);
   const bool several = isos.size() > 1;
+  if (several && is_stdout(args.output)) {
+    throw Error(ErrorCode::usage, "-o -",
+                fmt::format("{} thresholds make {} meshes, but standard output holds one; "
+                            "nothing was written",
+                            isos.size(), isos.size()),
+                "give -o a file name (with {iso} where the threshold goes), or run saddle once "
+                "per threshold");
+  }
   std::vector<fs::path> outputs;
   std::vector<NamedFile> named_outputs;
   for (double iso : isos) {

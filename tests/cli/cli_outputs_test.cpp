@@ -338,7 +338,9 @@ TEST_F(CliOutputs, TwoOutputsToStdoutAreRefused) {
 
 TEST_F(CliOutputs, SeveralThresholdsToStdoutAreRefused) {
   expect_refused({"extract", "-o", "-", "--format", "ply", "--iso", "0", "--iso", "0.5"},
-                 {"-o (iso 0) and -o (iso 0.5) both write to standard output"});
+                 {"saddle: error: -o -: 2 thresholds make 2 meshes, but standard output holds one; "
+                  "nothing was written (hint: give -o a file name (with {iso} where the threshold "
+                  "goes), or run saddle once per threshold)"});
 }
 
 TEST_F(CliOutputs, DevStdoutAndDashAreTheSameOutput) {
