@@ -7,6 +7,7 @@ packages=(
   libtbb-dev libfmt-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libpugixml-dev libnifti2-dev
   libcgal-dev
   libgtest-dev libbenchmark-dev
+  python3-vtk9 python3-numpy
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev); fi
 SUDO=""

@@ -256,8 +256,12 @@ void AtomicFile::discard() noexcept {
 void AtomicFile::fail(const std::string& problem, int error_number) {
   discard();
   committed_ = true;  // nothing left to clean up
+  // Standard output has no directory to check: name what can be wrong with where it goes.
+  const char* hint = !borrowed_              ? kOutputHint
+                     : error_number == EPIPE ? "the program reading standard output stopped before the end"
+                                             : "check the disk space of the file it is redirected to";
   throw Error(ErrorCode::output, target_.string(),
-              fmt::format("{}: {}", problem, describe(error_number)), kOutputHint);
+              fmt::format("{}: {}", problem, describe(error_number)), hint);
 }
 
 void AtomicFile::write_fully(const char* data, std::size_t size) {

@@ -21,8 +21,10 @@
 // - glTF requires unit normals. A vertex where the gradient vanished has a zero normal in the
 //   mesh; here it gets the normalised sum of its triangles' right-hand-rule normals instead
 //   (the same side), or +Z when those cancel too.
-// - A mesh without triangles becomes a valid file with one empty scene: an accessor must
-//   count at least one element, so there is no primitive to hold the points.
+// - A mesh without triangles becomes a valid file whose scene holds one node without a mesh
+//   (an accessor must count at least one element, so there is no primitive to hold the
+//   points), and a BIN chunk of one zero word in a buffer nothing refers to: the
+//   specification makes the chunk optional, but VTK 9.1's reader refuses a GLB without one.
 // - The GLB header stores the total length in 32 bits: larger meshes are Error(too_large).
 #include <cmath>
 
@@ -115,8 +117,10 @@ void write_glb(const Mesh& mesh, AtomicFile& file) {
   std::string json;
   std::uint64_t bin_bytes = 0;
   if (!geometry) {
-    json = fmt::format(R"({{"asset":{{"version":"2.0","generator":"{}"}},"scene":0,"scenes":[{{}}]}})",
+    json = fmt::format(R"({{"asset":{{"version":"2.0","generator":"{}"}},"scene":0,"scenes":[{{"nodes":[0]}}],)"
+                       R"("nodes":[{{}}],"buffers":[{{"byteLength":4}}]}})",
                        writer_banner());
+    bin_bytes = 4;
   } else {
     Vec3f lo = mesh.positions[0], hi = mesh.positions[0];
     for (const Vec3f& p : mesh.positions) {
@@ -173,7 +177,7 @@ void write_glb(const Mesh& mesh, AtomicFile& file) {
   }
 
   const std::uint64_t json_chunk = pad4(json.size());
-  const std::uint64_t total = 12 + 8 + json_chunk + (geometry ? 8 + bin_bytes : 0);
+  const std::uint64_t total = 12 + 8 + json_chunk + 8 + bin_bytes;
   if (total > std::numeric_limits<std::uint32_t>::max()) {
     throw Error(ErrorCode::too_large, target,
                 fmt::format("a GLB file holds at most {} bytes, this mesh needs {}",
@@ -190,10 +194,12 @@ void write_glb(const Mesh& mesh, AtomicFile& file) {
   store_le(header + 16, kChunkJson);
   out.append(json);
   out.append(std::string_view("   ", static_cast<std::size_t>(json_chunk - json.size())));
-  if (geometry) {
-    char* bin = out.claim(8);
-    store_le(bin, static_cast<std::uint32_t>(bin_bytes));
-    store_le(bin + 4, kChunkBin);
+  char* bin = out.claim(8);
+  store_le(bin, static_cast<std::uint32_t>(bin_bytes));
+  store_le(bin + 4, kChunkBin);
+  if (!geometry) {
+    std::memset(out.claim(4), 0, 4);
+  } else {
     // Every array is a whole number of 4-byte words, so no padding falls between them.
     put_words(out, mesh.positions.data(), mesh.positions.size());
     if (mesh.has_normals()) put_words(out, normals, mesh.normals.size());

@@ -23,3 +23,9 @@ saddle_add_test(cli_progress_test progress_render_test.cpp ${PROJECT_SOURCE_DIR}
                 ${PROJECT_SOURCE_DIR}/tools/console.cpp)
 target_include_directories(cli_progress_test PRIVATE ${PROJECT_SOURCE_DIR}/tools)
 target_link_libraries(cli_progress_test PRIVATE CLI11::CLI11)
+
+# Every mesh format on standard output, with the VTP and GLB checkers of tests/io.
+saddle_add_test(cli_mesh_stdout_test cli_runner.cpp cli_mesh_stdout_test.cpp
+                ${PROJECT_SOURCE_DIR}/tests/io/mesh_export_checks.cpp)
+target_link_libraries(cli_mesh_stdout_test PRIVATE pugixml::pugixml ZLIB::ZLIB)
+add_dependencies(cli_mesh_stdout_test saddle_cli)

@@ -172,6 +172,10 @@ ExportedMesh parse_glb(const std::string& bytes) {
     EXPECT_EQ(bytes[check.bin_at + i], '\0') << "BIN padding is zeros";
   }
 
+  if (!doc.contains("meshes")) {
+    EXPECT_FALSE(doc.contains("accessors")) << "accessors without a mesh";
+    return mesh;
+  }
   EXPECT_EQ(doc.at("meshes").size(), 1u);
   EXPECT_EQ(doc.at("meshes").at(0).at("primitives").size(), 1u);
   EXPECT_EQ(doc.at("nodes").at(0).at("mesh"), 0);

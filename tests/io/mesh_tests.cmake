@@ -13,3 +13,17 @@ saddle_add_test(test_mesh_export
   ${CMAKE_CURRENT_LIST_DIR}/test_mesh_export.cpp
   ${CMAKE_CURRENT_LIST_DIR}/mesh_export_checks.cpp)
 target_link_libraries(test_mesh_export PRIVATE pugixml::pugixml ZLIB::ZLIB)
+
+# The same files read back by VTK's own readers (Debian: python3-vtk9, which installs for the
+# system interpreter, hence /usr/bin/python3 first). Without VTK the test reports itself
+# skipped (exit 77) with the reason.
+find_program(SADDLE_VTK_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT SADDLE_VTK_PYTHON)
+  find_program(SADDLE_VTK_PYTHON NAMES python3)
+endif()
+if(SADDLE_VTK_PYTHON)
+  add_test(NAME vtk_readback
+           COMMAND ${SADDLE_VTK_PYTHON} ${CMAKE_CURRENT_LIST_DIR}/vtk_readback.py
+                   $<TARGET_FILE:saddle_cli> ${PROJECT_SOURCE_DIR}/tests/data)
+  set_tests_properties(vtk_readback PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()

@@ -179,11 +179,13 @@ TEST(MeshExportGlb, ZeroNormalBecomesTheFaceNormalOnTheSameSide) {
   for (std::size_t v = 1; v < 8; ++v) EXPECT_EQ(file.normals[v], mesh.normals[v]) << v;
 }
 
-TEST(MeshExportGlb, MeshWithoutTrianglesIsAnEmptySceneWithoutBin) {
+TEST(MeshExportGlb, MeshWithoutTrianglesIsASceneWithOneEmptyNode) {
   ScratchDir dir;
   const std::string bytes = written(Mesh{}, dir, "e.glb");
   parse_glb(bytes);
-  EXPECT_EQ(bytes.find("buffers"), std::string::npos);
+  EXPECT_NE(bytes.find(R"("scenes":[{"nodes":[0]}],"nodes":[{}],"buffers":[{"byteLength":4}]})"), std::string::npos);
+  EXPECT_EQ(bytes.find("meshes"), std::string::npos);
+  EXPECT_EQ(bytes.substr(bytes.size() - 8), std::string("BIN\0\0\0\0\0", 8)) << "one zero word of BIN";
   std::uint32_t total;
   std::memcpy(&total, bytes.data() + 8, 4);
   EXPECT_EQ(total, bytes.size());
