@@ -56,23 +56,36 @@ CompressedArray compress(std::uint64_t size,
   std::vector<unsigned char> scratch(static_cast<std::size_t>(blocks) * bound);
   std::vector<std::uint64_t> sizes(static_cast<std::size_t>(blocks), 0);
   std::atomic<bool> failed{false};
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, static_cast<std::size_t>(blocks)),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      std::vector<unsigned char> plain(kBlockSize);
-                      for (std::size_t b = range.begin(); b != range.end(); ++b) {
-                        const std::uint64_t offset = std::uint64_t{b} * kBlockSize;
-                        const auto n = static_cast<std::size_t>(
-                            std::min<std::uint64_t>(kBlockSize, size - offset));
-                        fill(offset, n, plain.data());
-                        uLongf packed = static_cast<uLongf>(bound);
-                        if (compress2(scratch.data() + b * bound, &packed, plain.data(),
-                                      static_cast<uLong>(n), kLevel) != Z_OK) {
-                          failed = true;
-                          return;
-                        }
-                        sizes[b] = packed;
-                      }
-                    });
+  // One deflate state per run of blocks, reset between blocks: setting a state up clears
+  // about 256 KiB, which costs more than compressing a 32 KiB block (compress2 per block ran
+  // three times slower).
+  constexpr std::size_t kBlocksPerTask = 16;
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, static_cast<std::size_t>(blocks), kBlocksPerTask),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        std::vector<unsigned char> plain(kBlockSize);
+        z_stream stream{};
+        if (deflateInit(&stream, kLevel) != Z_OK) {
+          failed = true;
+          return;
+        }
+        for (std::size_t b = range.begin(); b != range.end(); ++b) {
+          const std::uint64_t offset = std::uint64_t{b} * kBlockSize;
+          const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(kBlockSize, size - offset));
+          fill(offset, n, plain.data());
+          deflateReset(&stream);
+          stream.next_in = plain.data();
+          stream.avail_in = static_cast<uInt>(n);
+          stream.next_out = scratch.data() + b * bound;
+          stream.avail_out = static_cast<uInt>(bound);
+          if (deflate(&stream, Z_FINISH) != Z_STREAM_END) {
+            failed = true;
+            break;
+          }
+          sizes[b] = bound - stream.avail_out;
+        }
+        deflateEnd(&stream);
+      });
   if (failed) {
     throw Error(ErrorCode::too_large, target, "zlib could not compress a block of the VTP file",
                 "zlib ran out of memory; write PLY instead");
