@@ -2,8 +2,8 @@
 //
 // Volume formats (chosen by extension, then by magic bytes): raw (no header), NRRD (.nrrd,
 // .nhdr), MetaImage (.mha, .mhd), VTK legacy STRUCTURED_POINTS (.vtk), VTK XML ImageData (.vti),
-// NIfTI-1 (.nii, .nii.gz). Mesh formats (chosen by extension): PLY, OBJ, STL, OFF; written
-// only: VTK XML PolyData (.vtp) and glTF 2.0 binary (.glb).
+// NIfTI-1 (.nii, .nii.gz). Mesh formats (chosen by extension): PLY, OBJ, STL, OFF, VTK XML
+// PolyData (.vtp) and glTF 2.0 binary (.glb).
 // Every failure throws saddle::Error naming the file and the problem; nothing reads out of
 // bounds whatever the bytes.
 #pragma once
@@ -107,7 +107,9 @@ void remove_unfinished_outputs() noexcept;
 
 // Reads PLY (ASCII or binary, either endianness, any common property types; faces with more
 // than 3 vertices are fanned), OBJ (v/f, negative indices, v/vt/vn forms), STL (binary or
-// ASCII; vertices are welded by exact position) and OFF. Throws Error(bad_input).
+// ASCII; vertices are welded by exact position), OFF, VTP (one piece of polygons, any
+// DataArray encoding) and GLB (triangle primitives with their buffer in the file, nodes
+// without transforms). Throws Error(bad_input).
 Mesh read_mesh(const std::filesystem::path& path);
 
 }  // namespace saddle

@@ -239,6 +239,8 @@ Mesh read_ply(const InputFile& file);
 Mesh read_obj(const InputFile& file);
 Mesh read_stl(const InputFile& file);
 Mesh read_off(const InputFile& file);
+Mesh read_glb(const InputFile& file);  // mesh_glb.cpp
+Mesh read_vtp(const InputFile& file);  // mesh_vtp.cpp
 
 // Writers receive a mesh already checked by write_mesh (normals and values empty or one per
 // vertex, every triangle index < vertex_count()).

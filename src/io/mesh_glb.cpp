@@ -26,7 +26,17 @@
 //   points), and a BIN chunk of one zero word in a buffer nothing refers to: the
 //   specification makes the chunk optional, but VTK 9.1's reader refuses a GLB without one.
 // - The GLB header stores the total length in 32 bits: larger meshes are Error(too_large).
+//
+// The reader (for `saddle verify`) takes any GLB whose buffer lives in its BIN chunk: every
+// triangle primitive (mode 4) of every mesh, concatenated; POSITION as float VEC3, NORMAL and
+// `_VALUE` when every primitive has them, indices of any unsigned type or none, any byte
+// stride. Positions are taken as stored: a file whose nodes move, turn or scale their meshes
+// is refused rather than read in a frame it does not mean, and so are other primitive modes,
+// sparse or normalised accessors and external buffers. Every offset, stride and count is
+// checked against the chunk before it is used.
 #include <cmath>
+
+#include <nlohmann/json.hpp>
 
 #include "io/mesh_formats.hpp"
 
@@ -207,6 +217,206 @@ void write_glb(const Mesh& mesh, AtomicFile& file) {
     put_words(out, mesh.triangles.data(), mesh.triangles.size());
   }
   out.flush();
+}
+
+namespace {
+
+using Json = nlohmann::json;
+
+// Reads GLB's JSON through checked accessors: a missing member, a wrong type or a number out
+// of range is one bad_input naming the member, never an exception of the JSON library.
+class GlbReader {
+ public:
+  GlbReader(const InputFile& file, const Json& doc, std::string_view bin) : file_(file), doc_(doc), bin_(bin) {}
+
+  const Json& member(const Json& object, const char* key, std::string_view where) const {
+    if (!object.is_object() || !object.contains(key)) fail(fmt::format("{} has no \"{}\"", where, key));
+    return object[key];
+  }
+  std::uint64_t count(const Json& value, std::string_view what) const {
+    if (!value.is_number_unsigned() && !(value.is_number_integer() && value.get<std::int64_t>() >= 0)) {
+      fail(fmt::format("{} is not a non-negative integer", what));
+    }
+    return value.get<std::uint64_t>();
+  }
+  std::uint64_t count_or(const Json& object, const char* key, std::uint64_t fallback, std::string_view where) const {
+    return object.contains(key) ? count(object[key], fmt::format("{} \"{}\"", where, key)) : fallback;
+  }
+  const Json& item(const char* array, std::uint64_t index) const {
+    if (!doc_.contains(array) || !doc_[array].is_array() || index >= doc_[array].size()) {
+      fail(fmt::format("\"{}\" has no element {}", array, index));
+    }
+    return doc_[array][static_cast<std::size_t>(index)];
+  }
+
+  // Element `i` of accessor `index` is at data() + offset + i * stride; checks type and range.
+  struct View {
+    const char* data;
+    std::uint64_t count, stride;
+    int component;
+  };
+  View accessor(std::uint64_t index, const char* type, std::initializer_list<int> components) const {
+    const std::string where = fmt::format("accessor {}", index);
+    const Json& a = item("accessors", index);
+    if (a.contains("sparse")) fail(where + " is sparse", "saddle reads plain accessors");
+    if (a.value("normalized", false)) fail(where + " is normalized", "saddle reads float and index accessors");
+    const Json& type_value = member(a, "type", where);
+    if (!type_value.is_string() || type_value.get<std::string>() != type) {
+      fail(fmt::format("{} has type {}, expected {}", where, quote(type_value.dump()), type));
+    }
+    const std::uint64_t component = count(member(a, "componentType", where), where + " componentType");
+    if (std::find(components.begin(), components.end(), static_cast<int>(component)) == components.end()) {
+      fail(fmt::format("{} has componentType {}, which saddle does not read here", where, component));
+    }
+    const std::uint64_t size = (component == 5121 ? 1 : component == 5123 ? 2 : 4) * (std::string_view(type) == "VEC3" ? 3 : 1);
+    const std::uint64_t n = count(member(a, "count", where), where + " count");
+    const std::uint64_t view_index = count(member(a, "bufferView", where), where + " bufferView");
+    const Json& view = item("bufferViews", view_index);
+    const std::string view_where = fmt::format("bufferView {}", view_index);
+    if (count_or(view, "buffer", 0, view_where) != 0) fail(view_where + " refers to a buffer other than the BIN chunk");
+    const std::uint64_t view_offset = count_or(view, "byteOffset", 0, view_where);
+    const std::uint64_t view_length = count(member(view, "byteLength", view_where), view_where + " byteLength");
+    const std::uint64_t stride = count_or(view, "byteStride", size, view_where);
+    const std::uint64_t offset = count_or(a, "byteOffset", 0, where);
+    if (stride < size || stride > 252) fail(fmt::format("{} has byteStride {} for elements of {} bytes", view_where, stride, size));
+    if (view_offset > bin_.size() || view_length > bin_.size() - view_offset) {
+      fail(fmt::format("{} (bytes {} to {}) lies outside the {} bytes of the BIN chunk", view_where, view_offset,
+                       view_offset + view_length, bin_.size()));
+    }
+    // n elements need (n - 1) * stride + size bytes; every term is below 2^40 here, so no overflow.
+    if (n > 0 && (offset > view_length || n > (std::uint64_t{1} << 40) ||
+                  (n - 1) * stride + size > view_length - offset)) {
+      fail(fmt::format("{} ({} elements) runs past the end of {}", where, n, view_where));
+    }
+    return {bin_.data() + view_offset + offset, n, stride, static_cast<int>(component)};
+  }
+
+  [[noreturn]] void fail(std::string problem, std::string hint = {}) const {
+    bad_input(file_, std::move(problem), std::move(hint));
+  }
+
+ private:
+  const InputFile& file_;
+  const Json& doc_;
+  std::string_view bin_;
+};
+
+Vec3f load_vec3(const char* p) {
+  return {load<float>(p, false), load<float>(p + 4, false), load<float>(p + 8, false)};
+}
+
+bool moves_its_mesh(const Json& node) {
+  if (node.contains("matrix")) {
+    const Json identity = Json::array({1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1});
+    if (node["matrix"] != identity) return true;
+  }
+  if (node.contains("translation") && node["translation"] != Json::array({0, 0, 0})) return true;
+  if (node.contains("rotation") && node["rotation"] != Json::array({0, 0, 0, 1})) return true;
+  if (node.contains("scale") && node["scale"] != Json::array({1, 1, 1})) return true;
+  return false;
+}
+
+}  // namespace
+
+Mesh read_glb(const InputFile& file) {
+  const std::string_view bytes = file.bytes();
+  if (bytes.size() < 20 || load<std::uint32_t>(bytes.data(), false) != kMagic) {
+    bad_input(file, "not a glTF binary file: it does not start with \"glTF\"");
+  }
+  if (const auto version = load<std::uint32_t>(bytes.data() + 4, false); version != 2) {
+    bad_input(file, fmt::format("GLB version {}; saddle reads glTF 2.0", version));
+  }
+  const std::uint64_t length = load<std::uint32_t>(bytes.data() + 8, false);
+  if (length > bytes.size()) {
+    bad_input(file, fmt::format("truncated: the header says {} bytes, the file has {}", length, bytes.size()));
+  }
+  const std::string_view glb = bytes.substr(0, static_cast<std::size_t>(length));
+  const std::uint64_t json_length = load<std::uint32_t>(glb.data() + 12, false);
+  if (load<std::uint32_t>(glb.data() + 16, false) != kChunkJson || json_length > glb.size() - 20) {
+    bad_input(file, "the first chunk is not a complete JSON chunk");
+  }
+  std::string_view bin;
+  const std::uint64_t after = 20 + json_length;
+  if (glb.size() - after >= 8 && load<std::uint32_t>(glb.data() + after + 4, false) == kChunkBin) {
+    const std::uint64_t bin_length = load<std::uint32_t>(glb.data() + after, false);
+    if (bin_length > glb.size() - after - 8) bad_input(file, "the BIN chunk runs past the end of the file");
+    bin = glb.substr(static_cast<std::size_t>(after + 8), static_cast<std::size_t>(bin_length));
+  }
+  const Json doc = Json::parse(glb.substr(20, static_cast<std::size_t>(json_length)), nullptr, false);
+  if (doc.is_discarded() || !doc.is_object()) bad_input(file, "the JSON chunk is not a JSON object");
+
+  Mesh mesh;
+  try {
+    const GlbReader r(file, doc, bin);
+    if (doc.contains("nodes") && doc["nodes"].is_array()) {
+      for (const Json& node : doc["nodes"]) {
+        if (node.is_object() && moves_its_mesh(node)) {
+          r.fail("a node transforms its mesh (matrix, translation, rotation or scale)",
+                 "saddle verify reads positions as stored; apply the transforms first");
+        }
+      }
+    }
+    // References into `doc` (value() would hand out copies, and `primitives` keeps pointers).
+    static const Json kNone = Json::array();
+    const Json& buffers = doc.contains("buffers") ? doc["buffers"] : kNone;
+    const Json& meshes = doc.contains("meshes") ? doc["meshes"] : kNone;
+    for (const Json& buffer : buffers) {
+      if (buffer.is_object() && buffer.contains("uri")) r.fail("a buffer refers to an external file", "pack it into the GLB");
+    }
+    std::vector<const Json*> primitives;
+    for (const Json& m : meshes) {
+      for (const Json& p : r.member(m, "primitives", "a mesh")) primitives.push_back(&p);
+    }
+    bool normals = !primitives.empty(), values = !primitives.empty();
+    for (const Json* p : primitives) {
+      if (r.count_or(*p, "mode", 4, "a primitive") != 4) {
+        r.fail(fmt::format("a primitive has mode {}; saddle reads triangles (mode 4)", (*p)["mode"].dump()));
+      }
+      const Json& attributes = r.member(*p, "attributes", "a primitive");
+      normals = normals && attributes.contains("NORMAL");
+      values = values && attributes.contains("_VALUE");
+    }
+    for (const Json* p : primitives) {
+      const Json& attributes = (*p)["attributes"];
+      const auto position = r.accessor(r.count(r.member(attributes, "POSITION", "a primitive's attributes"), "POSITION"),
+                                       "VEC3", {5126});
+      const std::uint64_t first = mesh.positions.size();
+      check_vertex_count(file, first + position.count);
+      for (std::uint64_t i = 0; i < position.count; ++i) mesh.positions.push_back(load_vec3(position.data + i * position.stride));
+      if (normals) {
+        const auto n = r.accessor(r.count(attributes["NORMAL"], "NORMAL"), "VEC3", {5126});
+        if (n.count != position.count) r.fail("a primitive has a NORMAL count unlike its POSITION count");
+        for (std::uint64_t i = 0; i < n.count; ++i) mesh.normals.push_back(load_vec3(n.data + i * n.stride));
+      }
+      if (values) {
+        const auto v = r.accessor(r.count(attributes["_VALUE"], "_VALUE"), "SCALAR", {5126});
+        if (v.count != position.count) r.fail("a primitive has a _VALUE count unlike its POSITION count");
+        for (std::uint64_t i = 0; i < v.count; ++i) mesh.values.push_back(load<float>(v.data + i * v.stride, false));
+      }
+      std::vector<std::uint32_t> corners;
+      if (p->contains("indices")) {
+        const auto ix = r.accessor(r.count((*p)["indices"], "indices"), "SCALAR", {5121, 5123, 5125});
+        corners.reserve(static_cast<std::size_t>(ix.count));
+        for (std::uint64_t i = 0; i < ix.count; ++i) {
+          const char* at = ix.data + i * ix.stride;
+          const std::uint64_t v = ix.component == 5121 ? static_cast<unsigned char>(*at)
+                                  : ix.component == 5123 ? load<std::uint16_t>(at, false)
+                                                         : load<std::uint32_t>(at, false);
+          if (v >= position.count) {
+            r.fail(fmt::format("index {} of a primitive refers to vertex {}, but it has {}", i, v, position.count));
+          }
+          corners.push_back(static_cast<std::uint32_t>(first + v));
+        }
+      } else {
+        for (std::uint64_t i = 0; i < position.count; ++i) corners.push_back(static_cast<std::uint32_t>(first + i));
+      }
+      if (corners.size() % 3 != 0) r.fail(fmt::format("a triangle primitive has {} corners, not a multiple of 3", corners.size()));
+      for (std::size_t i = 0; i < corners.size(); i += 3) mesh.triangles.push_back({corners[i], corners[i + 1], corners[i + 2]});
+    }
+  } catch (const nlohmann::json::exception& e) {
+    bad_input(file, fmt::format("the glTF JSON does not have the expected structure: {}", e.what()));
+  }
+  return mesh;
 }
 
 }  // namespace saddle::io

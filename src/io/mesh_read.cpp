@@ -61,6 +61,11 @@ std::string_view first_statement(std::string_view bytes) {
 
 std::optional<MeshFormat> sniff_format(std::string_view bytes) {
   if (bytes.substr(0, 4) == "ply\n" || bytes.substr(0, 5) == "ply\r\n") return MeshFormat::ply;
+  if (bytes.substr(0, 4) == "glTF") return MeshFormat::glb;
+  if (bytes.substr(0, 1) == "<" && bytes.substr(0, 4096).find("<VTKFile") != std::string_view::npos &&
+      bytes.substr(0, 4096).find("PolyData") != std::string_view::npos) {
+    return MeshFormat::vtp;
+  }
   if (bytes.size() >= 84) {
     const auto count = load<std::uint32_t>(bytes.data() + 80, false);
     if (bytes.size() == 84 + std::uint64_t{50} * count) return MeshFormat::stl;
@@ -214,19 +219,15 @@ Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path) {
   if (!format) format = io::sniff_format(file.bytes());
   if (!format) {
     throw Error(ErrorCode::bad_input, file.name(), "unsupported mesh format",
-                "saddle reads .ply, .obj, .stl and .off meshes");
+                "saddle reads .ply, .obj, .stl, .off, .vtp and .glb meshes");
   }
   switch (*format) {
     case MeshFormat::ply: return io::read_ply(file);
     case MeshFormat::obj: return io::read_obj(file);
     case MeshFormat::stl: return io::read_stl(file);
     case MeshFormat::off: return io::read_off(file);
-    case MeshFormat::vtp:
-    case MeshFormat::glb:
-      throw Error(ErrorCode::bad_input, file.name(),
-                  fmt::format("saddle writes {} meshes but does not read them",
-                              *format == MeshFormat::vtp ? ".vtp" : ".glb"),
-                  "write the mesh as .ply to check it with saddle verify");
+    case MeshFormat::vtp: return io::read_vtp(file);
+    case MeshFormat::glb: return io::read_glb(file);
   }
   throw Error(ErrorCode::internal, file.name(), "unhandled mesh format");
 }

@@ -8,9 +8,11 @@ saddle_add_test(test_mesh_io
   ${CMAKE_CURRENT_LIST_DIR}/test_output_destination.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_mesh_not_regular.cpp)
 
-# The write-only formats (VTP, GLB), checked by independent readers of their specifications.
+# VTP and GLB: written files checked by independent readers of their specifications, and
+# saddle's own readers of both on saddle's and VTK's files.
 saddle_add_test(test_mesh_export
   ${CMAKE_CURRENT_LIST_DIR}/test_mesh_export.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_mesh_export_read.cpp
   ${CMAKE_CURRENT_LIST_DIR}/mesh_export_checks.cpp)
 target_link_libraries(test_mesh_export PRIVATE pugixml::pugixml ZLIB::ZLIB)
 

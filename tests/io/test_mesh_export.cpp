@@ -213,21 +213,6 @@ TEST(MeshExportFormats, ExtensionsAreRecognisedInAnyCase) {
   EXPECT_EQ(mesh_format_from_path("m.gltf"), std::nullopt) << "only the binary form is written";
 }
 
-TEST(MeshExportFormats, ReadingThemIsRefusedWithAHint) {
-  ScratchDir dir;
-  for (const char* name : {"m.vtp", "m.glb"}) {
-    write_mesh(cube_mesh(), dir / name);
-    try {
-      read_mesh(dir / name);
-      FAIL() << name;
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::bad_input);
-      EXPECT_EQ(e.problem(), fmt::format("saddle writes {} meshes but does not read them",
-                                         fs::path(name).extension().string()));
-    }
-  }
-}
-
 TEST(MeshExportFormats, DescriptorOutputIsByteForByteTheFileOutput) {
   ScratchDir dir;
   const Mesh mesh = demo_mesh(true, true);
