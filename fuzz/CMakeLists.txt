@@ -24,7 +24,7 @@ foreach(family raw nrrd metaimage vtk_legacy vti nifti)
 endforeach()
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_mesh_read.cpp)
-  foreach(format ply obj stl off)
+  foreach(format ply obj stl off vtp glb)
     saddle_add_fuzzer(fuzz_mesh_${format} fuzz_mesh_read.cpp)
     target_compile_definitions(fuzz_mesh_${format} PRIVATE SADDLE_FUZZ_MESH_EXTENSION=".${format}")
   endforeach()

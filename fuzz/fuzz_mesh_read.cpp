@@ -6,8 +6,8 @@
 // outside it.
 //
 // Built once per reader family by defining SADDLE_FUZZ_MESH_EXTENSION (".ply", ".obj", ".stl",
-// ".off"), so that the fuzzer spends its time inside one parser; without it the first byte of
-// the input picks the family, which lets one target cover all four.
+// ".off", ".vtp", ".glb"), so that the fuzzer spends its time inside one parser; without it the
+// first byte of the input picks the family, which lets one target cover all of them.
 #include <unistd.h>
 
 #include <cstdint>
@@ -35,12 +35,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #ifdef SADDLE_FUZZ_MESH_EXTENSION
   static const std::string path = scratch_path(SADDLE_FUZZ_MESH_EXTENSION);
 #else
-  static const char* const kExtensions[] = {".ply", ".obj", ".stl", ".off", ".bin"};
+  static const char* const kExtensions[] = {".ply", ".obj", ".stl", ".off", ".vtp", ".glb", ".bin"};
   if (size == 0) return 0;
   static const std::string paths[] = {scratch_path(kExtensions[0]), scratch_path(kExtensions[1]),
                                       scratch_path(kExtensions[2]), scratch_path(kExtensions[3]),
-                                      scratch_path(kExtensions[4])};
-  const std::string& path = paths[data[0] % 5];  // ".bin": recognised by content
+                                      scratch_path(kExtensions[4]), scratch_path(kExtensions[5]),
+                                      scratch_path(kExtensions[6])};
+  const std::string& path = paths[data[0] % 7];  // ".bin": recognised by content
   ++data;
   --size;
 #endif

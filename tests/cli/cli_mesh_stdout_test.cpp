@@ -1,7 +1,8 @@
 // saddle extract -o - --format F: every mesh format goes to standard output byte for byte as it
 // would go to a file, with nothing else on stdout; VTP and GLB pass their specification
 // checkers there too; a binary format is refused on a terminal; a reader that closes the pipe
-// ends saddle by SIGPIPE, or, with SIGPIPE ignored, gives exit 3 and one line.
+// ends saddle by SIGPIPE, or, with SIGPIPE ignored, gives exit 3 and one line. saddle verify
+// checks the VTP and GLB files it wrote.
 #include <fcntl.h>
 #include <pty.h>
 #include <signal.h>
@@ -107,6 +108,15 @@ TEST_F(CliMeshStdout, FormatNamesAndExtensionsIncludeVtpAndGlb) {
   EXPECT_EQ(unknown.err,
             "saddle: error: mesh.gltf: cannot tell the mesh format from the file name (hint: end it in .ply, .obj, "
             ".stl, .off, .vtp or .glb, or give --format)\n");
+}
+
+TEST_F(CliMeshStdout, VerifyChecksTheVtpAndGlbItWrote) {
+  for (const char* name : {"m.vtp", "m.glb"}) {
+    ASSERT_EQ(run(concat({"extract", "-q", "-o", name, "--normals"}, kBucky128)).status, 0);
+    const CliResult r = run(concat(concat({"verify"}, kBucky128), {name}));
+    EXPECT_EQ(r.status, 0) << name << ": " << r.err << r.out;
+    EXPECT_NE(r.out.find("PASS"), std::string::npos) << r.out;
+  }
 }
 
 // ---- a closed pipe ------------------------------------------------------------------------
