@@ -330,6 +330,7 @@ Mesh read_glb(const InputFile& file) {
   if (length > bytes.size()) {
     bad_input(file, fmt::format("truncated: the header says {} bytes, the file has {}", length, bytes.size()));
   }
+  if (length < 20) bad_input(file, fmt::format("the header says {} bytes, fewer than a GLB's headers take", length));
   const std::string_view glb = bytes.substr(0, static_cast<std::size_t>(length));
   const std::uint64_t json_length = load<std::uint32_t>(glb.data() + 12, false);
   if (load<std::uint32_t>(glb.data() + 16, false) != kChunkJson || json_length > glb.size() - 20) {

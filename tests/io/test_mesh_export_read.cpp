@@ -153,6 +153,10 @@ TEST(MeshExportRead, GlbErrorsSayWhatIsWrong) {
   std::string overrun = good;
   overrun.replace(overrun.find(R"("byteLength":36)"), 15, R"("byteLength":96)");
   EXPECT_EQ(error_of(dir, "a.glb", overrun), "bufferView 2 (bytes 108 to 204) lies outside the 144 bytes of the BIN chunk");
+  std::string short_length = good;
+  short_length[8] = 13;  // found by fuzz_mesh_glb: a length inside the headers
+  short_length[9] = short_length[10] = short_length[11] = 0;
+  EXPECT_EQ(error_of(dir, "a.glb", short_length), "the header says 13 bytes, fewer than a GLB's headers take");
   std::string json_broken = good;
   json_broken[20] = '[';
   EXPECT_EQ(error_of(dir, "a.glb", json_broken), "the JSON chunk is not a JSON object");
