@@ -9,6 +9,7 @@ packages=(
   libcgal-dev
   gcc libtiff-dev libhdf5-dev libgdcm-dev
   libgtest-dev libbenchmark-dev
+  python3-vtk9 python3-numpy
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev); fi
 SUDO=""

@@ -255,6 +255,8 @@ const char* mesh_format_name(MeshFormat format) {
     case MeshFormat::obj: return "obj";
     case MeshFormat::stl: return "stl";
     case MeshFormat::off: return "off";
+    case MeshFormat::vtp: return "vtp";
+    case MeshFormat::glb: return "glb";
   }
   return "?";
 }

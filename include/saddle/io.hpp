@@ -5,7 +5,8 @@
 // NIfTI-1 and NIfTI-2 (.nii, .nii.gz) and Analyze-style .hdr/.img pairs, TIFF (a multi-page
 // file, a directory or a printf-style pattern of 2D files), HDF5 (FILE.h5:/path/to/dataset),
 // DICOM (a file, or a directory of series; docs/formats.md),
-// and "-" for a raw or NRRD stream on standard input. Mesh formats (chosen by extension): PLY, OBJ, STL, OFF.
+// and "-" for a raw or NRRD stream on standard input. Mesh formats (chosen by extension): PLY, OBJ,
+// STL, OFF, VTK XML PolyData (.vtp) and glTF 2.0 binary (.glb).
 // Every failure throws saddle::Error naming the file and the problem; nothing reads out of
 // bounds whatever the bytes.
 #pragma once
@@ -113,8 +114,8 @@ bool is_hdf5_input(const std::filesystem::path& path);
 Volume read_volume(const std::filesystem::path& path, const VolumeLayout& layout = {},
                    VolumeInfo* info = nullptr, const std::function<void(double)>& progress = {});
 
-enum class MeshFormat : std::uint8_t { ply, obj, stl, off };
-// By extension (.ply, .obj, .stl, .off, case-insensitive); nullopt if unknown.
+enum class MeshFormat : std::uint8_t { ply, obj, stl, off, vtp, glb };
+// By extension (.ply, .obj, .stl, .off, .vtp, .glb, case-insensitive); nullopt if unknown.
 std::optional<MeshFormat> mesh_format_from_path(const std::filesystem::path& path);
 
 struct MeshWriteOptions {
@@ -160,7 +161,9 @@ void remove_unfinished_outputs() noexcept;
 
 // Reads PLY (ASCII or binary, either endianness, any common property types; faces with more
 // than 3 vertices are fanned), OBJ (v/f, negative indices, v/vt/vn forms), STL (binary or
-// ASCII; vertices are welded by exact position) and OFF. Throws Error(bad_input).
+// ASCII; vertices are welded by exact position), OFF, VTP (one piece of polygons, any
+// DataArray encoding) and GLB (triangle primitives with their buffer in the file, nodes
+// without transforms). Throws Error(bad_input).
 Mesh read_mesh(const std::filesystem::path& path);
 
 }  // namespace saddle

@@ -239,6 +239,8 @@ Mesh read_ply(const InputFile& file);
 Mesh read_obj(const InputFile& file);
 Mesh read_stl(const InputFile& file);
 Mesh read_off(const InputFile& file);
+Mesh read_glb(const InputFile& file);  // mesh_glb.cpp
+Mesh read_vtp(const InputFile& file);  // mesh_vtp.cpp
 
 // Writers receive a mesh already checked by write_mesh (normals and values empty or one per
 // vertex, every triangle index < vertex_count()).
@@ -246,6 +248,8 @@ void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii);
 void write_obj(const Mesh& mesh, AtomicFile& file);
 void write_stl(const Mesh& mesh, AtomicFile& file);
 void write_off(const Mesh& mesh, AtomicFile& file);
+void write_vtp(const Mesh& mesh, AtomicFile& file);  // mesh_vtp.cpp
+void write_glb(const Mesh& mesh, AtomicFile& file);  // mesh_glb.cpp
 
 // Appends the fan (v0, v[i], v[i+1]) of a polygon to `triangles`: the triangulation every
 // reader uses for faces of more than three corners. Polygons of fewer than three are skipped.

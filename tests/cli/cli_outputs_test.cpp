@@ -292,7 +292,7 @@ TEST_F(CliOutputs, DashWithoutFormatIsAUsageError) {
   EXPECT_EQ(r.status, 1);
   EXPECT_EQ(r.err,
             "saddle: error: -o -: standard output has no extension to tell the format (hint: "
-            "add --format ply, obj, stl or off)\n");
+            "add --format ply, obj, stl, off, vtp or glb)\n");
   EXPECT_TRUE(r.out.empty());
 }
 
@@ -338,7 +338,9 @@ TEST_F(CliOutputs, TwoOutputsToStdoutAreRefused) {
 
 TEST_F(CliOutputs, SeveralThresholdsToStdoutAreRefused) {
   expect_refused({"extract", "-o", "-", "--format", "ply", "--iso", "0", "--iso", "0.5"},
-                 {"-o (iso 0) and -o (iso 0.5) both write to standard output"});
+                 {"saddle: error: -o -: 2 thresholds make 2 meshes, but standard output holds one; "
+                  "nothing was written (hint: give -o a file name (with {iso} where the threshold "
+                  "goes), or run saddle once per threshold)"});
 }
 
 TEST_F(CliOutputs, DevStdoutAndDashAreTheSameOutput) {
