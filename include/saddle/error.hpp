@@ -18,6 +18,8 @@ enum class ErrorCode : int {
   output = 3,      // an output file could not be written
   too_large = 4,   // the input or result exceeds what can be represented or allocated
   internal = 5,    // a broken invariant: a bug in saddle
+  cancelled = 6,   // a progress callback asked the work to stop (saddle/progress.hpp); the
+                   // command-line tool never asks (an interrupt ends it by signal instead)
 };
 
 // Exit status the command-line tool uses for each code (documented in docs/cli.md).

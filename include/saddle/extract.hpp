@@ -16,6 +16,7 @@
 #include <string_view>
 
 #include "saddle/mesh.hpp"
+#include "saddle/progress.hpp"
 #include "saddle/volume.hpp"
 
 namespace saddle {
@@ -37,8 +38,10 @@ struct ExtractOptions {
   // axis_aligned: origin + spacing ∘ index (D ignored). index: sample indices.
   Frame frame = Frame::world;
   int threads = 0;        // 0: all hardware threads
-  // Called from the calling thread with a fraction in [0,1]; may be empty.
-  std::function<void(double)> progress;
+  // Called on the calling thread with non-decreasing fractions ending at 1, at least every
+  // ~20 ms of work; may be empty. A callback returning false stops the extraction, which
+  // then throws Error(cancelled) (saddle/progress.hpp).
+  Progress progress;
 };
 
 struct ExtractStats {
@@ -52,8 +55,16 @@ struct ExtractStats {
 };
 
 // Extracts the isosurface F = iso. Throws Error(usage) for a non-finite iso, Error(bad_input)
-// for an empty (default-constructed) volume or one with NaN/Inf samples (first index in the
-// message), Error(too_large) when the mesh would need more than 2^32-1 vertices.
+// for an empty (default-constructed) volume, a view require_valid_view refuses or NaN/Inf
+// samples (first index in the message), Error(too_large) when the mesh would need more than
+// 2^32-1 vertices, Error(cancelled) when options.progress asked to stop.
+//
+// A VolumeView is read in place through its strides, whatever their order and signs: the mesh
+// is byte for byte the one extract() returns for a contiguous copy of the same samples (same
+// dims, spacing, origin, direction). `extract(volume)` is `extract(volume.view())`.
+//
+// The result owns its arrays (saddle/mesh.hpp): moving the Mesh into a heap object moves the
+// buffers without copying them, which is how a caller shares them with another runtime.
 //
 // Orientation: triangles wind counter-clockwise seen from the side where F < iso, so their
 // right-hand normals (and the --normals gradient normals) point from F >= iso toward F < iso,
@@ -62,30 +73,42 @@ struct ExtractStats {
 //
 // Thread safety: extract() may run concurrently from several threads, on the same volume or
 // not, as long as no thread modifies the volume meanwhile.
+Mesh extract(const VolumeView& volume, double iso, const ExtractOptions& options = {},
+             ExtractStats* stats = nullptr);
 Mesh extract(const Volume& volume, double iso, const ExtractOptions& options = {},
              ExtractStats* stats = nullptr);
 
 // Holds a volume's min-max octree so that several thresholds reuse it.
 //
-// Lifetime: the Extractor keeps a reference to `volume`, not a copy (volumes are often
-// gigabytes); the volume must outlive the Extractor and stay unchanged while it is used.
-// A temporary volume would be destroyed at the end of the constructor's full-expression, so
-// constructing from an rvalue does not compile.
+// Lifetime: the Extractor keeps a view of the samples, not a copy (volumes are often
+// gigabytes); they must outlive the Extractor and stay unchanged while it is used. A
+// temporary Volume would be destroyed at the end of the constructor's full-expression, so
+// constructing from an rvalue Volume does not compile. A view's owner can instead be handed
+// over as `keep_alive`, which the Extractor holds (shares) until it is destroyed: a Python
+// array, a std::shared_ptr<std::vector<float>>, a shared_ptr<const Volume>.
+//
+// `progress` watches the NaN/Inf scan and the octree build (fractions from 0 to 1) and may
+// stop them: the constructor then throws Error(cancelled).
 //
 // Thread safety: extract() is const and may be called concurrently from several threads on one
 // Extractor (the octree is only read; each call has its own worker arena and scratch memory);
 // every call returns the same mesh it would return alone.
 class Extractor {
  public:
-  // Builds the octree; throws as extract() does for an empty volume or NaN/Inf samples.
-  explicit Extractor(const Volume& volume, int threads = 0);
-  Extractor(const Volume&& volume, int threads = 0) = delete;  // catches every rvalue
+  // Builds the octree; throws as extract() does for an empty volume, an invalid view or
+  // NaN/Inf samples.
+  explicit Extractor(const Volume& volume, int threads = 0, Progress progress = {});
+  Extractor(const Volume&& volume, int threads = 0, Progress progress = {}) = delete;  // catches every rvalue
+  explicit Extractor(const VolumeView& volume, int threads = 0, std::shared_ptr<const void> keep_alive = {},
+                     Progress progress = {});
   ~Extractor();
   Extractor(const Extractor&) = delete;
   Extractor& operator=(const Extractor&) = delete;
 
   Mesh extract(double iso, const ExtractOptions& options = {}, ExtractStats* stats = nullptr) const;
 
+  // The samples this Extractor reads (a view of the Volume it was built from).
+  const VolumeView& volume() const noexcept;
   double octree_build_seconds() const noexcept;
   std::uint64_t octree_bytes() const noexcept;
 

@@ -13,6 +13,8 @@ namespace saddle {
 
 using Vec3f = std::array<float, 3>;
 using Triangle = std::array<std::uint32_t, 3>;
+static_assert(sizeof(Vec3f) == 3 * sizeof(float) && sizeof(Triangle) == 3 * sizeof(std::uint32_t),
+              "mesh arrays are handed over as packed n x 3 arrays");
 
 // An allocator whose resize() leaves new elements default-initialised instead of zeroing
 // them. The extractor sizes its output once and then writes every element from several
@@ -51,6 +53,14 @@ using Buffer = std::vector<T, UninitializedAllocator<T>>;
 // either empty or hold one entry per vertex. Counts are 64-bit (size_t); vertex indices are
 // 32-bit, which suffices for up to 4,294,967,295 vertices (48 GB of positions); extraction
 // reports Error(too_large) beyond that.
+//
+// Handing the arrays over without a copy: a Mesh owns its four buffers, and moving it (or one
+// buffer) moves them without copying a byte: data() stays the same pointer, valid while the
+// moved-to object lives and is not resized. So `new Mesh(std::move(mesh))` gives a heap object
+// whose lifetime can be tied to whoever reads the arrays (the Python binding keeps it in a
+// capsule that its NumPy arrays reference). Vec3f and Triangle are three packed 4-byte values
+// (12 bytes, asserted below), so positions/normals are an n x 3 float32 array and triangles
+// an m x 3 uint32 array, row-major.
 struct Mesh {
   Buffer<Vec3f> positions;
   Buffer<Vec3f> normals;

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "saddle/mesh.hpp"
+#include "saddle/progress.hpp"
 #include "saddle/volume.hpp"
 
 namespace saddle {
@@ -68,9 +69,11 @@ struct VerifyOptions {
   int max_triangles_per_cell = 24;
   // At most this many offending cells are listed in the report (all are counted).
   std::size_t max_listed_cells = 64;
-  // When set, called on the calling thread with the fraction of the work done, after each
-  // stage of the checks: non-decreasing, from 0 to 1 (1 when the report is complete).
-  std::function<void(double)> progress;
+  // When set, called on the calling thread with the fraction of the work done: 0 first, after
+  // each stage of the checks, and within stages at least every ~20 ms of work; increasing,
+  // from 0 to 1 (1 when the report is complete). A callback returning false stops the checks,
+  // and verify_mesh throws Error(cancelled) (saddle/progress.hpp).
+  Progress progress;
 };
 
 // One check. `name` is stable (documented in verify_mesh below); `summary` says in words what
@@ -147,7 +150,11 @@ struct VerifyReport {
 //                        (skipped unless check_self_intersections); triangles with collinear
 //                        corners are left to degenerate_triangles
 // Throws Error(usage) for a non-finite iso or invalid options, Error(bad_input) for a volume
-// with NaN/Inf samples, a triangle index out of range or non-finite positions.
+// with NaN/Inf samples or a view require_valid_view refuses, a triangle index out of range
+// or non-finite positions, Error(cancelled) when options.progress asked to stop. A view is
+// read in place through its strides; the report is the one a contiguous copy would get.
+VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
+                         const VerifyOptions& options = {});
 VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh,
                          const VerifyOptions& options = {});
 

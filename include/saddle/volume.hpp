@@ -60,6 +60,63 @@ namespace detail {
 using Index3 = std::array<std::int64_t, 3>;
 using Vec3d = std::array<double, 3>;
 
+// Samples someone else owns, seen as a volume: no copy, no ownership. Sample (i, j, k),
+// 0 <= i < dims[0] ..., is the `type` value at
+//     data + (i * strides[0] + j * strides[1] + k * strides[2]) * scalar_size(type)
+// so `data` points at sample (0, 0, 0) and strides count ELEMENTS (not bytes). Strides may have
+// either sign and any order: x fastest ({1, nx, nx*ny}, what Volume stores), Fortran or C
+// order, every second sample, a transposed or a reversed axis. Spacing, origin and direction
+// mean what they mean for Volume (index (i, j, k) lies at origin + D · (spacing ∘ (i, j, k))).
+// The kernels read through the strides; the contiguous case (strides[0] == 1) keeps their
+// vectorised row loops, other views cost a gather per sample. The view must stay valid and
+// unchanged while a call (or an Extractor) uses it. Check one from outside the program with
+// require_valid_view; the entry points that take a view do so themselves.
+struct VolumeView {
+  const std::byte* data = nullptr;
+  ScalarType type = ScalarType::f32;
+  Index3 dims{0, 0, 0};
+  std::array<std::int64_t, 3> strides{0, 0, 0};
+  Vec3d spacing{1.0, 1.0, 1.0};
+  Vec3d origin{0.0, 0.0, 0.0};
+  std::array<double, 9> direction{1, 0, 0, 0, 1, 0, 0, 0, 1};
+
+  // Samples stored x fastest, then y, then z (a std::vector<float> of nx*ny*nz, say).
+  template <class T>
+  static VolumeView contiguous(const T* samples, Index3 dims) noexcept {
+    return strided(samples, dims, {1, dims[0], dims[0] * dims[1]});
+  }
+  template <class T>
+  static VolumeView strided(const T* samples, Index3 dims, std::array<std::int64_t, 3> strides) noexcept {
+    VolumeView v;
+    v.data = reinterpret_cast<const std::byte*>(samples);
+    v.type = scalar_type_of<T>();
+    v.dims = dims;
+    v.strides = strides;
+    return v;
+  }
+
+  std::uint64_t sample_count() const noexcept {
+    return static_cast<std::uint64_t>(dims[0]) * static_cast<std::uint64_t>(dims[1]) *
+           static_cast<std::uint64_t>(dims[2]);
+  }
+  // Strides {1, nx, nx*ny}: the layout of Volume.
+  bool contiguous() const noexcept {
+    return strides[0] == 1 && strides[1] == dims[0] && strides[2] == dims[0] * dims[1];
+  }
+  // Offset of sample (i, j, k) from `data`, in elements.
+  std::int64_t offset(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
+    return i * strides[0] + j * strides[1] + k * strides[2];
+  }
+  // Slow, type-dispatched access for tests and tools; kernels read typed pointers.
+  double value(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept;
+};
+
+// Throws Error(bad_input) naming `context` unless the view can be read: data not null, every
+// dimension >= 2, every stride non-zero, the sample count and the farthest sample's byte
+// offset within 2^62 (Error(too_large) beyond), spacing finite and > 0, origin finite, and a
+// direction matrix require_valid_direction accepts.
+void require_valid_view(const VolumeView& v, std::string_view context);
+
 class Volume {
  public:
   Volume() = default;
@@ -91,6 +148,10 @@ class Volume {
   void set_origin(const Vec3d& o, std::string_view context = "volume");
   // Throws what require_valid_direction throws.
   void set_direction(const std::array<double, 9>& d, std::string_view context = "volume");
+
+  // The samples as a contiguous view (strides {1, nx, ny*nx}) with this volume's spacing,
+  // origin and direction; valid while the volume lives and is not assigned to.
+  VolumeView view() const noexcept;
 
   std::byte* bytes() noexcept { return data_.get(); }
   const std::byte* bytes() const noexcept { return data_.get(); }
@@ -164,6 +225,7 @@ struct FrameTransform {
   // A index-space displacement in the frame: R · (scale ∘ d).
   Vec3d vector(const Vec3d& d) const noexcept;
 };
+FrameTransform frame_transform(const VolumeView& v, Frame f);
 FrameTransform frame_transform(const Volume& v, Frame f);
 
 // One pass over the samples.
@@ -173,11 +235,17 @@ struct VolumeStats {
   std::optional<std::uint64_t> first_nonfinite;  // linear index
   std::vector<std::uint64_t> histogram;   // `bins` equal bins over [min, max]
 };
+VolumeStats compute_stats(const VolumeView& v, int bins = 16);  // linear index i + nx*(j + ny*k)
 VolumeStats compute_stats(const Volume& v, int bins = 16);
 
 // Throws Error(bad_input) naming `context` and the first NaN/Inf sample (as i j k) if any.
 // Integer volumes pass without a scan.
+void require_finite(const VolumeView& v, std::string_view context);
 void require_finite(const Volume& v, std::string_view context);
+// The same scan for long calls: between blocks of samples it polls `poll` (saddle/progress.hpp)
+// and throws Error(cancelled) naming `context` when the callback asked to stop.
+class ProgressPoll;
+void require_finite(const VolumeView& v, std::string_view context, ProgressPoll& poll);
 
 // Built-in default volume for `saddle extract` with no input: a procedural field with
 // interesting topology (a gyroid blended with a sphere, plus a few ambiguous features).

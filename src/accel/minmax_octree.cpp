@@ -6,6 +6,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
 #include <limits>
 
 #include "core/dispatch.hpp"
@@ -28,8 +29,8 @@ std::uint64_t MinMaxOctree::bytes() const noexcept {
   return n;
 }
 
-MinMaxOctree::MinMaxOctree(const Volume& volume, int threads) {
-  const Index3 dims = volume.dims();
+MinMaxOctree::MinMaxOctree(const VolumeView& volume, int threads, ProgressPoll* poll, double begin, double end) {
+  const Index3 dims = volume.dims;
   bricks_ = brick_grid(dims);
   Level base;
   base.size = bricks_;
@@ -40,24 +41,33 @@ MinMaxOctree::MinMaxOctree(const Volume& volume, int threads) {
   // say so on stderr. (accel may not use extract, so the two-line rule is not shared.)
   const int hardware = tbb::info::default_concurrency();
   tbb::task_arena arena(threads > 0 ? std::min(threads, hardware) : hardware);
-  dispatch_scalar(volume.type(), [&](auto tag) {
+  std::atomic<std::int64_t> done{0};
+  dispatch_scalar(volume.type, [&](auto tag) {
     using T = typename decltype(tag)::type;
-    const T* data = volume.data<T>();
-    const std::int64_t nx = dims[0], ny = dims[1];
+    const T* data = reinterpret_cast<const T*>(volume.data);
+    const std::int64_t sx = volume.strides[0], sy = volume.strides[1], sz = volume.strides[2];
     arena.execute([&] {
       tbb::parallel_for(std::int64_t{0}, bricks_[2], [&](std::int64_t bz) {
+        if (poll && poll->stopped()) return;
         const std::int64_t z0 = bz * kBrick, z1 = std::min(z0 + kBrick, dims[2] - 1);
         for (std::int64_t by = 0; by < bricks_[1]; ++by) {
           const std::int64_t y0 = by * kBrick, y1 = std::min(y0 + kBrick, dims[1] - 1);
           for (std::int64_t bx = 0; bx < bricks_[0]; ++bx) {
             const std::int64_t x0 = bx * kBrick, x1 = std::min(x0 + kBrick, dims[0] - 1);
-            T lo = data[static_cast<std::size_t>(x0 + nx * (y0 + ny * z0))], hi = lo;
+            T lo = data[x0 * sx + y0 * sy + z0 * sz], hi = lo;
             for (std::int64_t z = z0; z <= z1; ++z)
               for (std::int64_t y = y0; y <= y1; ++y) {
-                const T* row = data + (nx * (y + ny * z));
-                for (std::int64_t x = x0; x <= x1; ++x) {
-                  lo = std::min(lo, row[x]);
-                  hi = std::max(hi, row[x]);
+                const T* row = data + (y * sy + z * sz);
+                if (sx == 1) {
+                  for (std::int64_t x = x0; x <= x1; ++x) {
+                    lo = std::min(lo, row[x]);
+                    hi = std::max(hi, row[x]);
+                  }
+                } else {
+                  for (std::int64_t x = x0; x <= x1; ++x) {
+                    lo = std::min(lo, row[x * sx]);
+                    hi = std::max(hi, row[x * sx]);
+                  }
                 }
               }
             const auto b = static_cast<std::size_t>(bx + bricks_[0] * (by + bricks_[1] * bz));
@@ -65,9 +75,13 @@ MinMaxOctree::MinMaxOctree(const Volume& volume, int threads) {
             base.hi[b] = static_cast<double>(hi);
           }
         }
+        const std::int64_t d = done.fetch_add(1, std::memory_order_relaxed) + 1;
+        // Below `end` until the whole build is done (the caller reports `end` itself).
+        if (poll) poll->poll(begin + (end - begin) * static_cast<double>(d) / static_cast<double>(bricks_[2] + 1));
       });
     });
   });
+  if (poll) poll->throw_if_stopped("volume");
   levels_.push_back(std::move(base));
   while (levels_.back().size[0] > 1 || levels_.back().size[1] > 1 || levels_.back().size[2] > 1) {
     const Level& child = levels_.back();

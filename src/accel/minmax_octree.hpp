@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "saddle/progress.hpp"
 #include "saddle/volume.hpp"
 
 namespace saddle::accel {
@@ -19,8 +20,12 @@ constexpr std::int64_t kBrick = 8;
 class MinMaxOctree {
  public:
   MinMaxOctree() = default;
-  // One pass over the samples (parallel over brick layers with `threads`, 0 = all).
-  MinMaxOctree(const Volume& volume, int threads);
+  // One pass over the samples (parallel over brick layers with `threads`, 0 = all), read
+  // through the view's strides. With `poll`, reports fractions from `begin` to `end` between
+  // brick layers and throws Error(cancelled) when it asks to stop.
+  MinMaxOctree(const VolumeView& volume, int threads, ProgressPoll* poll = nullptr, double begin = 0.0,
+               double end = 1.0);
+  MinMaxOctree(const Volume& volume, int threads) : MinMaxOctree(volume.view(), threads) {}
 
   const Index3& bricks() const noexcept { return bricks_; }  // brick grid size per axis
   std::uint64_t brick_count() const noexcept;

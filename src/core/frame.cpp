@@ -106,13 +106,15 @@ Vec3d FrameTransform::covector(const Vec3d& g) const noexcept {
   return multiply_transposed(inverse, {g[0] / scale[0], g[1] / scale[1], g[2] / scale[2]});
 }
 
-FrameTransform frame_transform(const Volume& v, Frame f) {
+FrameTransform frame_transform(const Volume& v, Frame f) { return frame_transform(v.view(), f); }
+
+FrameTransform frame_transform(const VolumeView& v, Frame f) {
   FrameTransform t;
   if (f == Frame::index) return t;
-  t.offset = v.origin();
-  t.scale = v.spacing();
-  if (f == Frame::world && !is_identity(v.direction())) {
-    t.rotation = v.direction();
+  t.offset = v.origin;
+  t.scale = v.spacing;
+  if (f == Frame::world && !is_identity(v.direction)) {
+    t.rotation = v.direction;
     t.inverse = invert(t.rotation);
     t.mirrored = determinant(t.rotation) < 0;
   }

@@ -13,6 +13,7 @@
 #include <type_traits>
 
 #include "saddle/error.hpp"
+#include "saddle/progress.hpp"
 #include "core/dispatch.hpp"
 
 namespace saddle {
@@ -127,51 +128,146 @@ void Volume::set_value(std::uint64_t linear, double v) noexcept {
   });
 }
 
+VolumeView Volume::view() const noexcept {
+  VolumeView v;
+  v.data = data_.get();
+  v.type = type_;
+  v.dims = dims_;
+  v.strides = {1, dims_[0], dims_[0] * dims_[1]};
+  v.spacing = spacing_;
+  v.origin = origin_;
+  v.direction = direction_;
+  return v;
+}
+
+double VolumeView::value(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
+  return dispatch_scalar(type, [&](auto tag) -> double {
+    using T = typename decltype(tag)::type;
+    return static_cast<double>(reinterpret_cast<const T*>(data)[offset(i, j, k)]);
+  });
+}
+
+void require_valid_view(const VolumeView& v, std::string_view context) {
+  const std::string where(context);
+  if (v.data == nullptr) throw Error(ErrorCode::bad_input, where, "the volume view has no data (a null pointer)");
+  for (int a = 0; a < 3; ++a) {
+    if (v.dims[a] < 2)
+      throw Error(ErrorCode::bad_input, where,
+                  fmt::format("dimension {} is {}; every dimension must be at least 2", "xyz"[a], v.dims[a]));
+    if (v.strides[a] == 0)
+      throw Error(ErrorCode::bad_input, where,
+                  fmt::format("the stride of axis {} is 0; every stride must be non-zero (a broadcast axis "
+                              "repeats one sample)", "xyz"[a]),
+                  "copy a broadcast array before extracting");
+  }
+  constexpr std::uint64_t limit = std::uint64_t{1} << 62;
+  std::uint64_t n = 1, reach = 0;
+  for (int a = 0; a < 3; ++a) {
+    const auto d = static_cast<std::uint64_t>(v.dims[a]);
+    if (n > limit / d)
+      throw Error(ErrorCode::too_large, where,
+                  fmt::format("dimensions {} x {} x {} overflow a 64-bit sample count", v.dims[0], v.dims[1], v.dims[2]));
+    n *= d;
+    // The farthest sample along this axis, in elements; a stride is at most 2^62 in size
+    // after this check, so the sum below cannot wrap.
+    const std::uint64_t s = v.strides[a] < 0 ? 0 - static_cast<std::uint64_t>(v.strides[a])
+                                             : static_cast<std::uint64_t>(v.strides[a]);
+    if (s > limit / (d - 1) || reach > limit - s * (d - 1))
+      throw Error(ErrorCode::too_large, where,
+                  fmt::format("strides {} {} {} over {} x {} x {} samples overflow a 64-bit offset", v.strides[0],
+                              v.strides[1], v.strides[2], v.dims[0], v.dims[1], v.dims[2]));
+    reach += s * (d - 1);
+  }
+  if (reach > limit / scalar_size(v.type))
+    throw Error(ErrorCode::too_large, where,
+                fmt::format("strides {} {} {} of {} samples overflow a 64-bit byte offset", v.strides[0], v.strides[1],
+                            v.strides[2], scalar_name(v.type)));
+  for (double s : v.spacing)
+    if (!std::isfinite(s) || !(s > 0.0))
+      throw Error(ErrorCode::bad_input, where,
+                  fmt::format("spacing {} {} {} is invalid; each spacing must be finite and > 0", v.spacing[0],
+                              v.spacing[1], v.spacing[2]));
+  for (double c : v.origin)
+    if (!std::isfinite(c))
+      throw Error(ErrorCode::bad_input, where,
+                  fmt::format("origin {} {} {} is not finite", v.origin[0], v.origin[1], v.origin[2]));
+  require_valid_direction(v.direction, context);
+}
+
+namespace {
+
+// Calls row(p, stride, count, first) over the samples in linear order i + nx*(j + ny*k): once
+// for the whole volume when it is contiguous (one long row), else once per (j, k) row.
+template <class T, class Row>
+void for_rows(const VolumeView& v, Row&& row) {
+  const T* p = reinterpret_cast<const T*>(v.data);
+  if (v.contiguous()) {
+    row(p, std::int64_t{1}, static_cast<std::int64_t>(v.sample_count()), std::uint64_t{0});
+    return;
+  }
+  for (std::int64_t k = 0; k < v.dims[2]; ++k)
+    for (std::int64_t j = 0; j < v.dims[1]; ++j)
+      if (!row(p + v.offset(0, j, k), v.strides[0], v.dims[0],
+               static_cast<std::uint64_t>(v.dims[0] * (j + v.dims[1] * k))))
+        return;
+}
+
+}  // namespace
+
 VolumeStats compute_stats(const Volume& v, int bins) {
+  if (v.sample_count() == 0) return {};
+  return compute_stats(v.view(), bins);
+}
+
+VolumeStats compute_stats(const VolumeView& v, int bins) {
   VolumeStats s;
   if (v.sample_count() == 0) return s;
-  const std::uint64_t n = v.sample_count();
-  dispatch_scalar(v.type(), [&](auto tag) {
+  dispatch_scalar(v.type, [&](auto tag) {
     using T = typename decltype(tag)::type;
-    const T* p = v.data<T>();
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (std::uint64_t i = 0; i < n; ++i) {
-      const double x = static_cast<double>(p[i]);
-      if constexpr (std::is_floating_point_v<T>) {
-        if (!std::isfinite(x)) {
-          if (std::isnan(x)) ++s.nan_count; else ++s.inf_count;
-          if (!s.first_nonfinite) s.first_nonfinite = i;
-          continue;
+    for_rows<T>(v, [&](const T* p, std::int64_t stride, std::int64_t n, std::uint64_t first) {
+      for (std::int64_t i = 0; i < n; ++i) {
+        const double x = static_cast<double>(p[i * stride]);
+        if constexpr (std::is_floating_point_v<T>) {
+          if (!std::isfinite(x)) {
+            if (std::isnan(x)) ++s.nan_count; else ++s.inf_count;
+            if (!s.first_nonfinite) s.first_nonfinite = first + static_cast<std::uint64_t>(i);
+            continue;
+          }
         }
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
       }
-      lo = std::min(lo, x);
-      hi = std::max(hi, x);
-    }
+      return true;
+    });
     if (lo > hi) { lo = hi = 0.0; }
     s.min = lo;
     s.max = hi;
     if (bins > 0) {
       s.histogram.assign(static_cast<std::size_t>(bins), 0);
       const double width = (hi - lo) / bins;
-      for (std::uint64_t i = 0; i < n; ++i) {
-        const double x = static_cast<double>(p[i]);
-        if (!std::isfinite(x)) continue;
-        auto b = width > 0 ? static_cast<std::int64_t>((x - lo) / width) : 0;
-        b = std::clamp<std::int64_t>(b, 0, bins - 1);
-        ++s.histogram[static_cast<std::size_t>(b)];
-      }
+      for_rows<T>(v, [&](const T* p, std::int64_t stride, std::int64_t n, std::uint64_t) {
+        for (std::int64_t i = 0; i < n; ++i) {
+          const double x = static_cast<double>(p[i * stride]);
+          if (!std::isfinite(x)) continue;
+          auto b = width > 0 ? static_cast<std::int64_t>((x - lo) / width) : 0;
+          b = std::clamp<std::int64_t>(b, 0, bins - 1);
+          ++s.histogram[static_cast<std::size_t>(b)];
+        }
+        return true;
+      });
     }
   });
   return s;
 }
 
-void require_finite(const Volume& v, std::string_view context) {
-  if (!is_floating(v.type())) return;
-  const std::uint64_t n = v.sample_count();
-  dispatch_scalar(v.type(), [&](auto tag) {
+namespace {
+
+void scan_finite(const VolumeView& v, std::string_view context, ProgressPoll* poll) {
+  if (!is_floating(v.type)) return;
+  dispatch_scalar(v.type, [&](auto tag) {
     using T = typename decltype(tag)::type;
     if constexpr (std::is_floating_point_v<T>) {
-      const T* p = v.data<T>();
       // Blocked scan on the bit patterns: a value is NaN or infinite exactly when its
       // exponent bits are all ones, i.e. when |bits| exceeds the largest finite value's. The
       // common case (all finite) is one vectorised pass of integer compares.
@@ -180,27 +276,55 @@ void require_finite(const Volume& v, std::string_view context) {
       Bits largest;
       const T max_finite = std::numeric_limits<T>::max();
       std::memcpy(&largest, &max_finite, sizeof largest);
-      constexpr std::uint64_t block = 4096;
-      for (std::uint64_t b = 0; b < n; b += block) {
-        const std::uint64_t e = std::min(n, b + block);
-        Bits bad = 0;
-        for (std::uint64_t i = b; i < e; ++i) {
-          Bits x;
-          std::memcpy(&x, p + i, sizeof x);
-          bad |= static_cast<Bits>((x & magnitude) > largest);
+      constexpr std::int64_t block = 4096;
+      // Between polls: 64 blocks, a fraction of a millisecond.
+      std::uint64_t blocks = 0;
+      for_rows<T>(v, [&](const T* p, std::int64_t stride, std::int64_t n, std::uint64_t first) {
+        for (std::int64_t b = 0; b < n; b += block) {
+          const std::int64_t e = std::min(n, b + block);
+          if (poll && ++blocks % 64 == 0 && !poll->poll(poll->in_stage())) return false;
+          Bits bad = 0;
+          if (stride == 1) {
+            for (std::int64_t i = b; i < e; ++i) {
+              Bits x;
+              std::memcpy(&x, p + i, sizeof x);
+              bad |= static_cast<Bits>((x & magnitude) > largest);
+            }
+          } else {
+            for (std::int64_t i = b; i < e; ++i) {
+              Bits x;
+              std::memcpy(&x, p + i * stride, sizeof x);
+              bad |= static_cast<Bits>((x & magnitude) > largest);
+            }
+          }
+          if (!bad) continue;
+          for (std::int64_t i = b; i < e; ++i) {
+            const T x = p[i * stride];
+            if (std::isfinite(x)) continue;
+            const std::uint64_t at = first + static_cast<std::uint64_t>(i);
+            const auto nx = static_cast<std::uint64_t>(v.dims[0]), ny = static_cast<std::uint64_t>(v.dims[1]);
+            throw Error(ErrorCode::bad_input, std::string(context),
+                        fmt::format("sample {} at index (i={}, j={}, k={}) is {}; isosurfaces need finite samples",
+                                    at, at % nx, (at / nx) % ny, at / (nx * ny), std::isnan(x) ? "NaN" : "infinite"),
+                        "replace non-finite values (e.g. with the background value) before extracting");
+          }
         }
-        if (!bad) continue;
-        for (std::uint64_t i = b; i < e; ++i) {
-          if (std::isfinite(p[i])) continue;
-          const auto nx = static_cast<std::uint64_t>(v.dims()[0]), ny = static_cast<std::uint64_t>(v.dims()[1]);
-          throw Error(ErrorCode::bad_input, std::string(context),
-                      fmt::format("sample {} at index (i={}, j={}, k={}) is {}; isosurfaces need finite samples",
-                                  i, i % nx, (i / nx) % ny, i / (nx * ny), std::isnan(p[i]) ? "NaN" : "infinite"),
-                      "replace non-finite values (e.g. with the background value) before extracting");
-        }
-      }
+        return true;
+      });
     }
   });
+  if (poll) poll->throw_if_stopped(context);
+}
+
+}  // namespace
+
+void require_finite(const VolumeView& v, std::string_view context) { scan_finite(v, context, nullptr); }
+void require_finite(const VolumeView& v, std::string_view context, ProgressPoll& poll) {
+  scan_finite(v, context, &poll);
+}
+void require_finite(const Volume& v, std::string_view context) {
+  if (v.sample_count() == 0) return;
+  scan_finite(v.view(), context, nullptr);
 }
 
 }  // namespace saddle

@@ -39,6 +39,7 @@
 #include "assembly/vertex_ids.hpp"
 #include "cases/cube.hpp"
 #include "cases/triangulation.hpp"
+#include "saddle/progress.hpp"
 #include "core/dispatch.hpp"
 #include "extract/pipeline.hpp"
 #include "saddle/error.hpp"
@@ -163,12 +164,17 @@ inline std::uint64_t bit_count(unsigned mask12) { return kBitCounts[mask12]; }
 template <class T>
 class Kernel {
  public:
-  Kernel(const Volume& v, double iso, const ExtractOptions& o, const std::vector<std::vector<Span>>& spans,
+  // Samples are read through the view's element strides (any order and sign); the x stride
+  // of a contiguous volume is 1, which keeps the row loops of for_cells vectorised.
+  Kernel(const VolumeView& v, double iso, const ExtractOptions& o, const std::vector<std::vector<Span>>& spans,
          const Index3& bricks)
-      : data_(v.data<T>()),
-        nx_(v.dims()[0]),
-        ny_(v.dims()[1]),
-        nz_(v.dims()[2]),
+      : data_(reinterpret_cast<const T*>(v.data)),
+        nx_(v.dims[0]),
+        ny_(v.dims[1]),
+        nz_(v.dims[2]),
+        sx_(v.strides[0]),
+        sy_(v.strides[1]),
+        sz_(v.strides[2]),
         t_(iso),
         black_(iso),
         frame_(frame_transform(v, o.frame)),
@@ -180,7 +186,7 @@ class Kernel {
         custom_(static_cast<std::size_t>(std::max<std::int64_t>(nz_ - 1, 0))) {
     for (int n = 0; n < 8; ++n) {
       const auto p = cube::corner_position(n);
-      corner_offset_[n] = p[0] + nx_ * (p[1] + ny_ * p[2]);
+      corner_offset_[n] = p[0] * sx_ + p[1] * sy_ + p[2] * sz_;
     }
   }
 
@@ -236,9 +242,12 @@ class Kernel {
   }
 
   // Meshes cell layers [k0, k1). vbase/tbase: first vertex / triangle of every cell layer.
+  // After each layer, `next_layer()` says whether to go on (false: a stop was requested).
+  template <class NextLayer>
   void fill_slab(std::int64_t k0, std::int64_t k1, const std::vector<std::uint64_t>& vbase,
                  const std::vector<std::uint64_t>& tbase, const std::vector<LayerCounts>& counts,
-                 const std::vector<std::vector<CellRecord>>& records, Mesh& mesh, Scratch& scratch) const {
+                 const std::vector<std::vector<CellRecord>>& records, Mesh& mesh, Scratch& scratch,
+                 NextLayer&& next_layer) const {
     for (auto& ids : scratch.ids) ids.reset(nx_, ny_);
     LayerIds* lower = &scratch.ids[0];
     LayerIds* upper = &scratch.ids[1];
@@ -256,11 +265,12 @@ class Kernel {
                  tbase[static_cast<std::size_t>(k)], mesh);
       std::swap(lower, upper);
       std::swap(upper, top);
+      if (!next_layer()) return;
     }
   }
 
  private:
-  std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
+  std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const { return i * sx_ + j * sy_ + k * sz_; }
 
   // Visits the crossed cells of layer k in the active bricks, row by row, with their
   // colouring; stores every visited cell's colouring in
@@ -272,7 +282,12 @@ class Kernel {
   // local so that the byte stores cannot alias it and the loop vectorises.
   void colour_row(const T* __restrict row, std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) const {
     const BlackTest<T> black = black_;
-    for (std::int64_t i = i0; i < i1; ++i) out[i] = black(row[i]);
+    if (sx_ == 1) {
+      for (std::int64_t i = i0; i < i1; ++i) out[i] = black(row[i]);
+    } else {
+      const std::int64_t sx = sx_;
+      for (std::int64_t i = i0; i < i1; ++i) out[i] = black(row[i * sx]);
+    }
   }
   static void pack_cases(const std::uint8_t* __restrict b0, const std::uint8_t* __restrict b1,
                          const std::uint8_t* __restrict b2, const std::uint8_t* __restrict b3,
@@ -285,7 +300,6 @@ class Kernel {
   template <class F>
   void for_cells(std::int64_t k, std::uint8_t* cases, std::uint8_t* colour, F&& f) const {
     const std::int64_t bz = k / accel::kBrick;
-    const std::int64_t plane = nx_ * ny_;
     std::uint8_t* b0 = colour;
     std::uint8_t* b1 = colour + nx_;
     std::uint8_t* b2 = colour + 2 * nx_;
@@ -299,9 +313,9 @@ class Kernel {
         std::swap(b2, b3);
       }
       const T* r00 = data_ + index(0, j, k);
-      const T* r10 = r00 + nx_;
-      const T* r01 = r00 + plane;
-      const T* r11 = r01 + nx_;
+      const T* r10 = r00 + sy_;
+      const T* r01 = r00 + sz_;
+      const T* r11 = r01 + sy_;
       std::uint8_t* out = cases + nx_ * j;
       for (const Span& s : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
         const std::int64_t i0 = s.begin * accel::kBrick, i1 = std::min(s.end * accel::kBrick, nx_ - 1);
@@ -411,7 +425,7 @@ class Kernel {
   std::array<double, 3> gradient(std::int64_t i, std::int64_t j, std::int64_t k) const {
     const std::int64_t idx = index(i, j, k);
     std::array<double, 3> g{};
-    const std::int64_t n[3] = {nx_, ny_, nz_}, stride[3] = {1, nx_, nx_ * ny_}, c[3] = {i, j, k};
+    const std::int64_t n[3] = {nx_, ny_, nz_}, stride[3] = {sx_, sy_, sz_}, c[3] = {i, j, k};
     for (int a = 0; a < 3; ++a) {
       const bool lo = c[a] > 0, hi = c[a] + 1 < n[a];
       const double f1 = static_cast<double>(data_[hi ? idx + stride[a] : idx]);
@@ -475,14 +489,14 @@ class Kernel {
 
   // Parameter along the grid edge leaving point (i, j, k) along axis a, clamped.
   double edge_parameter(std::int64_t i, std::int64_t j, std::int64_t k, int a) const {
-    const std::int64_t stride[3] = {1, nx_, nx_ * ny_};
+    const std::int64_t stride[3] = {sx_, sy_, sz_};
     const std::int64_t idx = index(i, j, k);
     const double f0 = static_cast<double>(data_[idx]), f1 = static_cast<double>(data_[idx + stride[a]]);
     return std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
   }
 
   void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, std::uint32_t id, Mesh& mesh) const {
-    const std::int64_t stride[3] = {1, nx_, nx_ * ny_};
+    const std::int64_t stride[3] = {sx_, sy_, sz_};
     const std::int64_t idx = index(i, j, k);
     const double f0 = static_cast<double>(data_[idx]), f1 = static_cast<double>(data_[idx + stride[a]]);
     const double s = edge_parameter(i, j, k, a);
@@ -588,6 +602,7 @@ class Kernel {
 
   const T* data_;
   std::int64_t nx_, ny_, nz_;
+  std::int64_t sx_, sy_, sz_;  // element strides of the view
   double t_;
   BlackTest<T> black_;
   FrameTransform frame_;
@@ -658,16 +673,16 @@ void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
 
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
 // task's exception in the thread that waits for the parallel_for) and becomes one Error.
-Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
+Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
          ExtractStats* stats, const Partition& partition) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
-  if (volume.dims()[0] * volume.dims()[1] > std::int64_t{0xFFFFFFFF})
+  if (volume.dims[0] * volume.dims[1] > std::int64_t{0xFFFFFFFF})
     throw Error(ErrorCode::too_large, "extract",
-                fmt::format("a {} x {} slice exceeds the 2^32 cells per layer the pipeline indexes", volume.dims()[0],
-                            volume.dims()[1]));
-  const Index3 bricks = accel::MinMaxOctree::brick_grid(volume.dims());
+                fmt::format("a {} x {} slice exceeds the 2^32 cells per layer the pipeline indexes", volume.dims[0],
+                            volume.dims[1]));
+  const Index3 bricks = accel::MinMaxOctree::brick_grid(volume.dims);
   // Active brick spans per brick row (by, bz).
   std::vector<std::vector<Span>> spans(static_cast<std::size_t>(bricks[1] * bricks[2]));
   std::uint64_t visited = 0;
@@ -696,7 +711,10 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
   tbb::task_arena arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
   Mesh mesh;
-  dispatch_scalar(volume.type(), [&](auto tag) {
+  // Progress and stop requests: the calling thread reports between cell layers (it takes part
+  // in both passes); every worker checks the stop flag before each layer.
+  ProgressPoll poll(options.progress);
+  dispatch_scalar(volume.type, [&](auto tag) {
     using T = typename decltype(tag)::type;
     Kernel<T> kernel(volume, iso, options, spans, bricks);
     const std::int64_t layers = kernel.cell_layers();
@@ -704,20 +722,23 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
     std::vector<std::vector<CellRecord>> records(static_cast<std::size_t>(layers));
     using Scratch = typename Kernel<T>::Scratch;
     tbb::enumerable_thread_specific<Scratch> scratch;
-    const auto caller = std::this_thread::get_id();
     std::atomic<std::int64_t> done{0};
-    auto report = [&](double base, double weight, std::int64_t total) {
-      if (options.progress && std::this_thread::get_id() == caller)
-        options.progress(base + weight * static_cast<double>(done.load()) / static_cast<double>(total));
+    // After a layer: false when the work is to stop. Fractions stay below the pass's end,
+    // which is reported once the pass is complete (so 1 comes once, at the very end).
+    auto next_layer = [&](double base, double weight) {
+      const std::int64_t d = done.fetch_add(1, std::memory_order_relaxed) + 1;
+      return poll.poll(base + weight * static_cast<double>(d) / static_cast<double>(layers + 1));
     };
     arena.execute([&] {
       for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
-        for (std::int64_t k = k0; k < k1; ++k)
+        for (std::int64_t k = k0; k < k1 && !poll.stopped(); ++k) {
           kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], scratch.local());
-        done += k1 - k0;
-        report(0.0, 0.4, layers);
+          if (!next_layer(0.0, 0.4)) return;
+        }
       });
     });
+    poll.throw_if_stopped("extract");
+    if (!poll.report(0.4)) poll.throw_if_stopped("extract");
     // Prefix sums.
     std::vector<std::uint64_t> vbase(static_cast<std::size_t>(layers) + 1), tbase(static_cast<std::size_t>(layers) + 1);
     ExtractStats st;
@@ -750,23 +771,24 @@ Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const 
     done = 0;
     arena.execute([&] {
       for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
-        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch.local());
-        done += k1 - k0;
-        report(0.4, 0.6, layers);
+        if (poll.stopped()) return;
+        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch.local(),
+                         [&] { return next_layer(0.4, 0.6); });
       });
     });
+    poll.throw_if_stopped("extract");
     st.visited_bricks = visited;
     st.total_bricks = static_cast<std::uint64_t>(bricks[0] * bricks[1] * bricks[2]);
     if (stats) *stats = st;
   });
-  if (options.progress) options.progress(1.0);
+  if (!poll.report(1.0)) poll.throw_if_stopped("extract");
   if (stats) stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return mesh;
 } catch (const std::bad_alloc&) {
   throw Error(ErrorCode::too_large, "extract",
               fmt::format("out of memory while extracting the isosurface at iso {} from a {} x {} x {} volume of {} "
                           "bytes",
-                          iso, volume.dims()[0], volume.dims()[1], volume.dims()[2], volume.sample_count() * scalar_size(volume.type())),
+                          iso, volume.dims[0], volume.dims[1], volume.dims[2], volume.sample_count() * scalar_size(volume.type)),
               "use a machine with more memory, or crop or downsample the volume");
 }
 

@@ -20,8 +20,13 @@ struct Partition {
 };
 
 // Runs the pipeline on the bricks marked in `active` (nullptr: all bricks, a plain scan).
-// The volume must already have passed require_finite.
-Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
+// The volume must already have passed require_valid_view and require_finite. Throws
+// Error(cancelled) when options.progress asks to stop.
+Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
          ExtractStats* stats, const Partition& partition = {});
+inline Mesh run(const Volume& volume, double iso, const ExtractOptions& options,
+                const std::vector<std::uint8_t>* active, ExtractStats* stats, const Partition& partition = {}) {
+  return run(volume.view(), iso, options, active, stats, partition);
+}
 
 }  // namespace saddle::pipeline

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "saddle/progress.hpp"
 #include "saddle/mesh.hpp"
 #include "saddle/verify.hpp"
 #include "saddle/volume.hpp"
@@ -144,11 +145,19 @@ inline Frame mesh_frame(const VerifyOptions& options) { return options.index_coo
 // escaping a std::thread would call std::terminate. A thread that cannot be created (the
 // system's thread or memory limit) is not an error: the chunks run on the threads that
 // exist, the caller's included, and the result is the same.
+//
+// Progress: while verify_mesh runs, its ProgressPoll is the calling thread's active_poll().
+// Every worker checks it before each chunk (a stop request ends the loop at the next chunk,
+// and the caller throws Error(cancelled) once every thread has joined); the calling thread
+// also reports through it, so long stages keep the callback alive.
 int resolve_threads(int requested);
+
+ProgressPoll*& active_poll() noexcept;
 
 template <class Body>
 void parallel_chunks(std::size_t count, std::size_t grain, int threads, Body&& body) {
   if (count == 0) return;
+  ProgressPoll* const poll = active_poll();
   grain = std::max<std::size_t>(grain, 1);
   const std::size_t chunks = (count + grain - 1) / grain;
   const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), chunks);
@@ -158,6 +167,7 @@ void parallel_chunks(std::size_t count, std::size_t grain, int threads, Body&& b
   auto run = [&]() noexcept {
     try {
       for (;;) {
+        if (poll && !poll->poll(poll->in_stage())) return;
         const std::size_t c = next.fetch_add(1, std::memory_order_relaxed);
         if (c >= chunks) return;
         const std::size_t begin = c * grain;
@@ -184,6 +194,7 @@ void parallel_chunks(std::size_t count, std::size_t grain, int threads, Body&& b
     run();
   }
   if (failure) std::rethrow_exception(failure);
+  if (poll) poll->throw_if_stopped("verify");
 }
 
 inline std::size_t chunk_count(std::size_t count, std::size_t grain) {
@@ -195,7 +206,7 @@ inline std::size_t chunk_count(std::size_t count, std::size_t grain) {
 // interpolant. Cells are addressed by their corner 0 (i, j, k), 0 <= i < nx-1, ...
 class SampleGrid {
  public:
-  SampleGrid(const Volume& volume, double iso);
+  SampleGrid(const VolumeView& volume, double iso);
 
   const Index3& dims() const noexcept { return dims_; }
   double iso() const noexcept { return iso_; }
@@ -210,9 +221,13 @@ class SampleGrid {
   Index3 cell_of_index(std::uint64_t cell) const noexcept;
   Index3 point_of_index(std::uint64_t point) const noexcept;
 
-  double value(std::uint64_t point) const noexcept;
+  double value(std::uint64_t point) const noexcept {
+    if (contiguous_) return sample(static_cast<std::int64_t>(point));
+    const Index3 p = point_of_index(point);
+    return value(p[0], p[1], p[2]);
+  }
   double value(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
-    return value(point_index(i, j, k));
+    return sample(i * strides_[0] + j * strides_[1] + k * strides_[2]);
   }
   bool black(std::uint64_t point) const noexcept { return value(point) >= iso_; }
   std::array<double, 8> cell_values(const Index3& cell) const noexcept;
@@ -225,9 +240,13 @@ class SampleGrid {
   Index3 cell_containing(const std::array<double, 3>& p) const noexcept;
 
  private:
+  double sample(std::int64_t offset) const noexcept;  // the sample `offset` elements from bytes_
+
   const std::byte* bytes_;
   ScalarType type_;
   Index3 dims_;
+  std::array<std::int64_t, 3> strides_;  // of the view, in elements
+  bool contiguous_;                      // strides {1, nx, nx*ny}: offset = point index
   double iso_;
 };
 
@@ -273,7 +292,7 @@ struct WeldResult {
 };
 
 // Maps positions to index coordinates, welds coincident vertices, classifies each vertex.
-WorkMesh build_work_mesh(const SampleGrid& grid, const Volume& volume, const Mesh& mesh,
+WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const Mesh& mesh,
                          const VerifyOptions& options, int threads, WeldResult& weld);
 
 // ---------------------------------------------------------------------------------------------
@@ -320,7 +339,7 @@ PieceTopology analyze_piece(const Index3& cell, const std::uint32_t* triangles, 
 
 // welded, degenerate_triangles, duplicate_triangles, manifold_edges, manifold_vertices, holes,
 // orientation, normals (mesh_hygiene.cpp).
-void check_hygiene(const SampleGrid& grid, const Volume& volume, const WorkMesh& mesh,
+void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkMesh& mesh,
                    const WeldResult& weld, const VerifyOptions& options, int threads,
                    VerifyReport& report);
 // triangles_per_cell (cell_checks.cpp).

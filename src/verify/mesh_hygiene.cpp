@@ -53,7 +53,7 @@ std::string group_digits(std::uint64_t n) {
   return out;
 }
 
-void check_hygiene(const SampleGrid& grid, const Volume& volume, const WorkMesh& mesh,
+void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkMesh& mesh,
                    const WeldResult& weld, const VerifyOptions& options, int threads,
                    VerifyReport& report) {
   const std::size_t nv = mesh.info.size();

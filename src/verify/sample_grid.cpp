@@ -15,8 +15,18 @@ int resolve_threads(int requested) {
   return hw == 0 ? 1 : static_cast<int>(hw);
 }
 
-SampleGrid::SampleGrid(const Volume& volume, double iso)
-    : bytes_(volume.bytes()), type_(volume.type()), dims_(volume.dims()), iso_(iso) {}
+ProgressPoll*& active_poll() noexcept {
+  thread_local ProgressPoll* poll = nullptr;
+  return poll;
+}
+
+SampleGrid::SampleGrid(const VolumeView& volume, double iso)
+    : bytes_(volume.data),
+      type_(volume.type),
+      dims_(volume.dims),
+      strides_(volume.strides),
+      contiguous_(volume.contiguous()),
+      iso_(iso) {}
 
 std::uint64_t SampleGrid::cell_count() const noexcept {
   return static_cast<std::uint64_t>(dims_[0] - 1) * static_cast<std::uint64_t>(dims_[1] - 1) *
@@ -35,10 +45,10 @@ Index3 SampleGrid::point_of_index(std::uint64_t point) const noexcept {
           static_cast<std::int64_t>(point / (px * py))};
 }
 
-double SampleGrid::value(std::uint64_t point) const noexcept {
+double SampleGrid::sample(std::int64_t offset) const noexcept {
   // The switch is on the same type every call, so it predicts perfectly; verify is not the
   // place to spend compile time on per-type kernels.
-  const std::byte* p = bytes_ + point * scalar_size(type_);
+  const std::byte* p = bytes_ + offset * static_cast<std::int64_t>(scalar_size(type_));
   switch (type_) {
     case ScalarType::u8: return static_cast<double>(*reinterpret_cast<const std::uint8_t*>(p));
     case ScalarType::i8: return static_cast<double>(*reinterpret_cast<const std::int8_t*>(p));

@@ -122,7 +122,7 @@ VertexInfo classify_vertex(const SampleGrid& grid, const std::array<double, 3>& 
 
 }  // namespace
 
-WorkMesh build_work_mesh(const SampleGrid& grid, const Volume& volume, const Mesh& mesh,
+WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const Mesh& mesh,
                          const VerifyOptions& options, int threads, WeldResult& weld) {
   const std::size_t nv = mesh.positions.size();
   if (nv > std::numeric_limits<std::uint32_t>::max())

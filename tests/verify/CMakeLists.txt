@@ -13,3 +13,5 @@ saddle_add_test(verify_progress_test verify_progress_test.cpp)
 saddle_add_test(verify_self_intersections_test self_intersections_test.cpp test_mesher.cpp
   ${PROJECT_SOURCE_DIR}/tests/cli/cli_runner.cpp)
 add_dependencies(verify_self_intersections_test saddle_cli)
+# verify_mesh on strided volume views, and stop requests from its progress callback.
+saddle_add_test(verify_view_test verify_view_test.cpp)

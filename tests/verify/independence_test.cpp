@@ -1,5 +1,5 @@
 // verify must not share tables, case logic or decision code with the extractor: its sources
-// may include only the public headers saddle/{error,volume,mesh,verify}.hpp, their own folder
+// may include only the public headers saddle/{error,progress,volume,mesh,verify}.hpp, their own folder
 // (verify/...) and system or third-party headers.
 #include <filesystem>
 #include <fstream>
@@ -14,8 +14,8 @@ namespace {
 TEST(VerifyIndependence, SourcesIncludeOnlyPublicCoreHeadersAndTheirOwn) {
   const std::filesystem::path dir = SADDLE_VERIFY_SOURCE_DIR;
   ASSERT_TRUE(std::filesystem::is_directory(dir)) << dir;
-  const std::set<std::string> allowed_public{"saddle/error.hpp", "saddle/volume.hpp", "saddle/mesh.hpp",
-                                             "saddle/verify.hpp"};
+  const std::set<std::string> allowed_public{"saddle/error.hpp", "saddle/progress.hpp", "saddle/volume.hpp",
+                                             "saddle/mesh.hpp", "saddle/verify.hpp"};
   // Third-party headers that may appear in <...>; anything named like a project module is not.
   const std::regex include_line(R"(^\s*#\s*include\s*([<"])([^>"]+)[>"])");
   const std::set<std::string> project_modules{"core", "io", "cases", "topology", "assembly", "accel", "extract", "tools"};
@@ -36,7 +36,7 @@ TEST(VerifyIndependence, SourcesIncludeOnlyPublicCoreHeadersAndTheirOwn) {
       const std::string where = entry.path().filename().string() + ":" + std::to_string(number) + ": " + header;
       const std::string first = header.substr(0, header.find('/'));
       if (header.rfind("saddle/", 0) == 0) {
-        EXPECT_TRUE(allowed_public.count(header)) << where << " (only error, volume, mesh and verify)";
+        EXPECT_TRUE(allowed_public.count(header)) << where << " (only error, progress, volume, mesh and verify)";
       } else if (header.find('/') != std::string::npos && project_modules.count(first)) {
         ADD_FAILURE() << where << " reaches into another module";
       } else if (m[1] == "\"") {
