@@ -190,6 +190,7 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
     std::size_t ri = 0, rc = 0;
     std::vector<const CellRecord*> ordered;
     for (std::uint64_t cell = 0; cell < cell_count; ++cell) {
+      poll_progress(cell);
       const Index3 c = grid.cell_of_index(cell);
       // Records are in cell order within and across chunks.
       while (ri < results.size() && rc >= results[ri].records.size()) {
@@ -209,6 +210,7 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
     std::vector<std::uint32_t> truth_to_mesh(points, ~0u), mesh_to_truth(points, ~0u);
     std::uint64_t split = 0, merged = 0, true_regions = 0, mesh_regions = 0, black_regions = 0;
     for (std::uint64_t p = 0; p < points; ++p) {
+      poll_progress(p);
       const std::uint32_t t = truth_sets.find(static_cast<std::uint32_t>(p));
       const std::uint32_t m = mesh_sets.find(static_cast<std::uint32_t>(p));
       if (t == p) {

@@ -19,6 +19,7 @@ void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, 
   std::vector<std::uint64_t> interior_cells;
   double worst_param = 0.0;
   for (std::size_t v = 0; v < nv; ++v) {
+    poll_progress(v);
     if (!mesh.used[v]) continue;
     const VertexInfo& info = mesh.info[v];
     switch (info.kind) {
@@ -41,7 +42,9 @@ void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, 
         break;
     }
   }
+  poll_progress();
   std::sort(keys.begin(), keys.end());
+  poll_progress();
   std::sort(interior_cells.begin(), interior_cells.end());
   std::uint64_t max_interior = 0;
   for (std::size_t i = 0; i < interior_cells.size();) {

@@ -154,6 +154,16 @@ int resolve_threads(int requested);
 
 ProgressPoll*& active_poll() noexcept;
 
+// Between pieces of serial work on verify_mesh's calling thread (every 64 Ki items of a long
+// loop, between sorts): reports (at most every 10 ms) and throws Error(cancelled) once a stop
+// was requested. Without a callback, or on another thread, it does nothing.
+inline void poll_progress() {
+  if (ProgressPoll* p = active_poll(); p && !p->poll(p->in_stage())) p->throw_if_stopped("verify");
+}
+inline void poll_progress(std::size_t item) {
+  if ((item & 0xFFFF) == 0) poll_progress();
+}
+
 template <class Body>
 void parallel_chunks(std::size_t count, std::size_t grain, int threads, Body&& body) {
   if (count == 0) return;

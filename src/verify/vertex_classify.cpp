@@ -127,12 +127,14 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
   const std::size_t nv = mesh.positions.size();
   if (nv > std::numeric_limits<std::uint32_t>::max())
     throw Error(ErrorCode::too_large, "mesh", fmt::format("{} vertices exceed 32-bit indices", nv));
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    poll_progress(t);
     for (std::uint32_t v : mesh.triangles[t])
       if (v >= nv)
         throw Error(ErrorCode::bad_input, "mesh",
                     fmt::format("triangle {} uses vertex {} but the mesh has {} vertices", t, v, nv),
                     "the mesh file is corrupt or was truncated");
+  }
   for (std::size_t v = 0; v < nv; ++v)
     for (float c : mesh.positions[v])
       if (!std::isfinite(c))
@@ -166,6 +168,7 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
   // vertices, the cell for the others); within a group compare the float32 positions.
   std::vector<std::pair<std::uint64_t, std::uint32_t>> groups(nv);
   for (std::size_t v = 0; v < nv; ++v) {
+    poll_progress(v);
     const VertexInfo& i = work.info[v];
     const Index3& l = i.lower;
     const std::uint64_t point = grid.point_index(std::max<std::int64_t>(l[0], 0), std::max<std::int64_t>(l[1], 0),
@@ -180,7 +183,9 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
     }
     groups[v] = {group, static_cast<std::uint32_t>(v)};
   }
+  poll_progress();
   std::sort(groups.begin(), groups.end());
+  poll_progress();
   auto bits = [&](std::uint32_t v) {
     return std::array<std::int64_t, 3>{ordered_bits(mesh.positions[v][0]), ordered_bits(mesh.positions[v][1]),
                                        ordered_bits(mesh.positions[v][2])};
@@ -190,7 +195,9 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
   };
   DisjointSets sets(nv);
   std::vector<std::pair<std::array<std::int64_t, 3>, std::uint32_t>> run;
+  std::size_t visited_groups = 0;
   for (std::size_t i = 0; i < nv;) {
+    poll_progress(++visited_groups);
     std::size_t j = i + 1;
     while (j < nv && groups[j].first == groups[i].first) ++j;
     if (j - i > 1) {
@@ -212,6 +219,7 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
   std::vector<std::uint32_t> remap(nv);
   std::uint32_t next = 0;
   for (std::size_t v = 0; v < nv; ++v) {
+    poll_progress(v);
     const std::uint32_t root = sets.find(static_cast<std::uint32_t>(v));
     if (root == v) {
       remap[v] = next;
@@ -230,6 +238,7 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
   work.triangles.reserve(mesh.triangles.size());
   work.source_triangle.reserve(mesh.triangles.size());
   for (const Triangle& t : mesh.triangles) {
+    poll_progress(static_cast<std::size_t>(&t - mesh.triangles.data()));
     for (std::uint32_t v : t) input_used[v] = 1;
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
       ++weld.repeated_index_input;
