@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "extract/pipeline.hpp"
+#include "extract/view_samples.hpp"
 #include "saddle/error.hpp"
 
 namespace saddle::closing {
@@ -57,8 +58,8 @@ Error broken(const std::string& what) {
 
 class Closer {
  public:
-  Closer(const Volume& v, double iso, const ExtractOptions& o, Mesh& mesh)
-      : v_(v), iso_(iso), opt_(o), mesh_(mesh), frame_(frame_transform(v, o.frame)), n_(v.dims()) {}
+  Closer(const VolumeView& v, double iso, const ExtractOptions& o, Mesh& mesh)
+      : v_(v), iso_(iso), opt_(o), mesh_(mesh), frame_(frame_transform(v, o.frame)), n_(v.dims) {}
 
   void run() {
     find_box_vertices();
@@ -290,7 +291,7 @@ class Closer {
   }
 
   static constexpr std::uint32_t kNone = 0xFFFFFFFFu;
-  const Volume& v_;
+  extract_detail::ViewSamples v_;
   double iso_;
   const ExtractOptions& opt_;
   Mesh& mesh_;
@@ -306,7 +307,7 @@ class Closer {
 
 }  // namespace
 
-void close_on_box(const Volume& volume, double iso, const ExtractOptions& options, Mesh& mesh) {
+void close_on_box(const VolumeView& volume, double iso, const ExtractOptions& options, Mesh& mesh) {
   Closer(volume, iso, options, mesh).run();
 }
 

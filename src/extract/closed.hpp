@@ -11,6 +11,6 @@ namespace saddle::closing {
 // new (appended after the surface's vertices, in face and square order); the surface's vertices
 // on the box are reused, so the caps are welded to it. Throws Error(internal) when the mesh's
 // boundary does not close up face square by face square (a broken invariant of the pipeline).
-void close_on_box(const Volume& volume, double iso, const ExtractOptions& options, Mesh& mesh);
+void close_on_box(const VolumeView& volume, double iso, const ExtractOptions& options, Mesh& mesh);
 
 }  // namespace saddle::closing

@@ -34,9 +34,15 @@ struct Carriers {
 };
 
 // Runs the pipeline on the bricks marked in `active` (nullptr: all bricks, a plain scan).
-// The volume must already have passed require_finite. `carriers`, when given, is filled for
+// The volume must already have passed require_valid_view and require_finite. Throws
+// Error(cancelled) when options.progress asks to stop. `carriers`, when given, is filled for
 // every vertex and triangle.
-Mesh run(const Volume& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
+Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
          ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr);
+inline Mesh run(const Volume& volume, double iso, const ExtractOptions& options,
+                const std::vector<std::uint8_t>* active, ExtractStats* stats, const Partition& partition = {},
+                Carriers* carriers = nullptr) {
+  return run(volume.view(), iso, options, active, stats, partition, carriers);
+}
 
 }  // namespace saddle::pipeline

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <vector>
 
+#include "extract/view_samples.hpp"
 #include "topology/embedding.hpp"
 #include "topology/monotone.hpp"
 #include "topology/trilinear.hpp"
@@ -46,7 +47,7 @@ struct Rows {
 
 class Mover {
  public:
-  Mover(const Volume& volume, double iso, const ExtractOptions& options, const pipeline::Carriers& carriers,
+  Mover(const VolumeView& volume, double iso, const ExtractOptions& options, const pipeline::Carriers& carriers,
         Mesh& mesh)
       : volume_(volume),
         iso_(iso),
@@ -56,7 +57,7 @@ class Mover {
         weight_(options.interpolant == Interpolant::smoothstep ? topology::Weight::smoothstep
                                                                : topology::Weight::linear) {
     const std::size_t nv = mesh.positions.size();
-    const auto& d = volume.dims();
+    const auto& d = volume.dims;
     carrier_.resize(nv);
     x_.resize(nv);
     for (std::size_t v = 0; v < nv; ++v) {
@@ -406,7 +407,7 @@ class Mover {
     mesh_.positions.swap(positions);
   }
 
-  const Volume& volume_;
+  extract_detail::ViewSamples volume_;
   double iso_;
   const ExtractOptions& options_;
   Mesh& mesh_;
@@ -429,7 +430,7 @@ class Mover {
 
 }  // namespace
 
-Result apply(const Volume& volume, double iso, const ExtractOptions& options, const pipeline::Carriers& carriers,
+Result apply(const VolumeView& volume, double iso, const ExtractOptions& options, const pipeline::Carriers& carriers,
              Mesh& mesh, const std::function<void(double)>& progress) {
   tbb::task_arena arena(pipeline::worker_count(options.threads));
   Result result;

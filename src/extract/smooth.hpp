@@ -26,7 +26,7 @@ struct Result {
 // then runs options.smooth constrained Taubin iterations; recomputes normals (area-weighted,
 // from the triangles) and values (the interpolant at the vertex) when options ask for them.
 // `progress` (may be empty) receives fractions in [0, 1] on the calling thread.
-Result apply(const Volume& volume, double iso, const ExtractOptions& options, const pipeline::Carriers& carriers,
+Result apply(const VolumeView& volume, double iso, const ExtractOptions& options, const pipeline::Carriers& carriers,
              Mesh& mesh, const std::function<void(double)>& progress);
 
 }  // namespace saddle::smooth

@@ -102,7 +102,7 @@ SolidVolume integrate_black_volume(const SampleGrid& grid, int threads) {
   return total;
 }
 
-VerifyReport verify_closed(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
+VerifyReport verify_closed(const VolumeView& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
                            int threads) {
   const SampleGrid grid(volume, iso);
   const Index3& n = grid.dims();
@@ -144,9 +144,7 @@ VerifyReport verify_closed(const Volume& volume, double iso, const Mesh& mesh, c
   VerifyOptions surface_options = options;
   surface_options.closed = false;
   surface_options.check_self_intersections = false;
-  surface_options.progress = [&](double f) {
-    if (options.progress) options.progress(0.6 * f);
-  };
+  surface_options.progress = [&](double f) { return !options.progress || options.progress(0.6 * f); };
   const VerifyReport part = verify_mesh(volume, iso, surface, surface_options);
 
   VerifyReport whole;
