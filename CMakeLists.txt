@@ -13,6 +13,7 @@ endif()
 option(SADDLE_BUILD_TESTS "Build the test suite" ON)
 option(SADDLE_BUILD_BENCH "Build the benchmarks (peer comparison needs libvtk9-dev)" OFF)
 option(SADDLE_BUILD_FUZZERS "Build libFuzzer targets (clang only)" OFF)
+option(SADDLE_BUILD_PYTHON "Build the Python package (python/, needs pybind11-dev, python3-dev, python3-numpy)" ON)
 set(SADDLE_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 
 include(GNUInstallDirs)
@@ -40,6 +41,9 @@ endif()
 
 add_subdirectory(src)
 add_subdirectory(tools)
+if(SADDLE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(SADDLE_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,772 @@
+// saddle._saddle — the Python binding (public headers only, docs/architecture.md).
+//
+// Array axes: a NumPy array of shape (A, B, C) is a volume of nx = C, ny = B, nz = A samples,
+// x being the last (in C order the contiguous) axis, so that the bytes of a C-order array are
+// exactly the bytes of a raw file of the same samples. The Python layer (saddle/__init__.py)
+// converts arguments; this file does the work that needs the library or must run without the
+// GIL.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <new>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "saddle/error.hpp"
+#include "saddle/extract.hpp"
+#include "saddle/io.hpp"
+#include "saddle/mesh.hpp"
+#include "saddle/verify.hpp"
+#include "saddle/volume.hpp"
+
+namespace py = pybind11;
+
+namespace saddle::python {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Samples from NumPy arrays.
+
+std::optional<ScalarType> scalar_type_of_dtype(const py::dtype& dt) {
+  const char kind = dt.kind();
+  const auto size = dt.itemsize();
+  if (kind == 'b' && size == 1) return ScalarType::u8;  // NumPy bools are the bytes 0 and 1
+  if (kind == 'u' && size == 1) return ScalarType::u8;
+  if (kind == 'u' && size == 2) return ScalarType::u16;
+  if (kind == 'u' && size == 4) return ScalarType::u32;
+  if (kind == 'i' && size == 1) return ScalarType::i8;
+  if (kind == 'i' && size == 2) return ScalarType::i16;
+  if (kind == 'i' && size == 4) return ScalarType::i32;
+  if (kind == 'f' && size == 4) return ScalarType::f32;
+  if (kind == 'f' && size == 8) return ScalarType::f64;
+  return std::nullopt;
+}
+
+py::dtype dtype_of(ScalarType t) {
+  switch (t) {
+    case ScalarType::u8: return py::dtype::of<std::uint8_t>();
+    case ScalarType::i8: return py::dtype::of<std::int8_t>();
+    case ScalarType::u16: return py::dtype::of<std::uint16_t>();
+    case ScalarType::i16: return py::dtype::of<std::int16_t>();
+    case ScalarType::u32: return py::dtype::of<std::uint32_t>();
+    case ScalarType::i32: return py::dtype::of<std::int32_t>();
+    case ScalarType::f32: return py::dtype::of<float>();
+    case ScalarType::f64: return py::dtype::of<double>();
+  }
+  return py::dtype::of<float>();
+}
+
+template <class F>
+decltype(auto) with_sample_type(ScalarType t, F&& f) {
+  switch (t) {
+    case ScalarType::u8: return f(std::uint8_t{});
+    case ScalarType::i8: return f(std::int8_t{});
+    case ScalarType::u16: return f(std::uint16_t{});
+    case ScalarType::i16: return f(std::int16_t{});
+    case ScalarType::u32: return f(std::uint32_t{});
+    case ScalarType::i32: return f(std::int32_t{});
+    case ScalarType::f32: return f(float{});
+    case ScalarType::f64: return f(double{});
+  }
+  return f(float{});
+}
+
+// A 3-D array's samples as the library sees them: base pointer, saddle (x, y, z) dims and
+// element strides (x = the array's last axis). The array object is held so that the memory
+// stays valid while the GIL is released.
+struct Samples {
+  py::object owner;
+  const std::byte* data = nullptr;
+  ScalarType type = ScalarType::f32;
+  Index3 dims{0, 0, 0};
+  std::array<std::int64_t, 3> strides{0, 0, 0};  // in elements
+
+  template <class T>
+  T at(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
+    T v;
+    std::memcpy(&v, data + sizeof(T) * static_cast<std::size_t>(i * strides[0] + j * strides[1] + k * strides[2]),
+                sizeof(T));
+    return v;
+  }
+};
+
+Samples samples_of(const py::array& a) {
+  if (a.ndim() != 3)
+    throw Error(ErrorCode::usage, "volume", "the array has " + std::to_string(a.ndim()) +
+                " dimensions; a volume needs 3");
+  const auto type = scalar_type_of_dtype(a.dtype());
+  if (!type)
+    throw Error(ErrorCode::usage, "volume",
+                "unsupported sample type " + std::string(py::str(a.dtype())),
+                "use uint8, int8, uint16, int16, uint32, int32, float32, float64 or bool");
+  if (a.dtype().attr("byteorder").cast<std::string>() == ">")
+    throw Error(ErrorCode::usage, "volume", "the samples are big-endian",
+                "convert with array.astype(array.dtype.newbyteorder('='))");
+  Samples s;
+  s.owner = a;
+  s.type = *type;
+  s.data = static_cast<const std::byte*>(a.data());
+  const auto item = static_cast<std::int64_t>(a.itemsize());
+  for (int axis = 0; axis < 3; ++axis) {
+    const auto byte_stride = static_cast<std::int64_t>(a.strides(2 - axis));
+    if (byte_stride % item != 0)
+      throw Error(ErrorCode::usage, "volume", "the array's strides are not whole samples",
+                  "pass numpy.ascontiguousarray(array)");
+    s.dims[static_cast<std::size_t>(axis)] = static_cast<std::int64_t>(a.shape(2 - axis));
+    s.strides[static_cast<std::size_t>(axis)] = byte_stride / item;
+  }
+  return s;
+}
+
+// Geometry in saddle's (x, y, z) order.
+struct Geometry {
+  Vec3d spacing{1, 1, 1};
+  Vec3d origin{0, 0, 0};
+  std::array<double, 9> direction{1, 0, 0, 0, 1, 0, 0, 0, 1};
+};
+
+// The samples as a saddle::Volume: a copy, x fastest. The library reads only contiguous
+// Volumes; callers copy here (without the GIL) and count the copy in memory figures.
+std::shared_ptr<Volume> volume_copy(const Samples& s, const Geometry& g) {
+  auto v = std::make_shared<Volume>(s.dims, s.type, "volume");
+  v->set_spacing(g.spacing);
+  v->set_origin(g.origin);
+  v->set_direction(g.direction);
+  const std::size_t item = scalar_size(s.type);
+  const auto nx = s.dims[0], ny = s.dims[1], nz = s.dims[2];
+  std::byte* out = v->bytes();
+  const bool rows_contiguous = s.strides[0] == 1;
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j) {
+      const std::byte* row = s.data + item * static_cast<std::size_t>(j * s.strides[1] + k * s.strides[2]);
+      std::byte* dst = out + item * static_cast<std::size_t>(nx * (j + ny * k));
+      if (rows_contiguous) {
+        std::memcpy(dst, row, item * static_cast<std::size_t>(nx));
+      } else {
+        for (std::int64_t i = 0; i < nx; ++i)
+          std::memcpy(dst + item * static_cast<std::size_t>(i), row + item * static_cast<std::size_t>(i * s.strides[0]), item);
+      }
+    }
+  return v;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Progress and interruption: the library calls progress on the calling thread, which holds no
+// GIL during extraction; the callback takes it, lets Python run its signal handlers, and stops
+// the work by throwing the pending Python exception (KeyboardInterrupt) through the library,
+// which unwinds its worker tasks and releases every buffer.
+
+std::function<void(double)> interruptible(py::object callback) {
+  return [callback = std::move(callback)](double fraction) {
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+    if (!callback.is_none()) callback(fraction);
+  };
+}
+
+// The callback holds a Python object: it must be destroyed with the GIL held.
+struct ReleasedGil {
+  py::gil_scoped_release release;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Meshes: the Python object owns the C++ Mesh; its arrays are views whose base is that object.
+
+struct PyMesh {
+  Mesh mesh;
+  ExtractStats stats;
+};
+
+template <class T>
+py::array view_of(const py::object& owner, T* data, std::size_t rows, std::size_t cols, const py::dtype& dt) {
+  const auto item = static_cast<py::ssize_t>(sizeof(T));
+  std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(rows)};
+  std::vector<py::ssize_t> strides{item * static_cast<py::ssize_t>(cols)};
+  if (cols > 1) {
+    shape.push_back(static_cast<py::ssize_t>(cols));
+    strides.push_back(item);
+  }
+  // An empty buffer has no storage; NumPy then allocates zero bytes itself.
+  return py::array(dt, shape, strides, rows > 0 ? static_cast<const void*>(data) : nullptr,
+                   rows > 0 ? owner : py::object());
+}
+
+ExtractOptions extract_options(const std::string& method, bool normals, bool values, bool flip,
+                               const std::string& frame, int threads, py::object progress) {
+  ExtractOptions o;
+  const auto m = parse_method(method);
+  if (!m) throw Error(ErrorCode::usage, "method", "unknown method '" + method + "'", "use saddle, greedy or mc");
+  o.method = *m;
+  o.normals = normals;
+  o.values = values;
+  o.flip = flip;
+  const auto f = parse_frame(frame);
+  if (!f) throw Error(ErrorCode::usage, "frame", "unknown frame '" + frame + "'", "use world, axis-aligned or index");
+  o.frame = *f;
+  if (threads < 0) throw Error(ErrorCode::usage, "threads", "the thread count is negative", "pass 0 for all hardware threads");
+  o.threads = threads;
+  o.progress = interruptible(std::move(progress));
+  return o;
+}
+
+// Runs `work` without the GIL; the progress callback, which holds Python objects, is
+// destroyed once the GIL is back.
+template <class F>
+auto without_gil(ExtractOptions& options, F&& work) {
+  std::optional<ReleasedGil> released;
+  released.emplace();
+  try {
+    auto result = work();
+    released.reset();
+    options.progress = nullptr;
+    return result;
+  } catch (...) {
+    released.reset();
+    options.progress = nullptr;
+    throw;
+  }
+}
+
+py::object extract_array(const py::array& array, double iso, const Geometry& g, const std::string& method,
+                         bool normals, bool values, bool flip, const std::string& frame, int threads,
+                         py::object progress) {
+  Samples s = samples_of(array);
+  ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, std::move(progress));
+  auto result = std::make_unique<PyMesh>();
+  without_gil(o, [&] {
+    auto v = volume_copy(s, g);
+    result->mesh = extract(*v, iso, o, &result->stats);
+    return 0;
+  });
+  return py::cast(std::move(result));
+}
+
+py::object extract_volume(const std::shared_ptr<Volume>& v, double iso, const std::string& method, bool normals,
+                          bool values, bool flip, const std::string& frame, int threads, py::object progress) {
+  ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, std::move(progress));
+  auto result = std::make_unique<PyMesh>();
+  without_gil(o, [&] {
+    result->mesh = extract(*v, iso, o, &result->stats);
+    return 0;
+  });
+  return py::cast(std::move(result));
+}
+
+// ---------------------------------------------------------------------------------------------
+// marching_cubes: the mesh in scikit-image's conventions, rearranged in place.
+
+// scikit-image's `values`: for every vertex, the largest spread of corner values
+// max(0, max(v - t)) - min(0, min(v - t)) over the cells whose triangles use the vertex.
+template <class T>
+void cell_spreads(const Samples& s, double iso, const Mesh& mesh, const std::vector<std::int64_t>& cells,
+                  float* values) {
+  const std::size_t nv = mesh.vertex_count();
+  std::fill(values, values + nv, 0.0f);
+  const std::int64_t nx = s.dims[0] - 1, ny = s.dims[1] - 1;
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    const std::int64_t c = cells[t];
+    const std::int64_t i = c % nx, j = (c / nx) % ny, k = c / (nx * ny);
+    double lo = 0.0, hi = 0.0;
+    for (int n = 0; n < 8; ++n) {
+      // scikit-image reads the samples as float32.
+      const double v = static_cast<double>(static_cast<float>(s.at<T>(i + (n & 1), j + ((n >> 1) & 1), k + (n >> 2)))) - iso;
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    const auto spread = static_cast<float>(hi - lo);
+    for (std::uint32_t vi : mesh.triangles[t]) values[vi] = std::max(values[vi], spread);
+  }
+}
+
+// The cell (linear index over the cell grid) each triangle lies in: every triangle of saddle's
+// meshes lies inside one cell, so the floor of its centroid (index coordinates) names it.
+std::vector<std::int64_t> triangle_cells(const Mesh& mesh, const Index3& dims) {
+  std::vector<std::int64_t> cells(mesh.triangle_count());
+  const std::array<std::int64_t, 3> n{dims[0] - 1, dims[1] - 1, dims[2] - 1};
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    std::array<std::int64_t, 3> c{};
+    for (std::size_t a = 0; a < 3; ++a) {
+      const double centroid = (static_cast<double>(mesh.positions[mesh.triangles[t][0]][a]) +
+                               static_cast<double>(mesh.positions[mesh.triangles[t][1]][a]) +
+                               static_cast<double>(mesh.positions[mesh.triangles[t][2]][a])) / 3.0;
+      c[a] = std::clamp(static_cast<std::int64_t>(std::floor(centroid)), std::int64_t{0}, n[a] - 1);
+    }
+    cells[t] = c[0] + n[0] * (c[1] + n[1] * c[2]);
+  }
+  return cells;
+}
+
+// Keeps the triangles of the cells `keep` accepts and the vertices they use (in order).
+template <class Keep>
+void keep_cells(Mesh& mesh, std::vector<std::int64_t>& cells, Keep&& keep) {
+  std::size_t kept = 0;
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t)
+    if (keep(cells[t])) {
+      mesh.triangles[kept] = mesh.triangles[t];
+      cells[kept] = cells[t];
+      ++kept;
+    }
+  mesh.triangles.resize(kept);
+  cells.resize(kept);
+  std::vector<std::uint32_t> renumber(mesh.vertex_count(), 0xFFFFFFFFu);
+  for (const Triangle& tri : mesh.triangles)
+    for (std::uint32_t v : tri) renumber[v] = 0;
+  std::uint32_t next = 0;
+  for (std::size_t v = 0; v < renumber.size(); ++v)
+    if (renumber[v] == 0) {
+      renumber[v] = next;
+      mesh.positions[next] = mesh.positions[v];
+      if (mesh.has_normals()) mesh.normals[next] = mesh.normals[v];
+      ++next;
+    }
+  mesh.positions.resize(next);
+  if (mesh.has_normals()) mesh.normals.resize(next);
+  for (Triangle& tri : mesh.triangles)
+    for (std::uint32_t& v : tri) v = renumber[v];
+}
+
+// Extracts `array` (already subsampled by step) and rewrites the result as scikit-image lays it
+// out: index coordinates times `step`, columns in array-axis order, winding per
+// gradient_direction, scikit-image's `values`. Returns (mesh, verts, faces, normals, values);
+// the arrays are views of the mesh.
+py::tuple marching_cubes_array(const py::array& array, double iso, const std::string& method, int step,
+                               bool descent, const std::optional<py::array>& mask, int threads) {
+  Samples s = samples_of(array);
+  std::optional<Samples> m;
+  if (mask) m = samples_of(*mask);
+  ExtractOptions o = extract_options(method, true, false, false, "index", threads, py::none());
+  auto result = std::make_unique<PyMesh>();
+  std::vector<float> values;
+  without_gil(o, [&] {
+    auto v = volume_copy(s, Geometry{});
+    Mesh& mesh = result->mesh;
+    mesh = extract(*v, iso, o, &result->stats);
+    if (mesh.vertex_count() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+      throw Error(ErrorCode::too_large, "marching_cubes",
+                  "the mesh has " + std::to_string(mesh.vertex_count()) + " vertices; int32 faces allow 2,147,483,647",
+                  "use saddle.extract, whose faces are uint32");
+    std::vector<std::int64_t> cells = triangle_cells(mesh, s.dims);
+    if (m) {
+      // scikit-image visits the cell with lowest corner (z, y, x), in steps, when
+      // mask[z + step, y + step, x + step] is true: the cell's highest corner.
+      const std::int64_t nx = s.dims[0] - 1, ny = s.dims[1] - 1;
+      keep_cells(mesh, cells, [&](std::int64_t c) {
+        const std::int64_t i = c % nx, j = (c / nx) % ny, k = c / (nx * ny);
+        return m->at<std::uint8_t>((i + 1) * step, (j + 1) * step, (k + 1) * step) != 0;
+      });
+    }
+    values.resize(mesh.vertex_count());
+    with_sample_type(s.type, [&](auto tag) {
+      cell_spreads<decltype(tag)>(s, iso, mesh, cells, values.data());
+      return 0;
+    });
+    const auto scale = static_cast<float>(step);
+    for (Vec3f& p : mesh.positions) p = {p[2] * scale, p[1] * scale, p[0] * scale};
+    for (Vec3f& n : mesh.normals) n = {n[2], n[1], n[0]};
+    // Reversing the columns mirrors the mesh: saddle's right-hand normals, toward decreasing
+    // values in (x, y, z), point toward increasing values in (z, y, x) — scikit-image's
+    // winding for 'descent'.
+    if (!descent)
+      for (Triangle& t : mesh.triangles) std::swap(t[1], t[2]);
+    mesh.values.assign(values.begin(), values.end());
+    return 0;
+  });
+  py::object owner = py::cast(std::move(result));
+  Mesh& mesh = owner.cast<PyMesh&>().mesh;
+  const std::size_t nv = mesh.vertex_count(), nt = mesh.triangle_count();
+  return py::make_tuple(owner, view_of(owner, mesh.positions.data()->data(), nv, 3, py::dtype::of<float>()),
+                        view_of(owner, reinterpret_cast<std::int32_t*>(mesh.triangles.data()), nt, 3,
+                                py::dtype::of<std::int32_t>()),
+                        view_of(owner, mesh.normals.data()->data(), nv, 3, py::dtype::of<float>()),
+                        view_of(owner, mesh.values.data(), nv, 1, py::dtype::of<float>()));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Volumes read from files: the array is a view of the C++ Volume, which the Python object owns.
+
+struct PyVolume {
+  std::shared_ptr<Volume> volume;
+  VolumeInfo info;
+};
+
+py::array samples_view(const py::object& owner) {
+  const Volume& v = *owner.cast<PyVolume&>().volume;
+  const auto item = static_cast<py::ssize_t>(scalar_size(v.type()));
+  const Index3& d = v.dims();
+  std::vector<py::ssize_t> shape{d[2], d[1], d[0]};
+  std::vector<py::ssize_t> strides{item * d[0] * d[1], item * d[0], item};
+  return py::array(dtype_of(v.type()), shape, strides, v.bytes(), owner);
+}
+
+py::object read_volume_file(const std::string& path, std::optional<Index3> dims, std::optional<std::string> type,
+                            std::optional<std::string> endian, std::optional<std::uint64_t> header_skip,
+                            std::optional<Vec3d> spacing, std::optional<Vec3d> origin) {
+  VolumeLayout layout;
+  layout.dims = dims;
+  if (type) {
+    layout.type = parse_scalar_type(*type);
+    if (!layout.type)
+      throw Error(ErrorCode::usage, "dtype", "unknown sample type '" + *type + "'",
+                  "use uint8, int8, uint16, int16, uint32, int32, float32 or float64");
+  }
+  if (endian) {
+    if (*endian == "little") layout.endian = Endian::little;
+    else if (*endian == "big") layout.endian = Endian::big;
+    else throw Error(ErrorCode::usage, "endian", "unknown byte order '" + *endian + "'", "use little or big");
+  }
+  layout.header_skip = header_skip;
+  layout.spacing = spacing;
+  layout.origin = origin;
+  auto result = std::make_unique<PyVolume>();
+  {
+    py::gil_scoped_release release;
+    result->volume = std::make_shared<Volume>(read_volume(path, layout, &result->info));
+  }
+  return py::cast(std::move(result));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Verification.
+
+NormalDirection parse_normals(const std::string& s) {
+  if (s == "decreasing") return NormalDirection::toward_decreasing;
+  if (s == "increasing") return NormalDirection::toward_increasing;
+  if (s == "either") return NormalDirection::either;
+  throw Error(ErrorCode::usage, "normals", "unknown normal direction '" + s + "'",
+              "use decreasing, increasing or either");
+}
+
+// verts (V, 3) in (x, y, z), faces (F, 3) of any integer type (checked against V).
+Mesh mesh_from_arrays(const py::array_t<float, py::array::forcecast>& verts,
+                      const py::array_t<std::int64_t, py::array::forcecast>& faces) {
+  if (verts.ndim() != 2 || verts.shape(1) != 3)
+    throw Error(ErrorCode::usage, "verts", "the vertex array must have shape (V, 3)");
+  if (faces.ndim() != 2 || faces.shape(1) != 3)
+    throw Error(ErrorCode::usage, "faces", "the face array must have shape (F, 3)");
+  Mesh mesh;
+  const auto nv = static_cast<std::size_t>(verts.shape(0));
+  const auto nt = static_cast<std::size_t>(faces.shape(0));
+  mesh.positions.resize(nv);
+  mesh.triangles.resize(nt);
+  auto pv = verts.unchecked<2>();
+  for (std::size_t i = 0; i < nv; ++i)
+    for (std::size_t a = 0; a < 3; ++a)
+      mesh.positions[i][a] = pv(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(a));
+  auto pf = faces.unchecked<2>();
+  for (std::size_t t = 0; t < nt; ++t)
+    for (std::size_t a = 0; a < 3; ++a) {
+      const std::int64_t idx = pf(static_cast<py::ssize_t>(t), static_cast<py::ssize_t>(a));
+      if (idx < 0 || static_cast<std::uint64_t>(idx) >= nv)
+        throw Error(ErrorCode::usage, "faces",
+                    "face " + std::to_string(t) + " refers to vertex " + std::to_string(idx) + " of " +
+                        std::to_string(nv));
+      mesh.triangles[t][a] = static_cast<std::uint32_t>(idx);
+    }
+  return mesh;
+}
+
+VerifyReport verify_arrays(const py::array& array, double iso, const Mesh& mesh, const Geometry& g,
+                           const std::string& frame, const std::string& normals, bool geometry,
+                           bool self_intersections, int threads, py::object progress) {
+  Samples s = samples_of(array);
+  VerifyOptions o;
+  const auto f = parse_frame(frame);
+  if (!f) throw Error(ErrorCode::usage, "frame", "unknown frame '" + frame + "'", "use world, axis-aligned or index");
+  o.frame = *f;
+  o.normals = parse_normals(normals);
+  o.check_geometry = geometry;
+  o.check_self_intersections = self_intersections;
+  if (threads < 0) throw Error(ErrorCode::usage, "threads", "the thread count is negative", "pass 0 for all hardware threads");
+  o.threads = threads;
+  o.progress = interruptible(std::move(progress));
+  VerifyReport report;
+  {
+    std::optional<ReleasedGil> released;
+    released.emplace();
+    try {
+      auto v = volume_copy(s, g);
+      report = verify_mesh(*v, iso, mesh, o);
+    } catch (...) {
+      released.reset();
+      o.progress = nullptr;
+      throw;
+    }
+    released.reset();
+    o.progress = nullptr;
+  }
+  return report;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Errors: the library's message, one line as the command-line tool prints it without its
+// "saddle: error: " prefix; the Python type by the error's code.
+
+void translate(std::exception_ptr p) {
+  try {
+    if (p) std::rethrow_exception(p);
+  } catch (const Error& e) {
+    switch (e.code()) {
+      case ErrorCode::usage:
+      case ErrorCode::bad_input: PyErr_SetString(PyExc_ValueError, e.what()); return;
+      case ErrorCode::output: PyErr_SetString(PyExc_OSError, e.what()); return;
+      case ErrorCode::too_large: PyErr_SetString(PyExc_MemoryError, e.what()); return;
+      case ErrorCode::internal: PyErr_SetString(PyExc_RuntimeError, e.what()); return;
+    }
+    PyErr_SetString(PyExc_RuntimeError, e.what());
+  }
+}
+
+Geometry geometry_of(const Vec3d& spacing, const Vec3d& origin, const std::array<double, 9>& direction) {
+  Geometry g;
+  g.spacing = spacing;
+  g.origin = origin;
+  g.direction = direction;
+  return g;
+}
+
+// An Extractor over an array or a read Volume; holds what it reads from.
+struct PyExtractor {
+  py::object keep;                    // the array or the Volume object (keeps the memory alive)
+  std::shared_ptr<Volume> volume;     // the samples as the library reads them
+  std::unique_ptr<Extractor> extractor;
+};
+
+}  // namespace
+}  // namespace saddle::python
+
+PYBIND11_MODULE(_saddle, m) {
+  using namespace saddle;
+  using namespace saddle::python;
+  m.doc() = "saddle's C++ core; use the saddle package, which documents every function.";
+  py::register_exception_translator(&translate);
+
+  py::class_<PyMesh>(m, "Mesh", py::module_local())
+      .def_property_readonly("vertices", [](py::object self) {
+        Mesh& mesh = self.cast<PyMesh&>().mesh;
+        return view_of(self, mesh.positions.data()->data(), mesh.vertex_count(), 3, py::dtype::of<float>());
+      })
+      .def_property_readonly("faces", [](py::object self) {
+        Mesh& mesh = self.cast<PyMesh&>().mesh;
+        return view_of(self, mesh.triangles.data()->data(), mesh.triangle_count(), 3, py::dtype::of<std::uint32_t>());
+      })
+      .def_property_readonly("normals", [](py::object self) -> py::object {
+        Mesh& mesh = self.cast<PyMesh&>().mesh;
+        if (!mesh.has_normals()) return py::none();
+        return view_of(self, mesh.normals.data()->data(), mesh.vertex_count(), 3, py::dtype::of<float>());
+      })
+      .def_property_readonly("values", [](py::object self) -> py::object {
+        Mesh& mesh = self.cast<PyMesh&>().mesh;
+        if (!mesh.has_values()) return py::none();
+        return view_of(self, mesh.values.data(), mesh.vertex_count(), 1, py::dtype::of<float>());
+      })
+      .def_property_readonly("vertex_count", [](const PyMesh& p) { return p.mesh.vertex_count(); })
+      .def_property_readonly("triangle_count", [](const PyMesh& p) { return p.mesh.triangle_count(); })
+      .def_property_readonly("stats", [](const PyMesh& p) {
+        py::dict d;
+        d["crossed_cells"] = p.stats.crossed_cells;
+        d["ambiguous_cells"] = p.stats.ambiguous_cells;
+        d["interior_vertices"] = p.stats.interior_vertices;
+        d["max_triangles_per_cell"] = p.stats.max_triangles_per_cell;
+        d["visited_bricks"] = p.stats.visited_bricks;
+        d["total_bricks"] = p.stats.total_bricks;
+        d["seconds"] = p.stats.seconds;
+        return d;
+      })
+      .def("_write", [](const PyMesh& p, const std::string& path, bool ascii, std::optional<std::string> format) {
+        MeshWriteOptions o;
+        o.ascii = ascii;
+        if (format) {
+          o.format = mesh_format_from_path(std::filesystem::path("x." + *format));
+          if (!o.format) throw Error(ErrorCode::usage, "format", "unknown mesh format '" + *format + "'",
+                                     "use ply, obj, stl or off");
+        }
+        py::gil_scoped_release release;
+        write_mesh(p.mesh, path, o);
+      });
+
+  m.def("_mesh_from_arrays", [](const py::array_t<float, py::array::forcecast>& verts,
+                                const py::array_t<std::int64_t, py::array::forcecast>& faces,
+                                const std::optional<py::array_t<float, py::array::forcecast>>& normals,
+                                const std::optional<py::array_t<float, py::array::forcecast>>& values) {
+    auto p = std::make_unique<PyMesh>();
+    p->mesh = mesh_from_arrays(verts, faces);
+    const std::size_t nv = p->mesh.vertex_count();
+    if (normals) {
+      if (normals->ndim() != 2 || static_cast<std::size_t>(normals->shape(0)) != nv || normals->shape(1) != 3)
+        throw Error(ErrorCode::usage, "normals", "the normal array must have shape (V, 3) like the vertices");
+      p->mesh.normals.resize(nv);
+      auto n = normals->unchecked<2>();
+      for (std::size_t i = 0; i < nv; ++i)
+        for (std::size_t a = 0; a < 3; ++a) p->mesh.normals[i][a] = n(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(a));
+    }
+    if (values) {
+      if (values->ndim() != 1 || static_cast<std::size_t>(values->shape(0)) != nv)
+        throw Error(ErrorCode::usage, "values", "the value array must have shape (V,) like the vertices");
+      p->mesh.values.resize(nv);
+      auto v = values->unchecked<1>();
+      for (std::size_t i = 0; i < nv; ++i) p->mesh.values[i] = v(static_cast<py::ssize_t>(i));
+    }
+    return p;
+  });
+
+  m.def("_read_mesh", [](const std::string& path) {
+    auto p = std::make_unique<PyMesh>();
+    py::gil_scoped_release release;
+    p->mesh = read_mesh(path);
+    return p;
+  });
+
+  py::class_<PyVolume>(m, "Volume", py::module_local())
+      .def_property_readonly("samples", [](py::object self) { return samples_view(self); })
+      .def_property_readonly("spacing", [](const PyVolume& v) { return v.volume->spacing(); })
+      .def_property_readonly("origin", [](const PyVolume& v) { return v.volume->origin(); })
+      .def_property_readonly("direction", [](const PyVolume& v) {
+        py::array_t<double> d({3, 3});
+        std::memcpy(d.mutable_data(), v.volume->direction().data(), 9 * sizeof(double));
+        return d;
+      })
+      .def_property_readonly("dims", [](const PyVolume& v) { return v.volume->dims(); })
+      .def_property_readonly("format", [](const PyVolume& v) { return std::string(volume_format_name(v.info.format)); })
+      .def_property_readonly("space", [](const PyVolume& v) { return v.info.space; })
+      .def_property_readonly("notes", [](const PyVolume& v) { return v.info.notes; });
+
+  m.def("_read_volume", &read_volume_file);
+
+  m.def("_extract_array", [](const py::array& a, double iso, const Vec3d& spacing, const Vec3d& origin,
+                             const std::array<double, 9>& direction, const std::string& method, bool normals,
+                             bool values, bool flip, const std::string& frame, int threads, py::object progress) {
+    return extract_array(a, iso, geometry_of(spacing, origin, direction), method, normals, values, flip, frame,
+                         threads, std::move(progress));
+  });
+  m.def("_extract_volume", [](const PyVolume& v, double iso, const std::string& method, bool normals, bool values,
+                              bool flip, const std::string& frame, int threads, py::object progress) {
+    return extract_volume(v.volume, iso, method, normals, values, flip, frame, threads, std::move(progress));
+  });
+  m.def("_marching_cubes", &marching_cubes_array);
+
+  py::class_<PyExtractor>(m, "_Extractor", py::module_local())
+      .def(py::init([](py::object source, const Vec3d& spacing, const Vec3d& origin,
+                       const std::array<double, 9>& direction, int threads) {
+        auto p = std::make_unique<PyExtractor>();
+        p->keep = source;
+        if (py::isinstance<PyVolume>(source)) {
+          p->volume = source.cast<PyVolume&>().volume;
+          py::gil_scoped_release release;
+          p->extractor = std::make_unique<Extractor>(*p->volume, threads);
+        } else {
+          Samples s = samples_of(source.cast<py::array>());
+          const Geometry g = geometry_of(spacing, origin, direction);
+          py::gil_scoped_release release;
+          p->volume = volume_copy(s, g);
+          p->extractor = std::make_unique<Extractor>(*p->volume, threads);
+        }
+        return p;
+      }))
+      .def("extract", [](const PyExtractor& p, double iso, const std::string& method, bool normals, bool values,
+                         bool flip, const std::string& frame, int threads, py::object progress) {
+        ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, std::move(progress));
+        auto result = std::make_unique<PyMesh>();
+        without_gil(o, [&] {
+          result->mesh = p.extractor->extract(iso, o, &result->stats);
+          return 0;
+        });
+        return result;
+      })
+      .def_property_readonly("source", [](const PyExtractor& p) { return p.keep; })
+      .def_property_readonly("octree_bytes", [](const PyExtractor& p) { return p.extractor->octree_bytes(); });
+
+  py::class_<VerifyCheck>(m, "Check", py::module_local())
+      .def_readonly("name", &VerifyCheck::name)
+      .def_readonly("passed", &VerifyCheck::passed)
+      .def_readonly("summary", &VerifyCheck::summary)
+      .def_readonly("tested", &VerifyCheck::tested)
+      .def_readonly("failed", &VerifyCheck::failed)
+      .def("__bool__", [](const VerifyCheck& c) { return c.passed; })
+      .def("__repr__", [](const VerifyCheck& c) {
+        return "<Check " + c.name + (c.passed ? " PASS" : " FAIL") + ": " + c.summary + ">";
+      });
+
+  py::class_<VerifyReport>(m, "Report", py::module_local())
+      .def_property_readonly("passed", &VerifyReport::passed)
+      .def_readonly("checks", &VerifyReport::checks)
+      .def("__getitem__", [](const VerifyReport& r, const std::string& name) {
+        const VerifyCheck* c = r.find(name);
+        if (!c) throw py::key_error(name);
+        return *c;
+      })
+      .def("__contains__", [](const VerifyReport& r, const std::string& name) { return r.find(name) != nullptr; })
+      .def_readonly("offending_cell_count", &VerifyReport::offending_cell_count)
+      .def_readonly("intersecting_pair_count", &VerifyReport::intersecting_pair_count)
+      .def_readonly("input_vertices", &VerifyReport::input_vertices)
+      .def_readonly("input_triangles", &VerifyReport::input_triangles)
+      .def_readonly("welded_vertices", &VerifyReport::welded_vertices)
+      .def_readonly("crossed_cells", &VerifyReport::crossed_cells)
+      .def_readonly("crossed_edges", &VerifyReport::crossed_edges)
+      .def_readonly("seconds", &VerifyReport::seconds)
+      .def_property_readonly("offending_cells", [](const VerifyReport& r) {
+        py::list out;
+        for (const OffendingCell& c : r.offending_cells) {
+          py::dict d;
+          d["cell"] = c.cell;
+          d["case_index"] = c.case_index;
+          d["values"] = c.values;
+          d["check"] = c.check;
+          d["problem"] = c.problem;
+          out.append(d);
+        }
+        return out;
+      })
+      .def("text", &VerifyReport::text)
+      .def("json", &VerifyReport::json)
+      .def("__bool__", &VerifyReport::passed)
+      .def("__str__", &VerifyReport::text)
+      .def("__repr__", [](const VerifyReport& r) {
+        return std::string("<Report ") + (r.passed() ? "passed" : "failed") + ", " + std::to_string(r.checks.size()) +
+               " checks>";
+      });
+
+  m.def("_verify", [](const py::array& a, double iso, const PyMesh& mesh, const Vec3d& spacing, const Vec3d& origin,
+                      const std::array<double, 9>& direction, const std::string& frame, const std::string& normals,
+                      bool geometry, bool self_intersections, int threads, py::object progress) {
+    return verify_arrays(a, iso, mesh.mesh, geometry_of(spacing, origin, direction), frame, normals, geometry,
+                         self_intersections, threads, std::move(progress));
+  });
+  m.def("_verify_volume", [](const PyVolume& v, double iso, const PyMesh& mesh, const std::string& frame,
+                             const std::string& normals, bool geometry, bool self_intersections, int threads,
+                             py::object progress) {
+    VerifyOptions o;
+    const auto f = parse_frame(frame);
+    if (!f) throw Error(ErrorCode::usage, "frame", "unknown frame '" + frame + "'", "use world, axis-aligned or index");
+    o.frame = *f;
+    o.normals = parse_normals(normals);
+    o.check_geometry = geometry;
+    o.check_self_intersections = self_intersections;
+    o.threads = threads;
+    o.progress = interruptible(std::move(progress));
+    VerifyReport report;
+    std::optional<ReleasedGil> released;
+    released.emplace();
+    try {
+      report = verify_mesh(*v.volume, iso, mesh.mesh, o);
+    } catch (...) {
+      released.reset();
+      o.progress = nullptr;
+      throw;
+    }
+    released.reset();
+    o.progress = nullptr;
+    return report;
+  });
+  m.def("_vertex_limit", [] { return std::numeric_limits<std::int32_t>::max(); });
+}
