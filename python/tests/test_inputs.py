@@ -1,0 +1,72 @@
+"""Every sample type saddle supports, bool, C and Fortran order, views and memmaps."""
+import numpy as np
+import pytest
+
+import saddle
+from conftest import gyroid
+
+TYPES = ["uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64"]
+
+
+def scaled(dtype):
+    g = gyroid(16, np.float64)
+    if np.dtype(dtype).kind == "f":
+        return g.astype(dtype)
+    return np.round(g * 50 + 60).astype(dtype)
+
+
+@pytest.mark.parametrize("dtype", TYPES)
+def test_every_type_is_meshed_in_its_own_type(dtype):
+    a = scaled(dtype)
+    iso = 0.1 if a.dtype.kind == "f" else 60.5
+    m = saddle.extract(a, iso)
+    ref = saddle.extract(a.astype(np.float64), iso)
+    assert m.triangle_count > 50
+    np.testing.assert_array_equal(m.faces, ref.faces)
+    np.testing.assert_allclose(m.vertices, ref.vertices, atol=1e-5)
+    verts, faces, normals, values = saddle.marching_cubes(a, iso)
+    assert verts.dtype == np.float32 and faces.dtype == np.int32 and len(faces) == m.triangle_count
+
+
+def test_other_types_are_converted_by_marching_cubes_only():
+    a = scaled("int16").astype(np.int64)
+    ref = saddle.marching_cubes(a.astype(np.float64), 60.5)
+    got = saddle.marching_cubes(a, 60.5)
+    np.testing.assert_array_equal(got[1], ref[1])
+    f16 = gyroid(16).astype(np.float16)
+    assert len(saddle.marching_cubes(f16, 0.1)[1]) == len(saddle.marching_cubes(f16.astype(np.float32), 0.1)[1])
+    big_endian = scaled("uint16").astype(">u2")
+    assert len(saddle.marching_cubes(big_endian, 60.5)[1]) == len(saddle.marching_cubes(scaled("uint16"), 60.5)[1])
+    with pytest.raises(ValueError, match="byte order"):
+        saddle.extract(big_endian, 60.5)
+
+
+def test_bool_is_zero_and_one():
+    b = gyroid(16) > 0.2
+    m = saddle.extract(b, 0.5)
+    ref = saddle.extract(b.astype(np.uint8), 0.5)
+    np.testing.assert_array_equal(m.vertices, ref.vertices)
+    np.testing.assert_array_equal(m.faces, ref.faces)
+
+
+def test_memory_orders_views_and_memmaps_give_the_same_marching_cubes(tmp_path):
+    a = gyroid(18)
+    ref = saddle.marching_cubes(a, 0.1)
+    path = tmp_path / "a.f32"
+    a.tofile(path)
+    big = np.zeros((20, 36, 19), np.float32)
+    big[1:19, ::2, :18][:] = a
+    for b in (np.asfortranarray(a), big[1:19, ::2, :18], np.memmap(path, np.float32, "r", shape=a.shape),
+              np.lib.stride_tricks.as_strided(a, a.shape, a.strides)):
+        got = saddle.marching_cubes(b, 0.1)
+        for x, y in zip(got, ref):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_a_read_volume_is_accepted_by_marching_cubes_and_extractor(data):
+    vol = saddle.read_volume(data / "real" / "bucky" / "Bucky.raw", dims=(32, 32, 32), dtype="uint8")
+    verts, faces, _, _ = saddle.marching_cubes(vol, 128.5)
+    assert len(faces) == saddle.extract(vol, 128.5).triangle_count
+    ex = saddle.Extractor(vol)
+    for iso in (64.5, 128.5):
+        np.testing.assert_array_equal(ex.extract(iso).faces, saddle.extract(vol, iso).faces)
