@@ -7,8 +7,10 @@ packages=(
   libtbb-dev libfmt-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libpugixml-dev libnifti2-dev
   libcgal-dev
   libgtest-dev libbenchmark-dev
+  python3-dev python3-numpy pybind11-dev python3-pytest python3-skimage python3-scipy
+  python3-setuptools python3-wheel python3-pip python3-venv
 )
-if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev); fi
+if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev python3-vtk9); fi
 SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
