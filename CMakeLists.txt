@@ -41,13 +41,14 @@ endif()
 
 add_subdirectory(src)
 add_subdirectory(tools)
-if(SADDLE_BUILD_PYTHON)
-  add_subdirectory(python)
-endif()
 
 if(SADDLE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# After enable_testing(): python/ registers the pytest suite with ctest.
+if(SADDLE_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(SADDLE_BUILD_BENCH)
   add_subdirectory(bench)

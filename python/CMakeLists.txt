@@ -30,6 +30,36 @@ if(NOT Python3_FOUND OR NOT pybind11_FOUND)
     "without it.")
 endif()
 
+# Under -DSADDLE_SANITIZE the extension needs the sanitizer runtimes loaded before the
+# interpreter (which is not instrumented): the tests preload them. Without them the module is
+# not built, and configure says so.
+set(sanitizer_preload)
+if(SADDLE_SANITIZE)
+  string(REPLACE "," ";" sanitizers "${SADDLE_SANITIZE}")
+  foreach(sanitizer IN LISTS sanitizers)
+    if(sanitizer STREQUAL "address")
+      set(runtime libasan.so)
+    elseif(sanitizer STREQUAL "undefined")
+      set(runtime libubsan.so)
+    else()
+      set(runtime "")
+    endif()
+    set(found "")
+    if(runtime)
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${runtime}
+                      OUTPUT_VARIABLE found OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    endif()
+    if(NOT IS_ABSOLUTE "${found}" OR NOT EXISTS "${found}")
+      message(WARNING "SADDLE_SANITIZE=${SADDLE_SANITIZE}: no runtime to preload for '${sanitizer}' "
+                      "into Python; the Python package and its tests are not built in this build.")
+      return()
+    endif()
+    list(APPEND sanitizer_preload "${found}")
+  endforeach()
+  list(JOIN sanitizer_preload ":" sanitizer_preload)
+  message(STATUS "Python tests preload ${sanitizer_preload} (the interpreter is not instrumented)")
+endif()
+
 set(SADDLE_PYTHON_DIR ${CMAKE_CURRENT_BINARY_DIR} PARENT_SCOPE)
 set(package_dir ${CMAKE_CURRENT_BINARY_DIR}/saddle)
 
@@ -65,7 +95,21 @@ if(SADDLE_BUILD_TESTS)
   endif()
   set(python_tests
     test_api test_cli_equal test_skimage test_nocopy test_inputs test_errors test_resources test_threads
-    test_interrupt test_pip_install)
+    test_interrupt)
+  set(test_environment
+    "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}" "SADDLE_CLI=$<TARGET_FILE:saddle_cli>"
+    "SADDLE_BUILD_DIR=${PROJECT_BINARY_DIR}" "PYTHONDONTWRITEBYTECODE=1")
+  if(sanitizer_preload)
+    # Leaks are the C++ suites' business: the interpreter keeps objects alive at exit on
+    # purpose. RSS figures mean nothing under AddressSanitizer's quarantine; the tests that
+    # measure them know the build is sanitized.
+    list(APPEND test_environment "LD_PRELOAD=${sanitizer_preload}" "ASAN_OPTIONS=detect_leaks=0"
+                                 "SADDLE_SANITIZED=1")
+    message(STATUS "python.test_pip_install is left out of sanitized builds (packaging, not memory "
+                   "safety; the installed extension could not load without the preload)")
+  else()
+    list(APPEND python_tests test_pip_install)
+  endif()
   foreach(t IN LISTS python_tests)
     add_test(NAME python.${t}
              COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
@@ -73,6 +117,6 @@ if(SADDLE_BUILD_TESTS)
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     set_tests_properties(python.${t} PROPERTIES
       TIMEOUT 300
-      ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};SADDLE_CLI=$<TARGET_FILE:saddle_cli>;SADDLE_BUILD_DIR=${PROJECT_BINARY_DIR};PYTHONDONTWRITEBYTECODE=1")
+      ENVIRONMENT "${test_environment}")
   endforeach()
 endif()

@@ -10,6 +10,8 @@ import pathlib
 import numpy as np
 import pytest
 
+# Set by ctest in -DSADDLE_SANITIZE builds (the sanitizer runtimes are preloaded).
+SANITIZED = os.environ.get("SADDLE_SANITIZED") == "1"
 REPO = pathlib.Path(__file__).resolve().parents[2]
 DATA = REPO / "tests" / "data"
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import saddle
-from conftest import gyroid
+from conftest import SANITIZED, gyroid
 
 
 def rss_bytes():
@@ -36,7 +36,8 @@ def test_no_growth_over_a_thousand_extractions():
         cycle(volume, ex)
     gc.collect()
     after_rss = rss_bytes()
-    assert after_rss - before_rss < 2 * 1024 * 1024, f"RSS grew by {after_rss - before_rss} bytes"
+    # AddressSanitizer keeps freed memory in quarantine: RSS says nothing there.
+    assert SANITIZED or after_rss - before_rss < 2 * 1024 * 1024, f"RSS grew by {after_rss - before_rss} bytes"
     # Python's caches (small strings, free lists) fill up over the first thousand calls or so
     # under tracemalloc: the second thousand is the one measured (tracemalloc's own records
     # make the RSS figure above meaningless while it runs).
@@ -53,6 +54,7 @@ def test_no_growth_over_a_thousand_extractions():
     assert after_py - before_py < 16 * 1024, f"Python memory grew by {after_py - before_py} bytes"
 
 
+@pytest.mark.skipif(SANITIZED, reason="AddressSanitizer's quarantine grows RSS by design")
 @pytest.mark.xfail(strict=True, reason=(
     "each extraction creates a tbb::task_arena (src/extract/pipeline.cpp), and Debian 12's oneTBB "
     "2021.8 keeps about 7 KB per arena that worker threads joined: RSS grows ~7 MB per 1,000 "
@@ -79,4 +81,4 @@ def test_verify_reports_do_not_accumulate():
     for _ in range(200):
         r = saddle.verify(volume, 0.1, mesh.vertices, mesh.faces)
         assert r.passed
-    assert rss_bytes() - before < 4 * 1024 * 1024
+    assert SANITIZED or rss_bytes() - before < 4 * 1024 * 1024

@@ -1,6 +1,6 @@
 // The module table of docs/architecture.md, enforced. The test reads the table from the
-// document itself, so the two cannot drift: for every file under src/<module>/, tools/ and
-// include/saddle/, every #include of a project header must name the module's own folder or a
+// document itself, so the two cannot drift: for every file under src/<module>/, tools/,
+// python/src/ and include/saddle/, every #include of a project header must name the module's own folder or a
 // module it may use; a public header saddle/X.hpp counts as the module that implements it
 // (the document's second table). A forbidden include fails naming file, line and header.
 #include <gtest/gtest.h>
@@ -137,7 +137,7 @@ std::vector<std::string> violations(const Rules& rules, const std::string& modul
       }
       if (public_only) continue;
       owner = o->second;
-    } else if (modules.count(first) && first != "tools") {
+    } else if (modules.count(first) && !rules.public_only.count(first)) {
       if (public_only) {
         out.push_back(at + module + " may use the public headers only (" + kDoc + ")");
         continue;
@@ -186,16 +186,23 @@ std::set<std::string> generated_files() {
   return out;
 }
 
+// Where a module's sources live: src/<module>/, except the two programs outside the library.
+fs::path module_folder(const std::string& module) {
+  if (module == "tools") return kRoot / "tools";
+  if (module == "python") return kRoot / "python" / "src";
+  return kRoot / "src" / module;
+}
+
 TEST(Layering, TheModuleTableIsReadFromTheDocument) {
   const Rules r = parse_rules(read_text(kRoot / kDoc));
   EXPECT_EQ(r.modules, (std::vector<std::string>{"core", "io", "cases", "topology", "assembly", "accel", "extract",
-                                                 "verify", "tools"}));
+                                                 "verify", "tools", "python"}));
   EXPECT_EQ(r.uses.at("core"), std::set<std::string>{});
   EXPECT_EQ(r.uses.at("accel"), std::set<std::string>{"core"});
   EXPECT_EQ(r.uses.at("topology"), (std::set<std::string>{"cases", "core"}));
   EXPECT_EQ(r.uses.at("extract"), (std::set<std::string>{"core", "io", "cases", "topology", "assembly", "accel"}));
   EXPECT_EQ(r.uses.at("verify"), std::set<std::string>{"core"});
-  EXPECT_EQ(r.public_only, std::set<std::string>{"tools"});
+  EXPECT_EQ(r.public_only, (std::set<std::string>{"tools", "python"}));
   EXPECT_EQ(r.header_owner.at("saddle/volume.hpp"), "core");
   EXPECT_EQ(r.header_owner.at("saddle/verify.hpp"), "verify");
 }
@@ -207,6 +214,7 @@ TEST(Layering, EveryFolderOfSrcIsAModuleOfTheTable) {
     if (entry.is_directory()) folders.insert(entry.path().filename().string());
   std::set<std::string> modules(r.modules.begin(), r.modules.end());
   modules.erase("tools");
+  modules.erase("python");
   EXPECT_EQ(folders, modules) << "src/ folders and the rows of " << kDoc << " differ";
   std::set<std::string> headers;
   for (const auto& entry : fs::directory_iterator(kRoot / "include" / "saddle"))
@@ -240,7 +248,7 @@ TEST(Layering, EveryModuleIncludesOnlyWhatTheTableAllows) {
   int files = 0;
   std::vector<std::string> bad;
   for (const std::string& module : r.modules) {
-    const fs::path dir = module == "tools" ? kRoot / "tools" : kRoot / "src" / module;
+    const fs::path dir = module_folder(module);
     ASSERT_TRUE(fs::is_directory(dir)) << dir;
     const auto v = check_folder(r, module, dir, generated, files);
     bad.insert(bad.end(), v.begin(), v.end());
@@ -276,6 +284,9 @@ TEST(Layering, AForbiddenIncludeIsReportedWithFileLineAndHeader) {
   EXPECT_EQ(violations(r, "tools", "tools/z.cpp", "#include <core/dispatch.hpp>\n#include \"saddle/io.hpp\"\n", {}, {}),
             std::vector<std::string>{"tools/z.cpp:1: #include <core/dispatch.hpp>: tools may use the public headers "
                                      "only (docs/architecture.md)"});
+  EXPECT_EQ(violations(r, "python", "python/src/m.cpp", "#include \"extract/pipeline.hpp\"\n#include <pybind11/numpy.h>\n", {}, {}),
+            std::vector<std::string>{"python/src/m.cpp:1: #include \"extract/pipeline.hpp\": python may use the public "
+                                     "headers only (docs/architecture.md)"});
   EXPECT_EQ(violations(r, "core", "src/core/w.cpp", "#include \"nowhere.hpp\"\n", {"w.cpp"}, {}),
             std::vector<std::string>{"src/core/w.cpp:1: #include \"nowhere.hpp\": neither a file beside it nor one "
                                      "the build generates"});
