@@ -209,15 +209,8 @@ def marching_cubes(volume, level=None, *, spacing=(1., 1., 1.), gradient_directi
     if step_size < 1:
         raise ValueError('step_size must be at least one.')
     a = _samples(volume, convert=True)
-    if a.dtype.kind == "f" and not _np.isfinite(a).all():
-        raise ValueError("volume: the samples contain NaN or Inf")
-    if level is None:
-        lo, hi = a.min(), a.max()
-        level = 0.5 * (float(lo) + float(hi))
-    else:
+    if level is not None:
         level = float(level)
-        if level < a.min() or level > a.max():
-            raise ValueError("Surface level must be within volume data range.")
     m = None
     if mask is not None:
         mask = _np.asarray(mask)
@@ -228,7 +221,7 @@ def marching_cubes(volume, level=None, *, spacing=(1., 1., 1.), gradient_directi
     if min(sub.shape) < 2:
         raise RuntimeError('No surface found at the given iso value.')
     _, verts, faces, normals, values = _saddle._marching_cubes(
-        sub, level, _METHODS[method], step_size, gradient_direction == "descent", m, int(threads))
+        a, sub, level, _METHODS[method], step_size, gradient_direction == "descent", m, int(threads))
     if not len(verts):
         raise RuntimeError('No surface found at the given iso value.')
     if spacing != (1.0, 1.0, 1.0):

@@ -20,6 +20,7 @@
 #include <new>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -336,22 +337,64 @@ void keep_cells(Mesh& mesh, std::vector<std::int64_t>& cells, Keep&& keep) {
     for (std::uint32_t& v : tri) v = renumber[v];
 }
 
+// Smallest and largest finite sample, in one pass (NaN and Inf are left to the library's scan,
+// which names the first one).
+template <class T>
+std::pair<double, double> finite_range(const Samples& s) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (std::int64_t k = 0; k < s.dims[2]; ++k)
+    for (std::int64_t j = 0; j < s.dims[1]; ++j) {
+      T row_lo = std::numeric_limits<T>::max(), row_hi = std::numeric_limits<T>::lowest();
+      bool any = false;
+      for (std::int64_t i = 0; i < s.dims[0]; ++i) {
+        const T v = s.at<T>(i, j, k);
+        if constexpr (std::is_floating_point_v<T>) {
+          if (!std::isfinite(v)) continue;
+        }
+        row_lo = std::min(row_lo, v);
+        row_hi = std::max(row_hi, v);
+        any = true;
+      }
+      if (any) {
+        lo = std::min(lo, static_cast<double>(row_lo));
+        hi = std::max(hi, static_cast<double>(row_hi));
+      }
+    }
+  return {lo, hi};
+}
+
 // Extracts `array` (already subsampled by step) and rewrites the result as scikit-image lays it
 // out: index coordinates times `step`, columns in array-axis order, winding per
-// gradient_direction, scikit-image's `values`. Returns (mesh, verts, faces, normals, values);
-// the arrays are views of the mesh.
-py::tuple marching_cubes_array(const py::array& array, double iso, const std::string& method, int step,
-                               bool descent, const std::optional<py::array>& mask, int threads) {
+// gradient_direction, scikit-image's `values`. `level` defaults to the middle of the range of
+// `full` (the whole array, as scikit-image takes it) and must lie in that range. Returns (mesh,
+// verts, faces, normals, values); the arrays are views of the mesh.
+py::tuple marching_cubes_array(const py::array& full, const py::array& array, std::optional<double> level,
+                               const std::string& method, int step, bool descent,
+                               const std::optional<py::array>& mask, int threads) {
+  const Samples whole = samples_of(full);
   Samples s = samples_of(array);
   std::optional<Samples> m;
   if (mask) m = samples_of(*mask);
   ExtractOptions o = extract_options(method, true, false, false, "index", threads, py::none());
   auto result = std::make_unique<PyMesh>();
-  std::vector<float> values;
+  std::pair<double, double> range;
+  {
+    py::gil_scoped_release release;
+    range = with_sample_type(whole.type, [&](auto tag) { return finite_range<decltype(tag)>(whole); });
+  }
+  double iso = 0.0;
+  if (!level) {
+    iso = 0.5 * (range.first + range.second);
+  } else {
+    iso = *level;
+    if (iso < range.first || iso > range.second)
+      throw py::value_error("Surface level must be within volume data range.");
+  }
   without_gil(o, [&] {
     auto v = volume_copy(s, Geometry{});
     Mesh& mesh = result->mesh;
     mesh = extract(*v, iso, o, &result->stats);
+    v.reset();
     if (mesh.vertex_count() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
       throw Error(ErrorCode::too_large, "marching_cubes",
                   "the mesh has " + std::to_string(mesh.vertex_count()) + " vertices; int32 faces allow 2,147,483,647",
@@ -366,9 +409,9 @@ py::tuple marching_cubes_array(const py::array& array, double iso, const std::st
         return m->at<std::uint8_t>((i + 1) * step, (j + 1) * step, (k + 1) * step) != 0;
       });
     }
-    values.resize(mesh.vertex_count());
+    mesh.values.resize(mesh.vertex_count());
     with_sample_type(s.type, [&](auto tag) {
-      cell_spreads<decltype(tag)>(s, iso, mesh, cells, values.data());
+      cell_spreads<decltype(tag)>(s, iso, mesh, cells, mesh.values.data());
       return 0;
     });
     const auto scale = static_cast<float>(step);
@@ -379,7 +422,6 @@ py::tuple marching_cubes_array(const py::array& array, double iso, const std::st
     // winding for 'descent'.
     if (!descent)
       for (Triangle& t : mesh.triangles) std::swap(t[1], t[2]);
-    mesh.values.assign(values.begin(), values.end());
     return 0;
   });
   py::object owner = py::cast(std::move(result));

@@ -81,13 +81,13 @@ def test_extractor_keeps_the_array_alive():
 PEAK = textwrap.dedent("""
     import resource, sys, numpy as np, saddle
     n = 384
-    a = np.zeros((n, n, n), np.uint8)            # 56.6 MB
+    a = np.ones((n, n, n), np.uint8)             # 56.6 MB, every page touched
     a[150:230, 150:230, 150:230] = 200
     view = a[::{step}, :, ::-1] if {step} > 1 else a
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     m = saddle.extract(view, 100, threads=1)
     after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print((after - before) * 1024, a.nbytes // {step})
+    print((after - before) * 1024, view.size)
 """)
 
 
@@ -97,4 +97,5 @@ PEAK = textwrap.dedent("""
 def test_extraction_does_not_copy_the_samples(step):
     out = subprocess.run([sys.executable, "-c", PEAK.format(step=step)], check=True, capture_output=True, text=True)
     grown, sample_bytes = (int(x) for x in out.stdout.split())
-    assert grown < sample_bytes // 4, f"peak memory grew by {grown} bytes for {sample_bytes} bytes of samples"
+    # A copy would add the samples' size; the extraction's own working memory here is ~8 MB.
+    assert grown < sample_bytes // 2, f"peak memory grew by {grown} bytes for {sample_bytes} bytes of samples"
