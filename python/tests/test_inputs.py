@@ -70,3 +70,46 @@ def test_a_read_volume_is_accepted_by_marching_cubes_and_extractor(data):
     ex = saddle.Extractor(vol)
     for iso in (64.5, 128.5):
         np.testing.assert_array_equal(ex.extract(iso).faces, saddle.extract(vol, iso).faces)
+
+
+def test_nibabel_order_transposed_is_what_saddle_reads_from_the_nifti_file(data):
+    """docs/python.md: nibabel's array is indexed [i, j, k] (Fortran order); its transpose is
+    what read_volume returns, and extracting it gives the file's mesh in index coordinates."""
+    path = data / "real" / "avg152T1" / "avg152T1_RL_nifti.nii.gz"
+    vol = saddle.read_volume(path)
+    try:
+        import nibabel
+        nib_data = np.asanyarray(nibabel.load(str(path)).dataobj)
+    except ImportError:  # the layout nibabel returns: the same samples indexed [i, j, k]
+        nib_data = np.asfortranarray(vol.samples.T)
+    assert nib_data.shape == tuple(vol.dims)
+    np.testing.assert_array_equal(nib_data.T, vol.samples)
+    a = saddle.extract(nib_data.T, 100.5, frame="index")
+    b = saddle.extract(vol, 100.5, frame="index")
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+    np.testing.assert_array_equal(a.faces, b.faces)
+    # marching_cubes(nib_data) returns columns (i, j, k): the same crossings (interior vertices
+    # may sit elsewhere: the interior test sweeps along saddle's x, here k).
+    verts = saddle.marching_cubes(nib_data, 100.5)[0]
+    assert len(verts) == b.vertex_count
+    lo = verts.min(axis=0)
+    np.testing.assert_allclose(lo, b.vertices.min(axis=0), atol=1e-4)
+
+
+def test_simpleitk_order_is_what_saddle_reads(data):
+    """docs/python.md: SimpleITK's array is C-order [z, y, x]; with the image's spacing, origin
+    and direction saddle.extract gives the command line's world-frame mesh."""
+    vol = saddle.read_volume(data / "real" / "HeadMRVolume" / "HeadMRVolume.mhd")
+    try:
+        import SimpleITK as sitk
+        img = sitk.ReadImage(str(data / "real" / "HeadMRVolume" / "HeadMRVolume.mhd"))
+        arr, spacing, origin = sitk.GetArrayViewFromImage(img), img.GetSpacing(), img.GetOrigin()
+        direction = np.reshape(img.GetDirection(), (3, 3))
+    except ImportError:  # what SimpleITK returns: the samples [z, y, x], geometry (x, y, z)
+        arr, spacing, origin, direction = vol.samples, vol.spacing, vol.origin, vol.direction
+    a = saddle.extract(arr, 100.5, spacing=spacing, origin=origin, direction=direction)
+    b = saddle.extract(vol, 100.5)
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+    np.testing.assert_array_equal(a.faces, b.faces)
+    verts = saddle.marching_cubes(arr, 100.5, spacing=spacing[::-1])[0][:, ::-1]   # to (x, y, z)
+    np.testing.assert_allclose(np.sort(verts[:, 2]), np.sort(b.vertices[:, 2] - origin[2]), atol=1e-3)
