@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import saddle
-from conftest import gyroid
+from conftest import SANITIZED, gyroid
 
 # Whether the library reads strided NumPy memory in place (saddle::VolumeView). Until it does,
 # the binding copies each input once into a saddle::Volume.
@@ -92,6 +92,7 @@ PEAK = textwrap.dedent("""
 
 
 @pytest.mark.parametrize("step", [1, 2])
+@pytest.mark.skipif(SANITIZED, reason="AddressSanitizer's redzones and quarantine change peak memory")
 @pytest.mark.xfail(not IN_PLACE, strict=True,
                    reason="the library has no strided view yet: the binding copies the samples into a saddle::Volume")
 def test_extraction_does_not_copy_the_samples(step):
