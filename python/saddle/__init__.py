@@ -74,6 +74,8 @@ def _samples(volume, convert):
     a = volume if isinstance(volume, _np.ndarray) else _np.asarray(volume)
     if a.ndim != 3:
         raise ValueError(f"volume: the array has {a.ndim} dimensions; a volume needs 3")
+    if not a.flags.aligned:  # samples are read as typed values: a rare unaligned array is copied
+        a = a.copy()
     if a.dtype == _np.bool_:
         return a.view(_np.uint8)
     if a.dtype.name in _SUPPORTED and a.dtype.isnative:

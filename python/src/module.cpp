@@ -275,17 +275,23 @@ void cell_spreads(const Samples& s, double iso, const Mesh& mesh, const std::vec
   const std::size_t nv = mesh.vertex_count();
   std::fill(values, values + nv, 0.0f);
   const std::int64_t nx = s.dims[0] - 1, ny = s.dims[1] - 1;
+  std::int64_t last = -1;
+  float spread = 0.0f;
   for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
     const std::int64_t c = cells[t];
-    const std::int64_t i = c % nx, j = (c / nx) % ny, k = c / (nx * ny);
-    double lo = 0.0, hi = 0.0;
-    for (int n = 0; n < 8; ++n) {
-      // scikit-image reads the samples as float32.
-      const double v = static_cast<double>(static_cast<float>(s.at<T>(i + (n & 1), j + ((n >> 1) & 1), k + (n >> 2)))) - iso;
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
+    if (c != last) {  // a cell's triangles are consecutive
+      const std::int64_t i = c % nx, j = (c / nx) % ny, k = c / (nx * ny);
+      double lo = 0.0, hi = 0.0;
+      for (int n = 0; n < 8; ++n) {
+        // scikit-image reads the samples as float32.
+        const double v =
+            static_cast<double>(static_cast<float>(s.at<T>(i + (n & 1), j + ((n >> 1) & 1), k + (n >> 2)))) - iso;
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      spread = static_cast<float>(hi - lo);
+      last = c;
     }
-    const auto spread = static_cast<float>(hi - lo);
     for (std::uint32_t vi : mesh.triangles[t]) values[vi] = std::max(values[vi], spread);
   }
 }
@@ -338,29 +344,55 @@ void keep_cells(Mesh& mesh, std::vector<std::int64_t>& cells, Keep&& keep) {
 }
 
 // Smallest and largest finite sample, in one pass (NaN and Inf are left to the library's scan,
-// which names the first one).
-template <class T>
-std::pair<double, double> finite_range(const Samples& s) {
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+// which names the first one). Comparisons ignore NaN; a pass that met an infinity is redone
+// skipping them.
+template <class T, bool skip_infinite>
+std::pair<double, double> sample_range(const Samples& s) {
+  T lo = std::numeric_limits<T>::max(), hi = std::numeric_limits<T>::lowest();
+  bool any = false;
   for (std::int64_t k = 0; k < s.dims[2]; ++k)
     for (std::int64_t j = 0; j < s.dims[1]; ++j) {
-      T row_lo = std::numeric_limits<T>::max(), row_hi = std::numeric_limits<T>::lowest();
-      bool any = false;
-      for (std::int64_t i = 0; i < s.dims[0]; ++i) {
-        const T v = s.at<T>(i, j, k);
-        if constexpr (std::is_floating_point_v<T>) {
+      const T* row = reinterpret_cast<const T*>(s.data) + (j * s.strides[1] + k * s.strides[2]);
+      const std::int64_t step = s.strides[0];
+      std::int64_t i = 0;
+      if (step == 1 && !skip_infinite) {
+        // Eight independent lanes: the compiler keeps them in one vector register.
+        T lo8[8], hi8[8];
+        for (int l = 0; l < 8; ++l) lo8[l] = lo, hi8[l] = hi;
+        for (; i + 8 <= s.dims[0]; i += 8)
+          for (int l = 0; l < 8; ++l) {
+            const T v = row[i + l];
+            lo8[l] = v < lo8[l] ? v : lo8[l];
+            hi8[l] = v > hi8[l] ? v : hi8[l];
+          }
+        for (int l = 0; l < 8; ++l) {
+          lo = lo8[l] < lo ? lo8[l] : lo;
+          hi = hi8[l] > hi ? hi8[l] : hi;
+        }
+        any = any || i > 0;
+      }
+      for (; i < s.dims[0]; ++i) {
+        const T v = row[i * step];
+        if constexpr (skip_infinite) {
           if (!std::isfinite(v)) continue;
         }
-        row_lo = std::min(row_lo, v);
-        row_hi = std::max(row_hi, v);
+        lo = v < lo ? v : lo;
+        hi = v > hi ? v : hi;
         any = true;
       }
-      if (any) {
-        lo = std::min(lo, static_cast<double>(row_lo));
-        hi = std::max(hi, static_cast<double>(row_hi));
-      }
     }
-  return {lo, hi};
+  if constexpr (!std::is_floating_point_v<T>) any = true;
+  if (!any || lo > hi) return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+  return {static_cast<double>(lo), static_cast<double>(hi)};
+}
+
+template <class T>
+std::pair<double, double> finite_range(const Samples& s) {
+  auto r = sample_range<T, false>(s);
+  if constexpr (std::is_floating_point_v<T>) {
+    if (!std::isfinite(r.first) || !std::isfinite(r.second)) r = sample_range<T, true>(s);
+  }
+  return r;
 }
 
 // Extracts `array` (already subsampled by step) and rewrites the result as scikit-image lays it
@@ -384,7 +416,8 @@ py::tuple marching_cubes_array(const py::array& full, const py::array& array, st
   }
   double iso = 0.0;
   if (!level) {
-    iso = 0.5 * (range.first + range.second);
+    // No finite sample: any threshold lets the library name the first non-finite one.
+    iso = std::isnan(range.first) ? 0.0 : 0.5 * (range.first + range.second);
   } else {
     iso = *level;
     if (iso < range.first || iso > range.second)
