@@ -4,10 +4,11 @@ vtkFlyingEdges3D (through vtk.util.numpy_support), on the same NumPy arrays.
 
   PYTHONPATH=build/python bench/python_bench.py [--quick] [--repeat 5] [--json OUT]
 
-Each (volume, tool, threads) runs in a fresh process: one warm-up call, then `repeat` timed
-calls; reported are the median time and the peak resident memory of the process minus its
-resident memory just before the first call (the call's own memory: outputs, conversions and
-working set). Every tool returns what scikit-image returns — vertices, faces, normals as NumPy
+Each (volume, tool, threads) runs in a fresh process: a first call, then `repeat` timed calls;
+reported are the median time of those and, for the first call, the peak resident memory of
+the process (VmHWM, reset once the volume is built) minus its resident memory before the call:
+the call's own memory (outputs, conversions, working set), as a script that meshes one volume
+sees it. Every tool returns what scikit-image returns — vertices, faces, normals as NumPy
 arrays — so the conversions each needs are timed with it:
 
   saddle    saddle.marching_cubes(volume, level)                    (normals always computed)
@@ -101,17 +102,27 @@ def rss():
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * 4096
 
+def peak_rss():
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+
+# Memory: the first call in this process, from a high-water mark reset once the volume is
+# built (Linux: 5 resets it); later calls would reuse what the allocator kept from it.
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")
 base = rss()
-times = []
 result = run()
+peak = peak_rss()
 triangles = len(result[1])
 del result
+times = []
 for _ in range(repeat):
     t = time.perf_counter()
     result = run()
     times.append(time.perf_counter() - t)
     del result
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 print(json.dumps({"median": statistics.median(times), "triangles": triangles, "extra_mb": (peak - base) / 1e6}))
 """
 
