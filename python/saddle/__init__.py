@@ -34,12 +34,14 @@ __all__ = [
     "read_mesh",
     "write_mesh",
     "verify",
+    "Cancelled",
 ]
 
 Mesh = _saddle.Mesh
 Volume = _saddle.Volume
 Report = _saddle.Report
 Check = _saddle.Check
+Cancelled = _saddle.Cancelled
 
 _SUPPORTED = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64", "bool")
 _IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
@@ -262,7 +264,9 @@ def extract(volume, iso, *, spacing=None, origin=None, direction=None, method="s
     threads : int
         Worker threads, 0 for all hardware threads; the mesh is the same for any value.
     progress : callable, optional
-        Called with fractions from 0 to 1 on the calling thread.
+        Called with fractions from 0 to 1 on the calling thread, every few tens of
+        milliseconds; returning False stops the work and raises :class:`Cancelled`, an
+        exception it raises propagates.
 
     Returns
     -------
@@ -305,6 +309,8 @@ class Extractor:
         as long as the Extractor (do not modify it meanwhile).
     spacing, origin, direction, threads
         As for :func:`extract`.
+    progress : callable, optional
+        Watches (and may stop) the NaN/Inf scan and the octree build, as for :func:`extract`.
 
     Examples
     --------
@@ -312,7 +318,7 @@ class Extractor:
     >>> skin, bone = ex.extract(500.0), ex.extract(1150.0)   # doctest: +SKIP
     """
 
-    def __init__(self, volume, *, spacing=None, origin=None, direction=None, threads=0):
+    def __init__(self, volume, *, spacing=None, origin=None, direction=None, threads=0, progress=None):
         if isinstance(volume, Volume):
             if spacing is not None or origin is not None or direction is not None:
                 raise ValueError("Extractor: a saddle.Volume brings its own spacing, origin and direction")
@@ -321,7 +327,8 @@ class Extractor:
             source = _samples(volume, convert=False)
         self._impl = _saddle._Extractor(
             source, _triple(spacing if spacing is not None else (1, 1, 1), "spacing"),
-            _triple(origin if origin is not None else (0, 0, 0), "origin"), _direction(direction), int(threads))
+            _triple(origin if origin is not None else (0, 0, 0), "origin"), _direction(direction), int(threads),
+            progress)
         self.volume = volume
 
     def extract(self, iso, *, method="saddle", normals=False, values=False, flip=False, frame="world",

@@ -11,6 +11,8 @@ _Method = Literal["saddle", "greedy", "mc"]
 _Frame = Literal["world", "axis-aligned", "index"]
 _Path = Union[str, PathLike[str]]
 
+class Cancelled(RuntimeError): ...
+
 class Check:
     name: str
     passed: bool
@@ -96,6 +98,7 @@ class Extractor:
         origin: Optional[_Triple] = ...,
         direction: Optional[npt.ArrayLike] = ...,
         threads: int = ...,
+        progress: _Progress = ...,
     ) -> None: ...
     def extract(
         self,

@@ -28,6 +28,7 @@
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
 #include "saddle/mesh.hpp"
+#include "saddle/progress.hpp"
 #include "saddle/verify.hpp"
 #include "saddle/volume.hpp"
 
@@ -137,49 +138,69 @@ struct Geometry {
   std::array<double, 9> direction{1, 0, 0, 0, 1, 0, 0, 0, 1};
 };
 
-// The samples as a saddle::Volume: a copy, x fastest. The library reads only contiguous
-// Volumes; callers copy here (without the GIL) and count the copy in memory figures.
-std::shared_ptr<Volume> volume_copy(const Samples& s, const Geometry& g) {
-  auto v = std::make_shared<Volume>(s.dims, s.type, "volume");
-  v->set_spacing(g.spacing);
-  v->set_origin(g.origin);
-  v->set_direction(g.direction);
-  const std::size_t item = scalar_size(s.type);
-  const auto nx = s.dims[0], ny = s.dims[1], nz = s.dims[2];
-  std::byte* out = v->bytes();
-  const bool rows_contiguous = s.strides[0] == 1;
-  for (std::int64_t k = 0; k < nz; ++k)
-    for (std::int64_t j = 0; j < ny; ++j) {
-      const std::byte* row = s.data + item * static_cast<std::size_t>(j * s.strides[1] + k * s.strides[2]);
-      std::byte* dst = out + item * static_cast<std::size_t>(nx * (j + ny * k));
-      if (rows_contiguous) {
-        std::memcpy(dst, row, item * static_cast<std::size_t>(nx));
-      } else {
-        for (std::int64_t i = 0; i < nx; ++i)
-          std::memcpy(dst + item * static_cast<std::size_t>(i), row + item * static_cast<std::size_t>(i * s.strides[0]), item);
-      }
-    }
+// The samples as the library reads them: a view of the array's memory (no copy), valid while
+// the Samples (which hold the array) live.
+VolumeView view_of_samples(const Samples& s, const Geometry& g) {
+  VolumeView v;
+  v.data = s.data;
+  v.type = s.type;
+  v.dims = s.dims;
+  v.strides = s.strides;
+  v.spacing = g.spacing;
+  v.origin = g.origin;
+  v.direction = g.direction;
   return v;
 }
 
 // ---------------------------------------------------------------------------------------------
 // Progress and interruption: the library calls progress on the calling thread, which holds no
-// GIL during extraction; the callback takes it, lets Python run its signal handlers, and stops
-// the work by throwing the pending Python exception (KeyboardInterrupt) through the library,
-// which unwinds its worker tasks and releases every buffer.
+// GIL while saddle works; the callback takes it, lets Python run its signal handlers (SIGINT
+// raises KeyboardInterrupt there) and the caller's callback, and asks the library to stop when
+// either raised. The library then throws Error(cancelled), and the Python exception that
+// stopped it is raised in its place.
 
-std::function<void(double)> interruptible(py::object callback) {
-  return [callback = std::move(callback)](double fraction) {
+struct Watch {
+  py::object callback;                             // None or a callable taking a float
+  std::optional<py::error_already_set> pending;    // what stopped the work (GIL held to touch)
+};
+
+Progress progress_of(const std::shared_ptr<Watch>& watch) {
+  return [watch](double fraction) -> bool {
     py::gil_scoped_acquire gil;
-    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-    if (!callback.is_none()) callback(fraction);
+    if (watch->pending) return false;
+    if (PyErr_CheckSignals() != 0) {
+      watch->pending.emplace();
+      return false;
+    }
+    if (watch->callback.is_none()) return true;
+    try {
+      // A callback returning False asks to stop (saddle.Cancelled); anything else goes on.
+      return watch->callback(fraction).ptr() != Py_False;
+    } catch (py::error_already_set& e) {
+      watch->pending.emplace(std::move(e));
+      return false;
+    }
   };
 }
 
-// The callback holds a Python object: it must be destroyed with the GIL held.
-struct ReleasedGil {
-  py::gil_scoped_release release;
-};
+std::shared_ptr<Watch> watch_of(py::object callback) {
+  auto w = std::make_shared<Watch>();
+  w->callback = std::move(callback);
+  return w;
+}
+
+// Runs `work` without the GIL; a stop the watch asked for comes back as its Python exception.
+// The watch (Python objects) outlives the call and is released by the caller, GIL held.
+template <class F>
+auto released(const std::shared_ptr<Watch>& watch, F&& work) {
+  try {
+    py::gil_scoped_release release;
+    return work();
+  } catch (const Error& e) {
+    if (e.code() == ErrorCode::cancelled && watch->pending) throw py::error_already_set(*watch->pending);
+    throw;
+  }
+}
 
 // ---------------------------------------------------------------------------------------------
 // Meshes: the Python object owns the C++ Mesh; its arrays are views whose base is that object.
@@ -204,7 +225,7 @@ py::array view_of(const py::object& owner, T* data, std::size_t rows, std::size_
 }
 
 ExtractOptions extract_options(const std::string& method, bool normals, bool values, bool flip,
-                               const std::string& frame, int threads, py::object progress) {
+                               const std::string& frame, int threads, const std::shared_ptr<Watch>& watch) {
   ExtractOptions o;
   const auto m = parse_method(method);
   if (!m) throw Error(ErrorCode::usage, "method", "unknown method '" + method + "'", "use saddle, greedy or mc");
@@ -217,48 +238,17 @@ ExtractOptions extract_options(const std::string& method, bool normals, bool val
   o.frame = *f;
   if (threads < 0) throw Error(ErrorCode::usage, "threads", "the thread count is negative", "pass 0 for all hardware threads");
   o.threads = threads;
-  o.progress = interruptible(std::move(progress));
+  o.progress = progress_of(watch);
   return o;
 }
 
-// Runs `work` without the GIL; the progress callback, which holds Python objects, is
-// destroyed once the GIL is back.
-template <class F>
-auto without_gil(ExtractOptions& options, F&& work) {
-  std::optional<ReleasedGil> released;
-  released.emplace();
-  try {
-    auto result = work();
-    released.reset();
-    options.progress = nullptr;
-    return result;
-  } catch (...) {
-    released.reset();
-    options.progress = nullptr;
-    throw;
-  }
-}
-
-py::object extract_array(const py::array& array, double iso, const Geometry& g, const std::string& method,
-                         bool normals, bool values, bool flip, const std::string& frame, int threads,
-                         py::object progress) {
-  Samples s = samples_of(array);
-  ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, std::move(progress));
+py::object extract_view(const VolumeView& view, double iso, const std::string& method, bool normals, bool values,
+                        bool flip, const std::string& frame, int threads, py::object progress) {
+  const auto watch = watch_of(std::move(progress));
+  ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, watch);
   auto result = std::make_unique<PyMesh>();
-  without_gil(o, [&] {
-    auto v = volume_copy(s, g);
-    result->mesh = extract(*v, iso, o, &result->stats);
-    return 0;
-  });
-  return py::cast(std::move(result));
-}
-
-py::object extract_volume(const std::shared_ptr<Volume>& v, double iso, const std::string& method, bool normals,
-                          bool values, bool flip, const std::string& frame, int threads, py::object progress) {
-  ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, std::move(progress));
-  auto result = std::make_unique<PyMesh>();
-  without_gil(o, [&] {
-    result->mesh = extract(*v, iso, o, &result->stats);
+  released(watch, [&] {
+    result->mesh = extract(view, iso, o, &result->stats);
     return 0;
   });
   return py::cast(std::move(result));
@@ -407,13 +397,11 @@ py::tuple marching_cubes_array(const py::array& full, const py::array& array, st
   Samples s = samples_of(array);
   std::optional<Samples> m;
   if (mask) m = samples_of(*mask);
-  ExtractOptions o = extract_options(method, true, false, false, "index", threads, py::none());
+  const auto watch = watch_of(py::none());
+  ExtractOptions o = extract_options(method, true, false, false, "index", threads, watch);
   auto result = std::make_unique<PyMesh>();
   std::pair<double, double> range;
-  {
-    py::gil_scoped_release release;
-    range = with_sample_type(whole.type, [&](auto tag) { return finite_range<decltype(tag)>(whole); });
-  }
+  range = released(watch, [&] { return with_sample_type(whole.type, [&](auto tag) { return finite_range<decltype(tag)>(whole); }); });
   double iso = 0.0;
   if (!level) {
     // No finite sample: any threshold lets the library name the first non-finite one.
@@ -423,11 +411,9 @@ py::tuple marching_cubes_array(const py::array& full, const py::array& array, st
     if (iso < range.first || iso > range.second)
       throw py::value_error("Surface level must be within volume data range.");
   }
-  without_gil(o, [&] {
-    auto v = volume_copy(s, Geometry{});
+  released(watch, [&] {
     Mesh& mesh = result->mesh;
-    mesh = extract(*v, iso, o, &result->stats);
-    v.reset();
+    mesh = extract(view_of_samples(s, Geometry{}), iso, o, &result->stats);
     if (mesh.vertex_count() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
       throw Error(ErrorCode::too_large, "marching_cubes",
                   "the mesh has " + std::to_string(mesh.vertex_count()) + " vertices; int32 faces allow 2,147,483,647",
@@ -551,10 +537,9 @@ Mesh mesh_from_arrays(const py::array_t<float, py::array::forcecast>& verts,
   return mesh;
 }
 
-VerifyReport verify_arrays(const py::array& array, double iso, const Mesh& mesh, const Geometry& g,
-                           const std::string& frame, const std::string& normals, bool geometry,
-                           bool self_intersections, int threads, py::object progress) {
-  Samples s = samples_of(array);
+VerifyReport verify_view(const VolumeView& view, double iso, const Mesh& mesh, const std::string& frame,
+                         const std::string& normals, bool geometry, bool self_intersections, int threads,
+                         py::object progress) {
   VerifyOptions o;
   const auto f = parse_frame(frame);
   if (!f) throw Error(ErrorCode::usage, "frame", "unknown frame '" + frame + "'", "use world, axis-aligned or index");
@@ -564,28 +549,17 @@ VerifyReport verify_arrays(const py::array& array, double iso, const Mesh& mesh,
   o.check_self_intersections = self_intersections;
   if (threads < 0) throw Error(ErrorCode::usage, "threads", "the thread count is negative", "pass 0 for all hardware threads");
   o.threads = threads;
-  o.progress = interruptible(std::move(progress));
-  VerifyReport report;
-  {
-    std::optional<ReleasedGil> released;
-    released.emplace();
-    try {
-      auto v = volume_copy(s, g);
-      report = verify_mesh(*v, iso, mesh, o);
-    } catch (...) {
-      released.reset();
-      o.progress = nullptr;
-      throw;
-    }
-    released.reset();
-    o.progress = nullptr;
-  }
-  return report;
+  const auto watch = watch_of(std::move(progress));
+  o.progress = progress_of(watch);
+  return released(watch, [&] { return verify_mesh(view, iso, mesh, o); });
 }
 
 // ---------------------------------------------------------------------------------------------
 // Errors: the library's message, one line as the command-line tool prints it without its
 // "saddle: error: " prefix; the Python type by the error's code.
+
+// saddle.Cancelled: a progress callback returned False.
+PyObject* g_cancelled = nullptr;
 
 void translate(std::exception_ptr p) {
   try {
@@ -597,6 +571,7 @@ void translate(std::exception_ptr p) {
       case ErrorCode::output: PyErr_SetString(PyExc_OSError, e.what()); return;
       case ErrorCode::too_large: PyErr_SetString(PyExc_MemoryError, e.what()); return;
       case ErrorCode::internal: PyErr_SetString(PyExc_RuntimeError, e.what()); return;
+      case ErrorCode::cancelled: PyErr_SetString(g_cancelled, e.what()); return;
     }
     PyErr_SetString(PyExc_RuntimeError, e.what());
   }
@@ -611,9 +586,10 @@ Geometry geometry_of(const Vec3d& spacing, const Vec3d& origin, const std::array
 }
 
 // An Extractor over an array or a read Volume; holds what it reads from.
+// Members are destroyed in reverse order: the Extractor before what it reads.
 struct PyExtractor {
   py::object keep;                    // the array or the Volume object (keeps the memory alive)
-  std::shared_ptr<Volume> volume;     // the samples as the library reads them
+  std::shared_ptr<Volume> volume;     // a read Volume's samples (empty for an array)
   std::unique_ptr<Extractor> extractor;
 };
 
@@ -624,6 +600,9 @@ PYBIND11_MODULE(_saddle, m) {
   using namespace saddle;
   using namespace saddle::python;
   m.doc() = "saddle's C++ core; use the saddle package, which documents every function.";
+  g_cancelled = PyErr_NewExceptionWithDoc("saddle.Cancelled", "A progress callback returned False and the work stopped.",
+                                          PyExc_RuntimeError, nullptr);
+  m.attr("Cancelled") = py::handle(g_cancelled);
   py::register_exception_translator(&translate);
 
   py::class_<PyMesh>(m, "Mesh", py::module_local())
@@ -721,38 +700,46 @@ PYBIND11_MODULE(_saddle, m) {
   m.def("_extract_array", [](const py::array& a, double iso, const Vec3d& spacing, const Vec3d& origin,
                              const std::array<double, 9>& direction, const std::string& method, bool normals,
                              bool values, bool flip, const std::string& frame, int threads, py::object progress) {
-    return extract_array(a, iso, geometry_of(spacing, origin, direction), method, normals, values, flip, frame,
-                         threads, std::move(progress));
+    const Samples s = samples_of(a);  // holds the array while the view is read
+    return extract_view(view_of_samples(s, geometry_of(spacing, origin, direction)), iso, method, normals, values,
+                        flip, frame, threads, std::move(progress));
   });
   m.def("_extract_volume", [](const PyVolume& v, double iso, const std::string& method, bool normals, bool values,
                               bool flip, const std::string& frame, int threads, py::object progress) {
-    return extract_volume(v.volume, iso, method, normals, values, flip, frame, threads, std::move(progress));
+    return extract_view(v.volume->view(), iso, method, normals, values, flip, frame, threads, std::move(progress));
   });
   m.def("_marching_cubes", &marching_cubes_array);
 
   py::class_<PyExtractor>(m, "_Extractor", py::module_local())
       .def(py::init([](py::object source, const Vec3d& spacing, const Vec3d& origin,
-                       const std::array<double, 9>& direction, int threads) {
+                       const std::array<double, 9>& direction, int threads, py::object progress) {
+        if (threads < 0)
+          throw Error(ErrorCode::usage, "threads", "the thread count is negative", "pass 0 for all hardware threads");
         auto p = std::make_unique<PyExtractor>();
-        p->keep = source;
+        p->keep = source;  // the Extractor reads its memory: held as long as the Extractor lives
+        const auto watch = watch_of(std::move(progress));
         if (py::isinstance<PyVolume>(source)) {
           p->volume = source.cast<PyVolume&>().volume;
-          py::gil_scoped_release release;
-          p->extractor = std::make_unique<Extractor>(*p->volume, threads);
+          released(watch, [&] {
+            p->extractor = std::make_unique<Extractor>(*p->volume, threads, progress_of(watch));
+            return 0;
+          });
         } else {
-          Samples s = samples_of(source.cast<py::array>());
-          const Geometry g = geometry_of(spacing, origin, direction);
-          py::gil_scoped_release release;
-          p->volume = volume_copy(s, g);
-          p->extractor = std::make_unique<Extractor>(*p->volume, threads);
+          const Samples s = samples_of(source.cast<py::array>());
+          const VolumeView view = view_of_samples(s, geometry_of(spacing, origin, direction));
+          released(watch, [&] {
+            p->extractor = std::make_unique<Extractor>(view, threads, std::shared_ptr<const void>(), progress_of(watch));
+            return 0;
+          });
         }
         return p;
       }))
       .def("extract", [](const PyExtractor& p, double iso, const std::string& method, bool normals, bool values,
                          bool flip, const std::string& frame, int threads, py::object progress) {
-        ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, std::move(progress));
+        const auto watch = watch_of(std::move(progress));
+        ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, watch);
         auto result = std::make_unique<PyMesh>();
-        without_gil(o, [&] {
+        released(watch, [&] {
           result->mesh = p.extractor->extract(iso, o, &result->stats);
           return 0;
         });
@@ -814,34 +801,17 @@ PYBIND11_MODULE(_saddle, m) {
   m.def("_verify", [](const py::array& a, double iso, const PyMesh& mesh, const Vec3d& spacing, const Vec3d& origin,
                       const std::array<double, 9>& direction, const std::string& frame, const std::string& normals,
                       bool geometry, bool self_intersections, int threads, py::object progress) {
-    return verify_arrays(a, iso, mesh.mesh, geometry_of(spacing, origin, direction), frame, normals, geometry,
-                         self_intersections, threads, std::move(progress));
+    const Samples s = samples_of(a);
+    return verify_view(view_of_samples(s, geometry_of(spacing, origin, direction)), iso, mesh.mesh, frame, normals,
+                       geometry, self_intersections, threads, std::move(progress));
   });
   m.def("_verify_volume", [](const PyVolume& v, double iso, const PyMesh& mesh, const std::string& frame,
                              const std::string& normals, bool geometry, bool self_intersections, int threads,
                              py::object progress) {
-    VerifyOptions o;
-    const auto f = parse_frame(frame);
-    if (!f) throw Error(ErrorCode::usage, "frame", "unknown frame '" + frame + "'", "use world, axis-aligned or index");
-    o.frame = *f;
-    o.normals = parse_normals(normals);
-    o.check_geometry = geometry;
-    o.check_self_intersections = self_intersections;
-    o.threads = threads;
-    o.progress = interruptible(std::move(progress));
-    VerifyReport report;
-    std::optional<ReleasedGil> released;
-    released.emplace();
-    try {
-      report = verify_mesh(*v.volume, iso, mesh.mesh, o);
-    } catch (...) {
-      released.reset();
-      o.progress = nullptr;
-      throw;
-    }
-    released.reset();
-    o.progress = nullptr;
-    return report;
+    return verify_view(v.volume->view(), iso, mesh.mesh, frame, normals, geometry, self_intersections, threads,
+                       std::move(progress));
   });
+  // The samples of NumPy arrays are read where they lie (saddle::VolumeView), never copied.
+  m.attr("_reads_in_place") = true;
   m.def("_vertex_limit", [] { return std::numeric_limits<std::int32_t>::max(); });
 }

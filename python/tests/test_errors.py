@@ -88,3 +88,32 @@ def test_missing_files_and_unwritable_outputs_are_os_errors(tmp_path):
     with pytest.raises(OSError, match="cannot create a temporary file"):
         mesh.write(tmp_path / "no" / "such" / "dir.ply")
     assert not (tmp_path / "no").exists()
+
+
+def test_a_progress_callback_returning_false_stops_with_cancelled():
+    from conftest import gyroid
+    volume = gyroid(40)
+    seen = []
+    with pytest.raises(saddle.Cancelled, match="cancel"):
+        saddle.extract(volume, 0.1, threads=1, progress=lambda f: seen.append(f) or False)
+    assert seen and issubclass(saddle.Cancelled, RuntimeError)
+    # A callback returning None (or anything but False) only watches; fractions end at 1.
+    seen.clear()
+    saddle.extract(volume, 0.1, progress=seen.append)
+    assert seen[-1] == 1.0 and seen == sorted(seen)
+
+
+def test_an_exception_raised_by_a_progress_callback_propagates():
+    from conftest import gyroid
+    volume = gyroid(40)
+
+    def boom(fraction):
+        raise ZeroDivisionError("from the callback")
+
+    with pytest.raises(ZeroDivisionError, match="from the callback"):
+        saddle.extract(volume, 0.1, progress=boom)
+    mesh = saddle.extract(volume, 0.1)
+    with pytest.raises(ZeroDivisionError):
+        saddle.verify(volume, 0.1, mesh, progress=boom)
+    with pytest.raises(ZeroDivisionError):
+        saddle.Extractor(volume, progress=boom)
