@@ -113,3 +113,15 @@ def test_simpleitk_order_is_what_saddle_reads(data):
     np.testing.assert_array_equal(a.faces, b.faces)
     verts = saddle.marching_cubes(arr, 100.5, spacing=spacing[::-1])[0][:, ::-1]   # to (x, y, z)
     np.testing.assert_allclose(np.sort(verts[:, 2]), np.sort(b.vertices[:, 2] - origin[2]), atol=1e-3)
+
+
+def test_an_unaligned_array_is_read_correctly():
+    a = gyroid(14)
+    buf = bytearray(a.nbytes + 1)
+    unaligned = np.frombuffer(buf, np.float32, count=a.size, offset=1).reshape(a.shape)
+    unaligned[...] = a
+    assert not unaligned.flags.aligned
+    ref = saddle.extract(a, 0.1)
+    got = saddle.extract(unaligned, 0.1)
+    np.testing.assert_array_equal(got.vertices, ref.vertices)
+    np.testing.assert_array_equal(got.faces, ref.faces)
