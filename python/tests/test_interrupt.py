@@ -39,10 +39,14 @@ SCRIPT = textwrap.dedent("""
             if not armed:
                 armed.append(arm(delay))
         return progress
+    # Each case repeats its call, so that the signal lands inside one however fast the machine
+    # is (a single 160^3 extraction can end before the timer fires).
+    def repeat(call, progress):
+        return [call(progress) for _ in range(200)]
     cases = {
-        "extract-1": lambda: saddle.extract(v, 0.1, threads=1, progress=first_call(0.2)),
-        "extract-2": lambda: saddle.extract(v, 0.1, threads=2, progress=first_call(0.1)),
-        "marching_cubes": lambda: (arm(0.3), saddle.marching_cubes(v, 0.1, threads=2)),
+        "extract-1": lambda: repeat(lambda p: saddle.extract(v, 0.1, threads=1, progress=p), first_call(0.2)),
+        "extract-2": lambda: repeat(lambda p: saddle.extract(v, 0.1, threads=2, progress=p), first_call(0.1)),
+        "marching_cubes": lambda: (arm(0.3), [saddle.marching_cubes(v, 0.1, threads=2) for _ in range(200)]),
         "verify": lambda: [saddle.verify(small, 0.1, mesh, progress=first_call(0.05)) for _ in range(100)],
     }
     out = {}

@@ -86,7 +86,9 @@ Counts expect_on_smoothstep_surface(const Volume& v, double iso, const Mesh& m) 
         at_margin = at_margin || std::abs(local - kSmoothMargin) < 1e-6 || std::abs(local - (1 - kSmoothMargin)) < 1e-6;
       }
       n.at_margin += at_margin;
-      if (!at_margin) EXPECT_NEAR(trimonotonic(v, lo, p), iso, 1e-5 * range) << p[0] << " " << p[1] << " " << p[2];
+      if (!at_margin) {
+        EXPECT_NEAR(trimonotonic(v, lo, p), iso, 1e-5 * range) << p[0] << " " << p[1] << " " << p[2];
+      }
     }
   }
   return n;
