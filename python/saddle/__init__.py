@@ -236,7 +236,8 @@ def marching_cubes(volume, level=None, *, spacing=(1., 1., 1.), gradient_directi
 
 
 def extract(volume, iso, *, spacing=None, origin=None, direction=None, method="saddle",
-            normals=False, values=False, flip=False, frame="world", threads=0, progress=None):
+            normals=False, values=False, flip=False, frame="world", threads=0, progress=None,
+            closed=False, smooth=0, interpolant="trilinear"):
     """Extract the isosurface ``F = iso`` as a :class:`Mesh` (saddle's own interface).
 
     Parameters
@@ -267,6 +268,16 @@ def extract(volume, iso, *, spacing=None, origin=None, direction=None, method="s
         Called with fractions from 0 to 1 on the calling thread, every few tens of
         milliseconds; returning False stops the work and raises :class:`Cancelled`, an
         exception it raises propagates.
+    closed : bool
+        Close the surface on the volume's box faces, so that every component is a closed,
+        oriented solid bounding ``{F >= iso}`` within the box (``{F < iso}`` with ``flip``);
+        ``saddle verify --closed`` checks it (``saddle extract --closed``). Refused with
+        ``method='mc'``, ``smooth`` and a non-trilinear ``interpolant``.
+    smooth : int
+        Constrained Taubin smoothing iterations (``--smooth``): vertices stay on their grid
+        edges and in their cells, so the topology certificate is kept.
+    interpolant : {'trilinear', 'smoothstep'}
+        The surface the vertices lie on (``--interpolant``); the triangles are the same.
 
     Returns
     -------
@@ -291,12 +302,13 @@ def extract(volume, iso, *, spacing=None, origin=None, direction=None, method="s
         if spacing is not None or origin is not None or direction is not None:
             raise ValueError("extract: a saddle.Volume brings its own spacing, origin and direction")
         return _saddle._extract_volume(volume, iso, method, bool(normals), bool(values), bool(flip), frame,
-                                       int(threads), progress)
+                                       int(threads), progress, bool(closed), int(smooth), interpolant)
     a = _samples(volume, convert=False)
     return _saddle._extract_array(
         a, iso, _triple(spacing if spacing is not None else (1, 1, 1), "spacing"),
         _triple(origin if origin is not None else (0, 0, 0), "origin"), _direction(direction), method,
-        bool(normals), bool(values), bool(flip), frame, int(threads), progress)
+        bool(normals), bool(values), bool(flip), frame, int(threads), progress, bool(closed), int(smooth),
+        interpolant)
 
 
 class Extractor:
@@ -332,10 +344,10 @@ class Extractor:
         self.volume = volume
 
     def extract(self, iso, *, method="saddle", normals=False, values=False, flip=False, frame="world",
-                threads=0, progress=None):
+                threads=0, progress=None, closed=False, smooth=0, interpolant="trilinear"):
         """The isosurface at `iso`, as :func:`extract` returns it; safe from several threads."""
         return self._impl.extract(float(iso), method, bool(normals), bool(values), bool(flip), frame,
-                                  int(threads), progress)
+                                  int(threads), progress, bool(closed), int(smooth), interpolant)
 
 
 def read_volume(path, *, dims=None, dtype=None, endian=None, header_skip=None, spacing=None, origin=None):

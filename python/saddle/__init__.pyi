@@ -86,6 +86,9 @@ def extract(
     frame: _Frame = ...,
     threads: int = ...,
     progress: _Progress = ...,
+    closed: bool = ...,
+    smooth: int = ...,
+    interpolant: Literal["trilinear", "smoothstep"] = ...,
 ) -> Mesh: ...
 
 class Extractor:
@@ -111,6 +114,9 @@ class Extractor:
         frame: _Frame = ...,
         threads: int = ...,
         progress: _Progress = ...,
+        closed: bool = ...,
+        smooth: int = ...,
+        interpolant: Literal["trilinear", "smoothstep"] = ...,
     ) -> Mesh: ...
 
 def read_volume(

@@ -224,9 +224,24 @@ py::array view_of(const py::object& owner, T* data, std::size_t rows, std::size_
                    rows > 0 ? owner : py::object());
 }
 
+// The options of solids and moved vertices (docs/cli.md: --closed, --smooth, --interpolant).
+struct SolidOptions {
+  bool closed = false;
+  int smooth = 0;
+  std::string interpolant = "trilinear";
+};
+
 ExtractOptions extract_options(const std::string& method, bool normals, bool values, bool flip,
-                               const std::string& frame, int threads, const std::shared_ptr<Watch>& watch) {
+                               const std::string& frame, int threads, const std::shared_ptr<Watch>& watch,
+                               const SolidOptions& solid = {}) {
   ExtractOptions o;
+  o.closed = solid.closed;
+  o.smooth = solid.smooth;
+  const auto interpolant = parse_interpolant(solid.interpolant);
+  if (!interpolant)
+    throw Error(ErrorCode::usage, "interpolant", "unknown interpolant '" + solid.interpolant + "'",
+                "use trilinear or smoothstep");
+  o.interpolant = *interpolant;
   const auto m = parse_method(method);
   if (!m) throw Error(ErrorCode::usage, "method", "unknown method '" + method + "'", "use saddle, greedy or mc");
   o.method = *m;
@@ -243,9 +258,10 @@ ExtractOptions extract_options(const std::string& method, bool normals, bool val
 }
 
 py::object extract_view(const VolumeView& view, double iso, const std::string& method, bool normals, bool values,
-                        bool flip, const std::string& frame, int threads, py::object progress) {
+                        bool flip, const std::string& frame, int threads, py::object progress,
+                        const SolidOptions& solid) {
   const auto watch = watch_of(std::move(progress));
-  ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, watch);
+  ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, watch, solid);
   auto result = std::make_unique<PyMesh>();
   released(watch, [&] {
     result->mesh = extract(view, iso, o, &result->stats);
@@ -699,14 +715,17 @@ PYBIND11_MODULE(_saddle, m) {
 
   m.def("_extract_array", [](const py::array& a, double iso, const Vec3d& spacing, const Vec3d& origin,
                              const std::array<double, 9>& direction, const std::string& method, bool normals,
-                             bool values, bool flip, const std::string& frame, int threads, py::object progress) {
+                             bool values, bool flip, const std::string& frame, int threads, py::object progress,
+                             bool closed, int smooth, const std::string& interpolant) {
     const Samples s = samples_of(a);  // holds the array while the view is read
     return extract_view(view_of_samples(s, geometry_of(spacing, origin, direction)), iso, method, normals, values,
-                        flip, frame, threads, std::move(progress));
+                        flip, frame, threads, std::move(progress), SolidOptions{closed, smooth, interpolant});
   });
   m.def("_extract_volume", [](const PyVolume& v, double iso, const std::string& method, bool normals, bool values,
-                              bool flip, const std::string& frame, int threads, py::object progress) {
-    return extract_view(v.volume->view(), iso, method, normals, values, flip, frame, threads, std::move(progress));
+                              bool flip, const std::string& frame, int threads, py::object progress, bool closed,
+                              int smooth, const std::string& interpolant) {
+    return extract_view(v.volume->view(), iso, method, normals, values, flip, frame, threads, std::move(progress),
+                        SolidOptions{closed, smooth, interpolant});
   });
   m.def("_marching_cubes", &marching_cubes_array);
 
@@ -735,9 +754,11 @@ PYBIND11_MODULE(_saddle, m) {
         return p;
       }))
       .def("extract", [](const PyExtractor& p, double iso, const std::string& method, bool normals, bool values,
-                         bool flip, const std::string& frame, int threads, py::object progress) {
+                         bool flip, const std::string& frame, int threads, py::object progress, bool closed,
+                         int smooth, const std::string& interpolant) {
         const auto watch = watch_of(std::move(progress));
-        ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, watch);
+        ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, watch,
+                                           SolidOptions{closed, smooth, interpolant});
         auto result = std::make_unique<PyMesh>();
         released(watch, [&] {
           result->mesh = p.extractor->extract(iso, o, &result->stats);
