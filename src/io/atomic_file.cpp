@@ -288,6 +288,8 @@ void AtomicFile::write(const void* data, std::size_t size) {
   if (committed_ || fd_ < 0) {
     throw Error(ErrorCode::internal, target_.string(), "write after commit or failure");
   }
+  // An empty array's data() may be null, which memcpy must never see, even for 0 bytes.
+  if (size == 0) return;
   const char* bytes = static_cast<const char*>(data);
   total_ += size;
   if (observer_) observer_(total_);

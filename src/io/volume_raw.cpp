@@ -9,6 +9,19 @@
 
 namespace saddle::io_detail {
 
+GridHeader raw_header(const VolumeLayout& layout, const std::string& context, VolumeInfo& info) {
+  info.format = VolumeFormat::raw;
+  info.encoding = "raw";
+  GridHeader header;
+  header.dims = *layout.dims;
+  header.type = *layout.type;
+  header.endian = layout.endian.value_or(Endian::little);
+  if (layout.spacing) header.spacing = *layout.spacing;
+  if (layout.origin) header.origin = *layout.origin;
+  require_dims(header.dims, context, "--dims");
+  return header;
+}
+
 Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
   const std::string& context = source.context();
   if (!layout.dims || !layout.type) {
@@ -18,17 +31,7 @@ Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
     throw Error(ErrorCode::bad_input, context, fmt::format("a raw volume has no header; its {} must be given", missing),
                 "give --dims NX NY NZ and --type uint8|int8|uint16|int16|uint32|int32|float32|float64");
   }
-  info.format = VolumeFormat::raw;
-  info.encoding = "raw";
-
-  GridHeader header;
-  header.dims = *layout.dims;
-  header.type = *layout.type;
-  header.endian = layout.endian.value_or(Endian::little);
-  if (layout.spacing) header.spacing = *layout.spacing;
-  if (layout.origin) header.origin = *layout.origin;
-
-  require_dims(header.dims, context, "--dims");
+  const GridHeader header = raw_header(layout, context, info);
   const std::uint64_t bytes = checked_byte_count(header.dims, header.type, context);
   const std::uint64_t skip = layout.header_skip.value_or(0);
   if (skip > source.size()) {

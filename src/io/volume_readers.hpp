@@ -32,6 +32,9 @@ struct GridHeader {
 };
 
 // ---- the readers (each in its own volume_<format>.cpp) ---------------------------------------
+// The grid a raw layout describes (dims and type given: the caller checked), its dims checked;
+// records the raw format in `info`. Shared by the raw file and raw stream readers.
+GridHeader raw_header(const VolumeLayout& layout, const std::string& context, VolumeInfo& info);
 Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
 Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
 Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);

@@ -84,15 +84,7 @@ Volume read_volume_stream(int fd, const std::string& context, const VolumeLayout
     fail(context, "the stream starts with no NRRD header; raw samples on standard input need --dims and --type",
          "give --dims NX NY NZ and --type T, or send an NRRD stream");
   }
-  info.format = VolumeFormat::raw;
-  info.encoding = "raw";
-  GridHeader header;
-  header.dims = *layout.dims;
-  header.type = *layout.type;
-  header.endian = layout.endian.value_or(Endian::little);
-  if (layout.spacing) header.spacing = *layout.spacing;
-  if (layout.origin) header.origin = *layout.origin;
-  require_dims(header.dims, context, "--dims");
+  const GridHeader header = raw_header(layout, context, info);
   const std::uint64_t bytes = checked_byte_count(header.dims, header.type, context);
   const std::uint64_t skip = layout.header_skip.value_or(0);
 

@@ -21,15 +21,6 @@ namespace {
 // face plane with all three corners.
 constexpr double kPlaneTolerance = 1e-4;
 
-VerifyCheck make(std::string name, std::uint64_t tested, std::uint64_t failed, std::string summary) {
-  VerifyCheck c;
-  c.name = std::move(name);
-  c.tested = tested;
-  c.failed = failed;
-  c.passed = failed == 0;
-  c.summary = std::move(summary);
-  return c;
-}
 
 const VerifyCheck* find_check(const VerifyReport& r, std::string_view name) { return r.find(name); }
 
@@ -164,7 +155,7 @@ VerifyReport verify_closed(const VolumeView& volume, double iso, const Mesh& mes
     report.checks.push_back(*find_check(whole, name));
   const VerifyCheck* edges = find_check(whole, "manifold_edges");
   const std::uint64_t boundary = find_check(whole, "holes")->tested;
-  report.checks.push_back(make("closed", edges->tested, boundary,
+  report.checks.push_back(make_check("closed", edges->tested, boundary,
                                fmt::format("{} of {} edges have one triangle (a closed surface has none)",
                                            group_digits(boundary), group_digits(edges->tested))));
   report.checks.push_back(*find_check(whole, "orientation"));
@@ -229,7 +220,7 @@ VerifyReport verify_closed(const VolumeView& volume, double iso, const Mesh& mes
           if (grid.black(point) == solid_black && !cap_points.count(point)) ++missing;
         }
     failed = stray + wrong + missing;
-    report.checks.push_back(make(
+    report.checks.push_back(make_check(
         "caps", tested, failed,
         fmt::format("{} cap triangles; of {} cap vertices {} off the samples and the surface, {} on samples outside "
                     "the solid; {} samples of the solid on the box faces not covered (solid: {} t)",
@@ -245,7 +236,7 @@ VerifyReport verify_closed(const VolumeView& volume, double iso, const Mesh& mes
     report.mesh_volume = signed_volume;
     report.solid_volume = expected;
     report.volume_bound = bound;
-    VerifyCheck v = make("enclosed_volume", 1, difference <= bound ? 0 : 1,
+    VerifyCheck v = make_check("enclosed_volume", 1, difference <= bound ? 0 : 1,
                          fmt::format("mesh {:.6g}, solid {:.6g} cells (|difference| {:.3g}, {:.3g} per crossed cell; "
                                      "bound {:.3g} = {} x {} crossed cells + quadrature {:.2g} + rounding)",
                                      signed_volume, expected, difference,

@@ -378,6 +378,9 @@ struct SolidVolume {
 };
 SolidVolume integrate_black_volume(const SampleGrid& grid, int threads);
 
+// A check's result: passed when nothing failed (mesh_hygiene.cpp).
+VerifyCheck make_check(std::string name, std::uint64_t tested, std::uint64_t failed, std::string summary);
+
 // verify_mesh with options.closed (closed_checks.cpp); options already validated.
 VerifyReport verify_closed(const VolumeView& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
                            int threads);

@@ -25,6 +25,14 @@ std::array<double, 3> cross(const std::array<double, 3>& a, const std::array<dou
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 
+// Compressed rows: for each row r, entries [offset[r], offset[r+1]).
+struct Rows {
+  std::vector<std::uint64_t> offset;
+  std::vector<std::uint32_t> entry;
+};
+
+}  // namespace
+
 VerifyCheck make_check(std::string name, std::uint64_t tested, std::uint64_t failed, std::string summary) {
   VerifyCheck c;
   c.name = std::move(name);
@@ -34,14 +42,6 @@ VerifyCheck make_check(std::string name, std::uint64_t tested, std::uint64_t fai
   c.summary = std::move(summary);
   return c;
 }
-
-// Compressed rows: for each row r, entries [offset[r], offset[r+1]).
-struct Rows {
-  std::vector<std::uint64_t> offset;
-  std::vector<std::uint32_t> entry;
-};
-
-}  // namespace
 
 std::string group_digits(std::uint64_t n) {
   const std::string digits = std::to_string(n);

@@ -187,54 +187,15 @@ TEST_F(CliMeshStdout, ClosedPipeWithSigpipeIgnoredIsExitThreeWithOneLine) {
 
 // ---- a terminal ---------------------------------------------------------------------------
 
-struct PtyRun {
-  int status = -1;
-  std::string terminal;  // what reached the terminal (stdout)
-  std::string err;       // stderr, sent to a file
-};
-
-PtyRun run_with_terminal_stdout(const std::vector<std::string>& args, const fs::path& cwd) {
-  std::vector<std::string> all{SADDLE_CLI_PATH};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const fs::path err = cwd / ".stderr";
-  int master = -1;
-  const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
-  if (pid < 0) return {};
-  if (pid == 0) {
-    const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0 || ::dup2(fd, STDERR_FILENO) < 0 || ::chdir(cwd.c_str()) != 0) ::_exit(126);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  PtyRun result;
-  char buffer[65536];
-  for (;;) {
-    const ssize_t got = ::read(master, buffer, sizeof buffer);
-    if (got > 0) {
-      result.terminal.append(buffer, static_cast<std::size_t>(got));
-    } else if (got < 0 && errno == EINTR) {
-      continue;
-    } else {
-      break;  // EIO once the child has closed the terminal
-    }
-  }
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ::close(master);
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  result.err = read_file(err);
-  fs::remove(err);
-  return result;
+PtyResult run_with_terminal_stdout(const std::vector<std::string>& args, const fs::path& cwd) {
+  return run_on_pty(args, cwd, /*stderr_to_file=*/true);
 }
 
 TEST_F(CliMeshStdout, BinaryFormatToATerminalIsRefusedBeforeReading) {
   for (const char* format : {"ply", "stl", "vtp", "glb"}) {
     SCOPED_TRACE(format);
     // A missing input would be exit 2: the refusal comes first.
-    const PtyRun r = run_with_terminal_stdout({"extract", "missing.nrrd", "--iso", "1", "-o", "-", "--format", format},
+    const PtyResult r = run_with_terminal_stdout({"extract", "missing.nrrd", "--iso", "1", "-o", "-", "--format", format},
                                               dir_);
     EXPECT_EQ(r.status, 1);
     EXPECT_EQ(r.terminal, "");
@@ -248,7 +209,7 @@ TEST_F(CliMeshStdout, BinaryFormatToATerminalIsRefusedBeforeReading) {
 TEST_F(CliMeshStdout, TextFormatToATerminalIsWritten) {
   for (const std::vector<std::string>& format :
        {std::vector<std::string>{"obj"}, {"off"}, {"ply", "--ascii"}}) {
-    const PtyRun r = run_with_terminal_stdout(concat(concat({"extract", "-q", "-o", "-", "--format"}, format), kBucky128),
+    const PtyResult r = run_with_terminal_stdout(concat(concat({"extract", "-q", "-o", "-", "--format"}, format), kBucky128),
                                               dir_);
     EXPECT_EQ(r.status, 0) << r.err;
     EXPECT_EQ(r.err, "");

@@ -198,77 +198,34 @@ TEST_F(CliOutputOptions, SignedDistanceFieldWithIsoZeroAndFlipFacesOutward) {
   EXPECT_EQ(inward_triangles, 0u);
 }
 
-// Runs the program on a pseudo-terminal (stdout and stderr both), with the bar's half-second
-// delay set to 0 so that every phase draws; returns everything the terminal received.
-struct PtyResult {
-  int status = -1;
-  std::string output;
-};
-PtyResult run_on_pty(const std::vector<std::string>& args, const fs::path& cwd) {
-  std::vector<std::string> all{SADDLE_CLI_PATH};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  int master = -1;
-  winsize size{};
-  size.ws_col = 200;
-  size.ws_row = 24;
-  const pid_t pid = ::forkpty(&master, nullptr, nullptr, &size);
-  if (pid < 0) return {};
-  if (pid == 0) {
-    if (::chdir(cwd.c_str()) != 0) ::_exit(126);
-    ::setenv("SADDLE_PROGRESS_DELAY", "0", 1);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  PtyResult result;
-  char buffer[4096];
-  for (;;) {
-    const ssize_t got = ::read(master, buffer, sizeof buffer);
-    if (got > 0) {
-      result.output.append(buffer, static_cast<std::size_t>(got));
-    } else if (got < 0 && errno == EINTR) {
-      continue;
-    } else {
-      break;  // EIO once the child has closed the terminal
-    }
-  }
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ::close(master);
-  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return result;
-}
-
 using CliProgress = CliTest;
 
 TEST_F(CliProgress, ExtractDrawsABarForEveryPhaseOnATerminal) {
   const PtyResult r = run_on_pty(concat({"extract", kBucky, "--iso", "128", "-o", "b.ply", "--verify"}, kBuckyLayout),
                                  dir_);
-  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_EQ(r.status, 0) << r.terminal;
   // The reading label ends in the input path (cut at the front if the line is too short).
   for (const char* phase : {"/Bucky.raw [", "\rsaddle: iso 128: extracting [", "\rsaddle: iso 128: writing [",
                             "\rsaddle: iso 128: verifying ["})
-    EXPECT_NE(r.output.find(phase), std::string::npos) << phase << " in " << r.output;
+    EXPECT_NE(r.terminal.find(phase), std::string::npos) << phase << " in " << r.terminal;
   // Every bar is erased again, and the summary line starts clean.
-  EXPECT_NE(r.output.find("\r\033[Ksaddle: "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("verified -> b.ply"), std::string::npos) << r.output;
+  EXPECT_NE(r.terminal.find("\r\033[Ksaddle: "), std::string::npos) << r.terminal;
+  EXPECT_NE(r.terminal.find("verified -> b.ply"), std::string::npos) << r.terminal;
 }
 
 TEST_F(CliProgress, VerifyDrawsReadingAndVerifyingBarsOnATerminal) {
   ASSERT_EQ(run(concat({"extract", kBucky, "--iso", "128", "-o", "b.ply", "-q"}, kBuckyLayout)).status, 0);
   const PtyResult r = run_on_pty(concat({"verify", kBucky, "b.ply", "--iso", "128"}, kBuckyLayout), dir_);
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("\rsaddle: reading "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("\rsaddle: verifying ["), std::string::npos) << r.output;
+  ASSERT_EQ(r.status, 0) << r.terminal;
+  EXPECT_NE(r.terminal.find("\rsaddle: reading "), std::string::npos) << r.terminal;
+  EXPECT_NE(r.terminal.find("\rsaddle: verifying ["), std::string::npos) << r.terminal;
 }
 
 TEST_F(CliProgress, QuietOrNotATerminalDrawsNothing) {
   const PtyResult quiet =
       run_on_pty(concat({"extract", kBucky, "--iso", "128", "-o", "b.ply", "--verify", "-q"}, kBuckyLayout), dir_);
-  ASSERT_EQ(quiet.status, 0) << quiet.output;
-  EXPECT_EQ(quiet.output, "");
+  ASSERT_EQ(quiet.status, 0) << quiet.terminal;
+  EXPECT_EQ(quiet.terminal, "");
   ::setenv("SADDLE_PROGRESS_DELAY", "0", 1);
   const CliResult piped = run(concat({"extract", kBucky, "--iso", "128", "-o", "c.ply", "--verify"}, kBuckyLayout));
   ::unsetenv("SADDLE_PROGRESS_DELAY");

@@ -1,6 +1,7 @@
 #include "cli_runner.hpp"
 
 #include <fcntl.h>
+#include <pty.h>
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
@@ -8,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <array>
 #include <chrono>
 #include <fstream>
@@ -186,6 +188,52 @@ std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> result;
   std::istringstream in(text);
   for (std::string line; std::getline(in, line);) result.push_back(line);
+  return result;
+}
+
+PtyResult run_on_pty(const std::vector<std::string>& args, const fs::path& cwd, bool stderr_to_file) {
+  std::vector<std::string> all{SADDLE_CLI_PATH};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const fs::path err = cwd / ".stderr";
+  int master = -1;
+  winsize size{};
+  size.ws_col = 200;
+  size.ws_row = 24;
+  const pid_t pid = ::forkpty(&master, nullptr, nullptr, &size);
+  if (pid < 0) return {};
+  if (pid == 0) {
+    if (stderr_to_file) {
+      const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd < 0 || ::dup2(fd, STDERR_FILENO) < 0) ::_exit(126);
+    }
+    if (::chdir(cwd.c_str()) != 0) ::_exit(126);
+    ::setenv("SADDLE_PROGRESS_DELAY", "0", 1);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  PtyResult result;
+  char buffer[65536];
+  for (;;) {
+    const ssize_t got = ::read(master, buffer, sizeof buffer);
+    if (got > 0) {
+      result.terminal.append(buffer, static_cast<std::size_t>(got));
+    } else if (got < 0 && errno == EINTR) {
+      continue;
+    } else {
+      break;  // EIO once the child has closed the terminal
+    }
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ::close(master);
+  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  if (stderr_to_file) {
+    result.err = read_file(err);
+    fs::remove(err);
+  }
   return result;
 }
 

@@ -20,6 +20,18 @@ struct CliResult {
 // failing the test instead of blocking it.
 CliResult run_cli(const std::vector<std::string>& args, const std::filesystem::path& cwd);
 
+// Runs SADDLE_CLI_PATH with `args` in `cwd` on a pseudo-terminal of 200 x 24 characters, with
+// SADDLE_PROGRESS_DELAY=0 so that every progress phase draws. `terminal` is everything the
+// terminal received: stdout, and stderr too unless `stderr_to_file`, when stderr goes to a file
+// and comes back in `err`.
+struct PtyResult {
+  int status = -1;
+  std::string terminal;
+  std::string err;
+};
+PtyResult run_on_pty(const std::vector<std::string>& args, const std::filesystem::path& cwd,
+                     bool stderr_to_file = false);
+
 // A fresh directory per test, removed afterwards; every run happens inside it.
 class CliTest : public ::testing::Test {
  protected:
