@@ -284,7 +284,8 @@ ExportedMesh parse_vtp(const std::string& bytes) {
   };
   auto copy = [](const std::string& data, auto& out, std::size_t count) {
     out.resize(count);
-    if (data.size() == count * sizeof(out[0])) std::memcpy(out.data(), data.data(), data.size());
+    // An empty vector's data() may be null, which memcpy must not see even for 0 bytes.
+    if (count > 0 && data.size() == count * sizeof(out[0])) std::memcpy(out.data(), data.data(), data.size());
   };
 
   copy(array(piece.child("Points"), "Points", "Float32", 3, points, 12), mesh.positions, points);
