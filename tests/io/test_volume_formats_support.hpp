@@ -44,26 +44,4 @@ inline ::testing::AssertionResult samples_are(const Volume& v, ScalarType type, 
   return ::testing::AssertionSuccess();
 }
 
-inline ::testing::AssertionResult read_fails_naming(const std::string& path, const std::string& context,
-                                                    ErrorCode code, const std::vector<std::string_view>& phrases,
-                                                    const VolumeLayout& layout = {}) {
-  try {
-    read_volume(path, layout);
-  } catch (const Error& e) {
-    if (e.code() != code) {
-      return ::testing::AssertionFailure() << "code " << static_cast<int>(e.code()) << ": " << e.what();
-    }
-    if (e.context() != context) return ::testing::AssertionFailure() << "context is '" << e.context() << "'";
-    for (std::string_view p : phrases) {
-      if (e.problem().find(p) == std::string::npos) {
-        return ::testing::AssertionFailure() << "problem '" << e.problem() << "' does not mention '" << p << "'";
-      }
-    }
-    return ::testing::AssertionSuccess() << e.what();
-  } catch (const std::exception& e) {
-    return ::testing::AssertionFailure() << "threw a non-saddle exception: " << e.what();
-  }
-  return ::testing::AssertionFailure() << "read succeeded";
-}
-
 }  // namespace saddle::test

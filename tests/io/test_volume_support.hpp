@@ -73,11 +73,11 @@ inline double sample_sum(const Volume& v) {
   return s;
 }
 
-// Reading `path` must throw one saddle::Error with `code`, whose context is the path and whose
+// Reading `path` must throw one saddle::Error with `code`, whose context is `context` and whose
 // problem contains every phrase.
-inline ::testing::AssertionResult read_fails(const std::string& path, ErrorCode code,
-                                             const std::vector<std::string_view>& phrases,
-                                             const VolumeLayout& layout = {}) {
+inline ::testing::AssertionResult read_fails_naming(const std::string& path, const std::string& context,
+                                                    ErrorCode code, const std::vector<std::string_view>& phrases,
+                                                    const VolumeLayout& layout = {}) {
   try {
     read_volume(path, layout);
   } catch (const Error& e) {
@@ -85,7 +85,7 @@ inline ::testing::AssertionResult read_fails(const std::string& path, ErrorCode 
       return ::testing::AssertionFailure() << "code " << static_cast<int>(e.code()) << ", expected "
                                            << static_cast<int>(code) << ": " << e.what();
     }
-    if (e.context() != path) return ::testing::AssertionFailure() << "context is '" << e.context() << "'";
+    if (e.context() != context) return ::testing::AssertionFailure() << "context is '" << e.context() << "'";
     for (std::string_view p : phrases) {
       if (e.problem().find(p) == std::string::npos) {
         return ::testing::AssertionFailure() << "problem '" << e.problem() << "' does not mention '" << p << "'";
@@ -96,6 +96,13 @@ inline ::testing::AssertionResult read_fails(const std::string& path, ErrorCode 
     return ::testing::AssertionFailure() << "threw a non-saddle exception: " << e.what();
   }
   return ::testing::AssertionFailure() << "read succeeded";
+}
+
+// The same, with the path as the context.
+inline ::testing::AssertionResult read_fails(const std::string& path, ErrorCode code,
+                                             const std::vector<std::string_view>& phrases,
+                                             const VolumeLayout& layout = {}) {
+  return read_fails_naming(path, path, code, phrases, layout);
 }
 
 struct BadFixture {
