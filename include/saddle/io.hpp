@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -165,5 +166,35 @@ void remove_unfinished_outputs() noexcept;
 // DataArray encoding) and GLB (triangle primitives with their buffer in the file, nodes
 // without transforms). Throws Error(bad_input).
 Mesh read_mesh(const std::filesystem::path& path);
+
+// ---- Reading a volume a slab of z-layers at a time (out-of-core extraction) ------------------
+
+// A volume file opened for reading layers on demand instead of all at once. The samples, type,
+// geometry and VolumeInfo are exactly those read_volume gives for the same path and layout
+// (rescaling included), so any extraction from slabs can reproduce the in-memory result.
+class SlabSource {
+ public:
+  virtual ~SlabSource() = default;
+  // The whole volume's type, dims, spacing, origin and direction; data is nullptr and strides
+  // are {1, nx, nx*ny} (the layout read() fills).
+  virtual const VolumeView& geometry() const noexcept = 0;
+  // What the reader learnt (format, encoding, notes, every file opened, space, rescale).
+  virtual const VolumeInfo& info() const noexcept = 0;
+  // Reads layers [k0, k1), 0 <= k0 < k1 <= nz, into `out`: (k1 - k0) * nx * ny samples of
+  // geometry().type, x fastest, in host byte order. Any order of calls is allowed; reading
+  // forward is cheapest (a compressed stream read backwards is decoded again from its start).
+  // Throws Error(bad_input) naming the file when its bytes are short or corrupt.
+  virtual void read(std::int64_t k0, std::int64_t k1, std::byte* out) = 0;
+  // Memory the source holds besides the caller's buffer (decoder state, read buffers), for the
+  // caller's memory accounting.
+  virtual std::uint64_t working_bytes() const noexcept = 0;
+};
+
+// Opens `path` for slab reading: raw, NRRD (raw or gzip, detached and multi-file data
+// included), MetaImage (raw or zlib), NIfTI (.nii, .nii.gz), VTK legacy binary and VTI with
+// appended raw data. Reads only the header(s) now. Throws Error(bad_input) naming the file when
+// the format or its encoding cannot be read a slab at a time (the message says which and
+// suggests reading it whole), or on the same header problems read_volume reports.
+std::unique_ptr<SlabSource> open_slab_source(const std::filesystem::path& path, const VolumeLayout& layout = {});
 
 }  // namespace saddle
