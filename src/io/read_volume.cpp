@@ -115,10 +115,7 @@ std::optional<VolumeFormat> sniff_volume_format(const ByteSource& source) {
   return std::nullopt;
 }
 
-Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, VolumeInfo* info) {
-  VolumeInfo local;
-  VolumeInfo& out = info ? *info : local;
-  out = VolumeInfo{};
+VolumeFormat volume_format_of(const ByteSource& source, const VolumeLayout& layout) {
   std::optional<VolumeFormat> format = volume_format_from_extension(source.path());
   if (!format) format = sniff_volume_format(source);
   if (!format) {
@@ -130,7 +127,14 @@ Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, 
     }
     format = VolumeFormat::raw;
   }
-  switch (*format) {
+  return *format;
+}
+
+Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, VolumeInfo* info) {
+  VolumeInfo local;
+  VolumeInfo& out = info ? *info : local;
+  out = VolumeInfo{};
+  switch (volume_format_of(source, layout)) {
     case VolumeFormat::raw: return read_raw(source, layout, out);
     case VolumeFormat::nrrd: return read_nrrd(source, layout, out);
     case VolumeFormat::metaimage: return read_metaimage(source, layout, out);

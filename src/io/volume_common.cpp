@@ -222,6 +222,14 @@ void to_host_order(Volume& volume, Endian stored) {
   });
 }
 
+void to_host_order(std::byte* samples, ScalarType type, std::uint64_t count, Endian stored) {
+  if (stored == host_endian() || scalar_size(type) == 1) return;
+  dispatch_scalar(type, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    if constexpr (sizeof(T) > 1) swap_samples(reinterpret_cast<T*>(samples), count);
+  });
+}
+
 void read_ascii_samples(ByteCursor& cursor, std::byte* dst, ScalarType type, std::uint64_t count,
                         const std::string& context, std::uint64_t first_index) {
   dispatch_scalar(type, [&](auto tag) {

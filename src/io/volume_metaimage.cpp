@@ -160,7 +160,7 @@ ScalarType element_type(const Entry& e, const std::string& context) {
 
 }  // namespace
 
-Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
+Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan) {
   const std::string& context = source.context();
   info.format = VolumeFormat::metaimage;
   ByteCursor cursor(source);
@@ -329,6 +329,15 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
     }
   };
 
+  // Slab reading: where each file's samples are, once every file has been checked.
+  const auto plan_piece = [&](const ByteSource& src, const Placement& p) {
+    plan->pieces.push_back(SamplePiece{src.path(), p.start, compressed ? p.length : per_file_bytes, 0, per_file_bytes});
+  };
+  if (plan) {
+    plan->grid = grid;
+    plan->compressed = compressed;
+    if (!binary) plan->refusal = "MetaImage ASCII data (BinaryData = False)";
+  }
   Volume volume;
   if (names.empty()) {
     const Placement p = place(source, h.data_offset, "the file", false);
@@ -336,8 +345,12 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
       add_note(info, fmt::format("CompressedDataSize says {} bytes, the data after the header is {}; all of it was "
                                  "read.", *compressed_size, p.length));
     }
-    volume = make_volume(grid, context);
-    read_into(source, p, volume.bytes(), 0);
+    if (plan) {
+      plan_piece(source, p);
+    } else {
+      volume = make_volume(grid, context);
+      read_into(source, p, volume.bytes(), 0);
+    }
   } else {
     const auto label = [](const std::string& name) { return fmt::format("data file '{}'", name); };
     for (const std::string& name : names) {
@@ -349,9 +362,10 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
         add_note(info, fmt::format("CompressedDataSize says {} bytes, the data file has {}; all of it was read.",
                                    *compressed_size, p.length));
       }
+      if (plan) plan_piece(src, p);
     }
-    volume = make_volume(grid, context);
-    for (std::size_t i = 0; i < names.size(); ++i) {
+    if (!plan) volume = make_volume(grid, context);
+    for (std::size_t i = 0; !plan && i < names.size(); ++i) {
       const ByteSource src = source.open_detached(names[i], "data file");
       read_into(src, place(src, 0, label(names[i]), true), volume.bytes() + i * per_file_bytes, i * per_file_samples);
     }
@@ -359,7 +373,7 @@ Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, Volu
       add_note(info, fmt::format("Data read from {} files, {} to {}.", names.size(), names.front(), names.back()));
     }
   }
-  if (binary) to_host_order(volume, grid.endian);
+  if (binary && !plan) to_host_order(volume, grid.endian);
   note_orientation(grid.direction, info);
   return volume;
 }

@@ -174,7 +174,7 @@ std::string partner_name(const std::filesystem::path& p, std::string_view lower_
 
 }  // namespace
 
-Volume read_nifti(const ByteSource& given, const VolumeLayout& layout, VolumeInfo& info) {
+Volume read_nifti(const ByteSource& given, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan) {
   info.format = VolumeFormat::nifti;
   // A pair named by its .img: the header is the .hdr beside it.
   std::optional<ByteSource> header_file;
@@ -405,6 +405,23 @@ Volume read_nifti(const ByteSource& given, const VolumeLayout& layout, VolumeInf
   } else {
     const std::uint64_t rest = offset < data.size() ? data.size() - offset : 0;
     require_exact_data(data_context, bytes, rest, fmt::format("file has {} after vox_offset {}", rest, offset));
+  }
+  if (plan) {
+    if (stream && offset < consumed) fail(context, fmt::format("the data offset {} is inside the header", offset));
+    plan->grid = grid;
+    plan->compressed = stream != nullptr;
+    plan->data_context = data_context;
+    plan->skip_what = "the header extensions";
+    plan->pieces.push_back(stream ? SamplePiece{data.path(), 0, data.size(), offset, bytes}
+                                  : SamplePiece{data.path(), offset, bytes, 0, bytes});
+    note_orientation(grid.direction, info);
+    if (std::isfinite(f.scl_slope) && f.scl_slope != 0.0 && !(f.scl_slope == 1.0 && f.scl_inter == 0.0)) {
+      if (!std::isfinite(f.scl_inter)) fail(context, fmt::format("scl_inter is {}", f.scl_inter));
+      plan->rescale = SamplePlan::Rescale{f.scl_slope, f.scl_inter,
+                                          f.flavour == Flavour::analyze ? "Analyze scale factor (SPM funused1)"
+                                                                        : "NIfTI scl_slope, scl_inter"};
+    }
+    return {};
   }
   Volume volume = make_volume(grid, data_context);
   if (stream) {

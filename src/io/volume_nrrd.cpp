@@ -340,7 +340,7 @@ void read_hex(ByteCursor& cursor, std::byte* dst, std::uint64_t count, const std
 
 }  // namespace
 
-Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
+Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan) {
   const std::string& context = source.context();
   info.format = VolumeFormat::nrrd;
   ByteCursor cursor(source);
@@ -603,8 +603,26 @@ Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInf
     }
   };
 
+  // Slab reading: where each file's samples are, once every file has been checked.
+  const auto plan_piece = [&](const ByteSource& src, const Placement& p) {
+    const bool gzip = encoding == Encoding::gzip;
+    plan->pieces.push_back(SamplePiece{src.path(), p.start, gzip ? p.length : per_file_bytes,
+                                       gzip ? static_cast<std::uint64_t>(byte_skip) : 0, per_file_bytes});
+  };
+  if (plan) {
+    plan->grid = grid;
+    plan->compressed = encoding == Encoding::gzip;
+    if (encoding == Encoding::ascii || encoding == Encoding::hex) {
+      plan->refusal = fmt::format("NRRD {} encoding", info.encoding);
+    }
+  }
   if (files.names.empty()) {
     const Placement p = place(source, h.data_offset, "the attached data");
+    if (plan) {
+      plan_piece(source, p);
+      note_orientation(grid.direction, info);
+      return {};
+    }
     Volume volume = make_volume(grid, context);
     read_into(source, p, volume.bytes(), 0);
     if (encoding != Encoding::ascii) to_host_order(volume, grid.endian);
@@ -618,15 +636,17 @@ Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInf
   for (const std::string& name : files.names) source.open_detached(name, "data file");
   for (const std::string& name : files.names) {
     const ByteSource src = source.open_detached(name, "data file");
-    place(src, 0, label(name));
+    const Placement p = place(src, 0, label(name));
+    if (plan) plan_piece(src, p);
   }
-  Volume volume = make_volume(grid, context);
-  for (std::size_t i = 0; i < files.names.size(); ++i) {
+  Volume volume;
+  if (!plan) volume = make_volume(grid, context);
+  for (std::size_t i = 0; !plan && i < files.names.size(); ++i) {
     const ByteSource src = source.open_detached(files.names[i], "data file");
     const Placement p = place(src, 0, label(files.names[i]));
     read_into(src, p, volume.bytes() + i * per_file_bytes, i * per_file_samples);
   }
-  if (encoding != Encoding::ascii) to_host_order(volume, grid.endian);
+  if (encoding != Encoding::ascii && !plan) to_host_order(volume, grid.endian);
   if (files.names.size() > 1) {
     add_note(info, fmt::format("Data read from {} files, {} to {}.", files.names.size(), files.names.front(),
                                files.names.back()));

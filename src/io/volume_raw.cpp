@@ -22,7 +22,7 @@ GridHeader raw_header(const VolumeLayout& layout, const std::string& context, Vo
   return header;
 }
 
-Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
+Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan) {
   const std::string& context = source.context();
   if (!layout.dims || !layout.type) {
     const char* missing = !layout.dims && !layout.type ? "dimensions and sample type"
@@ -47,6 +47,11 @@ Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
                      "check --dims, --type and --header-skip (a header before the samples is skipped with "
                      "--header-skip)");
 
+  if (plan) {
+    plan->grid = header;
+    plan->pieces.push_back(SamplePiece{source.path(), skip, bytes, 0, bytes});
+    return {};
+  }
   Volume volume = make_volume(header, context);
   source.read_exact(skip, volume.bytes(), bytes, "the sample data");
   to_host_order(volume, header.endian);

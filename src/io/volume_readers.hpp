@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -31,16 +32,50 @@ struct GridHeader {
   Direction direction = identity_direction;
 };
 
+// Where a reader found the samples, for reading them a slab at a time (slab_source.cpp): the
+// readers of the formats that stream fill one when given it, after every check they make
+// before allocating, and then return an empty Volume instead of reading.
+struct SamplePiece {
+  std::filesystem::path file;   // the file holding it (as opened: a detached name resolved)
+  std::uint64_t start = 0;      // its first byte there: of the samples, or of the compressed stream
+  std::uint64_t length = 0;     // file bytes from `start`: the samples, or the compressed stream
+  std::uint64_t skip = 0;       // compressed only: decoded bytes before the samples (NRRD byte skip)
+  std::uint64_t bytes = 0;      // sample bytes it holds
+};
+struct SamplePlan {
+  GridHeader grid;                 // the final grid (caller's layout applied); endian as stored
+  bool compressed = false;         // zlib or gzip pieces, each one stream ending at its samples
+  // Why the samples cannot be read a slab at a time ("ascii encoding"); empty when they can.
+  std::string refusal;
+  std::vector<SamplePiece> pieces;  // their samples, concatenated, are the volume's (x fastest)
+  std::string data_context;         // names the data in errors (the .img of a NIfTI pair)
+  // The "what" of Inflater messages; "compressed block" numbers VTI's blocks ("compressed block 3").
+  std::string what = "the sample data";
+  std::string skip_what = "the skipped bytes";  // the same for SamplePiece::skip
+  // NIfTI scl_slope/scl_inter: the map apply_rescale would apply, and the fields it names.
+  struct Rescale {
+    double slope = 1, intercept = 0;
+    std::string fields;
+  };
+  std::optional<Rescale> rescale;
+};
+
 // ---- the readers (each in its own volume_<format>.cpp) ---------------------------------------
 // The grid a raw layout describes (dims and type given: the caller checked), its dims checked;
 // records the raw format in `info`. Shared by the raw file and raw stream readers.
 GridHeader raw_header(const VolumeLayout& layout, const std::string& context, VolumeInfo& info);
-Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
-Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
-Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
-Volume read_vtk_legacy(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
-Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
-Volume read_nifti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
+Volume read_raw(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info,
+                SamplePlan* plan = nullptr);
+Volume read_nrrd(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info,
+                 SamplePlan* plan = nullptr);
+Volume read_metaimage(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info,
+                      SamplePlan* plan = nullptr);
+Volume read_vtk_legacy(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info,
+                       SamplePlan* plan = nullptr);
+Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info,
+                SamplePlan* plan = nullptr);
+Volume read_nifti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info,
+                  SamplePlan* plan = nullptr);
 // volume_tiff.cpp: a single- or multi-page TIFF file; a directory or printf-style pattern of
 // 2D TIFF files (is_tiff_stack_input says whether a path is one).
 Volume read_tiff(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
@@ -60,11 +95,17 @@ ScalarType rescaled_type(ScalarType stored, double slope, double intercept, doub
 // map in info.rescale and info.notes (`fields` names the header fields it came from).
 Volume apply_rescale(Volume stored, double slope, double intercept, std::string_view fields,
                      const std::string& context, VolumeInfo& info);
+// What apply_rescale records: info.rescale and the note saying stored `from`, read as `to`.
+void record_rescale(double slope, double intercept, std::string_view fields, ScalarType from, ScalarType to,
+                    VolumeInfo& info);
 
 // The format a file's name implies (case-insensitive, ".nii.gz" included), if any.
 std::optional<VolumeFormat> volume_format_from_extension(const std::filesystem::path& path);
 // The format a file's first bytes imply, if any.
 std::optional<VolumeFormat> sniff_volume_format(const ByteSource& source);
+// The format read_volume reads a file as: by extension, then by magic, then raw when the caller
+// gave dims and type; Error(bad_input) when none applies.
+VolumeFormat volume_format_of(const ByteSource& source, const VolumeLayout& layout);
 // read_volume over an already opened source: what read_volume and the fuzzers call.
 Volume read_volume_source(const ByteSource& source, const VolumeLayout& layout, VolumeInfo* info);
 
@@ -112,6 +153,7 @@ Volume make_volume(const GridHeader& header, const std::string& context);
 
 // Byte-swaps every sample in place when the data was stored in the other byte order.
 void to_host_order(Volume& volume, Endian stored);
+void to_host_order(std::byte* samples, ScalarType type, std::uint64_t count, Endian stored);
 
 // Parses `count` whitespace-separated numbers into samples of `type` at `dst`, from the cursor.
 // Errors name the sample index and byte offset of a bad or out-of-range value, or the count

@@ -45,6 +45,14 @@ ScalarType rescaled_type(ScalarType stored, double slope, double intercept, doub
   return scalar_size(stored) == 4 ? ScalarType::f64 : ScalarType::f32;
 }
 
+void record_rescale(double slope, double intercept, std::string_view fields, ScalarType from, ScalarType to,
+                    VolumeInfo& info) {
+  info.rescale = VolumeInfo::Rescale{slope, intercept, from, std::string(fields)};
+  add_note(info, fmt::format("Samples are value = {:.9g} * stored {} {:.9g} ({}): stored {}, read as {}.", slope,
+                             intercept < 0 ? '-' : '+', std::abs(intercept), fields, scalar_name(from),
+                             scalar_name(to)));
+}
+
 Volume apply_rescale(Volume stored, double slope, double intercept, std::string_view fields,
                      const std::string& context, VolumeInfo& info) {
   const ScalarType from = stored.type();
@@ -57,10 +65,7 @@ Volume apply_rescale(Volume stored, double slope, double intercept, std::string_
     hi = static_cast<double>(*mx);
   });
   const ScalarType to = rescaled_type(from, slope, intercept, lo, hi);
-  info.rescale = VolumeInfo::Rescale{slope, intercept, from, std::string(fields)};
-  add_note(info, fmt::format("Samples are value = {:.9g} * stored {} {:.9g} ({}): stored {}, read as {}.", slope,
-                             intercept < 0 ? '-' : '+', std::abs(intercept), fields, scalar_name(from),
-                             scalar_name(to)));
+  record_rescale(slope, intercept, fields, from, to, info);
   const std::uint64_t n = stored.sample_count();
   auto convert = [&](Volume& out) {
     dispatch_scalar(from, [&](auto in_tag) {

@@ -55,6 +55,7 @@ class RawBytes final : public ArrayBytes {
     offset_ += n;
   }
   std::uint64_t max_remaining() const override { return offset_ < source_.size() ? source_.size() - offset_ : 0; }
+  std::uint64_t offset() const noexcept { return offset_; }
 
  private:
   const ByteSource& source_;
@@ -129,7 +130,7 @@ std::array<std::int64_t, 6> extent_of(const pugi::xml_node& node, const char* na
 
 }  // namespace
 
-Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
+Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan) {
   const std::string& context = source.context();
   info.format = VolumeFormat::vtk_xml;
 
@@ -283,6 +284,12 @@ Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
     info.encoding = "ascii";
     const std::string_view text = array.child_value();
     require_ascii_capacity(context, samples, text.size());
+    if (plan) {
+      plan->grid = grid;
+      plan->refusal = "VTI ascii DataArray data";
+      note_orientation(grid.direction, info);
+      return {};
+    }
     const ByteSource text_source = ByteSource::from_memory(text, source.path());
     ByteCursor cursor(text_source);
     Volume volume = make_volume(grid, context);
@@ -337,6 +344,18 @@ Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
                               quote_value(format)));
   }
   if (zlib) info.encoding += " zlib";
+  // Slab reading takes raw appended bytes from the file; base64 text (inline or appended) is
+  // decoded whole.
+  auto* const raw_bytes = dynamic_cast<RawBytes*>(stream.get());
+  if (plan) {
+    plan->grid = grid;
+    plan->compressed = zlib;
+    if (!raw_bytes) {
+      plan->refusal = fmt::format("VTI {} data", info.encoding);
+      note_orientation(grid.direction, info);
+      return {};
+    }
+  }
 
   const auto read_header = [&](std::uint64_t count, std::vector<std::uint64_t>& out, std::string_view what) {
     if (count > stream->max_remaining() / header_size) {
@@ -365,6 +384,11 @@ Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
     }
     require_data(context, bytes, stream->max_remaining(),
                  fmt::format("the array has at most {}", stream->max_remaining()));
+    if (plan) {
+      plan->pieces.push_back(SamplePiece{source.path(), raw_bytes->offset(), bytes, 0, bytes});
+      note_orientation(grid.direction, info);
+      return {};
+    }
     Volume volume = make_volume(grid, context);
     stream->read(volume.bytes(), bytes, "the sample data");
     to_host_order(volume, endian);
@@ -400,6 +424,19 @@ Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
   const std::uint64_t bound = compressed > UINT64_MAX / max_inflate_ratio ? UINT64_MAX : compressed * max_inflate_ratio;
   require_data(context, bytes, bound,
                fmt::format("its {} compressed bytes inflate to at most {}", compressed, bound));
+  if (plan) {
+    // Each block is its own zlib stream, read where it lies in the file.
+    std::uint64_t at = raw_bytes->offset();
+    for (std::uint64_t i = 0; i < blocks; ++i) {
+      const std::uint64_t c = header[3 + i];
+      const std::uint64_t n = i + 1 == blocks && last_size != 0 ? last_size : block_size;
+      plan->pieces.push_back(SamplePiece{source.path(), at, c, 0, n});
+      at += c;
+    }
+    plan->what = "compressed block";
+    note_orientation(grid.direction, info);
+    return {};
+  }
   std::vector<unsigned char> packed(static_cast<std::size_t>(compressed));
   stream->read(packed.data(), compressed, "the compressed blocks");
   Volume volume = make_volume(grid, context);

@@ -60,8 +60,8 @@ std::optional<VtkType> vtk_type(std::string_view name) {
 
 class LegacyReader {
  public:
-  LegacyReader(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info)
-      : source_(source), layout_(layout), info_(info), context_(source.context()), cursor_(source) {}
+  LegacyReader(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan)
+      : source_(source), layout_(layout), info_(info), plan_(plan), context_(source.context()), cursor_(source) {}
 
   Volume read();
 
@@ -88,6 +88,7 @@ class LegacyReader {
   const ByteSource& source_;
   const VolumeLayout& layout_;
   VolumeInfo& info_;
+  SamplePlan* plan_;
   std::string context_;
   ByteCursor cursor_;
   std::string line_;
@@ -323,8 +324,17 @@ Volume LegacyReader::read() {
       } else {
         require_ascii_capacity(context_, bytes / scalar_size(grid.type), rest);
       }
-      Volume volume = make_volume(grid, context_);
-      if (binary_) {
+      Volume volume;
+      if (plan_) {
+        plan_->grid = grid;
+        plan_->pieces.push_back(SamplePiece{source_.path(), at, bytes, 0, bytes});
+        if (!binary_) plan_->refusal = "VTK legacy ASCII data";
+      } else {
+        volume = make_volume(grid, context_);
+      }
+      if (plan_) {
+        // the samples are read by the slab source
+      } else if (binary_) {
         source_.read_exact(at, volume.bytes(), bytes, "the SCALARS data");
         to_host_order(volume, Endian::big);
       } else {
@@ -376,8 +386,8 @@ Volume LegacyReader::read() {
 
 }  // namespace
 
-Volume read_vtk_legacy(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
-  return LegacyReader(source, layout, info).read();
+Volume read_vtk_legacy(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan) {
+  return LegacyReader(source, layout, info, plan).read();
 }
 
 }  // namespace saddle::io_detail

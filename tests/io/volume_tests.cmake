@@ -10,3 +10,7 @@ saddle_add_test(test_volume_io
   ${CMAKE_CURRENT_LIST_DIR}/test_volume_data_end.cpp)
 # The data-end tests build their compressed fixtures with zlib.
 target_link_libraries(test_volume_io PRIVATE ZLIB::ZLIB)
+# Slab reading (open_slab_source) against read_volume, for every fixture and written encodings.
+saddle_add_test(test_volume_slab ${CMAKE_CURRENT_LIST_DIR}/test_volume_slab.cpp)
+target_link_libraries(test_volume_slab PRIVATE ZLIB::ZLIB)
+target_include_directories(test_volume_slab PRIVATE ${NIFTI1_INCLUDE_DIR})
