@@ -181,20 +181,28 @@ class SlabSource {
   // What the reader learnt (format, encoding, notes, every file opened, space, rescale).
   virtual const VolumeInfo& info() const noexcept = 0;
   // Reads layers [k0, k1), 0 <= k0 < k1 <= nz, into `out`: (k1 - k0) * nx * ny samples of
-  // geometry().type, x fastest, in host byte order. Any order of calls is allowed; reading
-  // forward is cheapest (a compressed stream read backwards is decoded again from its start).
-  // Throws Error(bad_input) naming the file when its bytes are short or corrupt.
+  // geometry().type, x fastest, in host byte order; nothing outside them is written. Any
+  // order of calls is allowed; reading forward is cheapest (a compressed stream read
+  // backwards is decoded again from its start). Throws Error(bad_input) naming the file when
+  // its bytes are short or corrupt (a compressed stream's CRC and end are checked on the read
+  // that reaches its last sample), Error(internal) for layers outside [0, nz). One source
+  // serves one thread at a time: open one per thread to read in parallel.
   virtual void read(std::int64_t k0, std::int64_t k1, std::byte* out) = 0;
   // Memory the source holds besides the caller's buffer (decoder state, read buffers), for the
-  // caller's memory accounting.
+  // caller's memory accounting: a few hundred bytes for stored samples, about 130 KiB with a
+  // gzip/zlib decoder, plus the file list of a multi-file series; constant while reading.
   virtual std::uint64_t working_bytes() const noexcept = 0;
 };
 
 // Opens `path` for slab reading: raw, NRRD (raw or gzip, detached and multi-file data
 // included), MetaImage (raw or zlib), NIfTI (.nii, .nii.gz), VTK legacy binary and VTI with
-// appended raw data. Reads only the header(s) now. Throws Error(bad_input) naming the file when
-// the format or its encoding cannot be read a slab at a time (the message says which and
-// suggests reading it whole), or on the same header problems read_volume reports.
+// appended raw data (docs/formats.md, "Reading a slab at a time"). Reads only the header(s)
+// now, except for a NIfTI rescale that keeps integers: its type depends on the stored range, so
+// the samples are decoded once here (through a 1 MiB buffer) to find it. Throws
+// Error(bad_input) naming the file when the format or its encoding cannot be read a slab at a
+// time (problem "<what> cannot be read a slab at a time", e.g. "a TIFF file ...", "NRRD ascii
+// encoding ...", with a hint to read it whole), or on the same header problems, with the same
+// messages, as read_volume.
 std::unique_ptr<SlabSource> open_slab_source(const std::filesystem::path& path, const VolumeLayout& layout = {});
 
 }  // namespace saddle

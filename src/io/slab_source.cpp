@@ -49,7 +49,6 @@ class PlanSlabSource final : public SlabSource {
  public:
   PlanSlabSource(SamplePlan plan, VolumeInfo info, std::string context)
       : plan_(std::move(plan)), info_(std::move(info)), context_(std::move(context)) {
-    if (plan_.data_context.empty()) plan_.data_context = context_;
     const GridHeader& g = plan_.grid;
     // The checks make_volume makes on the geometry, with its messages.
     require_dims(g.dims, context_, "the header");
@@ -182,11 +181,23 @@ class PlanSlabSource final : public SlabSource {
 
   // Decoded sample bytes [offset, offset + n) of compressed piece `idx`.
   void inflate_range(std::size_t idx, std::uint64_t offset, std::byte* dst, std::uint64_t n) {
+    try {
+      inflate_range_once(idx, offset, dst, n);
+    } catch (...) {
+      // Where a failed decode stopped is unknown: the next read starts the stream again.
+      inflater_.reset();
+      throw;
+    }
+  }
+  void inflate_range_once(std::size_t idx, std::uint64_t offset, std::byte* dst, std::uint64_t n) {
     const SamplePiece& piece = plan_.pieces[idx];
     const std::string what = what_of(idx);
     if (!inflater_ || z_piece_ != idx || z_pos_ > offset) {
       inflater_.reset();
-      z_source_ = std::make_unique<ByteSource>(ByteSource::open_file(piece.file, "data file"));
+      // VTI's blocks share one file: it stays open from block to block.
+      if (!z_source_ || z_source_->path() != piece.file) {
+        z_source_ = std::make_unique<ByteSource>(ByteSource::open_file(piece.file, "data file"));
+      }
       inflater_ = std::make_unique<Inflater>(*z_source_, piece.start, piece.length);
       z_piece_ = idx;
       z_pos_ = 0;
@@ -198,7 +209,6 @@ class PlanSlabSource final : public SlabSource {
     if (z_pos_ == piece.bytes) {
       inflater_->finish(what);
       inflater_.reset();
-      z_source_.reset();
     }
   }
 

@@ -410,7 +410,6 @@ Volume read_nifti(const ByteSource& given, const VolumeLayout& layout, VolumeInf
     if (stream && offset < consumed) fail(context, fmt::format("the data offset {} is inside the header", offset));
     plan->grid = grid;
     plan->compressed = stream != nullptr;
-    plan->data_context = data_context;
     plan->skip_what = "the header extensions";
     plan->pieces.push_back(stream ? SamplePiece{data.path(), 0, data.size(), offset, bytes}
                                   : SamplePiece{data.path(), offset, bytes, 0, bytes});

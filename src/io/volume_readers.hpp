@@ -48,7 +48,6 @@ struct SamplePlan {
   // Why the samples cannot be read a slab at a time ("ascii encoding"); empty when they can.
   std::string refusal;
   std::vector<SamplePiece> pieces;  // their samples, concatenated, are the volume's (x fastest)
-  std::string data_context;         // names the data in errors (the .img of a NIfTI pair)
   // The "what" of Inflater messages; "compressed block" numbers VTI's blocks ("compressed block 3").
   std::string what = "the sample data";
   std::string skip_what = "the skipped bytes";  // the same for SamplePiece::skip

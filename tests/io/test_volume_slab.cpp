@@ -30,7 +30,10 @@ namespace fs = std::filesystem;
 std::string info_text(const VolumeInfo& i) {
   std::string s = fmt::format("format {} | encoding {} | space {} | notes {} | files", volume_format_name(i.format),
                               i.encoding, i.space, i.notes);
-  for (const auto& f : i.files) s += " " + f.string();
+  for (const auto& f : i.files) {
+    s += ' ';
+    s += f.string();
+  }
   if (i.rescale) {
     s += fmt::format(" | rescale {} {} {} {}", i.rescale->slope, i.rescale->intercept,
                      scalar_name(i.rescale->stored_type), i.rescale->source);
@@ -401,6 +404,8 @@ std::vector<Written> write_fixtures(const TempDir& dir) {
                                   true));
     write_file(dir / "pair.hdr", nifti(DT_INT16, 16, 0, 0, true, 0, true));
     add("pair.img", samples(ScalarType::i16, Endian::big));
+    write_file(dir / "pairgz.hdr", nifti(DT_UINT16, 16, 0, 0, true, 0, false));
+    add("pairgz.img", compress(samples(ScalarType::u16, Endian::little), true));
     add("ext.nii.gz", compress(nifti(DT_FLOAT32, 32, 0, 0, false, 400, false) + std::string(52, 'e') +
                                    samples(ScalarType::f32, Endian::little),
                                true));
@@ -450,7 +455,7 @@ std::vector<Written> write_fixtures(const TempDir& dir) {
 TEST(SlabSource, WrittenFixturesInEveryEncodingReadAsReadVolumeDoes) {
   const TempDir dir;
   const std::vector<Written> fixtures = write_fixtures(dir);
-  ASSERT_EQ(fixtures.size(), 23u);
+  ASSERT_EQ(fixtures.size(), 24u);
   for (const Written& w : fixtures) expect_same_as_read_volume(w.path, w.layout);
 }
 
@@ -510,8 +515,12 @@ TEST(SlabSource, TextAndBase64EncodingsRefuseNamingTheEncoding) {
   EXPECT_TRUE(refuses(hex, hex, "NRRD hex encoding cannot be read a slab at a time"));
   const std::string mha = volume_fixture("metaimage/ramp_ascii.mha");
   EXPECT_TRUE(refuses(mha, mha, "MetaImage ASCII data (BinaryData = False) cannot be read a slab at a time"));
+  const std::string vtk = volume_fixture("vtk/ramp_ascii.vtk");
+  EXPECT_TRUE(refuses(vtk, vtk, "VTK legacy ASCII data cannot be read a slab at a time"));
   const std::string vti = volume_fixture("vti/ramp_ascii.vti");
   EXPECT_TRUE(refuses(vti, vti, "VTI ascii DataArray data cannot be read a slab at a time"));
+  const std::string inline64 = volume_fixture("vti/ramp_binary.vti");
+  EXPECT_TRUE(refuses(inline64, inline64, "VTI base64 data cannot be read a slab at a time"));
   const std::string b64 = volume_fixture("vti/ramp_appended_base64.vti");
   EXPECT_TRUE(refuses(b64, b64, "VTI appended base64 data cannot be read a slab at a time"));
 }
