@@ -349,6 +349,7 @@ Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
   auto* const raw_bytes = dynamic_cast<RawBytes*>(stream.get());
   if (plan) {
     plan->grid = grid;
+    plan->grid.endian = endian;  // as the reads below: the file's byte order, whatever the layout says
     plan->compressed = zlib;
     if (!raw_bytes) {
       plan->refusal = fmt::format("VTI {} data", info.encoding);

@@ -327,17 +327,15 @@ Volume LegacyReader::read() {
       Volume volume;
       if (plan_) {
         plan_->grid = grid;
+        plan_->grid.endian = Endian::big;  // as below: whatever the caller's layout says
         plan_->pieces.push_back(SamplePiece{source_.path(), at, bytes, 0, bytes});
         if (!binary_) plan_->refusal = "VTK legacy ASCII data";
-      } else {
-        volume = make_volume(grid, context_);
-      }
-      if (plan_) {
-        // the samples are read by the slab source
       } else if (binary_) {
+        volume = make_volume(grid, context_);
         source_.read_exact(at, volume.bytes(), bytes, "the SCALARS data");
         to_host_order(volume, Endian::big);
       } else {
+        volume = make_volume(grid, context_);
         read_ascii_samples(cursor_, volume.bytes(), grid.type, volume.sample_count(), context_);
       }
       if (name != "scalars") add_note(info_, fmt::format("Read the point SCALARS array {}.", quote_value(name)));

@@ -459,6 +459,16 @@ TEST(SlabSource, WrittenFixturesInEveryEncodingReadAsReadVolumeDoes) {
   for (const Written& w : fixtures) expect_same_as_read_volume(w.path, w.layout);
 }
 
+TEST(SlabSource, VtkByteOrderIsTheFilesWhateverTheLayoutSays) {
+  // read_volume notes a caller's --endian for VTK files but swaps by the file's byte order.
+  const TempDir dir;
+  write_fixtures(dir);
+  VolumeLayout little;
+  little.endian = Endian::little;
+  expect_same_as_read_volume(dir / "legacy.vtk", little);
+  expect_same_as_read_volume(dir / "appended.vti", little);
+}
+
 TEST(SlabSource, RescaledIntegersTakeTheTypeOfTheirStoredRange) {
   const TempDir dir;
   write_fixtures(dir);
