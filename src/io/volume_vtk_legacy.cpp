@@ -60,8 +60,8 @@ std::optional<VtkType> vtk_type(std::string_view name) {
 
 class LegacyReader {
  public:
-  LegacyReader(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info)
-      : source_(source), layout_(layout), info_(info), context_(source.context()), cursor_(source) {}
+  LegacyReader(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan)
+      : source_(source), layout_(layout), info_(info), plan_(plan), context_(source.context()), cursor_(source) {}
 
   Volume read();
 
@@ -88,6 +88,7 @@ class LegacyReader {
   const ByteSource& source_;
   const VolumeLayout& layout_;
   VolumeInfo& info_;
+  SamplePlan* plan_;
   std::string context_;
   ByteCursor cursor_;
   std::string line_;
@@ -323,11 +324,18 @@ Volume LegacyReader::read() {
       } else {
         require_ascii_capacity(context_, bytes / scalar_size(grid.type), rest);
       }
-      Volume volume = make_volume(grid, context_);
-      if (binary_) {
+      Volume volume;
+      if (plan_) {
+        plan_->grid = grid;
+        plan_->grid.endian = Endian::big;  // as below: whatever the caller's layout says
+        plan_->pieces.push_back(SamplePiece{source_.path(), at, bytes, 0, bytes});
+        if (!binary_) plan_->refusal = "VTK legacy ASCII data";
+      } else if (binary_) {
+        volume = make_volume(grid, context_);
         source_.read_exact(at, volume.bytes(), bytes, "the SCALARS data");
         to_host_order(volume, Endian::big);
       } else {
+        volume = make_volume(grid, context_);
         read_ascii_samples(cursor_, volume.bytes(), grid.type, volume.sample_count(), context_);
       }
       if (name != "scalars") add_note(info_, fmt::format("Read the point SCALARS array {}.", quote_value(name)));
@@ -376,8 +384,8 @@ Volume LegacyReader::read() {
 
 }  // namespace
 
-Volume read_vtk_legacy(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
-  return LegacyReader(source, layout, info).read();
+Volume read_vtk_legacy(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info, SamplePlan* plan) {
+  return LegacyReader(source, layout, info, plan).read();
 }
 
 }  // namespace saddle::io_detail
