@@ -10,6 +10,8 @@
 #include <array>
 #include <cstdlib>
 #include <cstdio>
+#include <cctype>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -171,6 +173,150 @@ int resolved_threads(int requested) {
   return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
+// "2G", "512M", "64MiB", "1.5G", "1000000" (bytes); K, M, G, T are powers of 1024.
+std::uint64_t parse_memory_size(const std::string& text) {
+  std::size_t used = 0;
+  double value = -1;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  std::string unit = text.substr(used);
+  std::transform(unit.begin(), unit.end(), unit.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  double scale = 0;
+  for (const auto& [name, factor] : std::initializer_list<std::pair<std::string_view, double>>{
+           {"", 1.0}, {"B", 1.0}, {"K", 0x1p10}, {"KB", 0x1p10}, {"KIB", 0x1p10}, {"M", 0x1p20}, {"MB", 0x1p20},
+           {"MIB", 0x1p20}, {"G", 0x1p30}, {"GB", 0x1p30}, {"GIB", 0x1p30}, {"T", 0x1p40}, {"TB", 0x1p40},
+           {"TIB", 0x1p40}})
+    if (unit == name) scale = factor;
+  if (used == 0 || scale == 0 || !(value > 0) || value * scale > 0x1p62)
+    throw Error(ErrorCode::usage, "--memory-limit", fmt::format("'{}' is not a memory size", text),
+                "give bytes or a number with K, M, G or T (powers of 1024), e.g. --memory-limit 2G");
+  return static_cast<std::uint64_t>(value * scale);
+}
+
+std::string human_bytes(std::uint64_t bytes) {
+  const double b = static_cast<double>(bytes);
+  if (b >= 0x1p30) return fmt::format("{:.1f} GiB", b / 0x1p30);
+  return fmt::format("{:.1f} MiB", b / 0x1p20);
+}
+
+// What streaming cannot do (the whole mesh at once, or formats without a streaming writer);
+// empty when the request can stream.
+std::string unstreamable_option(const ExtractArgs& args, const MeshWriteOptions& mesh_options) {
+  if (args.input.empty()) return "the demo volume";
+  if (args.input == "-") return "standard input";
+  if (args.closed) return "--closed";
+  if (args.smooth != 0) return "--smooth";
+  if (args.interpolant != "trilinear") return "--interpolant";
+  if (args.largest > 0 || args.min_triangles > 0 || args.min_volume > 0.0) return "component filters";
+  if (args.components) return "--components";
+  if (args.verify) return "--verify";
+  if (mesh_options.format == MeshFormat::vtp || mesh_options.format == MeshFormat::glb) return "VTP and GLB output";
+  return {};
+}
+
+// The memory the in-memory path needs, roughly: the samples, and for the mesh and the
+// counting pass's records about 1.5 bytes per cell (the 1024^3 uint8 gyroid, 60.9 M
+// triangles, peaks at 2.5 GB).
+std::uint64_t in_memory_estimate(const VolumeView& g) {
+  const std::uint64_t samples = g.sample_count();
+  return samples * scalar_size(g.type) + samples + samples / 2;
+}
+
+// MemAvailable, or SADDLE_AVAILABLE_MEMORY (bytes) when set: the tests' way to stand for a
+// machine that is smaller than the volume.
+std::uint64_t available_memory() {
+  if (const char* text = std::getenv("SADDLE_AVAILABLE_MEMORY"); text && *text)
+    return std::strtoull(text, nullptr, 10);
+  return available_memory_bytes();
+}
+
+int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos, const std::vector<fs::path>& outputs,
+                       const std::vector<NamedFile>& named_outputs, SlabSource& source, std::uint64_t memory_limit,
+                       const MeshWriteOptions& mesh_options, Method method) {
+  require_outputs_spare_inputs(named_outputs, volume_inputs(args.input, source.info().files));
+  std::vector<StreamTarget> targets;
+  for (std::size_t i = 0; i < isos.size(); ++i) {
+    StreamTarget t;
+    t.iso = isos[i];
+    t.write = mesh_options;
+    t.write.progress = {};
+    if (is_stdout(outputs[i].string())) {
+      t.fd = STDOUT_FILENO;
+      t.path = "standard output";
+    } else {
+      t.path = outputs[i];
+    }
+    targets.push_back(std::move(t));
+  }
+  ExtractOptions options;
+  options.method = method;
+  options.normals = args.normals;
+  options.values = args.values;
+  options.flip = args.flip;
+  options.frame = *parse_frame(args.frame);
+  options.threads = args.threads;
+  StreamOptions stream;
+  stream.memory_limit = memory_limit;
+  ProgressBar bar(isos.size() > 1 ? fmt::format("saddle: {} surfaces: extracting in slabs", isos.size())
+                                  : fmt::format("saddle: iso {}: extracting in slabs", format_number(isos.front())),
+                  !args.quiet);
+  options.progress = bar.callback();
+  const StreamStats st = extract_stream(source, targets, options, stream);
+  bar.finish();
+  const std::uint64_t peak = peak_resident_bytes();
+  const VolumeView& g = source.geometry();
+  nlohmann::ordered_json stats_list = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < isos.size(); ++i) {
+    const ExtractStats& s = st.surfaces[i];
+    if (!args.quiet) {
+      eprint("saddle: {} vertices, {} triangles in {:.3f} s ({}, iso {}) -> {}\n", group_digits(st.vertices[i]),
+             group_digits(st.triangles[i]), st.seconds, method_name(method), format_number(isos[i]),
+             outputs[i].string());
+      if (st.triangles[i] == 0)
+        eprint("saddle: warning: no surface at iso {}; the threshold may lie outside the value range (see 'saddle info')\n",
+               format_number(isos[i]));
+    }
+    stats_list.push_back({
+        {"input", args.input},
+        {"output", outputs[i].string()},
+        {"method", std::string(method_name(method))},
+        {"iso", isos[i]},
+        {"threads", resolved_threads(args.threads)},
+        {"dims", g.dims},
+        {"type", std::string(scalar_name(g.type))},
+        {"read_seconds", st.read_seconds},
+        {"extract_seconds", st.seconds},
+        {"write_seconds", st.write_seconds},
+        {"vertices", st.vertices[i]},
+        {"triangles", st.triangles[i]},
+        {"crossed_cells", s.crossed_cells},
+        {"ambiguous_cells", s.ambiguous_cells},
+        {"interior_vertices", s.interior_vertices},
+        {"max_triangles_per_cell", s.max_triangles_per_cell},
+        {"streaming",
+         {{"memory_limit", memory_limit},
+          {"slab_layers", st.plan.slab_layers},
+          {"slabs", st.slabs},
+          {"bytes_read", st.bytes_read},
+          {"bytes_written", st.bytes_written[i]},
+          {"estimated_peak_bytes", st.plan.estimated_peak}}},
+        {"peak_rss_bytes", peak},
+    });
+  }
+  if (!args.quiet)
+    eprint("saddle: streamed {} slabs of up to {} layers{}; peak resident memory {}\n", st.slabs, st.plan.slab_layers,
+           memory_limit ? fmt::format(" under a memory limit of {}", human_bytes(memory_limit)) : std::string(),
+           human_bytes(peak));
+  if (!args.stats_path.empty()) {
+    const nlohmann::ordered_json& document = isos.size() > 1 ? stats_list : stats_list.front();
+    write_text_atomic(args.stats_path, document.dump(2) + "\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
@@ -263,6 +409,12 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
       ->check(CLI::NonNegativeNumber.description(""));
   command->add_flag("--components", args.components,
                     "Write each vertex's and face's component id (PLY property 'component')");
+  command
+      ->add_option("--memory-limit", args.memory_limit,
+                   "Extract in z-slabs read on demand, keeping peak memory under SIZE (e.g. 2G, 512M); "
+                   "meshes stream to their files (.ply .stl .obj .off). Without it, saddle streams by "
+                   "itself when the volume would not fit in available memory")
+      ->type_name("SIZE");
   command->footer(exit_code_footer());
   return command;
 }
@@ -316,6 +468,38 @@ int run_extract(const ExtractArgs& args) {
   if (!args.input.empty()) {
     require_outputs_spare_inputs(named_outputs, {{"the input volume", args.input}});
   }
+
+  // Out-of-core: asked for with --memory-limit, or chosen when the in-memory path would not
+  // fit in the memory available now.
+  std::unique_ptr<SlabSource> source;
+  std::uint64_t memory_limit = 0;
+  const std::string unstreamable = unstreamable_option(args, mesh_options);
+  if (!args.memory_limit.empty()) {
+    memory_limit = parse_memory_size(args.memory_limit);
+    if (!unstreamable.empty())
+      throw Error(ErrorCode::usage, "--memory-limit",
+                  fmt::format("{} cannot be combined with extraction in slabs", unstreamable),
+                  "drop --memory-limit to extract in memory");
+    source = open_slab_source(args.input, to_layout(args.layout));
+  } else if (unstreamable.empty()) {
+    std::unique_ptr<SlabSource> candidate;
+    try {
+      candidate = open_slab_source(args.input, to_layout(args.layout));
+    } catch (const Error&) {
+      // Not streamable (or not readable: the in-memory reader says why).
+    }
+    const std::uint64_t available = available_memory();
+    if (candidate && available > 0 && in_memory_estimate(candidate->geometry()) > available) {
+      memory_limit = available / 4 * 3;
+      if (!args.quiet)
+        eprint("saddle: note: {} needs about {} in memory but {} is available: extracting in slabs under a "
+               "memory limit of {} (choose one with --memory-limit)\n",
+               args.input, human_bytes(in_memory_estimate(candidate->geometry())), human_bytes(available),
+               human_bytes(memory_limit));
+      source = std::move(candidate);
+    }
+  }
+  if (source) return run_extract_stream(args, isos, outputs, named_outputs, *source, memory_limit, mesh_options, method);
 
   const Stopwatch read_clock;
   VolumeInfo volume_info;

@@ -36,6 +36,7 @@ struct ExtractArgs {
   std::uint64_t min_triangles = 0;
   double min_volume = 0.0;
   bool components = false;          // write per-vertex and per-face component ids
+  std::string memory_limit;         // empty: in memory unless the volume would not fit
 };
 CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args);
 int run_extract(const ExtractArgs& args);

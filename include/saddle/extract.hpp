@@ -10,11 +10,14 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string_view>
+#include <vector>
 
+#include "saddle/io.hpp"
 #include "saddle/mesh.hpp"
 #include "saddle/progress.hpp"
 #include "saddle/volume.hpp"
@@ -156,5 +159,72 @@ class Extractor {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// ---- Out-of-core extraction: z-slabs read on demand, meshes written as they are made ---------
+//
+// A SlabSource (saddle/io.hpp, open_slab_source) is read a slab of z-layers at a time, with
+// the ghost layers the cells and the normals' central differences need; every threshold is
+// extracted in the same pass, and each surface streams into its own file. The files are byte
+// for byte those write_mesh(extract(volume, iso, options)) writes, for every slab size and
+// thread count (docs/algorithms.md, "Streaming slabs"). A rank of a distributed run is the same
+// loop over its own range of slabs.
+
+// One surface of a streaming pass.
+struct StreamTarget {
+  double iso = 0.0;
+  std::filesystem::path path;  // written atomically (a temporary file, then rename)
+  MeshWriteOptions write;      // format (PLY, STL, OBJ, OFF), ascii; progress is not called
+  int fd = -1;                 // >= 0: written to this open descriptor instead, `path` naming it
+};
+
+struct StreamOptions {
+  // Peak resident memory of the whole process (bytes; what /proc reports as VmHWM) the pass
+  // keeps under: the slab size is chosen from it. 0: no limit, slabs of `slab_layers`.
+  std::uint64_t memory_limit = 0;
+  std::int64_t slab_layers = 0;  // cell layers per slab without a limit (0: 64)
+};
+
+// How a pass will run (plan_stream): its slabs and its memory.
+struct StreamPlan {
+  std::int64_t slab_layers = 0;     // cell layers per slab
+  std::uint64_t slab_bytes = 0;     // the sample buffer: a slab and its ghost layers
+  std::uint64_t output_bytes = 0;   // the most bytes of mesh arrays held at once (0: unbounded)
+  std::uint64_t estimated_peak = 0; // the peak resident memory the plan allows for
+  std::uint64_t minimum_limit = 0;  // the smallest memory limit that holds one slab
+};
+
+struct StreamStats {
+  StreamPlan plan;
+  std::vector<ExtractStats> surfaces;  // per target, in order
+  std::vector<std::uint64_t> vertices, triangles, bytes_written;
+  std::int64_t slabs = 0;
+  std::uint64_t bytes_read = 0;  // sample bytes, ghost layers read once
+  double read_seconds = 0.0, write_seconds = 0.0, seconds = 0.0;
+};
+
+// The slabs and memory of a pass over `geometry` (a SlabSource's) for `targets` surfaces
+// with these options: with a memory limit, the largest slab whose samples, ghost layers,
+// per-layer records (at most 8 bytes per cell and surface), the workers' scratch, the
+// writers' buffers and a quarter of the room left for mesh arrays fit under the limit
+// together with what the process already holds. Throws Error(too_large) when not even one
+// layer fits, giving the minimum limit in the message.
+StreamPlan plan_stream(const VolumeView& geometry, std::size_t targets, const ExtractOptions& options,
+                       const StreamOptions& stream, std::uint64_t source_working_bytes = 0);
+
+// Extracts every target's surface from `source` in one pass over its layers and writes each
+// to its file. Throws Error(usage) for options that need the whole mesh at once (closed,
+// smooth, a non-trilinear interpolant) and for VTP or GLB targets; what extract() and
+// write_mesh throw otherwise (NaN/Inf samples are found as the slabs arrive); Error(too_large)
+// as plan_stream, or when one cell layer's mesh alone outgrows the room the limit leaves.
+// No output file is left behind on any failure.
+StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& targets,
+                           const ExtractOptions& options = {}, const StreamOptions& stream = {});
+
+// The resident memory of this process now and at its peak (VmRSS and VmHWM of
+// /proc/self/status; 0 where unknown), and the memory available for new allocations
+// (MemAvailable of /proc/meminfo; 0 where unknown).
+std::uint64_t resident_bytes() noexcept;
+std::uint64_t peak_resident_bytes() noexcept;
+std::uint64_t available_memory_bytes() noexcept;
 
 }  // namespace saddle

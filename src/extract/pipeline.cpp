@@ -193,6 +193,20 @@ class Kernel {
 
   std::int64_t cell_layers() const { return nz_ - 1; }
 
+  // Out-of-core runs (run_slabs): the samples are those of point layers from z0 on, stored at
+  // `data` with the view's strides, and the mesh arrays hold vertices from `first_vertex` and
+  // triangles from `first_triangle`. Not called while a pass runs.
+  void set_window(const std::byte* data, std::int64_t z0) {
+    data_ = reinterpret_cast<const T*>(data);
+    z0_ = z0;
+  }
+  void set_output_base(std::uint64_t first_vertex, std::uint64_t first_triangle) {
+    vout0_ = first_vertex;
+    tout0_ = first_triangle;
+  }
+  // Frees what the counting pass kept for cell layer k once it is meshed.
+  void release_layer(std::int64_t k) const { std::vector<topology::CellMesh>().swap(custom_[static_cast<std::size_t>(k)]); }
+
   // Per-worker buffers, reused across layers and slabs: O(slice) memory.
   struct Scratch {
     LayerIds ids[3];
@@ -248,7 +262,7 @@ class Kernel {
   void fill_slab(std::int64_t k0, std::int64_t k1, const std::vector<std::uint64_t>& vbase,
                  const std::vector<std::uint64_t>& tbase, const std::vector<LayerCounts>& counts,
                  const std::vector<std::vector<CellRecord>>& records, Mesh& mesh, Scratch& scratch,
-                 NextLayer&& next_layer) const {
+                 NextLayer&& next_layer, bool write_top = false) const {
     for (auto& ids : scratch.ids) ids.reset(nx_, ny_);
     LayerIds* lower = &scratch.ids[0];
     LayerIds* upper = &scratch.ids[1];
@@ -259,8 +273,10 @@ class Kernel {
     for (std::int64_t k = k0; k < k1; ++k) {
       if (k + 1 < cell_layers()) {
         // The next layer's numbers are needed for this layer's top face; its vertices are
-        // written by whoever owns it.
-        number_layer(k + 1, vbase[static_cast<std::size_t>(k + 1)], *upper, *top, rec(k + 1), k + 1 < k1 ? &mesh : nullptr);
+        // written by whoever owns it (and, with write_top, here too: an out-of-core group's
+        // STL facets need their positions).
+        number_layer(k + 1, vbase[static_cast<std::size_t>(k + 1)], *upper, *top, rec(k + 1),
+                     k + 1 < k1 || write_top ? &mesh : nullptr);
       }
       fill_cells(k, *lower, *upper, rec(k), vbase[static_cast<std::size_t>(k)] + counts[static_cast<std::size_t>(k)].edge_vertices,
                  tbase[static_cast<std::size_t>(k)], mesh);
@@ -271,7 +287,7 @@ class Kernel {
   }
 
  private:
-  std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const { return i * sx_ + j * sy_ + k * sz_; }
+  std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const { return i * sx_ + j * sy_ + (k - z0_) * sz_; }
   // The logical linear index i + nx (j + ny k), whatever the strides: carriers' keys.
   std::int64_t linear(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
 
@@ -505,14 +521,15 @@ class Kernel {
     const double s = edge_parameter(i, j, k, a);
     double p[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
     p[a] += s;
-    mesh.positions[id] = world(p[0], p[1], p[2]);
+    const std::size_t at = id - vout0_;
+    mesh.positions[at] = world(p[0], p[1], p[2]);
     if (carriers_) carriers_->vertex[id] = static_cast<std::uint64_t>(3 * linear(i, j, k) + a);
     if (opt_.normals) {
       const auto g0 = gradient(i, j, k);
       const auto g1 = gradient(i + (a == 0), j + (a == 1), k + (a == 2));
-      mesh.normals[id] = normal_from({g0[0] + s * (g1[0] - g0[0]), g0[1] + s * (g1[1] - g0[1]), g0[2] + s * (g1[2] - g0[2])});
+      mesh.normals[at] = normal_from({g0[0] + s * (g1[0] - g0[0]), g0[1] + s * (g1[1] - g0[1]), g0[2] + s * (g1[2] - g0[2])});
     }
-    if (opt_.values) mesh.values[id] = static_cast<float>(f0 + s * (f1 - f0));
+    if (opt_.values) mesh.values[at] = static_cast<float>(f0 + s * (f1 - f0));
   }
 
   // An interior vertex (the centre of a large disc, or a ring vertex of a tube): the centroid
@@ -546,13 +563,14 @@ class Kernel {
   // Writes an interior vertex at cell point p (its normal and value from the interpolant).
   void write_interior_at(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, const double* p,
                          std::uint32_t id, Mesh& mesh) const {
-    mesh.positions[id] = world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
+    const std::size_t at = id - vout0_;
+    mesh.positions[at] = world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
     if (carriers_) carriers_->vertex[id] = Carriers::kInteriorBit | static_cast<std::uint64_t>(linear(i, j, k));
     if (opt_.normals || opt_.values) {
       double g[3];
       const double f = topology::Trilinear(s).value_and_gradient(p, g);
-      if (opt_.normals) mesh.normals[id] = normal_from({g[0], g[1], g[2]});
-      if (opt_.values) mesh.values[id] = static_cast<float>(f + t_);
+      if (opt_.normals) mesh.normals[at] = normal_from({g[0], g[1], g[2]});
+      if (opt_.values) mesh.values[at] = static_cast<float>(f + t_);
     }
   }
 
@@ -577,7 +595,7 @@ class Kernel {
           local[cases::kInterior + n] = static_cast<std::uint32_t>(next_interior++);
           write_interior_at(i, j, k, s, m.interior[n].data(), local[cases::kInterior + n], mesh);
         }
-        Triangle* out = mesh.triangles.data() + next_tri;
+        Triangle* out = mesh.triangles.data() + (next_tri - tout0_);
         for (unsigned n = 0; n < m.count; ++n) {
           const auto& t = m.tris[n];
           out[n] = reverse_ ? Triangle{local[t[0]], local[t[2]], local[t[1]]} : Triangle{local[t[0]], local[t[1]], local[t[2]]};
@@ -597,7 +615,7 @@ class Kernel {
         }
       }
       const std::uint8_t* t = tables_.triangles(e);
-      Triangle* out = mesh.triangles.data() + next_tri;
+      Triangle* out = mesh.triangles.data() + (next_tri - tout0_);
       if (reverse_)
         for (unsigned n = 0; n < e.count; ++n, t += 3) out[n] = {local[t[0]], local[t[2]], local[t[1]]};
       else
@@ -625,6 +643,8 @@ class Kernel {
   // one task that counts the layer, read by the fill pass).
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
   Carriers* carriers_;  // nullptr unless a later pass moves vertices
+  std::int64_t z0_ = 0;           // point layer at data_ (run_slabs; 0 in memory)
+  std::uint64_t vout0_ = 0, tout0_ = 0;  // first vertex and triangle the mesh arrays hold
 };
 
 }  // namespace
@@ -802,6 +822,156 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
                           "bytes",
                           iso, volume.dims[0], volume.dims[1], volume.dims[2], volume.sample_count() * scalar_size(volume.type)),
               "use a machine with more memory, or crop or downsample the volume");
+}
+
+std::int64_t SlabPlan::ghost_below(const ExtractOptions& options) { return options.normals ? 1 : 0; }
+std::int64_t SlabPlan::ghost_above(const ExtractOptions& options, bool write_top) {
+  return 1 + (write_top && options.normals ? 1 : 0);
+}
+
+// The out-of-core pipeline (docs/algorithms.md, "Streaming slabs"): per slab of cell layers
+// [a, b), the layers not yet counted up to b (the next slab's first layer: filling b - 1
+// numbers it) are counted in parallel, the running prefix sums extended, and the slab filled
+// in groups whose mesh arrays fit plan.output_bytes, each handed to the feed in order. The
+// counts, records and prefix sums are those run() computes, so the vertex and triangle
+// numbering, and every byte of the mesh, is the same.
+std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vector<double>& isos,
+                                    const ExtractOptions& options, const SlabPlan& plan, SlabFeed& feed,
+                                    const Partition& partition) try {
+  for (double iso : isos)
+    if (!std::isfinite(iso)) throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
+  if (geometry.dims[0] * geometry.dims[1] > std::int64_t{0xFFFFFFFF})
+    throw Error(ErrorCode::too_large, "extract",
+                fmt::format("a {} x {} slice exceeds the 2^32 cells per layer the pipeline indexes", geometry.dims[0],
+                            geometry.dims[1]));
+  const Index3 bricks = accel::MinMaxOctree::brick_grid(geometry.dims);
+  const std::vector<std::vector<Span>> spans(static_cast<std::size_t>(bricks[1] * bricks[2]),
+                                             std::vector<Span>{Span{0, bricks[0]}});
+  std::optional<tbb::global_control> forced_workers;
+  if (partition.slabs > 0)
+    forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
+  tbb::task_arena arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
+  const std::int64_t nz = geometry.dims[2], layers = nz - 1;
+  const std::int64_t slab = std::max<std::int64_t>(plan.slab_layers, 1);
+  const std::int64_t below = SlabPlan::ghost_below(options), above = SlabPlan::ghost_above(options, plan.write_top);
+  const std::uint64_t vertex_bytes =
+      sizeof(Vec3f) * (options.normals ? 2 : 1) + (options.values ? sizeof(float) : 0);
+  ProgressPoll poll(options.progress);
+  std::vector<ExtractStats> result(isos.size());
+  dispatch_scalar(geometry.type, [&](auto tag) {
+    using T = typename decltype(tag)::type;
+    using Scratch = typename Kernel<T>::Scratch;
+    struct Surface {
+      Surface(const VolumeView& v, double iso, const ExtractOptions& o, const std::vector<std::vector<Span>>& sp,
+              const Index3& b, std::int64_t n)
+          : kernel(v, iso, o, sp, b, nullptr),
+            counts(static_cast<std::size_t>(n)),
+            records(static_cast<std::size_t>(n)),
+            vbase(static_cast<std::size_t>(n) + 1),
+            tbase(static_cast<std::size_t>(n) + 1) {}
+      Kernel<T> kernel;
+      std::vector<LayerCounts> counts;
+      std::vector<std::vector<CellRecord>> records;
+      std::vector<std::uint64_t> vbase, tbase;
+      ExtractStats stats;
+    };
+    std::vector<std::unique_ptr<Surface>> surfaces;
+    for (double iso : isos) surfaces.push_back(std::make_unique<Surface>(geometry, iso, options, spans, bricks, layers));
+    tbb::enumerable_thread_specific<Scratch> scratch;
+    Mesh chunk;
+    std::int64_t counted = 0;  // cell layers [0, counted) are counted (for every surface)
+    std::atomic<std::int64_t> done{0};
+    const double total = static_cast<double>(layers) * static_cast<double>(isos.size()) * 2.0 + 1.0;
+    auto next_layer = [&] {
+      const std::int64_t d = done.fetch_add(1, std::memory_order_relaxed) + 1;
+      return poll.poll(static_cast<double>(d) / total);
+    };
+    for (std::int64_t a = 0; a < layers; a += slab) {
+      const std::int64_t b = std::min(layers, a + slab);
+      const std::int64_t count_end = std::min(layers, b + 1);
+      const std::int64_t z0 = std::max<std::int64_t>(0, a - below), z1 = std::min(nz, b + 1 + above);
+      const std::byte* samples = feed.layers(z0, z1);
+      for (std::size_t s = 0; s < surfaces.size(); ++s) {
+        Surface& sf = *surfaces[s];
+        sf.kernel.set_window(samples, z0);
+        arena.execute([&] {
+          for_layer_ranges(count_end - counted, partition.slabs, [&](std::int64_t r0, std::int64_t r1) {
+            for (std::int64_t k = counted + r0; k < counted + r1 && !poll.stopped(); ++k) {
+              sf.kernel.count_layer(k, sf.counts[static_cast<std::size_t>(k)], sf.records[static_cast<std::size_t>(k)],
+                                    scratch.local());
+              if (!next_layer()) return;
+            }
+          });
+        });
+        poll.throw_if_stopped("extract");
+        for (auto k = static_cast<std::size_t>(counted); k < static_cast<std::size_t>(count_end); ++k) {
+          const LayerCounts& c = sf.counts[k];
+          sf.vbase[k + 1] = sf.vbase[k] + c.edge_vertices + c.interior_vertices;
+          sf.tbase[k + 1] = sf.tbase[k] + c.triangles;
+          sf.stats.crossed_cells += c.crossed;
+          sf.stats.ambiguous_cells += c.ambiguous;
+          sf.stats.interior_vertices += c.interior_vertices;
+          sf.stats.max_triangles_per_cell = std::max(sf.stats.max_triangles_per_cell, c.max_triangles);
+        }
+        if (sf.vbase[static_cast<std::size_t>(count_end)] > 0xFFFFFFFEull)
+          throw Error(ErrorCode::too_large, "extract",
+                      fmt::format("the mesh would have more than 4,294,967,294 vertices (32-bit indices) by cell layer {}",
+                                  count_end - 1),
+                      "extract a sub-volume or a coarser sampling");
+        // Groups of layers [g0, g1) whose arrays fit the output budget; the top layer's edge
+        // vertices ride along (write_top) for the facets of g1 - 1.
+        auto group_bytes = [&](std::int64_t g0, std::int64_t g1) {
+          const std::uint64_t top = plan.write_top && g1 < layers ? sf.counts[static_cast<std::size_t>(g1)].edge_vertices : 0;
+          return (sf.vbase[static_cast<std::size_t>(g1)] - sf.vbase[static_cast<std::size_t>(g0)] + top) * vertex_bytes +
+                 (sf.tbase[static_cast<std::size_t>(g1)] - sf.tbase[static_cast<std::size_t>(g0)]) * sizeof(Triangle);
+        };
+        for (std::int64_t g0 = a; g0 < b;) {
+          std::int64_t g1 = g0 + 1;
+          if (plan.output_bytes > 0 && group_bytes(g0, g1) > plan.output_bytes)
+            throw Error(ErrorCode::too_large, "extract",
+                        fmt::format("the surface at iso {} has {} bytes of mesh in cell layer {} alone, more than the {} "
+                                    "the memory limit leaves for the mesh being written",
+                                    isos[s], group_bytes(g0, g1), g0, plan.output_bytes),
+                        fmt::format("raise the memory limit by at least {} bytes", group_bytes(g0, g1) - plan.output_bytes));
+          while (g1 < b && (plan.output_bytes == 0 || group_bytes(g0, g1 + 1) <= plan.output_bytes)) ++g1;
+          const std::uint64_t v0 = sf.vbase[static_cast<std::size_t>(g0)], t0 = sf.tbase[static_cast<std::size_t>(g0)];
+          const std::uint64_t top = plan.write_top && g1 < layers ? sf.counts[static_cast<std::size_t>(g1)].edge_vertices : 0;
+          const std::uint64_t nv = sf.vbase[static_cast<std::size_t>(g1)] - v0;
+          chunk.positions.resize(nv + top);
+          chunk.normals.resize(options.normals ? nv + top : 0);
+          chunk.values.resize(options.values ? nv + top : 0);
+          chunk.triangles.resize(sf.tbase[static_cast<std::size_t>(g1)] - t0);
+          sf.kernel.set_output_base(v0, t0);
+          arena.execute([&] {
+            for_layer_ranges(g1 - g0, partition.slabs, [&](std::int64_t r0, std::int64_t r1) {
+              if (poll.stopped()) return;
+              sf.kernel.fill_slab(g0 + r0, g0 + r1, sf.vbase, sf.tbase, sf.counts, sf.records, chunk, scratch.local(),
+                                  next_layer, plan.write_top && g0 + r1 == g1);
+            });
+          });
+          poll.throw_if_stopped("extract");
+          feed.emit(s, chunk, v0, static_cast<std::size_t>(nv));
+          g0 = g1;
+        }
+        for (std::int64_t k = a; k < b; ++k) {
+          std::vector<CellRecord>().swap(sf.records[static_cast<std::size_t>(k)]);
+          sf.kernel.release_layer(k);
+        }
+      }
+      counted = count_end;
+    }
+    for (std::size_t s = 0; s < surfaces.size(); ++s) {
+      result[s] = surfaces[s]->stats;
+      result[s].visited_bricks = result[s].total_bricks = static_cast<std::uint64_t>(bricks[0] * bricks[1] * bricks[2]);
+    }
+  });
+  if (!poll.report(1.0)) poll.throw_if_stopped("extract");
+  return result;
+} catch (const std::bad_alloc&) {
+  throw Error(ErrorCode::too_large, "extract",
+              fmt::format("out of memory while extracting slabs of a {} x {} x {} volume", geometry.dims[0],
+                          geometry.dims[1], geometry.dims[2]),
+              "give a lower memory limit, so that slabs are smaller");
 }
 
 double edge_clamp() { return kEdgeClamp; }

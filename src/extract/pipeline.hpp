@@ -45,4 +45,42 @@ inline Mesh run(const Volume& volume, double iso, const ExtractOptions& options,
   return run(volume.view(), iso, options, active, stats, partition, carriers);
 }
 
+// ---- Out-of-core: the same pipeline over z-slabs (extract/stream.cpp drives it) ----------
+
+// What run_slabs asks of its caller: samples a range of point layers at a time, and a place
+// for each finished part of every surface.
+class SlabFeed {
+ public:
+  virtual ~SlabFeed() = default;
+  // Point layers [z0, z1) of the volume, x fastest (the geometry's contiguous strides), valid
+  // until the next call. Calls come with increasing ranges, each overlapping the last by the
+  // ghost layers.
+  virtual const std::byte* layers(std::int64_t z0, std::int64_t z1) = 0;
+  // The next part of surface `surface`: `chunk` holds vertices [first_vertex, first_vertex +
+  // vertices) of the mesh followed (SlabPlan::write_top) by the edge vertices of the next cell
+  // layer, and the triangles that follow the previous part's; its indices are global.
+  virtual void emit(std::size_t surface, const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) = 0;
+};
+
+struct SlabPlan {
+  std::int64_t slab_layers = 64;   // cell layers per slab (>= 1)
+  std::uint64_t output_bytes = 0;  // most bytes of mesh arrays held at once (0: a slab's worth)
+  // Parts also carry the positions of the next layer's edge vertices, which their triangles
+  // use (STL writes positions per facet).
+  bool write_top = false;
+  // Point layers read besides a slab's own [a, b]: below a for the central differences of
+  // normals, above b for counting the next layer (and its normals with write_top).
+  static std::int64_t ghost_below(const ExtractOptions& options);
+  static std::int64_t ghost_above(const ExtractOptions& options, bool write_top);
+};
+
+// Runs the pipeline over slabs of plan.slab_layers cell layers read through `feed`, for every
+// threshold in one pass, handing each surface's parts to feed.emit in vertex order. The parts
+// joined are, byte for byte, run()'s mesh for the same options (closed, smooth and
+// interpolant ignored: callers refuse them). Throws what run() throws, and Error(too_large)
+// when one cell layer's mesh exceeds plan.output_bytes.
+std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vector<double>& isos,
+                                    const ExtractOptions& options, const SlabPlan& plan, SlabFeed& feed,
+                                    const Partition& partition = {});
+
 }  // namespace saddle::pipeline

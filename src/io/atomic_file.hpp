@@ -66,6 +66,10 @@ class AtomicFile {
   void write(const void* data, std::size_t size);
   void write(std::string_view text) { write(text.data(), text.size()); }
 
+  // Hands every byte accepted so far to the kernel, so that the temporary file can be read
+  // back (a streaming writer's spool). Throws Error(output) as write() does.
+  void flush() { flush_buffer(); }
+
   // Flushes, closes (checking the close, which is where NFS reports errors) and renames the
   // temporary file over the target. Throws Error(output) and removes the temporary file on
   // failure. After commit() the object may only be destroyed.

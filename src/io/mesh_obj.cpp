@@ -13,6 +13,7 @@
 // OBJ has no place for per-vertex values; they are not written.
 #include <fmt/compile.h>
 
+#include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace saddle::io {
@@ -134,21 +135,30 @@ Mesh read_obj(const InputFile& file) {
   return mesh;
 }
 
-void write_obj(const Mesh& mesh, AtomicFile& file) {
-  OutputBuffer out(file);
-  fmt::format_to(out.appender(), "# {}\n# {} vertices, {} triangles\n", writer_banner(),
-                 mesh.vertex_count(), mesh.triangle_count());
-  for (const Vec3f& p : mesh.positions) {
+void write_obj_header(OutputBuffer& out, std::uint64_t vertices, std::uint64_t triangles) {
+  fmt::format_to(out.appender(), "# {}\n# {} vertices, {} triangles\n", writer_banner(), vertices, triangles);
+}
+
+void write_obj_positions(OutputBuffer& out, const Vec3f* positions, std::size_t count) {
+  for (std::size_t v = 0; v < count; ++v) {
+    const Vec3f& p = positions[v];
     // `{}` is fmt's shortest representation that reads back to the same float.
     fmt::format_to(out.appender(), FMT_COMPILE("v {} {} {}\n"), p[0], p[1], p[2]);
     out.flush_if_full();
   }
-  for (const Vec3f& n : mesh.normals) {
+}
+
+void write_obj_normals(OutputBuffer& out, const Vec3f* normals, std::size_t count) {
+  for (std::size_t v = 0; v < count; ++v) {
+    const Vec3f& n = normals[v];
     fmt::format_to(out.appender(), FMT_COMPILE("vn {} {} {}\n"), n[0], n[1], n[2]);
     out.flush_if_full();
   }
-  const bool normals = mesh.has_normals();
-  for (const Triangle& t : mesh.triangles) {
+}
+
+void write_obj_faces(OutputBuffer& out, const Triangle* triangles, std::size_t count, bool normals) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const Triangle& t = triangles[i];
     // OBJ counts from 1; widen first so that index 4294967295 does not wrap to 0.
     const std::uint64_t a = std::uint64_t{t[0]} + 1;
     const std::uint64_t b = std::uint64_t{t[1]} + 1;
@@ -160,6 +170,14 @@ void write_obj(const Mesh& mesh, AtomicFile& file) {
     }
     out.flush_if_full();
   }
+}
+
+void write_obj(const Mesh& mesh, AtomicFile& file) {
+  OutputBuffer out(file);
+  write_obj_header(out, mesh.vertex_count(), mesh.triangle_count());
+  write_obj_positions(out, mesh.positions.data(), mesh.positions.size());
+  write_obj_normals(out, mesh.normals.data(), mesh.normals.size());
+  write_obj_faces(out, mesh.triangles.data(), mesh.triangles.size(), mesh.has_normals());
   out.flush();
 }
 

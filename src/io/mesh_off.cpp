@@ -12,6 +12,7 @@
 // and we leave normals out so that every OFF reader (many know no NOFF) accepts the file.
 #include <fmt/compile.h>
 
+#include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace saddle::io {
@@ -150,18 +151,32 @@ Mesh read_off(const InputFile& file) {
   return mesh;
 }
 
-void write_off(const Mesh& mesh, AtomicFile& file) {
-  OutputBuffer out(file);
-  fmt::format_to(out.appender(), "OFF\n{} {} 0\n", mesh.vertex_count(), mesh.triangle_count());
-  for (const Vec3f& p : mesh.positions) {
+void write_off_header(OutputBuffer& out, std::uint64_t vertices, std::uint64_t triangles) {
+  fmt::format_to(out.appender(), "OFF\n{} {} 0\n", vertices, triangles);
+}
+
+void write_off_positions(OutputBuffer& out, const Vec3f* positions, std::size_t count) {
+  for (std::size_t v = 0; v < count; ++v) {
+    const Vec3f& p = positions[v];
     // `{}` is fmt's shortest representation that reads back to the same float.
     fmt::format_to(out.appender(), FMT_COMPILE("{} {} {}\n"), p[0], p[1], p[2]);
     out.flush_if_full();
   }
-  for (const Triangle& t : mesh.triangles) {
+}
+
+void write_off_faces(OutputBuffer& out, const Triangle* triangles, std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const Triangle& t = triangles[i];
     fmt::format_to(out.appender(), FMT_COMPILE("3 {} {} {}\n"), t[0], t[1], t[2]);
     out.flush_if_full();
   }
+}
+
+void write_off(const Mesh& mesh, AtomicFile& file) {
+  OutputBuffer out(file);
+  write_off_header(out, mesh.vertex_count(), mesh.triangle_count());
+  write_off_positions(out, mesh.positions.data(), mesh.positions.size());
+  write_off_faces(out, mesh.triangles.data(), mesh.triangles.size());
   out.flush();
 }
 

@@ -19,6 +19,7 @@
 #include <array>
 #include <optional>
 
+#include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace saddle::io {
@@ -558,22 +559,21 @@ Mesh read_ply(const InputFile& file) {
 
 // ---- writer -------------------------------------------------------------------------------
 
-namespace {
-
-void write_header(const Mesh& mesh, OutputBuffer& out, bool ascii) {
+void write_ply_header(OutputBuffer& out, std::uint64_t vertices, std::uint64_t faces, bool normals, bool values,
+                      bool components, bool ascii) {
   fmt::format_to(out.appender(),
                  "ply\nformat {} 1.0\ncomment {}\nelement vertex {}\n"
                  "property float x\nproperty float y\nproperty float z\n",
-                 ascii ? "ascii" : "binary_little_endian", writer_banner(), mesh.vertex_count());
-  if (mesh.has_normals()) out.append("property float nx\nproperty float ny\nproperty float nz\n");
-  if (mesh.has_values()) out.append("property float value\n");
-  if (mesh.has_components()) out.append("property uint component\n");
-  fmt::format_to(out.appender(), "element face {}\nproperty list uchar uint vertex_indices\n", mesh.triangle_count());
-  if (mesh.has_components()) out.append("property uint component\n");
+                 ascii ? "ascii" : "binary_little_endian", writer_banner(), vertices);
+  if (normals) out.append("property float nx\nproperty float ny\nproperty float nz\n");
+  if (values) out.append("property float value\n");
+  if (components) out.append("property uint component\n");
+  fmt::format_to(out.appender(), "element face {}\nproperty list uchar uint vertex_indices\n", faces);
+  if (components) out.append("property uint component\n");
   out.append("end_header\n");
 }
 
-void write_binary_body(const Mesh& mesh, OutputBuffer& out) {
+void write_ply_binary_body(const Mesh& mesh, OutputBuffer& out) {
   const bool normals = mesh.has_normals();
   const bool values = mesh.has_values();
   const bool components = mesh.has_components();
@@ -625,7 +625,7 @@ void write_binary_body(const Mesh& mesh, OutputBuffer& out) {
   }
 }
 
-void write_ascii_body(const Mesh& mesh, OutputBuffer& out) {
+void write_ply_ascii_body(const Mesh& mesh, OutputBuffer& out) {
   const bool normals = mesh.has_normals();
   const bool values = mesh.has_values();
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
@@ -650,15 +650,14 @@ void write_ascii_body(const Mesh& mesh, OutputBuffer& out) {
   }
 }
 
-}  // namespace
-
 void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii) {
   OutputBuffer out(file);
-  write_header(mesh, out, ascii);
+  write_ply_header(out, mesh.vertex_count(), mesh.triangle_count(), mesh.has_normals(), mesh.has_values(),
+                   mesh.has_components(), ascii);
   if (ascii) {
-    write_ascii_body(mesh, out);
+    write_ply_ascii_body(mesh, out);
   } else {
-    write_binary_body(mesh, out);
+    write_ply_binary_body(mesh, out);
   }
   out.flush();
 }

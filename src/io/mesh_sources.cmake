@@ -9,4 +9,5 @@ set(io_mesh_SOURCES
   mesh_stl.cpp
   mesh_off.cpp
   mesh_vtp.cpp
-  mesh_glb.cpp)
+  mesh_glb.cpp
+  mesh_stream.cpp)

@@ -17,6 +17,7 @@
 // the Mesh's per-vertex normals have no place in STL.
 #include <cmath>
 
+#include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace saddle::io {
@@ -206,29 +207,30 @@ Mesh read_stl(const InputFile& file) {
   return looks_ascii(bytes) ? read_ascii(file) : read_binary(file);
 }
 
-void write_stl(const Mesh& mesh, AtomicFile& file) {
-  if (mesh.triangle_count() > std::numeric_limits<std::uint32_t>::max()) {
+void write_stl_header(OutputBuffer& out, std::uint64_t triangle_count, const AtomicFile& file) {
+  if (triangle_count > std::numeric_limits<std::uint32_t>::max()) {
     throw Error(ErrorCode::too_large, file.target().string(),
                 fmt::format("binary STL holds at most {} triangles, the mesh has {}",
-                            std::numeric_limits<std::uint32_t>::max(), mesh.triangle_count()),
+                            std::numeric_limits<std::uint32_t>::max(), triangle_count),
                 "write PLY instead");
   }
-  OutputBuffer out(file);
   // The header must not begin with "solid": readers would take the file for ASCII STL.
   char* header = out.claim(kHeaderSize + 4);
   std::memset(header, 0, kHeaderSize);
   const std::string banner = fmt::format("binary STL {}", writer_banner());
   std::memcpy(header, banner.data(), std::min(banner.size(), kHeaderSize));
-  store_le(header + kHeaderSize, static_cast<std::uint32_t>(mesh.triangle_count()));
+  store_le(header + kHeaderSize, static_cast<std::uint32_t>(triangle_count));
+}
 
-  const std::size_t triangles = mesh.triangle_count();
+void write_stl_facets(OutputBuffer& out, const Vec3f* positions, std::uint64_t first_vertex,
+                      const Triangle* tris, std::size_t triangles) {
   for (std::size_t first = 0; first < triangles; first += kRecordsPerBatch) {
     const std::size_t last = std::min(triangles, first + kRecordsPerBatch);
     char* p = out.claim((last - first) * kFacetSize);
     for (std::size_t t = first; t < last; ++t) {
-      const Vec3f& a = mesh.positions[mesh.triangles[t][0]];
-      const Vec3f& b = mesh.positions[mesh.triangles[t][1]];
-      const Vec3f& c = mesh.positions[mesh.triangles[t][2]];
+      const Vec3f& a = positions[tris[t][0] - first_vertex];
+      const Vec3f& b = positions[tris[t][1] - first_vertex];
+      const Vec3f& c = positions[tris[t][2] - first_vertex];
       // The facet normal in double: float cross products of long thin triangles lose most of
       // their digits to cancellation.
       const double ux = double{b[0]} - a[0], uy = double{b[1]} - a[1], uz = double{b[2]} - a[2];
@@ -256,6 +258,12 @@ void write_stl(const Mesh& mesh, AtomicFile& file) {
     }
     out.flush_if_full();
   }
+}
+
+void write_stl(const Mesh& mesh, AtomicFile& file) {
+  OutputBuffer out(file);
+  write_stl_header(out, mesh.triangle_count(), file);
+  write_stl_facets(out, mesh.positions.data(), 0, mesh.triangles.data(), mesh.triangle_count());
   out.flush();
 }
 

@@ -14,6 +14,7 @@ set(io_volume_SOURCES
   volume_tiff.cpp
   volume_hdf5.cpp
   volume_stdin.cpp
+  slab_source_stub.cpp
 
   volume_dicom.cpp
   dicom_stack.cpp)

@@ -1,0 +1,237 @@
+// Out-of-core extraction (saddle/extract.hpp, "Out-of-core extraction"): the memory plan, the
+// slab buffer fed from a SlabSource, and the streaming writers the surfaces' parts go to.
+// The pipeline itself runs in pipeline::run_slabs, over the same kernel as in memory.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <type_traits>
+
+#include <fmt/format.h>
+
+#include "core/dispatch.hpp"
+#include "extract/pipeline.hpp"
+#include "io/mesh_stream.hpp"
+#include "saddle/error.hpp"
+#include "saddle/extract.hpp"
+
+namespace saddle {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr std::int64_t kDefaultSlabLayers = 64;
+// Thread stacks, allocator slack and the small arrays of the pass (per-layer counts).
+constexpr std::uint64_t kMargin = std::uint64_t{8} << 20;
+
+std::uint64_t status_field(const char* file, const char* key) noexcept {
+  std::FILE* f = std::fopen(file, "r");
+  if (!f) return 0;
+  char line[256];
+  std::uint64_t value = 0;
+  const std::size_t n = std::strlen(key);
+  while (std::fgets(line, sizeof line, f)) {
+    if (std::strncmp(line, key, n) == 0 && line[n] == ':') {
+      value = std::strtoull(line + n + 1, nullptr, 10) * 1024;  // kB
+      break;
+    }
+  }
+  std::fclose(f);
+  return value;
+}
+
+std::string mib(std::uint64_t bytes) { return fmt::format("{:.1f} MiB", static_cast<double>(bytes) / 1048576.0); }
+
+// The samples of the current slab: layers shared with the previous slab (its top ghost
+// layers are this one's bottom) are moved down rather than read again.
+class SlabBuffer final : public pipeline::SlabFeed {
+ public:
+  using Emit = std::function<void(std::size_t, Mesh&, std::uint64_t, std::size_t)>;
+  SlabBuffer(SlabSource& source, std::uint64_t layer_bytes, std::int64_t capacity_layers, Emit emit, StreamStats& stats)
+      : source_(source), layer_bytes_(layer_bytes), emit_(std::move(emit)), stats_(stats) {
+    buffer_.reset(new std::byte[layer_bytes * static_cast<std::uint64_t>(capacity_layers)]);
+  }
+
+  const std::byte* layers(std::int64_t z0, std::int64_t z1) override {
+    std::int64_t first_new = z0;
+    if (z1_ > z0 && z0 >= z0_) {
+      const std::int64_t keep = z1_ - z0;
+      std::memmove(buffer_.get(), buffer_.get() + static_cast<std::uint64_t>(z0 - z0_) * layer_bytes_,
+                   static_cast<std::uint64_t>(keep) * layer_bytes_);
+      first_new = z1_;
+    }
+    if (first_new < z1) {
+      const auto start = Clock::now();
+      std::byte* at = buffer_.get() + static_cast<std::uint64_t>(first_new - z0) * layer_bytes_;
+      source_.read(first_new, z1, at);
+      stats_.read_seconds += std::chrono::duration<double>(Clock::now() - start).count();
+      stats_.bytes_read += static_cast<std::uint64_t>(z1 - first_new) * layer_bytes_;
+      require_finite_layers(at, first_new, z1);
+    }
+    z0_ = z0;
+    z1_ = z1;
+    ++stats_.slabs;
+    return buffer_.get();
+  }
+
+  void emit(std::size_t surface, const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) override {
+    emit_(surface, const_cast<Mesh&>(chunk), first_vertex, vertices);
+  }
+
+ private:
+  // The NaN/Inf scan of extract(), a slab at a time: the first bad sample in index order is
+  // the one it names, since layers arrive in order and each once.
+  void require_finite_layers(const std::byte* data, std::int64_t k0, std::int64_t k1) const {
+    const VolumeView& g = source_.geometry();
+    dispatch_scalar(g.type, [&](auto tag) {
+      using T = typename decltype(tag)::type;
+      if constexpr (std::is_floating_point_v<T>) {
+        const T* p = reinterpret_cast<const T*>(data);
+        const auto n = static_cast<std::uint64_t>(k1 - k0) * static_cast<std::uint64_t>(g.dims[0] * g.dims[1]);
+        for (std::uint64_t i = 0; i < n; ++i) {
+          if (std::isfinite(p[i])) continue;
+          const auto nx = static_cast<std::uint64_t>(g.dims[0]), ny = static_cast<std::uint64_t>(g.dims[1]);
+          const std::uint64_t at = static_cast<std::uint64_t>(k0) * nx * ny + i;
+          throw Error(ErrorCode::bad_input, "volume",
+                      fmt::format("sample {} at index (i={}, j={}, k={}) is {}; isosurfaces need finite samples", at,
+                                  at % nx, (at / nx) % ny, at / (nx * ny), std::isnan(p[i]) ? "NaN" : "infinite"),
+                      "replace non-finite values (e.g. with the background value) before extracting");
+        }
+      }
+    });
+  }
+
+  SlabSource& source_;
+  std::uint64_t layer_bytes_;
+  Emit emit_;
+  StreamStats& stats_;
+  std::unique_ptr<std::byte[]> buffer_;
+  std::int64_t z0_ = 0, z1_ = 0;  // layers in the buffer
+};
+
+void require_streamable(const ExtractOptions& options) {
+  if (options.closed)
+    throw Error(ErrorCode::usage, "--closed", "closing the surface on the box needs the whole mesh at once, so it cannot stream",
+                "drop --memory-limit (extract in memory), or --closed");
+  if (options.smooth != 0)
+    throw Error(ErrorCode::usage, "--smooth", "smoothing moves vertices across slabs, so it cannot stream",
+                "drop --memory-limit (extract in memory), or --smooth");
+  if (options.interpolant != Interpolant::trilinear)
+    throw Error(ErrorCode::usage, "--interpolant", "vertices placed on another interpolant are moved after extraction, which cannot stream",
+                "drop --memory-limit (extract in memory), or --interpolant");
+}
+
+bool wants_next_positions(const std::vector<StreamTarget>& targets) {
+  for (const StreamTarget& t : targets) {
+    const auto format = t.write.format ? t.write.format : mesh_format_from_path(t.path);
+    if (format == MeshFormat::stl) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::uint64_t resident_bytes() noexcept { return status_field("/proc/self/status", "VmRSS"); }
+std::uint64_t peak_resident_bytes() noexcept { return status_field("/proc/self/status", "VmHWM"); }
+std::uint64_t available_memory_bytes() noexcept { return status_field("/proc/meminfo", "MemAvailable"); }
+
+StreamPlan plan_stream(const VolumeView& geometry, std::size_t targets, const ExtractOptions& options,
+                       const StreamOptions& stream, std::uint64_t source_working_bytes) {
+  const auto nx = static_cast<std::uint64_t>(geometry.dims[0]), ny = static_cast<std::uint64_t>(geometry.dims[1]);
+  const std::int64_t layers = geometry.dims[2] - 1;
+  const std::uint64_t cells = nx * ny;
+  const std::uint64_t layer_bytes = cells * scalar_size(geometry.type);
+  // STL's positions of the next layer's vertices need one more layer with normals; planning
+  // for it always keeps the plan independent of the formats.
+  const std::int64_t ghosts = pipeline::SlabPlan::ghost_below(options) + pipeline::SlabPlan::ghost_above(options, true) + 1;
+  StreamPlan plan;
+  if (stream.memory_limit == 0) {
+    plan.slab_layers = std::min<std::int64_t>(layers, stream.slab_layers > 0 ? stream.slab_layers : kDefaultSlabLayers);
+    plan.slab_bytes = layer_bytes * static_cast<std::uint64_t>(plan.slab_layers + ghosts);
+    return plan;
+  }
+  const auto workers = static_cast<std::uint64_t>(pipeline::worker_count(options.threads));
+  // Per worker: three point layers of vertex ids (3 x 4 bytes per point) and a layer of cases.
+  const std::uint64_t scratch = workers * (37 * cells + 4 * nx);
+  const std::uint64_t fixed = resident_bytes() + kMargin + scratch + targets * io::MeshStreamWriter::buffer_bytes() +
+                              io::MeshStreamWriter::shared_buffer_bytes() + source_working_bytes;
+  const std::uint64_t records = 8 * cells * targets;  // a record per crossed cell, at most every cell
+  const std::uint64_t per_layer = layer_bytes + records;
+  // Three quarters of what is left for samples and records, a quarter for mesh arrays.
+  const std::uint64_t one_slab = layer_bytes * static_cast<std::uint64_t>(1 + ghosts) + 2 * records;
+  plan.minimum_limit = fixed + (one_slab * 4 + 2) / 3;
+  plan.minimum_limit = (plan.minimum_limit + (std::uint64_t{1} << 20) - 1) & ~((std::uint64_t{1} << 20) - 1);
+  if (stream.memory_limit < plan.minimum_limit)
+    throw Error(ErrorCode::too_large, "extract",
+                fmt::format("a memory limit of {} cannot hold one slab of this {} x {} x {} {} volume: at least {} "
+                            "({} bytes) is needed",
+                            mib(stream.memory_limit), geometry.dims[0], geometry.dims[1], geometry.dims[2],
+                            scalar_name(geometry.type), mib(plan.minimum_limit), plan.minimum_limit),
+                fmt::format("give --memory-limit {}M or more", plan.minimum_limit >> 20));
+  const std::uint64_t room = stream.memory_limit - fixed;
+  plan.output_bytes = room / 4;
+  const std::uint64_t for_slab = room - plan.output_bytes;
+  const std::uint64_t fit = (for_slab - layer_bytes * static_cast<std::uint64_t>(ghosts) - records) / per_layer;
+  plan.slab_layers = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::min<std::uint64_t>(fit, 1u << 30)), 1, layers);
+  plan.slab_bytes = layer_bytes * static_cast<std::uint64_t>(plan.slab_layers + ghosts);
+  plan.estimated_peak = fixed + plan.slab_bytes + records * static_cast<std::uint64_t>(plan.slab_layers + 1) + plan.output_bytes;
+  return plan;
+}
+
+StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& targets, const ExtractOptions& options,
+                           const StreamOptions& stream) {
+  const auto start = Clock::now();
+  require_streamable(options);
+  const VolumeView& geometry = source.geometry();
+  if (geometry.dims[0] < 2 || geometry.dims[1] < 2 || geometry.dims[2] < 2)
+    throw Error(ErrorCode::bad_input, "volume",
+                fmt::format("the volume has {} x {} x {} samples; extraction needs at least 2 along each axis",
+                            geometry.dims[0], geometry.dims[1], geometry.dims[2]));
+  StreamStats stats;
+  if (targets.empty()) return stats;
+  std::vector<std::unique_ptr<io::MeshStreamWriter>> writers;
+  std::vector<double> isos;
+  for (const StreamTarget& t : targets) {
+    const std::optional<MeshFormat> format = t.write.format ? t.write.format : mesh_format_from_path(t.path);
+    if (!format)
+      throw Error(ErrorCode::usage, t.path.string(),
+                  fmt::format("cannot tell the mesh format from the extension '{}'", t.path.extension().string()),
+                  "use one of .ply, .obj, .stl, .off");
+    writers.push_back(
+        std::make_unique<io::MeshStreamWriter>(t.path, *format, t.write.ascii, options.normals, options.values, t.fd));
+    isos.push_back(t.iso);
+  }
+  stats.plan = plan_stream(geometry, targets.size(), options, stream, source.working_bytes());
+  pipeline::SlabPlan plan;
+  plan.slab_layers = stats.plan.slab_layers;
+  plan.output_bytes = stats.plan.output_bytes;
+  plan.write_top = wants_next_positions(targets);
+  const std::uint64_t layer_bytes =
+      static_cast<std::uint64_t>(geometry.dims[0] * geometry.dims[1]) * scalar_size(geometry.type);
+  const std::int64_t capacity = plan.slab_layers + pipeline::SlabPlan::ghost_below(options) +
+                                pipeline::SlabPlan::ghost_above(options, plan.write_top) + 1;
+  SlabBuffer buffer(
+      source, layer_bytes, std::min(capacity, geometry.dims[2]),
+      [&](std::size_t s, Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) {
+        const auto t0 = Clock::now();
+        writers[s]->add(chunk, first_vertex, vertices);
+        stats.write_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+      },
+      stats);
+  stats.surfaces = pipeline::run_slabs(geometry, isos, options, plan, buffer);
+  const auto t0 = Clock::now();
+  for (auto& w : writers) {
+    w->commit();
+    stats.vertices.push_back(w->vertices());
+    stats.triangles.push_back(w->triangles());
+    stats.bytes_written.push_back(w->bytes_written());
+  }
+  stats.write_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  stats.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  for (ExtractStats& s : stats.surfaces) s.seconds = stats.seconds;
+  return stats;
+}
+
+}  // namespace saddle
