@@ -39,3 +39,11 @@ saddle_add_test(cli_mesh_stdout_test cli_runner.cpp cli_mesh_stdout_test.cpp
                 ${PROJECT_SOURCE_DIR}/tests/io/mesh_export_checks.cpp)
 target_link_libraries(cli_mesh_stdout_test PRIVATE pugixml::pugixml ZLIB::ZLIB)
 add_dependencies(cli_mesh_stdout_test saddle_cli)
+
+# Extraction in slabs (--memory-limit): the in-memory bytes, the refusals, the automatic choice;
+# and, in an executable of its own so that its children's peak memory is the test's alone, the
+# peak resident memory of a volume larger than the limit.
+saddle_add_test(cli_stream_test cli_runner.cpp cli_stream_test.cpp)
+add_dependencies(cli_stream_test saddle_cli)
+saddle_add_test(cli_stream_memory_test cli_runner.cpp cli_stream_memory_test.cpp)
+add_dependencies(cli_stream_memory_test saddle_cli)

@@ -1,0 +1,187 @@
+// saddle extract --memory-limit: extraction in z-slabs, meshes streamed to their files. The
+// files are those of the in-memory path, byte for byte; what cannot stream is refused before
+// anything is read; a limit too small for one slab is exit 4 with the smallest that works.
+#include <cmath>
+#include <cstdlib>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_runner.hpp"
+
+namespace saddle::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// A uint8 gyroid of nx x ny x nz samples, x fastest.
+void write_gyroid(const fs::path& path, int nx, int ny, int nz) {
+  std::string bytes(static_cast<std::size_t>(nx) * ny * nz, '\0');
+  std::size_t n = 0;
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) {
+        const double X = 0.21 * x, Y = 0.23 * y, Z = 0.19 * z;
+        const double g = std::sin(X) * std::cos(Y) + std::sin(Y) * std::cos(Z) + std::sin(Z) * std::cos(X);
+        bytes[n++] = static_cast<char>(static_cast<unsigned char>(std::lround((g + 1.5) / 3.0 * 255.0)));
+      }
+  write_file(path, bytes);
+}
+
+class CliStream : public CliTest {
+ protected:
+  void SetUp() override {
+    CliTest::SetUp();
+    write_gyroid(path("vol.raw"), 120, 100, 60);
+  }
+  const std::vector<std::string> layout{"vol.raw", "--dims", "120", "100", "60", "--type", "uint8"};
+};
+
+// The smallest limit saddle accepts for this volume, from its own exit-4 message.
+std::uint64_t minimum_limit(const CliResult& r) {
+  std::smatch m;
+  if (!std::regex_search(r.err, m, std::regex(R"(at least [0-9.]+ MiB \(([0-9]+) bytes\) is needed)"))) return 0;
+  return std::stoull(m[1].str());
+}
+
+TEST_F(CliStream, EveryFormatHasTheInMemoryBytesUnderATightLimit) {
+  struct Case {
+    std::string file;
+    std::vector<std::string> flags;
+  };
+  const Case cases[] = {{"n.ply", {"--normals", "--values"}}, {"a.ply", {"--ascii"}}, {"s.stl", {}},
+                        {"o.obj", {"--normals"}},             {"f.off", {"--flip"}}};
+  for (const Case& c : cases) {
+    const auto args = concat(concat({"extract"}, layout), concat({"--iso", "128", "-q"}, c.flags));
+    const CliResult a = run(concat(args, {"-o", "mem-" + c.file}));
+    ASSERT_EQ(a.status, 0) << a.err;
+    const auto streamed = concat(args, {"-o", "slab-" + c.file, "--stats", "s.json", "--memory-limit"});
+    const CliResult probe = run(concat(streamed, {"1M"}));
+    ASSERT_EQ(probe.status, 4) << probe.err;
+    ASSERT_GT(minimum_limit(probe), 0u) << probe.err;
+    // A MiB above the minimum: slabs of a few of the 59 cell layers (about 100 KiB each).
+    const std::string limit = std::to_string(minimum_limit(probe) + (std::uint64_t{1} << 20));
+    const CliResult b = run(concat(streamed, {limit}));
+    ASSERT_EQ(b.status, 0) << b.err;
+    EXPECT_TRUE(read_file(path("mem-" + c.file)) == read_file(path("slab-" + c.file))) << c.file << " differs";
+    const auto stats = nlohmann::json::parse(read_file(path("s.json")));
+    EXPECT_GT(stats["streaming"]["slabs"].get<int>(), 2) << c.file;
+    EXPECT_EQ(stats["streaming"]["bytes_read"].get<std::uint64_t>(), 120u * 100u * 60u);
+    EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::stoull(limit)) << c.file;
+  }
+}
+
+TEST_F(CliStream, SeveralThresholdsInOnePassAreNamedAsInMemory) {
+  const auto args = concat(concat({"extract"}, layout), {"--iso", "100", "128", "150", "-q", "-o", "s-{iso}.ply"});
+  ASSERT_EQ(run(args).status, 0);
+  fs::create_directory(path("slabs"));
+  const CliResult r = run(concat(concat({"extract"}, layout), {"--iso", "100", "128", "150", "-o", "slabs/s.ply",
+                                                                "--memory-limit", "200M"}));
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* iso : {"100", "128", "150"})
+    EXPECT_TRUE(read_file(path(std::string("s-") + iso + ".ply")) ==
+                read_file(path(std::string("slabs/s-iso") + iso + ".ply")))
+        << iso;
+  // One summary per surface, then the pass.
+  EXPECT_NE(r.err.find("(saddle, iso 150) -> slabs/s-iso150.ply"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("saddle: streamed 1 slabs of up to 59 layers under a memory limit of 200.0 MiB"), std::string::npos)
+      << r.err;
+}
+
+TEST_F(CliStream, StandardOutputGetsTheSameBytes) {
+  const auto args = concat(concat({"extract"}, layout), {"--iso", "128", "-q", "--format", "ply", "-o", "-"});
+  const CliResult a = run(args);
+  const CliResult b = run(concat(args, {"--memory-limit", "100M"}));
+  ASSERT_EQ(a.status, 0);
+  ASSERT_EQ(b.status, 0) << b.err;
+  EXPECT_GT(a.out.size(), 1000u);
+  EXPECT_TRUE(a.out == b.out);
+  EXPECT_EQ(files(), std::vector<std::string>{"vol.raw"});
+}
+
+TEST_F(CliStream, ALimitTooSmallForOneSlabIsExit4WithTheMinimum) {
+  const CliResult r = run(concat(concat({"extract"}, layout), {"--iso", "128", "-o", "x.ply", "--memory-limit", "2M"}));
+  EXPECT_EQ(r.status, 4);
+  EXPECT_TRUE(std::regex_search(
+      r.err, std::regex(R"(^saddle: error: vol\.raw: a memory limit of 2\.0 MiB cannot hold one slab of this 120 x 100 x 60 uint8 volume: at least [0-9.]+ MiB \([0-9]+ bytes\) is needed \(hint: give --memory-limit [0-9]+M or more\)\n$)")))
+      << r.err;
+  EXPECT_EQ(files(), std::vector<std::string>{"vol.raw"});
+  // The minimum it names works.
+  const std::string minimum = std::to_string(minimum_limit(r) + (std::uint64_t{1} << 20));
+  EXPECT_EQ(run(concat(concat({"extract"}, layout), {"--iso", "128", "-o", "x.ply", "--memory-limit", minimum})).status, 0);
+}
+
+TEST_F(CliStream, WholeMeshOptionsAreRefusedBeforeReading) {
+  const struct {
+    std::vector<std::string> flags;
+    std::string named;
+  } cases[] = {{{"--closed"}, "--closed"},
+               {{"--smooth", "2"}, "--smooth"},
+               {{"--interpolant", "smoothstep"}, "--interpolant"},
+               {{"--largest", "1"}, "component filters"},
+               {{"--components"}, "--components"},
+               {{"--verify"}, "--verify"}};
+  for (const auto& c : cases) {
+    const CliResult r =
+        run(concat(concat(concat({"extract"}, layout), {"--iso", "128", "-o", "x.ply", "--memory-limit", "1G"}), c.flags));
+    EXPECT_EQ(r.status, 1) << c.named;
+    EXPECT_EQ(r.err, "saddle: error: --memory-limit: " + c.named +
+                         " cannot be combined with extraction in slabs (hint: drop --memory-limit to extract in memory)\n");
+  }
+  const CliResult vtp = run(concat(concat({"extract"}, layout), {"--iso", "128", "-o", "x.vtp", "--memory-limit", "1G"}));
+  EXPECT_EQ(vtp.status, 1);
+  EXPECT_NE(vtp.err.find("VTP and GLB output cannot be combined with extraction in slabs"), std::string::npos) << vtp.err;
+  const CliResult size = run(concat(concat({"extract"}, layout), {"--iso", "128", "--memory-limit", "lots"}));
+  EXPECT_EQ(size.status, 1);
+  EXPECT_NE(size.err.find("--memory-limit: 'lots' is not a memory size"), std::string::npos) << size.err;
+  EXPECT_EQ(files(), std::vector<std::string>{"vol.raw"});
+}
+
+TEST_F(CliStream, AFormatThatCannotStreamIsBadInputNamingTheFile) {
+  const std::string tiff = SADDLE_TEST_DATA "/real/skimage/multipage.tif";
+  const CliResult r = run({"extract", tiff, "--iso", "1", "-o", "x.ply", "--memory-limit", "1G"});
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err.rfind("saddle: error: " + tiff + ": cannot stream", 0), 0u) << r.err;
+  EXPECT_TRUE(files() == std::vector<std::string>{"vol.raw"});
+}
+
+TEST_F(CliStream, AnOutputThatIsTheInputIsRefused) {
+  write_gyroid(path("vol.ply"), 8, 8, 8);
+  const std::string before = read_file(path("vol.ply"));
+  const CliResult r =
+      run({"extract", "vol.ply", "--dims", "8", "8", "8", "--type", "uint8", "--iso", "128", "-o", "vol.ply", "--memory-limit", "1G"});
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(read_file(path("vol.ply")), before);
+}
+
+// Without --memory-limit, a volume larger than the memory available is extracted in slabs,
+// and stderr says so. SADDLE_AVAILABLE_MEMORY stands for a machine smaller than the volume.
+TEST_F(CliStream, TooLittleAvailableMemoryChoosesSlabsAndSaysSo) {
+  const auto args = concat(concat({"extract"}, layout), {"--iso", "128", "-o"});
+  const CliResult a = run(concat(args, {"mem.ply"}));
+  ASSERT_EQ(a.status, 0);
+  EXPECT_EQ(a.err.find("slabs"), std::string::npos) << a.err;
+  ::setenv("SADDLE_AVAILABLE_MEMORY", "200000000", 1);
+  const CliResult roomy = run(concat(args, {"roomy.ply"}));
+  ::setenv("SADDLE_AVAILABLE_MEMORY", "1000000", 1);
+  const CliResult b = run(concat(args, {"slab.ply"}));
+  ::unsetenv("SADDLE_AVAILABLE_MEMORY");
+  EXPECT_EQ(roomy.err.find("slabs"), std::string::npos) << roomy.err;
+  // 1 MB available cannot hold even one slab: the plan's exit 4, with the minimum.
+  EXPECT_EQ(b.status, 4) << b.err;
+  EXPECT_NE(b.err.find("saddle: note: vol.raw needs about 1.7 MiB in memory but 1.0 MiB is available: extracting in "
+                       "slabs under a memory limit of 0.7 MiB (choose one with --memory-limit)"),
+            std::string::npos)
+      << b.err;
+}
+
+}  // namespace
+}  // namespace saddle::test
