@@ -1,9 +1,18 @@
 // saddle extract --memory-limit: extraction in z-slabs, meshes streamed to their files. The
 // files are those of the in-memory path, byte for byte; what cannot stream is refused before
 // anything is read; a limit too small for one slab is exit 4 with the smallest that works.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <random>
 #include <regex>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -181,6 +190,41 @@ TEST_F(CliStream, TooLittleAvailableMemoryChoosesSlabsAndSaysSo) {
                        "slabs under a memory limit of 0.7 MiB (choose one with --memory-limit)"),
             std::string::npos)
       << b.err;
+}
+
+// An interrupted streaming run removes its spools and its output's temporary file, as an
+// in-memory one removes the latter.
+TEST_F(CliStream, SignalWhileStreamingRemovesEverySpool) {
+  std::mt19937 random(3);
+  std::string noise(128 * 128 * 128, '\0');
+  for (char& c : noise) c = static_cast<char>(random() & 0xff);
+  write_file(path("noise.raw"), noise);
+  std::vector<std::string> strings{SADDLE_CLI_PATH, "extract", "noise.raw", "--dims", "128", "128", "128", "--type",
+                                   "uint8", "--iso", "127.5", "-q", "-o", "out.ply", "--memory-limit", "200M"};
+  std::vector<char*> argv;
+  for (std::string& a : strings) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, path("err.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addchdir_np(&actions, dir_.c_str());
+  pid_t pid = -1;
+  ASSERT_EQ(::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  // The spools are created before the first slab is read.
+  bool spooling = false;
+  for (int n = 0; n < 2000 && !spooling; ++n) {
+    for (const std::string& f : files()) spooling = spooling || f.rfind(".out.ply.tmp-", 0) == 0;
+    if (!spooling) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  EXPECT_TRUE(spooling);
+  ::kill(pid, SIGINT);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130) << read_file(path("err.txt"));
+  EXPECT_EQ(read_file(path("err.txt")), "saddle: interrupted by SIGINT; unfinished output files were removed\n");
+  EXPECT_EQ(files(), (std::vector<std::string>{"err.txt", "noise.raw", "vol.raw"}));
 }
 
 }  // namespace
