@@ -307,7 +307,8 @@ int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos,
     });
   }
   if (!args.quiet)
-    eprint("saddle: streamed {} slabs of up to {} layers{}; peak resident memory {}\n", st.slabs, st.plan.slab_layers,
+    eprint("saddle: streamed {} slab{} of up to {} layers{}; peak resident memory {}\n", st.slabs, st.slabs == 1 ? "" : "s",
+           st.plan.slab_layers,
            memory_limit ? fmt::format(" under a memory limit of {}", human_bytes(memory_limit)) : std::string(),
            human_bytes(peak));
   if (!args.stats_path.empty()) {

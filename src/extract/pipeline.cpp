@@ -837,7 +837,7 @@ std::int64_t SlabPlan::ghost_above(const ExtractOptions& options, bool write_top
 // numbering, and every byte of the mesh, is the same.
 std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vector<double>& isos,
                                     const ExtractOptions& options, const SlabPlan& plan, SlabFeed& feed,
-                                    const Partition& partition) try {
+                                    const Partition& partition, std::vector<SlabTotals>* totals) try {
   for (double iso : isos)
     if (!std::isfinite(iso)) throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
   if (geometry.dims[0] * geometry.dims[1] > std::int64_t{0xFFFFFFFF})
@@ -852,6 +852,8 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
   tbb::task_arena arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
   const std::int64_t nz = geometry.dims[2], layers = nz - 1;
+  const std::int64_t first = std::clamp<std::int64_t>(plan.first_layer, 0, layers);
+  const std::int64_t end = plan.end_layer < 0 ? layers : std::clamp<std::int64_t>(plan.end_layer, first, layers);
   const std::int64_t slab = std::max<std::int64_t>(plan.slab_layers, 1);
   const std::int64_t below = SlabPlan::ghost_below(options), above = SlabPlan::ghost_above(options, plan.write_top);
   const std::uint64_t vertex_bytes =
@@ -876,18 +878,22 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
       ExtractStats stats;
     };
     std::vector<std::unique_ptr<Surface>> surfaces;
-    for (double iso : isos) surfaces.push_back(std::make_unique<Surface>(geometry, iso, options, spans, bricks, layers));
+    for (double iso : isos) {
+      surfaces.push_back(std::make_unique<Surface>(geometry, iso, options, spans, bricks, layers));
+      surfaces.back()->vbase[static_cast<std::size_t>(first)] = plan.first_vertex;
+      surfaces.back()->tbase[static_cast<std::size_t>(first)] = plan.first_triangle;
+    }
     tbb::enumerable_thread_specific<Scratch> scratch;
     Mesh chunk;
-    std::int64_t counted = 0;  // cell layers [0, counted) are counted (for every surface)
+    std::int64_t counted = first;  // cell layers [first, counted) are counted (for every surface)
     std::atomic<std::int64_t> done{0};
-    const double total = static_cast<double>(layers) * static_cast<double>(isos.size()) * 2.0 + 1.0;
+    const double total = static_cast<double>(end - first + 1) * static_cast<double>(isos.size()) * 2.0 + 1.0;
     auto next_layer = [&] {
       const std::int64_t d = done.fetch_add(1, std::memory_order_relaxed) + 1;
       return poll.poll(static_cast<double>(d) / total);
     };
-    for (std::int64_t a = 0; a < layers; a += slab) {
-      const std::int64_t b = std::min(layers, a + slab);
+    for (std::int64_t a = first; a < end; a += slab) {
+      const std::int64_t b = std::min(end, a + slab);
       const std::int64_t count_end = std::min(layers, b + 1);
       const std::int64_t z0 = std::max<std::int64_t>(0, a - below), z1 = std::min(nz, b + 1 + above);
       const std::byte* samples = feed.layers(z0, z1);
@@ -908,6 +914,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
           const LayerCounts& c = sf.counts[k];
           sf.vbase[k + 1] = sf.vbase[k] + c.edge_vertices + c.interior_vertices;
           sf.tbase[k + 1] = sf.tbase[k] + c.triangles;
+          if (static_cast<std::int64_t>(k) >= end) continue;  // the next range's first layer
           sf.stats.crossed_cells += c.crossed;
           sf.stats.ambiguous_cells += c.ambiguous;
           sf.stats.interior_vertices += c.interior_vertices;
@@ -925,7 +932,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
           return (sf.vbase[static_cast<std::size_t>(g1)] - sf.vbase[static_cast<std::size_t>(g0)] + top) * vertex_bytes +
                  (sf.tbase[static_cast<std::size_t>(g1)] - sf.tbase[static_cast<std::size_t>(g0)]) * sizeof(Triangle);
         };
-        for (std::int64_t g0 = a; g0 < b;) {
+        for (std::int64_t g0 = a; g0 < b && !plan.count_only;) {
           std::int64_t g1 = g0 + 1;
           if (plan.output_bytes > 0 && group_bytes(g0, g1) > plan.output_bytes)
             throw Error(ErrorCode::too_large, "extract",
@@ -960,7 +967,12 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
       }
       counted = count_end;
     }
+    if (totals) totals->clear();
     for (std::size_t s = 0; s < surfaces.size(); ++s) {
+      const Surface& sf = *surfaces[s];
+      if (totals)
+        totals->push_back({sf.vbase[static_cast<std::size_t>(end)] - sf.vbase[static_cast<std::size_t>(first)],
+                           sf.tbase[static_cast<std::size_t>(end)] - sf.tbase[static_cast<std::size_t>(first)]});
       result[s] = surfaces[s]->stats;
       result[s].visited_bricks = result[s].total_bricks = static_cast<std::uint64_t>(bricks[0] * bricks[1] * bricks[2]);
     }

@@ -68,19 +68,33 @@ struct SlabPlan {
   // Parts also carry the positions of the next layer's edge vertices, which their triangles
   // use (STL writes positions per facet).
   bool write_top = false;
+  // The range of cell layers to run, [first_layer, end_layer) (end_layer < 0: to the last),
+  // and the numbers of its first vertex and triangle: what a rank of a distributed run holds,
+  // its bases being the exclusive prefix sums of the other ranks' totals. With count_only the
+  // range is only counted (no part is emitted), which gives those totals.
+  std::int64_t first_layer = 0, end_layer = -1;
+  std::uint64_t first_vertex = 0, first_triangle = 0;
+  bool count_only = false;
   // Point layers read besides a slab's own [a, b]: below a for the central differences of
   // normals, above b for counting the next layer (and its normals with write_top).
   static std::int64_t ghost_below(const ExtractOptions& options);
   static std::int64_t ghost_above(const ExtractOptions& options, bool write_top);
 };
 
+// Vertices and triangles of one surface in the layers a run covered.
+struct SlabTotals {
+  std::uint64_t vertices = 0, triangles = 0;
+};
+
 // Runs the pipeline over slabs of plan.slab_layers cell layers read through `feed`, for every
 // threshold in one pass, handing each surface's parts to feed.emit in vertex order. The parts
 // joined are, byte for byte, run()'s mesh for the same options (closed, smooth and
-// interpolant ignored: callers refuse them). Throws what run() throws, and Error(too_large)
-// when one cell layer's mesh exceeds plan.output_bytes.
+// interpolant ignored: callers refuse them); the parts of consecutive layer ranges, each run
+// with the totals of those before as its bases, join to the same mesh. `totals`, when given,
+// receives each surface's counts over the range. Throws what run() throws, and
+// Error(too_large) when one cell layer's mesh exceeds plan.output_bytes.
 std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vector<double>& isos,
                                     const ExtractOptions& options, const SlabPlan& plan, SlabFeed& feed,
-                                    const Partition& partition = {});
+                                    const Partition& partition = {}, std::vector<SlabTotals>* totals = nullptr);
 
 }  // namespace saddle::pipeline

@@ -101,7 +101,7 @@ TEST_F(CliStream, SeveralThresholdsInOnePassAreNamedAsInMemory) {
         << iso;
   // One summary per surface, then the pass.
   EXPECT_NE(r.err.find("(saddle, iso 150) -> slabs/s-iso150.ply"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("saddle: streamed 1 slabs of up to 59 layers under a memory limit of 200.0 MiB"), std::string::npos)
+  EXPECT_NE(r.err.find("saddle: streamed 1 slab of up to 59 layers under a memory limit of 200.0 MiB"), std::string::npos)
       << r.err;
 }
 

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -237,6 +238,72 @@ TEST_F(Stream, ALayerTooLargeForTheOutputBudgetIsRefused) {
     EXPECT_NE(std::string(e.what()).find("bytes of mesh in cell layer 0 alone, more than the 100 the memory limit leaves"),
               std::string::npos)
         << e.what();
+  }
+}
+
+// What a distributed run does: each rank counts its range of cell layers, takes the exclusive
+// prefix of the ranks' totals as its bases, and meshes its range. The ranks' parts, joined in
+// rank order, are extract()'s mesh, for any rank count, more ranks than layers included.
+TEST_F(Stream, LayerRangesWithPrefixBasesJoinToTheWholeMesh) {
+  const Volume volume = testing::smoothed_noise(13, 4);
+  ExtractOptions options;
+  options.normals = true;
+  options.values = true;
+  const Mesh whole = extract(volume, 0.0, options);
+  ASSERT_GT(whole.triangle_count(), 100u);
+  struct Feed : pipeline::SlabFeed {
+    const Volume& v;
+    Mesh joined;
+    explicit Feed(const Volume& vol) : v(vol) {}
+    const std::byte* layers(std::int64_t z0, std::int64_t) override {
+      return v.bytes() + static_cast<std::size_t>(z0 * 13 * 13) * sizeof(float);
+    }
+    void emit(std::size_t, const Mesh& part, std::uint64_t first_vertex, std::size_t vertices) override {
+      EXPECT_EQ(first_vertex, joined.positions.size());
+      joined.positions.insert(joined.positions.end(), part.positions.begin(), part.positions.begin() + static_cast<std::ptrdiff_t>(vertices));
+      joined.normals.insert(joined.normals.end(), part.normals.begin(), part.normals.begin() + static_cast<std::ptrdiff_t>(vertices));
+      joined.values.insert(joined.values.end(), part.values.begin(), part.values.begin() + static_cast<std::ptrdiff_t>(vertices));
+      joined.triangles.insert(joined.triangles.end(), part.triangles.begin(), part.triangles.end());
+    }
+  };
+  const std::int64_t layers = 12;
+  for (int ranks : {1, 2, 3, 4, 5, 12, 17}) {
+    std::vector<pipeline::SlabTotals> totals(static_cast<std::size_t>(ranks));
+    auto range = [&](int r) { return std::pair{layers * r / ranks, layers * (r + 1) / ranks}; };
+    for (int r = 0; r < ranks; ++r) {
+      Feed counter(volume);
+      pipeline::SlabPlan plan;
+      plan.slab_layers = 2;
+      std::tie(plan.first_layer, plan.end_layer) = range(r);
+      plan.count_only = true;
+      std::vector<pipeline::SlabTotals> t;
+      (void)pipeline::run_slabs(volume.view(), {0.0}, options, plan, counter, {}, &t);
+      ASSERT_EQ(t.size(), 1u);
+      totals[static_cast<std::size_t>(r)] = t[0];
+      EXPECT_TRUE(counter.joined.positions.empty());
+    }
+    Feed feed(volume);
+    std::uint64_t vbase = 0, tbase = 0, crossed = 0;
+    for (int r = 0; r < ranks; ++r) {
+      pipeline::SlabPlan plan;
+      plan.slab_layers = 3;
+      plan.write_top = r % 2 == 1;
+      std::tie(plan.first_layer, plan.end_layer) = range(r);
+      plan.first_vertex = vbase;
+      plan.first_triangle = tbase;
+      crossed += pipeline::run_slabs(volume.view(), {0.0}, options, plan, feed)[0].crossed_cells;
+      vbase += totals[static_cast<std::size_t>(r)].vertices;
+      tbase += totals[static_cast<std::size_t>(r)].triangles;
+    }
+    EXPECT_EQ(vbase, whole.vertex_count()) << ranks;
+    EXPECT_EQ(tbase, whole.triangle_count()) << ranks;
+    ExtractStats all;
+    (void)extract(volume, 0.0, options, &all);
+    EXPECT_EQ(crossed, all.crossed_cells) << ranks << " ranks count every cell once";
+    EXPECT_TRUE(feed.joined.positions == whole.positions) << ranks << " ranks";
+    EXPECT_TRUE(feed.joined.normals == whole.normals) << ranks << " ranks";
+    EXPECT_TRUE(feed.joined.values == whole.values) << ranks << " ranks";
+    EXPECT_TRUE(feed.joined.triangles == whole.triangles) << ranks << " ranks";
   }
 }
 
