@@ -42,7 +42,7 @@ constexpr std::uint64_t range_scan_bytes = 1 << 20;
 
 [[noreturn]] void refuse(const std::string& context, std::string_view what) {
   throw Error(ErrorCode::bad_input, context, fmt::format("{} cannot be read a slab at a time", what),
-              "read the volume whole (without a memory limit), or convert it to raw or gzip NRRD");
+              "read the volume whole, without a memory limit, or convert it to raw or gzip NRRD");
 }
 
 class PlanSlabSource final : public SlabSource {

@@ -158,7 +158,9 @@ TEST_F(CliStream, AFormatThatCannotStreamIsBadInputNamingTheFile) {
   const std::string tiff = SADDLE_TEST_DATA "/real/skimage/multipage.tif";
   const CliResult r = run({"extract", tiff, "--iso", "1", "-o", "x.ply", "--memory-limit", "1G"});
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err.rfind("saddle: error: " + tiff + ": cannot stream", 0), 0u) << r.err;
+  EXPECT_EQ(r.err, "saddle: error: " + tiff +
+                       ": a TIFF file cannot be read a slab at a time (hint: read the volume whole, without a memory "
+                       "limit, or convert it to raw or gzip NRRD)\n");
   EXPECT_TRUE(files() == std::vector<std::string>{"vol.raw"});
 }
 

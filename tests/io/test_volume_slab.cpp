@@ -497,7 +497,7 @@ TEST(SlabSource, MultiFileInfoListsEveryFileOnceInOrder) {
     open_slab_source(path);
   } catch (const Error& e) {
     if (e.code() != ErrorCode::bad_input || e.context() != context || e.problem() != problem ||
-        e.hint() != "read the volume whole (without a memory limit), or convert it to raw or gzip NRRD") {
+        e.hint() != "read the volume whole, without a memory limit, or convert it to raw or gzip NRRD") {
       return ::testing::AssertionFailure() << e.what();
     }
     return ::testing::AssertionSuccess();
