@@ -50,6 +50,74 @@ struct ChunkResult {
   std::uint64_t offending_total = 0;
 };
 
+// The regions of the sample points under the truth's per-cell corner partitions (a cell with
+// no record joins all its corners), counted a z-layer of cells at a time. The union-find holds
+// the two point layers of the current cell layer; once a cell layer is joined, a region with no
+// point in the upper layer can never grow again and is counted; the upper layer's connectivity
+// carries over as the next lower layer (each set keeps its smallest slot as the root). Every
+// region lies in one colour class, so any of its points tells black from white.
+struct RegionCount {
+  std::uint64_t regions = 0, black = 0;
+};
+RegionCount count_regions_by_layer(const SampleGrid& grid, const std::vector<ChunkResult>& results) {
+  const Index3& d = grid.dims();
+  const auto layer = static_cast<std::size_t>(d[0] * d[1]);
+  const auto nx = static_cast<std::size_t>(d[0]);
+  DisjointSets sets(2 * layer);
+  std::vector<std::uint32_t> upper_of(layer);  // lower root -> its smallest upper slot
+  std::vector<std::uint32_t> carried(layer);   // upper slot -> its root, one layer down
+  constexpr std::uint32_t kNoSlot = ~0u;
+  RegionCount count;
+  std::size_t ri = 0, rc = 0;
+  std::uint64_t cell = 0;
+  for (std::int64_t k = 0; k + 1 < d[2]; ++k) {
+    for (std::int64_t j = 0; j + 1 < d[1]; ++j)
+      for (std::int64_t i = 0; i + 1 < d[0]; ++i, ++cell) {
+        poll_progress(cell);
+        while (ri < results.size() && rc >= results[ri].records.size()) {
+          ++ri;
+          rc = 0;
+        }
+        std::uint32_t code = 0;
+        if (ri < results.size() && results[ri].records[rc].cell == cell) code = results[ri].records[rc++].truth;
+        std::array<std::uint32_t, 8> first{};
+        first.fill(kNoSlot);
+        for (std::size_t n = 0; n < 8; ++n) {
+          const std::uint8_t label = unpack(code, n);
+          const auto slot = static_cast<std::uint32_t>(static_cast<std::size_t>(i) + (n & 1) +
+                                                       nx * (static_cast<std::size_t>(j) + ((n >> 1) & 1)) +
+                                                       layer * ((n >> 2) & 1));
+          if (first[label] == kNoSlot) first[label] = slot;
+          else sets.join(first[label], slot);
+        }
+      }
+    // Close the regions confined to the lower layer; carry the upper layer down.
+    std::fill(upper_of.begin(), upper_of.end(), kNoSlot);
+    for (std::size_t s = layer; s < 2 * layer; ++s) {
+      const std::uint32_t r = sets.find(static_cast<std::uint32_t>(s));
+      if (r < layer && upper_of[r] == kNoSlot) upper_of[r] = static_cast<std::uint32_t>(s);
+    }
+    const bool last = k + 2 == d[2];
+    // After the last cell layer every region is complete; before it, only those without an
+    // upper point are.
+    for (std::size_t s = 0; s < (last ? 2 * layer : layer); ++s)
+      if (sets.find(static_cast<std::uint32_t>(s)) == s && (last || upper_of[s] == kNoSlot)) {
+        const std::size_t p = s % layer;
+        ++count.regions;
+        count.black += grid.black(grid.point_index(static_cast<std::int64_t>(p % nx), static_cast<std::int64_t>(p / nx),
+                                                   k + static_cast<std::int64_t>(s / layer)));
+      }
+    if (last) break;
+    for (std::size_t s = layer; s < 2 * layer; ++s) {
+      const std::uint32_t r = sets.find(static_cast<std::uint32_t>(s));
+      carried[s - layer] = (r >= layer ? r : upper_of[r]) - static_cast<std::uint32_t>(layer);
+    }
+    sets.reset(2 * layer);
+    for (std::size_t s = 0; s < layer; ++s) sets.join(static_cast<std::uint32_t>(s), carried[s]);
+  }
+  return count;
+}
+
 }  // namespace
 
 void check_cell_sizes(const SampleGrid& grid, const CellAssignment& cells, const VerifyOptions& options,
@@ -170,7 +238,18 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
   constexpr std::uint64_t kGlobalLimit = std::uint64_t{1} << 31;
   std::string global;
   bool global_ok = true;
-  if (points < kGlobalLimit) {
+  bool partitions_agree = true;
+  for (const ChunkResult& r : results)
+    for (const CellRecord& rec : r.records) partitions_agree = partitions_agree && rec.truth == rec.mesh;
+  if (points < kGlobalLimit && partitions_agree && !always_full_partition_union_find()) {
+    // Every cell joins the mesh's corners as the truth does, so the two global partitions are
+    // one: count its regions a layer at a time (two point layers in memory, not 16 bytes per
+    // sample point; at 1024^3 that is the difference between 12 MB and 17 GB).
+    const RegionCount regions = count_regions_by_layer(grid, results);
+    global = fmt::format("; globally {} true regions ({} of {{F >= t}}, {} of {{F < t}}) vs {} mesh regions",
+                         group_digits(regions.regions), group_digits(regions.black),
+                         group_digits(regions.regions - regions.black), group_digits(regions.regions));
+  } else if (points < kGlobalLimit) {
     DisjointSets truth_sets(points), mesh_sets(points);
     auto corner_point = [&](const Index3& c, std::size_t n) {
       return static_cast<std::uint32_t>(grid.point_index(c[0] + static_cast<std::int64_t>(n & 1),

@@ -358,6 +358,14 @@ void check_cell_sizes(const SampleGrid& grid, const CellAssignment& cells, const
 // crossings (crossings.cpp).
 void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, VerifyReport& report);
 // partition and topology (cell_checks.cpp).
+// When every cell's mesh partition equals the truth's, the global regions are counted a z-layer
+// at a time (two point layers in memory); otherwise two union-finds over every sample point
+// compare them (16 bytes per point). Setting this makes check_cells take the second way
+// always, so that tests can hold the two to the same report.
+inline bool& always_full_partition_union_find() noexcept {
+  static bool always = false;
+  return always;
+}
 void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
                  const VerifyOptions& options, int threads, VerifyReport& report);
 // geometry (geometry.cpp).

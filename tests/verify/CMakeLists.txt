@@ -15,3 +15,5 @@ saddle_add_test(verify_self_intersections_test self_intersections_test.cpp test_
 add_dependencies(verify_self_intersections_test saddle_cli)
 # verify_mesh on strided volume views, and stop requests from its progress callback.
 saddle_add_test(verify_view_test verify_view_test.cpp)
+# The layer-by-layer count of the global partition against the full-grid union-find.
+saddle_add_test(verify_global_partition_test global_partition_test.cpp test_mesher.cpp)
