@@ -1,5 +1,8 @@
 // saddle verify — check any mesh (ours or another program's) against a volume and threshold.
+#include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,11 +12,98 @@
 #include "console.hpp"
 #include "output_guard.hpp"
 #include "progress.hpp"
+#include "saddle/error.hpp"
 #include "saddle/io.hpp"
 #include "saddle/verify.hpp"
 #include "saddle/volume.hpp"
 
 namespace saddle::cli {
+namespace {
+
+// "2G", "1.5G", "512M", "800K", "1000000" (bytes); K, M, G and T are powers of 1024, an
+// optional trailing "B" or "iB" is accepted.
+std::uint64_t parse_memory_limit(const std::string& text) {
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  std::string unit = text.substr(used);
+  if (unit.size() >= 2 && (unit.substr(unit.size() - 2) == "iB" || unit.substr(unit.size() - 2) == "ib"))
+    unit.resize(unit.size() - 2);
+  else if (!unit.empty() && (unit.back() == 'B' || unit.back() == 'b') && unit.size() <= 2)
+    unit.pop_back();
+  double scale = 0.0;
+  if (unit.empty()) scale = 1.0;
+  else if (unit == "K" || unit == "k") scale = 1024.0;
+  else if (unit == "M" || unit == "m") scale = 1024.0 * 1024.0;
+  else if (unit == "G" || unit == "g") scale = 1024.0 * 1024.0 * 1024.0;
+  else if (unit == "T" || unit == "t") scale = 1024.0 * 1024.0 * 1024.0 * 1024.0;
+  const double bytes = value * scale;
+  if (used == 0 || scale == 0.0 || !std::isfinite(bytes) || bytes < 1.0 || bytes > 1.8e19)
+    throw Error(ErrorCode::usage, "--memory-limit", fmt::format("'{}' is not a memory size", text),
+                "write it as bytes or with K, M, G or T (powers of 1024), e.g. 2G");
+  return static_cast<std::uint64_t>(bytes);
+}
+
+// Vertex and face counts from a PLY header, so that the limit is checked before the mesh is
+// read; nullopt for any other file (those are read whole first).
+struct MeshCounts {
+  std::uint64_t vertices = 0, triangles = 0;
+};
+std::optional<MeshCounts> ply_header_counts(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (!std::getline(in, line) || (line != "ply" && line != "ply\r")) return std::nullopt;
+  MeshCounts counts;
+  bool have_vertices = false, have_faces = false;
+  for (int n = 0; n < 1000 && std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line == "end_header") {
+      if (have_vertices && have_faces) return counts;
+      return std::nullopt;
+    }
+    unsigned long long count = 0;
+    char name[32] = {};
+    if (std::sscanf(line.c_str(), "element %31s %llu", name, &count) == 2) {
+      if (std::string(name) == "vertex") {
+        counts.vertices = count;
+        have_vertices = true;
+      } else if (std::string(name) == "face") {
+        counts.triangles = count;
+        have_faces = true;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+// What verify holds under --memory-limit: the volume's samples, the mesh (12 bytes per vertex
+// and per triangle) and the checks' working memory.
+std::uint64_t verify_total_bytes(const Index3& dims, std::size_t sample_size, const MeshCounts& mesh, bool closed) {
+  const std::uint64_t samples = static_cast<std::uint64_t>(dims[0]) * static_cast<std::uint64_t>(dims[1]) *
+                                static_cast<std::uint64_t>(dims[2]);
+  return samples * sample_size + 12 * mesh.vertices + 12 * mesh.triangles +
+         verify_memory_estimate(dims, mesh.vertices, mesh.triangles, closed);
+}
+
+std::string gib_text(std::uint64_t bytes) {
+  // Rounded up, so that a minimum printed this way is enough.
+  const double gib = static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 30);
+  if (gib >= 1.0) return fmt::format("{:.1f}G", std::ceil(gib * 10.0) / 10.0);
+  return fmt::format("{:.0f}M", std::ceil(static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 20)));
+}
+
+[[noreturn]] void refuse_limit(const std::string& mesh_path, std::uint64_t needed, std::uint64_t limit) {
+  throw Error(ErrorCode::too_large, mesh_path,
+              fmt::format("verifying needs about {} of memory (volume, mesh and checks), over --memory-limit {}",
+                          gib_text(needed), gib_text(limit)),
+              fmt::format("use --memory-limit {} or more", gib_text(needed)));
+}
+
+}  // namespace
 
 CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
   CLI::App* command = app.add_subcommand(
@@ -75,6 +165,11 @@ CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args) {
       ->type_name("N")
       ->check(at_least(0))
       ->capture_default_str();
+  command
+      ->add_option("--memory-limit", args.memory_limit,
+                   "Refuse (exit 4, naming the minimum) a verification that would need more memory than "
+                   "SIZE (e.g. 2G; K, M, G, T are powers of 1024)")
+      ->type_name("SIZE");
   command->footer(exit_code_footer());
   return command;
 }
@@ -91,6 +186,24 @@ int run_verify(const VerifyArgs& args) {
   const NamedFile mesh_input{"the mesh", args.mesh};
   require_outputs_spare_inputs(outputs, {{"the input volume", args.volume}, mesh_input});
 
+  // Under --memory-limit the need is judged from the headers before anything large is read
+  // where the formats allow (a volume that opens for slab reading, a PLY mesh), and again from
+  // what was read otherwise.
+  const std::uint64_t limit = args.memory_limit.empty() ? 0 : parse_memory_limit(args.memory_limit);
+  if (limit != 0) {
+    std::optional<VolumeView> geometry;
+    try {
+      geometry = open_slab_source(args.volume, to_layout(args.layout))->geometry();
+    } catch (const Error&) {
+      // Not readable a slab at a time: its size is known once it is read.
+    }
+    const std::optional<MeshCounts> counts = ply_header_counts(args.mesh);
+    if (geometry && counts) {
+      const std::uint64_t needed = verify_total_bytes(geometry->dims, scalar_size(geometry->type), *counts, args.closed);
+      if (needed > limit) refuse_limit(args.mesh, needed, limit);
+    }
+  }
+
   // Progress goes to stderr (a terminal only): stdout carries the report.
   ProgressBar read_bar(fmt::format("saddle: reading {}", args.volume), true);
   VolumeInfo info;
@@ -100,6 +213,15 @@ int run_verify(const VerifyArgs& args) {
   inputs.push_back(mesh_input);
   require_outputs_spare_inputs(outputs, inputs);
   const Mesh mesh = read_mesh(args.mesh);
+  std::uint64_t working_limit = 0;
+  if (limit != 0) {
+    const MeshCounts counts{mesh.positions.size(), mesh.triangles.size()};
+    const std::uint64_t needed = verify_total_bytes(volume.dims(), scalar_size(volume.type()), counts, args.closed);
+    if (needed > limit) refuse_limit(args.mesh, needed, limit);
+    const std::uint64_t held = verify_total_bytes(volume.dims(), scalar_size(volume.type()), counts, args.closed) -
+                               verify_memory_estimate(volume.dims(), counts.vertices, counts.triangles, args.closed);
+    working_limit = limit - held;
+  }
 
   VerifyOptions options;
   options.frame = args.index_coords ? Frame::index : *parse_frame(args.frame);
@@ -110,6 +232,7 @@ int run_verify(const VerifyArgs& args) {
   options.threads = args.threads;
   options.closed = args.closed;
   options.subset = args.subset;
+  options.memory_limit = working_limit;
   options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing
                     : args.normals == "either"   ? NormalDirection::either
                                                  : NormalDirection::toward_decreasing;

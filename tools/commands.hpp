@@ -65,6 +65,7 @@ struct VerifyArgs {
   int threads = 0;
   bool closed = false;
   bool subset = false;
+  std::string memory_limit;  // empty: no limit
 };
 CLI::App* add_verify_command(CLI::App& app, VerifyArgs& args);
 int run_verify(const VerifyArgs& args);

@@ -95,6 +95,13 @@ struct VerifyOptions {
   int max_triangles_per_cell = 24;
   // At most this many offending cells are listed in the report (all are counted).
   std::size_t max_listed_cells = 64;
+  // Most bytes of working memory verify_mesh may use besides the caller's volume and mesh;
+  // 0 = no limit. When verify_memory_estimate says more, verify_mesh throws Error(too_large)
+  // before any check runs, naming the minimum that would do; so does the global partition
+  // comparison of a mesh whose cells already disagree with the truth (16 bytes per sample
+  // point, see "partition") when that does not fit in what is left. The checks run in memory;
+  // the limit refuses early what would not fit rather than streaming.
+  std::uint64_t memory_limit = 0;
   // When set, called on the calling thread with the fraction of the work done: 0 first, after
   // each stage of the checks, and within stages at least every ~20 ms of work; increasing,
   // from 0 to 1 (1 when the report is complete). A callback returning false stops the checks,
@@ -205,6 +212,15 @@ VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
                          const VerifyOptions& options = {});
 VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh,
                          const VerifyOptions& options = {});
+
+// Bytes of working memory verify_mesh needs at most for a mesh of `vertices` and `triangles`
+// against a volume of `dims` (with options.closed: the solid's checks too), besides the
+// volume's samples and the mesh itself. An upper bound fitted to measured peaks (gyroid and
+// white noise meshes, 3 to 20 million triangles) with a margin; for a mesh that fails the
+// per-cell partition check, the global comparison adds 16 bytes per sample point (see
+// VerifyOptions::memory_limit).
+std::uint64_t verify_memory_estimate(const Index3& dims, std::uint64_t vertices, std::uint64_t triangles,
+                                     bool closed = false);
 
 // Exact topology of {F = iso} inside one cell of the trilinear interpolant, under the tie
 // convention above (the topology of {F = iso - ε} for every small enough ε > 0).

@@ -16,6 +16,7 @@
 
 #include <fmt/format.h>
 
+#include "saddle/error.hpp"
 #include "verify/internal.hpp"
 
 namespace saddle::verify_detail {
@@ -250,6 +251,15 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
                          group_digits(regions.regions), group_digits(regions.black),
                          group_digits(regions.regions - regions.black), group_digits(regions.regions));
   } else if (points < kGlobalLimit) {
+    if (options.memory_limit != 0) {
+      const std::uint64_t needed = verify_memory_estimate(d, mesh.info.size(), mesh.triangles.size()) + 16 * points;
+      if (needed > options.memory_limit)
+        throw Error(ErrorCode::too_large, "verify",
+                    fmt::format("the mesh's cells disagree with the truth; comparing the global partitions of {} sample "
+                                "points needs about {}, over the limit of {}",
+                                group_digits(points), byte_size_text(needed), byte_size_text(options.memory_limit)),
+                    fmt::format("a limit of at least {} would do", byte_size_text(needed)));
+    }
     DisjointSets truth_sets(points), mesh_sets(points);
     auto corner_point = [&](const Index3& c, std::size_t n) {
       return static_cast<std::uint32_t>(grid.point_index(c[0] + static_cast<std::int64_t>(n & 1),

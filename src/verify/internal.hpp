@@ -393,6 +393,9 @@ VerifyCheck make_check(std::string name, std::uint64_t tested, std::uint64_t fai
 VerifyReport verify_closed(const VolumeView& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
                            int threads);
 
+// A byte count as --memory-limit takes it, rounded up: "6.2G", "350M".
+std::string byte_size_text(std::uint64_t bytes);
+
 // "1234567" -> "1,234,567" for report lines.
 std::string group_digits(std::uint64_t n);
 

@@ -26,6 +26,34 @@ void progress_done(const VerifyOptions& options) {
 constexpr double kVerifyStageEnd[5] = {0.13, 0.31, 0.36, 0.63, 0.73};
 }  // namespace
 
+std::uint64_t verify_memory_estimate(const Index3& dims, std::uint64_t vertices, std::uint64_t triangles,
+                                     bool closed) {
+  // Measured peaks (VmHWM less the volume and the mesh): 99 bytes per triangle on a gyroid
+  // (2 vertices per 4 triangles), 93 on white noise; the per-cell working set is a few
+  // hundred bytes per worker. The coefficients leave about 30% on top.
+  const std::uint64_t cells = static_cast<std::uint64_t>(std::max<std::int64_t>(dims[0] - 1, 1)) *
+                              static_cast<std::uint64_t>(std::max<std::int64_t>(dims[1] - 1, 1)) *
+                              static_cast<std::uint64_t>(std::max<std::int64_t>(dims[2] - 1, 1));
+  std::uint64_t bytes = 100 * triangles + 60 * vertices +
+                        12 * static_cast<std::uint64_t>(dims[0]) * static_cast<std::uint64_t>(dims[1]) +
+                        (std::uint64_t{64} << 20);
+  // The assignment of triangles to cells counting-sorts them when the cell range is small.
+  if (cells <= 4 * triangles + (std::uint64_t{1} << 20)) bytes += 4 * cells;
+  // A closed solid: the working mesh of the whole, the surface's copy and its own checks.
+  if (closed) bytes = 2 * bytes + 24 * triangles + 16 * vertices;
+  return bytes;
+}
+
+namespace verify_detail {
+std::string byte_size_text(std::uint64_t bytes) {
+  // Rounded up, so that a minimum printed this way is enough.
+  const double gib = static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 30);
+  if (gib >= 1.0) return fmt::format("{:.1f}G", std::ceil(gib * 10.0) / 10.0);
+  const double mib = static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 20);
+  return fmt::format("{:.0f}M", std::ceil(mib));
+}
+}  // namespace verify_detail
+
 // A function-try-block: std::bad_alloc from any phase, a worker thread's included
 // (parallel_chunks carries it to this thread), becomes one Error naming the sizes.
 VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options) {
@@ -61,6 +89,18 @@ VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
   if (!(options.volume_tolerance >= 0.0))
     throw Error(ErrorCode::usage, "verify", fmt::format("volume tolerance {} is negative", options.volume_tolerance),
                 "it is in cell volumes per crossed cell; the default is 0.05");
+  if (options.memory_limit != 0) {
+    const std::uint64_t needed = verify_memory_estimate(volume.dims, mesh.positions.size(), mesh.triangles.size(),
+                                                        options.closed);
+    if (needed > options.memory_limit)
+      throw Error(ErrorCode::too_large, "verify",
+                  fmt::format("checking {} triangles against a {} x {} x {} volume needs about {} of working memory, "
+                              "over the limit of {}",
+                              mesh.triangles.size(), volume.dims[0], volume.dims[1], volume.dims[2],
+                              verify_detail::byte_size_text(needed),
+                              verify_detail::byte_size_text(options.memory_limit)),
+                  fmt::format("a limit of at least {} would do", verify_detail::byte_size_text(needed)));
+  }
   // Progress and stop requests for every stage (internal.hpp, parallel_chunks); the scan
   // belongs to the first one.
   ProgressPoll poll(options.progress);
