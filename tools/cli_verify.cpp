@@ -190,6 +190,7 @@ int run_verify(const VerifyArgs& args) {
   // where the formats allow (a volume that opens for slab reading, a PLY mesh), and again from
   // what was read otherwise.
   const std::uint64_t limit = args.memory_limit.empty() ? 0 : parse_memory_limit(args.memory_limit);
+  std::optional<MeshCounts> header_counts;
   if (limit != 0) {
     std::optional<VolumeView> geometry;
     try {
@@ -197,7 +198,8 @@ int run_verify(const VerifyArgs& args) {
     } catch (const Error&) {
       // Not readable a slab at a time: its size is known once it is read.
     }
-    const std::optional<MeshCounts> counts = ply_header_counts(args.mesh);
+    header_counts = ply_header_counts(args.mesh);
+    const std::optional<MeshCounts>& counts = header_counts;
     if (geometry && counts) {
       const std::uint64_t needed = verify_total_bytes(geometry->dims, scalar_size(geometry->type), *counts, args.closed);
       if (needed > limit) refuse_limit(args.mesh, needed, limit);
@@ -212,6 +214,10 @@ int run_verify(const VerifyArgs& args) {
   std::vector<NamedFile> inputs = volume_inputs(args.volume, info.files);
   inputs.push_back(mesh_input);
   require_outputs_spare_inputs(outputs, inputs);
+  if (limit != 0 && header_counts) {
+    const std::uint64_t needed = verify_total_bytes(volume.dims(), scalar_size(volume.type()), *header_counts, args.closed);
+    if (needed > limit) refuse_limit(args.mesh, needed, limit);
+  }
   const Mesh mesh = read_mesh(args.mesh);
   std::uint64_t working_limit = 0;
   if (limit != 0) {

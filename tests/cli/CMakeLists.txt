@@ -39,3 +39,6 @@ saddle_add_test(cli_mesh_stdout_test cli_runner.cpp cli_mesh_stdout_test.cpp
                 ${PROJECT_SOURCE_DIR}/tests/io/mesh_export_checks.cpp)
 target_link_libraries(cli_mesh_stdout_test PRIVATE pugixml::pugixml ZLIB::ZLIB)
 add_dependencies(cli_mesh_stdout_test saddle_cli)
+# verify --memory-limit: same report under a limit that covers the need, exit 4 with the minimum.
+saddle_add_test(cli_verify_memory_test cli_runner.cpp cli_verify_memory_test.cpp)
+add_dependencies(cli_verify_memory_test saddle_cli)

@@ -17,3 +17,5 @@ add_dependencies(verify_self_intersections_test saddle_cli)
 saddle_add_test(verify_view_test verify_view_test.cpp)
 # The layer-by-layer count of the global partition against the full-grid union-find.
 saddle_add_test(verify_global_partition_test global_partition_test.cpp test_mesher.cpp)
+# VerifyOptions::memory_limit and verify_memory_estimate.
+saddle_add_test(verify_memory_limit_test verify_memory_limit_test.cpp test_mesher.cpp)
