@@ -216,7 +216,7 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh,
 // Bytes of working memory verify_mesh needs at most for a mesh of `vertices` and `triangles`
 // against a volume of `dims` (with options.closed: the solid's checks too), besides the
 // volume's samples and the mesh itself. An upper bound fitted to measured peaks (gyroid and
-// white noise meshes, 3 to 20 million triangles) with a margin; for a mesh that fails the
+// white noise meshes, 3 to 81 million triangles) with a margin; for a mesh that fails the
 // per-cell partition check, the global comparison adds 16 bytes per sample point (see
 // VerifyOptions::memory_limit).
 std::uint64_t verify_memory_estimate(const Index3& dims, std::uint64_t vertices, std::uint64_t triangles,

@@ -28,9 +28,10 @@ constexpr double kVerifyStageEnd[5] = {0.13, 0.31, 0.36, 0.63, 0.73};
 
 std::uint64_t verify_memory_estimate(const Index3& dims, std::uint64_t vertices, std::uint64_t triangles,
                                      bool closed) {
-  // Measured peaks (VmHWM less the volume and the mesh): 99 bytes per triangle on a gyroid
-  // (2 vertices per 4 triangles), 93 on white noise; the per-cell working set is a few
-  // hundred bytes per worker. The coefficients leave about 30% on top.
+  // Measured peaks (VmHWM less the volume and the mesh, bench/README.md): 93 to 106 bytes per
+  // triangle on gyroids of 5 to 81 million triangles (2 vertices per 4 triangles), 94 on white
+  // noise; the per-cell working set is a few hundred bytes per worker. The coefficients leave
+  // about 30% on top.
   const std::uint64_t cells = static_cast<std::uint64_t>(std::max<std::int64_t>(dims[0] - 1, 1)) *
                               static_cast<std::uint64_t>(std::max<std::int64_t>(dims[1] - 1, 1)) *
                               static_cast<std::uint64_t>(std::max<std::int64_t>(dims[2] - 1, 1));
