@@ -2,6 +2,10 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <cctype>
+#include <initializer_list>
+#include <utility>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -201,5 +205,39 @@ std::string group_digits(std::uint64_t value) {
 }
 
 std::string format_number(double value) { return fmt::format("{}", value); }
+
+// "2G", "512M", "64MiB", "1.5G", "1000000" (bytes); K, M, G, T are powers of 1024.
+std::uint64_t parse_memory_size(const std::string& text) {
+  std::size_t used = 0;
+  double value = -1;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  std::string unit = text.substr(used);
+  std::transform(unit.begin(), unit.end(), unit.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  double scale = 0;
+  for (const auto& [name, factor] : std::initializer_list<std::pair<std::string_view, double>>{
+           {"", 1.0}, {"B", 1.0}, {"K", 0x1p10}, {"KB", 0x1p10}, {"KIB", 0x1p10}, {"M", 0x1p20}, {"MB", 0x1p20},
+           {"MIB", 0x1p20}, {"G", 0x1p30}, {"GB", 0x1p30}, {"GIB", 0x1p30}, {"T", 0x1p40}, {"TB", 0x1p40},
+           {"TIB", 0x1p40}})
+    if (unit == name) scale = factor;
+  if (used == 0 || scale == 0 || !(value > 0) || value * scale < 1.0 || value * scale > 0x1p62)
+    throw Error(ErrorCode::usage, "--memory-limit", fmt::format("'{}' is not a memory size", text),
+                "give bytes, or a number with K, M, G or T for powers of 1024, e.g. 2G");
+  return static_cast<std::uint64_t>(value * scale);
+}
+
+std::string human_bytes(std::uint64_t bytes) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
+  double value = static_cast<double>(bytes);
+  int unit = 0;
+  while (value >= 1024.0 && unit < 4) {
+    value /= 1024.0;
+    ++unit;
+  }
+  return unit == 0 ? fmt::format("{} B", bytes) : fmt::format("{:.1f} {}", value, units[unit]);
+}
 
 }  // namespace saddle::cli

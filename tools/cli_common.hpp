@@ -84,4 +84,9 @@ class Stopwatch {
   std::chrono::steady_clock::time_point start_;
 };
 
+// --memory-limit: bytes, or a number with K, M, G or T (powers of 1024, an optional B or iB
+// after them), e.g. 2G, 512M, 1.5GiB. Throws Error(usage) for anything else or below 1 byte.
+std::uint64_t parse_memory_size(const std::string& text);
+// "2.0 GiB", "200.0 MiB", "512 B": binary units, one decimal.
+std::string human_bytes(std::uint64_t bytes);
 }  // namespace saddle::cli

@@ -173,35 +173,6 @@ int resolved_threads(int requested) {
   return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
-// "2G", "512M", "64MiB", "1.5G", "1000000" (bytes); K, M, G, T are powers of 1024.
-std::uint64_t parse_memory_size(const std::string& text) {
-  std::size_t used = 0;
-  double value = -1;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  std::string unit = text.substr(used);
-  std::transform(unit.begin(), unit.end(), unit.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-  double scale = 0;
-  for (const auto& [name, factor] : std::initializer_list<std::pair<std::string_view, double>>{
-           {"", 1.0}, {"B", 1.0}, {"K", 0x1p10}, {"KB", 0x1p10}, {"KIB", 0x1p10}, {"M", 0x1p20}, {"MB", 0x1p20},
-           {"MIB", 0x1p20}, {"G", 0x1p30}, {"GB", 0x1p30}, {"GIB", 0x1p30}, {"T", 0x1p40}, {"TB", 0x1p40},
-           {"TIB", 0x1p40}})
-    if (unit == name) scale = factor;
-  if (used == 0 || scale == 0 || !(value > 0) || value * scale > 0x1p62)
-    throw Error(ErrorCode::usage, "--memory-limit", fmt::format("'{}' is not a memory size", text),
-                "give bytes or a number with K, M, G or T (powers of 1024), e.g. --memory-limit 2G");
-  return static_cast<std::uint64_t>(value * scale);
-}
-
-std::string human_bytes(std::uint64_t bytes) {
-  const double b = static_cast<double>(bytes);
-  if (b >= 0x1p30) return fmt::format("{:.1f} GiB", b / 0x1p30);
-  return fmt::format("{:.1f} MiB", b / 0x1p20);
-}
-
 // What streaming cannot do (the whole mesh at once, or formats without a streaming writer);
 // empty when the request can stream.
 std::string unstreamable_option(const ExtractArgs& args, const MeshWriteOptions& mesh_options) {

@@ -84,17 +84,6 @@ Index3 index3(const Volume& volume, std::uint64_t linear) {
           static_cast<std::int64_t>(linear / (nx * ny))};
 }
 
-std::string human_bytes(std::uint64_t bytes) {
-  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
-  double value = static_cast<double>(bytes);
-  int unit = 0;
-  while (value >= 1024.0 && unit < 4) {
-    value /= 1024.0;
-    ++unit;
-  }
-  return unit == 0 ? fmt::format("{} B", bytes) : fmt::format("{:.1f} {}", value, units[unit]);
-}
-
 bool has_finite_samples(const Volume& volume, const VolumeStats& stats) {
   return stats.nan_count + stats.inf_count < volume.sample_count();
 }

@@ -20,34 +20,6 @@
 namespace saddle::cli {
 namespace {
 
-// "2G", "1.5G", "512M", "800K", "1000000" (bytes); K, M, G and T are powers of 1024, an
-// optional trailing "B" or "iB" is accepted.
-std::uint64_t parse_memory_limit(const std::string& text) {
-  std::size_t used = 0;
-  double value = 0.0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  std::string unit = text.substr(used);
-  if (unit.size() >= 2 && (unit.substr(unit.size() - 2) == "iB" || unit.substr(unit.size() - 2) == "ib"))
-    unit.resize(unit.size() - 2);
-  else if (!unit.empty() && (unit.back() == 'B' || unit.back() == 'b') && unit.size() <= 2)
-    unit.pop_back();
-  double scale = 0.0;
-  if (unit.empty()) scale = 1.0;
-  else if (unit == "K" || unit == "k") scale = 1024.0;
-  else if (unit == "M" || unit == "m") scale = 1024.0 * 1024.0;
-  else if (unit == "G" || unit == "g") scale = 1024.0 * 1024.0 * 1024.0;
-  else if (unit == "T" || unit == "t") scale = 1024.0 * 1024.0 * 1024.0 * 1024.0;
-  const double bytes = value * scale;
-  if (used == 0 || scale == 0.0 || !std::isfinite(bytes) || bytes < 1.0 || bytes > 1.8e19)
-    throw Error(ErrorCode::usage, "--memory-limit", fmt::format("'{}' is not a memory size", text),
-                "write it as bytes or with K, M, G or T (powers of 1024), e.g. 2G");
-  return static_cast<std::uint64_t>(bytes);
-}
-
 // Vertex and face counts from a PLY header, so that the limit is checked before the mesh is
 // read; nullopt for any other file (those are read whole first).
 struct MeshCounts {
@@ -189,7 +161,7 @@ int run_verify(const VerifyArgs& args) {
   // Under --memory-limit the need is judged from the headers before anything large is read
   // where the formats allow (a volume that opens for slab reading, a PLY mesh), and again from
   // what was read otherwise.
-  const std::uint64_t limit = args.memory_limit.empty() ? 0 : parse_memory_limit(args.memory_limit);
+  const std::uint64_t limit = args.memory_limit.empty() ? 0 : parse_memory_size(args.memory_limit);
   std::optional<MeshCounts> header_counts;
   if (limit != 0) {
     std::optional<VolumeView> geometry;

@@ -86,8 +86,8 @@ TEST_F(CliVerifyMemory, AMalformedSizeIsAUsageError) {
     const CliResult r = verify("good.ply", {"--memory-limit", size});
     EXPECT_EQ(r.status, 1) << size;
     EXPECT_EQ(r.err, "saddle: error: --memory-limit: '" + std::string(size) +
-                         "' is not a memory size (hint: write it as bytes or with K, M, G or T (powers of 1024), "
-                         "e.g. 2G)\n")
+                         "' is not a memory size (hint: give bytes, or a number with K, M, G or T for powers of "
+                         "1024, e.g. 2G)\n")
         << size;
   }
 }
