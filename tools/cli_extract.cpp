@@ -2,7 +2,7 @@
 //
 // Order of work is chosen so that nothing is written unless it can be written whole: first
 // every option is checked (thresholds, method, output names and directories), then the volume
-// is read and scanned for NaN/Inf (by the Extractor), and only then are meshes extracted and
+// is read and scanned for NaN/Inf (by the Extractor or the plain scan), and only then are meshes extracted and
 // written, each atomically by saddle::write_mesh.
 #include <unistd.h>
 
@@ -38,6 +38,8 @@ namespace {
 
 // The demo field is designed around this level (see make_demo_volume).
 constexpr double kDemoThreshold = 0.0;
+// From this many thresholds on, the min-max octree is built once and queried per threshold.
+constexpr std::size_t kOctreeThresholds = 2;
 constexpr const char* kIsoPlaceholder = "{iso}";
 
 // "{iso}" in the pattern is replaced by the threshold; otherwise, when there are several
@@ -325,17 +327,26 @@ int run_extract(const ExtractArgs& args) {
     require_outputs_spare_inputs(named_outputs, volume_inputs(args.input, volume_info.files));
   }
 
-  // One octree for all thresholds; building it also rejects NaN/Inf samples.
+  // The library only knows the volume, the user knows the file: a problem with the samples
+  // (NaN/Inf, found by the scan before any extraction) names the input.
+  const auto name_input = [&](const Error& e) {
+    return Error(e.code(), args.input,
+                 e.context().empty() || e.context() == "volume" ? e.problem()
+                                                                : e.context() + ": " + e.problem(),
+                 e.hint());
+  };
+  // Building the min-max octree is a pass over every sample that costs more than the plain
+  // scan's classification of every cell, the most it can save per threshold (bench/README.md,
+  // "One-shot extraction"): it is built only for enough thresholds to pay it back. Both paths
+  // give the same bytes (tests/cli/cli_oneshot_test.cpp).
   std::optional<Extractor> extractor;
-  try {
-    extractor.emplace(volume, args.threads);
-  } catch (const Error& e) {
-    // The library only knows the volume, the user knows the file: name it.
-    if (args.input.empty() || e.context() == args.input) throw;
-    throw Error(e.code(), args.input,
-                e.context().empty() || e.context() == "volume" ? e.problem()
-                                                               : e.context() + ": " + e.problem(),
-                e.hint());
+  if (isos.size() >= kOctreeThresholds) {
+    try {
+      extractor.emplace(volume, args.threads);
+    } catch (const Error& e) {
+      if (args.input.empty() || e.context() == args.input) throw;
+      throw name_input(e);
+    }
   }
 
   nlohmann::ordered_json stats_list = nlohmann::ordered_json::array();
@@ -358,7 +369,15 @@ int run_extract(const ExtractArgs& args) {
 
     ExtractStats stats;
     const Stopwatch extract_clock;
-    Mesh full = extractor->extract(iso, options, &stats);
+    Mesh full = [&] {
+      if (extractor) return extractor->extract(iso, options, &stats);
+      try {
+        return extract(volume, iso, options, &stats);
+      } catch (const Error& e) {
+        if (args.input.empty() || e.context() != "volume") throw;
+        throw name_input(e);
+      }
+    }();
     const double extract_seconds = extract_clock.seconds();
     bar.finish();
     // The filters keep or drop whole components; --verify (below, after writing) certifies
@@ -390,8 +409,8 @@ int run_extract(const ExtractArgs& args) {
         {"dims", volume.dims()},
         {"type", std::string(scalar_name(volume.type()))},
         {"read_seconds", read_seconds},
-        {"octree_build_seconds", extractor->octree_build_seconds()},
-        {"octree_bytes", extractor->octree_bytes()},
+        {"octree_build_seconds", extractor ? extractor->octree_build_seconds() : 0.0},
+        {"octree_bytes", extractor ? extractor->octree_bytes() : std::uint64_t{0}},
         {"extract_seconds", extract_seconds},
         {"write_seconds", write_seconds},
         {"vertices", mesh.vertex_count()},

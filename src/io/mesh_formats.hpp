@@ -224,6 +224,12 @@ class OutputBuffer {
     file_.write(buffer_.data(), buffer_.size());
     buffer_.clear();
   }
+  // Bytes that are already laid out as the file wants them (a mesh array): straight to the
+  // file, after what the buffer holds, without passing through the buffer.
+  void write_through(const char* data, std::size_t size) {
+    flush();
+    file_.write(data, size);
+  }
 
  private:
   AtomicFile& file_;
@@ -232,6 +238,8 @@ class OutputBuffer {
 
 // Records handled between two flush_if_full() calls by the writers' packing loops.
 inline constexpr std::size_t kRecordsPerBatch = 1 << 16;
+// Text records (at most a few hundred bytes each) handled between two flush_if_full() calls.
+inline constexpr std::size_t kTextRecordsPerBatch = 1 << 12;
 
 // ---- the formats ------------------------------------------------------------------------
 

@@ -19,6 +19,7 @@
 #include <array>
 #include <optional>
 
+#include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace saddle::io {
@@ -560,92 +561,41 @@ Mesh read_ply(const InputFile& file) {
 
 namespace {
 
-void write_header(const Mesh& mesh, OutputBuffer& out, bool ascii) {
-  fmt::format_to(out.appender(),
-                 "ply\nformat {} 1.0\ncomment {}\nelement vertex {}\n"
-                 "property float x\nproperty float y\nproperty float z\n",
-                 ascii ? "ascii" : "binary_little_endian", writer_banner(), mesh.vertex_count());
-  if (mesh.has_normals()) out.append("property float nx\nproperty float ny\nproperty float nz\n");
-  if (mesh.has_values()) out.append("property float value\n");
-  if (mesh.has_components()) out.append("property uint component\n");
-  fmt::format_to(out.appender(), "element face {}\nproperty list uchar uint vertex_indices\n", mesh.triangle_count());
-  if (mesh.has_components()) out.append("property uint component\n");
-  out.append("end_header\n");
-}
-
-void write_binary_body(const Mesh& mesh, OutputBuffer& out) {
-  const bool normals = mesh.has_normals();
-  const bool values = mesh.has_values();
-  const bool components = mesh.has_components();
-  const std::size_t record = 12 + (normals ? 12 : 0) + (values ? 4 : 0) + (components ? 4 : 0);
+// Binary records are encoded a batch at a time into the output buffer; when a vertex record
+// is the position alone, the positions go to the file straight from the mesh's memory (no
+// copy at all), in slices so that the progress observer still moves.
+void write_binary_body(const Mesh& mesh, encode::PlyLayout layout, OutputBuffer& out) {
   const std::size_t vertices = mesh.vertex_count();
-  for (std::size_t first = 0; first < vertices; first += kRecordsPerBatch) {
-    const std::size_t last = std::min(vertices, first + kRecordsPerBatch);
-    char* p = out.claim((last - first) * record);
-    for (std::size_t v = first; v < last; ++v) {
-      for (float c : mesh.positions[v]) {
-        store_le(p, c);
-        p += 4;
-      }
-      if (normals) {
-        for (float c : mesh.normals[v]) {
-          store_le(p, c);
-          p += 4;
-        }
-      }
-      if (values) {
-        store_le(p, mesh.values[v]);
-        p += 4;
-      }
-      if (components) {
-        store_le(p, mesh.vertex_component[v]);
-        p += 4;
-      }
+  if (layout.positions_only() && encode::kLittleEndianHost) {
+    out.flush();
+    constexpr std::size_t kSlice = std::size_t{16} << 20;
+    const char* bytes = reinterpret_cast<const char*>(mesh.positions.data());
+    const std::size_t total = vertices * sizeof(Vec3f);
+    for (std::size_t at = 0; at < total; at += kSlice) out.write_through(bytes + at, std::min(kSlice, total - at));
+  } else {
+    const std::size_t record = layout.vertex_record();
+    for (std::size_t first = 0; first < vertices; first += kRecordsPerBatch) {
+      const std::size_t last = std::min(vertices, first + kRecordsPerBatch);
+      encode::ply_binary_vertices(mesh, layout, first, last, out.claim((last - first) * record));
+      out.flush_if_full();
     }
-    out.flush_if_full();
   }
-
-  const std::size_t face_record = 1 + 3 * 4 + (components ? 4 : 0);
+  const std::size_t face_record = layout.face_record();
   const std::size_t triangles = mesh.triangle_count();
   for (std::size_t first = 0; first < triangles; first += kRecordsPerBatch) {
     const std::size_t last = std::min(triangles, first + kRecordsPerBatch);
-    char* p = out.claim((last - first) * face_record);
-    for (std::size_t t = first; t < last; ++t) {
-      *p++ = 3;
-      for (std::uint32_t index : mesh.triangles[t]) {
-        store_le(p, index);
-        p += 4;
-      }
-      if (components) {
-        store_le(p, mesh.triangle_component[t]);
-        p += 4;
-      }
-    }
+    encode::ply_binary_faces(mesh, layout, first, last, out.claim((last - first) * face_record));
     out.flush_if_full();
   }
 }
 
-void write_ascii_body(const Mesh& mesh, OutputBuffer& out) {
-  const bool normals = mesh.has_normals();
-  const bool values = mesh.has_values();
-  for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
-    const Vec3f& p = mesh.positions[v];
-    // `{}` is fmt's shortest representation that reads back to the same float.
-    fmt::format_to(out.appender(), FMT_COMPILE("{} {} {}"), p[0], p[1], p[2]);
-    if (normals) {
-      const Vec3f& n = mesh.normals[v];
-      fmt::format_to(out.appender(), FMT_COMPILE(" {} {} {}"), n[0], n[1], n[2]);
-    }
-    if (values) fmt::format_to(out.appender(), FMT_COMPILE(" {}"), mesh.values[v]);
-    if (mesh.has_components()) fmt::format_to(out.appender(), FMT_COMPILE(" {}"), mesh.vertex_component[v]);
-    out.append("\n");
+void write_ascii_body(const Mesh& mesh, encode::PlyLayout layout, OutputBuffer& out) {
+  for (std::size_t first = 0; first < mesh.vertex_count(); first += kTextRecordsPerBatch) {
+    encode::ply_ascii_vertices(out.text(), mesh, layout, first, std::min(mesh.vertex_count(), first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
-  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
-    const Triangle& t = mesh.triangles[i];
-    fmt::format_to(out.appender(), FMT_COMPILE("3 {} {} {}"), t[0], t[1], t[2]);
-    if (mesh.has_components()) fmt::format_to(out.appender(), FMT_COMPILE(" {}"), mesh.triangle_component[i]);
-    out.append("\n");
+  for (std::size_t first = 0; first < mesh.triangle_count(); first += kTextRecordsPerBatch) {
+    encode::ply_ascii_faces(out.text(), mesh, layout, first, std::min(mesh.triangle_count(), first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
 }
@@ -654,11 +604,12 @@ void write_ascii_body(const Mesh& mesh, OutputBuffer& out) {
 
 void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii) {
   OutputBuffer out(file);
-  write_header(mesh, out, ascii);
+  const encode::PlyLayout layout = encode::PlyLayout::of(mesh);
+  encode::ply_header(out.text(), layout, mesh.vertex_count(), mesh.triangle_count(), ascii, writer_banner());
   if (ascii) {
-    write_ascii_body(mesh, out);
+    write_ascii_body(mesh, layout, out);
   } else {
-    write_binary_body(mesh, out);
+    write_binary_body(mesh, layout, out);
   }
   out.flush();
 }

@@ -15,6 +15,10 @@ saddle_add_test(cli_test
 # The tests run the program, so building them must build it too.
 add_dependencies(cli_test saddle_cli)
 
+# One threshold by a plain scan, several through the octree: the same bytes either way.
+saddle_add_test(cli_oneshot_test cli_runner.cpp cli_oneshot_test.cpp)
+add_dependencies(cli_oneshot_test saddle_cli)
+
 # Closed solids, component filters and measures (extract --closed ..., verify --closed, info MESH).
 saddle_add_test(cli_solids_test cli_runner.cpp cli_solids_test.cpp)
 add_dependencies(cli_solids_test saddle_cli)

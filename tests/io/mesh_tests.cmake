@@ -29,3 +29,6 @@ if(SADDLE_VTK_PYTHON)
                    $<TARGET_FILE:saddle_cli> ${PROJECT_SOURCE_DIR}/tests/data)
   set_tests_properties(vtk_readback PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
+
+# The PLY record encoders that every PLY writer shares (src/io/mesh_encode.hpp).
+saddle_add_test(test_mesh_encode ${CMAKE_CURRENT_LIST_DIR}/test_mesh_encode.cpp)
