@@ -1,4 +1,4 @@
-// saddle — the record encoders of the mesh writers (private to src/io).
+// saddle — the record encoders of the mesh writers: PLY, STL, OBJ, OFF (private to src/io).
 //
 // Each encoder turns a range of a mesh's vertices [v0, v1) or triangles [f0, f1) into the
 // bytes of one format, so that a writer holding the whole mesh (mesh_ply.cpp, mesh_stl.cpp)
@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -157,6 +158,89 @@ inline void ply_ascii_faces(fmt::memory_buffer& out, const Mesh& mesh, PlyLayout
     fmt::format_to(fmt::appender(out), FMT_COMPILE("3 {} {} {}"), t[0], t[1], t[2]);
     if (layout.components) fmt::format_to(fmt::appender(out), FMT_COMPILE(" {}"), mesh.triangle_component[i]);
     out.push_back('\n');
+  }
+}
+
+// ---- STL ----------------------------------------------------------------------------------
+
+inline constexpr std::size_t kStlFacetSize = 50;
+
+// Binary STL facets [f0, f1) into `dst` ((f1 - f0) * kStlFacetSize bytes): the unit normal of
+// the triangle, its three corners, and a zero attribute count.
+inline char* stl_binary_facets(const Mesh& mesh, std::size_t f0, std::size_t f1, char* dst) noexcept {
+  char* p = dst;
+  for (std::size_t t = f0; t < f1; ++t) {
+    const Vec3f& a = mesh.positions[mesh.triangles[t][0]];
+    const Vec3f& b = mesh.positions[mesh.triangles[t][1]];
+    const Vec3f& c = mesh.positions[mesh.triangles[t][2]];
+    // The facet normal in double: float cross products of long thin triangles lose most of
+    // their digits to cancellation.
+    const double ux = double{b[0]} - a[0], uy = double{b[1]} - a[1], uz = double{b[2]} - a[2];
+    const double vx = double{c[0]} - a[0], vy = double{c[1]} - a[1], vz = double{c[2]} - a[2];
+    double nx = uy * vz - uz * vy;
+    double ny = uz * vx - ux * vz;
+    double nz = ux * vy - uy * vx;
+    const double length = std::sqrt(nx * nx + ny * ny + nz * nz);
+    if (length > 0 && std::isfinite(length)) {
+      nx /= length;
+      ny /= length;
+      nz /= length;
+    } else {
+      nx = ny = nz = 0;  // a degenerate triangle has no direction
+    }
+    const std::array<float, 12> facet{
+        static_cast<float>(nx), static_cast<float>(ny), static_cast<float>(nz),
+        a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]};
+    p = detail::put_le(p, facet);
+    p = detail::put_le(p, std::uint16_t{0});  // attribute byte count: unused
+  }
+  return p;
+}
+
+// ---- OBJ and OFF text -------------------------------------------------------------------
+
+// OBJ `v` lines (or `vn` lines with `normals`) for vertices [v0, v1).
+inline void obj_vertices(fmt::memory_buffer& out, const Buffer<Vec3f>& points, bool normals, std::size_t v0,
+                         std::size_t v1) {
+  for (std::size_t v = v0; v < v1; ++v) {
+    const Vec3f& p = points[v];
+    if (normals) {
+      fmt::format_to(fmt::appender(out), FMT_COMPILE("vn {} {} {}\n"), p[0], p[1], p[2]);
+    } else {
+      fmt::format_to(fmt::appender(out), FMT_COMPILE("v {} {} {}\n"), p[0], p[1], p[2]);
+    }
+  }
+}
+
+// OBJ `f` lines for triangles [f0, f1), indices counted from 1 (`i//i` with normals).
+inline void obj_faces(fmt::memory_buffer& out, const Mesh& mesh, bool normals, std::size_t f0, std::size_t f1) {
+  for (std::size_t i = f0; i < f1; ++i) {
+    const Triangle& t = mesh.triangles[i];
+    // Widened first so that index 4294967295 does not wrap to 0.
+    const std::uint64_t a = std::uint64_t{t[0]} + 1;
+    const std::uint64_t b = std::uint64_t{t[1]} + 1;
+    const std::uint64_t c = std::uint64_t{t[2]} + 1;
+    if (normals) {
+      fmt::format_to(fmt::appender(out), FMT_COMPILE("f {0}//{0} {1}//{1} {2}//{2}\n"), a, b, c);
+    } else {
+      fmt::format_to(fmt::appender(out), FMT_COMPILE("f {} {} {}\n"), a, b, c);
+    }
+  }
+}
+
+// OFF vertex lines [v0, v1).
+inline void off_vertices(fmt::memory_buffer& out, const Mesh& mesh, std::size_t v0, std::size_t v1) {
+  for (std::size_t v = v0; v < v1; ++v) {
+    const Vec3f& p = mesh.positions[v];
+    fmt::format_to(fmt::appender(out), FMT_COMPILE("{} {} {}\n"), p[0], p[1], p[2]);
+  }
+}
+
+// OFF face lines [f0, f1).
+inline void off_faces(fmt::memory_buffer& out, const Mesh& mesh, std::size_t f0, std::size_t f1) {
+  for (std::size_t i = f0; i < f1; ++i) {
+    const Triangle& t = mesh.triangles[i];
+    fmt::format_to(fmt::appender(out), FMT_COMPILE("3 {} {} {}\n"), t[0], t[1], t[2]);
   }
 }
 

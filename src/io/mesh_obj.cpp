@@ -13,6 +13,7 @@
 // OBJ has no place for per-vertex values; they are not written.
 #include <fmt/compile.h>
 
+#include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace saddle::io {
@@ -138,26 +139,20 @@ void write_obj(const Mesh& mesh, AtomicFile& file) {
   OutputBuffer out(file);
   fmt::format_to(out.appender(), "# {}\n# {} vertices, {} triangles\n", writer_banner(),
                  mesh.vertex_count(), mesh.triangle_count());
-  for (const Vec3f& p : mesh.positions) {
-    // `{}` is fmt's shortest representation that reads back to the same float.
-    fmt::format_to(out.appender(), FMT_COMPILE("v {} {} {}\n"), p[0], p[1], p[2]);
+  // Text records are formatted a batch at a time between checks of the buffer's size.
+  const std::size_t vertices = mesh.vertex_count();
+  for (std::size_t first = 0; first < vertices; first += kTextRecordsPerBatch) {
+    encode::obj_vertices(out.text(), mesh.positions, false, first, std::min(vertices, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
-  for (const Vec3f& n : mesh.normals) {
-    fmt::format_to(out.appender(), FMT_COMPILE("vn {} {} {}\n"), n[0], n[1], n[2]);
+  for (std::size_t first = 0; first < mesh.normals.size(); first += kTextRecordsPerBatch) {
+    encode::obj_vertices(out.text(), mesh.normals, true, first, std::min(mesh.normals.size(), first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
   const bool normals = mesh.has_normals();
-  for (const Triangle& t : mesh.triangles) {
-    // OBJ counts from 1; widen first so that index 4294967295 does not wrap to 0.
-    const std::uint64_t a = std::uint64_t{t[0]} + 1;
-    const std::uint64_t b = std::uint64_t{t[1]} + 1;
-    const std::uint64_t c = std::uint64_t{t[2]} + 1;
-    if (normals) {
-      fmt::format_to(out.appender(), FMT_COMPILE("f {0}//{0} {1}//{1} {2}//{2}\n"), a, b, c);
-    } else {
-      fmt::format_to(out.appender(), FMT_COMPILE("f {} {} {}\n"), a, b, c);
-    }
+  const std::size_t triangles = mesh.triangle_count();
+  for (std::size_t first = 0; first < triangles; first += kTextRecordsPerBatch) {
+    encode::obj_faces(out.text(), mesh, normals, first, std::min(triangles, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
   out.flush();

@@ -12,6 +12,7 @@
 // and we leave normals out so that every OFF reader (many know no NOFF) accepts the file.
 #include <fmt/compile.h>
 
+#include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace saddle::io {
@@ -153,13 +154,14 @@ Mesh read_off(const InputFile& file) {
 void write_off(const Mesh& mesh, AtomicFile& file) {
   OutputBuffer out(file);
   fmt::format_to(out.appender(), "OFF\n{} {} 0\n", mesh.vertex_count(), mesh.triangle_count());
-  for (const Vec3f& p : mesh.positions) {
-    // `{}` is fmt's shortest representation that reads back to the same float.
-    fmt::format_to(out.appender(), FMT_COMPILE("{} {} {}\n"), p[0], p[1], p[2]);
+  // Text records are formatted a batch at a time between checks of the buffer's size.
+  const std::size_t vertices = mesh.vertex_count(), triangles = mesh.triangle_count();
+  for (std::size_t first = 0; first < vertices; first += kTextRecordsPerBatch) {
+    encode::off_vertices(out.text(), mesh, first, std::min(vertices, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
-  for (const Triangle& t : mesh.triangles) {
-    fmt::format_to(out.appender(), FMT_COMPILE("3 {} {} {}\n"), t[0], t[1], t[2]);
+  for (std::size_t first = 0; first < triangles; first += kTextRecordsPerBatch) {
+    encode::off_faces(out.text(), mesh, first, std::min(triangles, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
   out.flush();

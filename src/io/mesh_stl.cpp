@@ -17,13 +17,14 @@
 // the Mesh's per-vertex normals have no place in STL.
 #include <cmath>
 
+#include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
 namespace saddle::io {
 namespace {
 
 constexpr std::size_t kHeaderSize = 80;
-constexpr std::size_t kFacetSize = 50;
+constexpr std::size_t kFacetSize = encode::kStlFacetSize;
 
 // Turns corner positions into indexed vertices, keeping the first occurrence's order: an
 // open-addressing hash table of vertex indices keyed by the position's bits.
@@ -224,36 +225,7 @@ void write_stl(const Mesh& mesh, AtomicFile& file) {
   const std::size_t triangles = mesh.triangle_count();
   for (std::size_t first = 0; first < triangles; first += kRecordsPerBatch) {
     const std::size_t last = std::min(triangles, first + kRecordsPerBatch);
-    char* p = out.claim((last - first) * kFacetSize);
-    for (std::size_t t = first; t < last; ++t) {
-      const Vec3f& a = mesh.positions[mesh.triangles[t][0]];
-      const Vec3f& b = mesh.positions[mesh.triangles[t][1]];
-      const Vec3f& c = mesh.positions[mesh.triangles[t][2]];
-      // The facet normal in double: float cross products of long thin triangles lose most of
-      // their digits to cancellation.
-      const double ux = double{b[0]} - a[0], uy = double{b[1]} - a[1], uz = double{b[2]} - a[2];
-      const double vx = double{c[0]} - a[0], vy = double{c[1]} - a[1], vz = double{c[2]} - a[2];
-      double nx = uy * vz - uz * vy;
-      double ny = uz * vx - ux * vz;
-      double nz = ux * vy - uy * vx;
-      const double length = std::sqrt(nx * nx + ny * ny + nz * nz);
-      if (length > 0 && std::isfinite(length)) {
-        nx /= length;
-        ny /= length;
-        nz /= length;
-      } else {
-        nx = ny = nz = 0;  // a degenerate triangle has no direction
-      }
-      const std::array<float, 12> facet{
-          static_cast<float>(nx), static_cast<float>(ny), static_cast<float>(nz),
-          a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]};
-      for (float f : facet) {
-        store_le(p, f);
-        p += 4;
-      }
-      store_le(p, std::uint16_t{0});  // attribute byte count: unused
-      p += 2;
-    }
+    encode::stl_binary_facets(mesh, first, last, out.claim((last - first) * kFacetSize));
     out.flush_if_full();
   }
   out.flush();
