@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs everything saddle needs to build and test on Debian 12 (bookworm). gcc: FindHDF5
 # checks libhdf5 with a C program.
-# Usage: scripts/install-deps.sh [--bench]   (--bench adds VTK for the peer benchmarks)
+# Usage: scripts/install-deps.sh [--bench]   (--bench adds VTK for the peer benchmarks and
+# matplotlib for bench/plot_ns_per_triangle.py)
 set -euo pipefail
 packages=(
   cmake ninja-build g++ pkg-config
@@ -12,7 +13,7 @@ packages=(
   python3-dev python3-numpy pybind11-dev python3-pytest python3-skimage python3-scipy
   python3-setuptools python3-wheel python3-pip python3-venv python3-vtk9
 )
-if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev); fi
+if [[ "${1:-}" == "--bench" ]]; then packages+=(libvtk9-dev python3-matplotlib); fi
 SUDO=""
 if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive

@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Nanoseconds per triangle against volume size: saddle's `saddle` and `mc` methods and VTK's
+vtkFlyingEdges3D, on 1 and 2 threads, each configuration in a fresh saddle_bench process.
+
+  bench/plot_ns_per_triangle.py BUILD_DIR [--volume gyroid] [--sizes 64,96,128,160,192,256] [--repeat 3]
+  bench/plot_ns_per_triangle.py --plot-only     # redraw from bench/ns_per_triangle.json
+
+Writes bench/ns_per_triangle.json (the measurements, with the CPU model and the machine's load
+average before and after) and bench/ns_per_triangle.png (drawn with matplotlib; Debian:
+python3-matplotlib, installed by scripts/install-deps.sh --bench), and rewrites the table
+between the BEGIN/END NS PER TRIANGLE markers of bench/README.md.
+"""
+import json, os, platform, subprocess, sys, datetime
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+METHODS = ["saddle", "mc", "vtk-flying-edges"]
+LABELS = {"saddle": "saddle", "mc": "saddle mc", "vtk-flying-edges": "VTK FlyingEdges3D"}
+
+
+def option(name, default):
+    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
+
+
+def cpu_model():
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def load():
+    try:
+        return open("/proc/loadavg").read().split()[:3]
+    except OSError:
+        return ["?", "?", "?"]
+
+
+def measure(build):
+    exe = os.path.join(build, "bench", "saddle_bench")
+    volume = option("--volume", "gyroid")
+    sizes = [int(s) for s in option("--sizes", "64,96,128,160,192,256").split(",")]
+    repeat = option("--repeat", "3")
+    data = {"cpu": cpu_model(), "hardware_threads": os.cpu_count(), "system": f"{platform.system()} {platform.release()}",
+            "date": datetime.date.today().isoformat(), "volume": volume, "repeat": int(repeat),
+            "load_before": load(), "rows": []}
+    for n in sizes:
+        for threads in (1, 2):
+            for m in METHODS:
+                args = [exe, "--volume", volume, "--n", str(n), "--method", m, "--threads", str(threads),
+                        "--repeat", repeat]
+                out = subprocess.run(args, capture_output=True, text=True)
+                if out.returncode != 0:
+                    print("skipped", n, m, threads, out.stderr.strip(), file=sys.stderr)
+                    continue
+                d = json.loads(out.stdout.strip().splitlines()[-1])
+                data["rows"].append(d)
+                print(f'{volume} {n}³ {m:18} t{threads} {d["median_seconds"]*1e3:9.1f} ms '
+                      f'{1e9 * d["median_seconds"] / max(d["triangles"], 1):6.1f} ns/tri', flush=True)
+    data["load_after"] = load()
+    with open(os.path.join(HERE, "ns_per_triangle.json"), "w") as f:
+        json.dump(data, f, indent=1)
+    return data
+
+
+def ns(d, key="median_seconds"):
+    return 1e9 * d[key] / max(d["triangles"], 1)
+
+
+def plot(data):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, threads in zip(axes, (1, 2)):
+        for m, style in zip(METHODS, ("o-", "s--", "^-")):
+            rows = sorted((r for r in data["rows"] if r["method"] == m and r["threads"] == threads), key=lambda r: r["n"])
+            ax.plot([r["n"] for r in rows], [ns(r) for r in rows], style, label=LABELS[m])
+        ax.set_title(f'{threads} thread{"s" if threads > 1 else ""}')
+        ax.set_xlabel(f'{data["volume"]} volume size n (n³ samples)')
+        ax.set_xscale("log", base=2)
+        sizes = sorted({r["n"] for r in data["rows"]})
+        ax.set_xticks(sizes)
+        ax.set_xticklabels([str(s) for s in sizes])
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("ns per triangle (median warm run)")
+    axes[0].set_ylim(bottom=0)
+    axes[1].legend()
+    fig.suptitle(f'{data["cpu"]}, {data["date"]}, load average {data["load_before"][0]} before / '
+                 f'{data["load_after"][0]} after', fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(HERE, "ns_per_triangle.png"), dpi=110)
+
+
+def table(data):
+    lines = [f'Measured {data["date"]} on {data["cpu"]}, {data["hardware_threads"]} hardware threads, '
+             f'{data["system"]}; {data["volume"]}, median of the warm runs of {data["repeat"]} per fresh process; '
+             f'load average (1 min) {data["load_before"][0]} before and {data["load_after"][0]} after the run.', "",
+             "| n³ | method | threads | median ms | cold ms | triangles | ns/triangle | × FlyingEdges |", "|---|---|---|---|---|---|---|---|"]
+    fe = {(r["n"], r["threads"]): r for r in data["rows"] if r["method"] == "vtk-flying-edges"}
+    for r in sorted(data["rows"], key=lambda r: (r["n"], r["threads"], METHODS.index(r["method"]))):
+        ref = fe.get((r["n"], r["threads"]))
+        ratio = f'{r["median_seconds"] / ref["median_seconds"]:.2f}' if ref else "–"
+        lines.append(f'| {r["n"]}³ | {r["method"]} | {r["threads"]} | {r["median_seconds"]*1e3:.1f} | '
+                     f'{r["cold_seconds"]*1e3:.1f} | {r["triangles"]:,} | {ns(r):.1f} | {ratio} |')
+    path = os.path.join(HERE, "README.md")
+    text = open(path).read()
+    begin, end = "<!-- BEGIN NS PER TRIANGLE -->", "<!-- END NS PER TRIANGLE -->"
+    block = begin + "\n" + "\n".join(lines) + "\n" + end
+    if begin in text:
+        text = text[:text.index(begin)] + block + text[text.index(end) + len(end):]
+    else:
+        text += "\n" + block + "\n"
+    open(path, "w").write(text)
+
+
+def main():
+    if "--plot-only" in sys.argv:
+        data = json.load(open(os.path.join(HERE, "ns_per_triangle.json")))
+    else:
+        data = measure(sys.argv[1])
+    plot(data)
+    table(data)
+
+
+if __name__ == "__main__":
+    main()
