@@ -10,3 +10,6 @@ saddle_add_test(test_volume_io
   ${CMAKE_CURRENT_LIST_DIR}/test_volume_data_end.cpp)
 # The data-end tests build their compressed fixtures with zlib.
 target_link_libraries(test_volume_io PRIVATE ZLIB::ZLIB)
+
+# Large stored-sample reads (pieces and huge-page advice of ByteSource::read_exact).
+saddle_add_test(test_volume_large_read ${CMAKE_CURRENT_LIST_DIR}/test_volume_large_read.cpp)
