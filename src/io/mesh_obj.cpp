@@ -139,35 +139,24 @@ void write_obj_header(OutputBuffer& out, std::uint64_t vertices, std::uint64_t t
   fmt::format_to(out.appender(), "# {}\n# {} vertices, {} triangles\n", writer_banner(), vertices, triangles);
 }
 
+// Text records are formatted a batch at a time between checks of the buffer's size.
 void write_obj_positions(OutputBuffer& out, const Vec3f* positions, std::size_t count) {
-  for (std::size_t v = 0; v < count; ++v) {
-    const Vec3f& p = positions[v];
-    // `{}` is fmt's shortest representation that reads back to the same float.
-    fmt::format_to(out.appender(), FMT_COMPILE("v {} {} {}\n"), p[0], p[1], p[2]);
+  for (std::size_t first = 0; first < count; first += kTextRecordsPerBatch) {
+    encode::obj_vertices(out.text(), positions, false, first, std::min(count, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
 }
 
 void write_obj_normals(OutputBuffer& out, const Vec3f* normals, std::size_t count) {
-  for (std::size_t v = 0; v < count; ++v) {
-    const Vec3f& n = normals[v];
-    fmt::format_to(out.appender(), FMT_COMPILE("vn {} {} {}\n"), n[0], n[1], n[2]);
+  for (std::size_t first = 0; first < count; first += kTextRecordsPerBatch) {
+    encode::obj_vertices(out.text(), normals, true, first, std::min(count, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
 }
 
 void write_obj_faces(OutputBuffer& out, const Triangle* triangles, std::size_t count, bool normals) {
-  for (std::size_t i = 0; i < count; ++i) {
-    const Triangle& t = triangles[i];
-    // OBJ counts from 1; widen first so that index 4294967295 does not wrap to 0.
-    const std::uint64_t a = std::uint64_t{t[0]} + 1;
-    const std::uint64_t b = std::uint64_t{t[1]} + 1;
-    const std::uint64_t c = std::uint64_t{t[2]} + 1;
-    if (normals) {
-      fmt::format_to(out.appender(), FMT_COMPILE("f {0}//{0} {1}//{1} {2}//{2}\n"), a, b, c);
-    } else {
-      fmt::format_to(out.appender(), FMT_COMPILE("f {} {} {}\n"), a, b, c);
-    }
+  for (std::size_t first = 0; first < count; first += kTextRecordsPerBatch) {
+    encode::obj_faces(out.text(), triangles, normals, first, std::min(count, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
 }

@@ -155,19 +155,17 @@ void write_off_header(OutputBuffer& out, std::uint64_t vertices, std::uint64_t t
   fmt::format_to(out.appender(), "OFF\n{} {} 0\n", vertices, triangles);
 }
 
+// Text records are formatted a batch at a time between checks of the buffer's size.
 void write_off_positions(OutputBuffer& out, const Vec3f* positions, std::size_t count) {
-  for (std::size_t v = 0; v < count; ++v) {
-    const Vec3f& p = positions[v];
-    // `{}` is fmt's shortest representation that reads back to the same float.
-    fmt::format_to(out.appender(), FMT_COMPILE("{} {} {}\n"), p[0], p[1], p[2]);
+  for (std::size_t first = 0; first < count; first += kTextRecordsPerBatch) {
+    encode::off_vertices(out.text(), positions, first, std::min(count, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
 }
 
 void write_off_faces(OutputBuffer& out, const Triangle* triangles, std::size_t count) {
-  for (std::size_t i = 0; i < count; ++i) {
-    const Triangle& t = triangles[i];
-    fmt::format_to(out.appender(), FMT_COMPILE("3 {} {} {}\n"), t[0], t[1], t[2]);
+  for (std::size_t first = 0; first < count; first += kTextRecordsPerBatch) {
+    encode::off_faces(out.text(), triangles, first, std::min(count, first + kTextRecordsPerBatch));
     out.flush_if_full();
   }
 }

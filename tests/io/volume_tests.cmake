@@ -14,3 +14,6 @@ target_link_libraries(test_volume_io PRIVATE ZLIB::ZLIB)
 saddle_add_test(test_volume_slab ${CMAKE_CURRENT_LIST_DIR}/test_volume_slab.cpp)
 target_link_libraries(test_volume_slab PRIVATE ZLIB::ZLIB)
 target_include_directories(test_volume_slab PRIVATE ${NIFTI1_INCLUDE_DIR})
+
+# Large stored-sample reads (pieces and huge-page advice of ByteSource::read_exact).
+saddle_add_test(test_volume_large_read ${CMAKE_CURRENT_LIST_DIR}/test_volume_large_read.cpp)
