@@ -55,11 +55,9 @@ def test_no_growth_over_a_thousand_extractions():
 
 
 @pytest.mark.skipif(SANITIZED, reason="AddressSanitizer's quarantine grows RSS by design")
-@pytest.mark.xfail(strict=True, reason=(
-    "each extraction creates a tbb::task_arena (src/extract/pipeline.cpp), and Debian 12's oneTBB "
-    "2021.8 keeps about 7 KB per arena that worker threads joined: RSS grows ~7 MB per 1,000 "
-    "multi-threaded extractions; reusing one arena per worker count would end it"))
 def test_no_rss_growth_over_a_thousand_multithreaded_extractions():
+    # oneTBB keeps a few kilobytes per task arena that workers joined: the library borrows its
+    # arenas from a pool (src/core/arenas.hpp) instead of creating one per call.
     volume = gyroid(12)
     ex = saddle.Extractor(volume)
     for _ in range(300):

@@ -3,12 +3,12 @@
 #include <tbb/blocked_range.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <atomic>
 #include <limits>
 
+#include "core/arenas.hpp"
 #include "core/dispatch.hpp"
 
 namespace saddle::accel {
@@ -40,7 +40,7 @@ MinMaxOctree::MinMaxOctree(const VolumeView& volume, int threads, ProgressPoll* 
   // Never more workers than hardware threads, as in the pipeline: TBB would cap them anyway and
   // say so on stderr. (accel may not use extract, so the two-line rule is not shared.)
   const int hardware = tbb::info::default_concurrency();
-  tbb::task_arena arena(threads > 0 ? std::min(threads, hardware) : hardware);
+  ArenaLease arena(threads > 0 ? std::min(threads, hardware) : hardware);
   std::atomic<std::int64_t> done{0};
   dispatch_scalar(volume.type, [&](auto tag) {
     using T = typename decltype(tag)::type;

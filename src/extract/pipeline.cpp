@@ -39,6 +39,7 @@
 #include "assembly/vertex_ids.hpp"
 #include "cases/cube.hpp"
 #include "cases/triangulation.hpp"
+#include "core/arenas.hpp"
 #include "saddle/progress.hpp"
 #include "core/dispatch.hpp"
 #include "extract/pipeline.hpp"
@@ -717,7 +718,7 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
   std::optional<tbb::global_control> forced_workers;
   if (partition.slabs > 0)
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
-  tbb::task_arena arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
+  ArenaLease arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
   Mesh mesh;
   // Progress and stop requests: the calling thread reports between cell layers (it takes part
   // in both passes); every worker checks the stop flag before each layer.

@@ -3,13 +3,13 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
 
+#include "core/arenas.hpp"
 #include "extract/view_samples.hpp"
 #include "topology/embedding.hpp"
 #include "topology/monotone.hpp"
@@ -432,7 +432,7 @@ class Mover {
 
 Result apply(const VolumeView& volume, double iso, const ExtractOptions& options, const pipeline::Carriers& carriers,
              Mesh& mesh, const std::function<void(double)>& progress) {
-  tbb::task_arena arena(pipeline::worker_count(options.threads));
+  ArenaLease arena(pipeline::worker_count(options.threads));
   Result result;
   arena.execute([&] {
     Mover mover(volume, iso, options, carriers, mesh);
