@@ -118,6 +118,40 @@ Mesh extract(const VolumeView& volume, double iso, const ExtractOptions& options
 Mesh extract(const Volume& volume, double iso, const ExtractOptions& options = {},
              ExtractStats* stats = nullptr);
 
+// Meshes in a NumPy array's axis order, laid out as scikit-image's marching_cubes returns them.
+//
+// A NumPy caller indexes samples as volume[k, j, i] (i = x, the view's fastest axis).
+// extract_array_order() gives the mesh of extract() with
+//   positions  scale · (k, j, i): columns in array-axis order (index frame of `volume`),
+//   triangles  wound by the right-hand rule in those columns toward increasing values (`descent`,
+//              scikit-image's default: its left-hand rule toward decreasing values) or toward
+//              decreasing values (`descent` false, scikit-image's 'ascent'),
+//   normals    always: unit index-space normals toward decreasing values, (k, j, i) columns,
+//   values     always: scikit-image's measure — for each vertex the largest spread
+//              max(0, max(v - iso)) - min(0, min(v - iso)) of the corner samples v (as float32)
+//              of the cells whose triangles use it,
+// each written once, in this layout, by the extraction itself or one pass over the vertices
+// (no array is rearranged or copied afterwards), so a binding hands them over as they are.
+// The vertices and triangles are those of extract() in the same order; without a mask the mesh
+// does not depend on the thread count either.
+struct ArrayOrderOptions {
+  Method method = Method::saddle;
+  double scale = 1.0;    // > 0; scikit-image's step_size, for a view of every step-th sample
+  bool descent = true;
+  // Optional, with volume's dims and a 1-byte type: the cell with lowest corner (i, j, k) is kept
+  // when the mask is nonzero at its highest corner (i + 1, j + 1, k + 1), scikit-image's rule.
+  // Triangles of other cells are dropped, then the vertices no kept triangle uses (the others
+  // keep their order).
+  const VolumeView* mask = nullptr;
+  int threads = 0;       // 0: all hardware threads
+  Progress progress;     // as ExtractOptions::progress
+};
+
+// Throws what extract() throws, and Error(usage) for a scale that is not finite and positive or a
+// mask of other dims or type.
+Mesh extract_array_order(const VolumeView& volume, double iso, const ArrayOrderOptions& options = {},
+                         ExtractStats* stats = nullptr);
+
 // Holds a volume's min-max octree so that several thresholds reuse it.
 //
 // Lifetime: the Extractor keeps a view of the samples, not a copy (volumes are often

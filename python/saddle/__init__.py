@@ -224,6 +224,8 @@ def marching_cubes(volume, level=None, *, spacing=(1., 1., 1.), gradient_directi
     sub = a[::step_size, ::step_size, ::step_size] if step_size > 1 else a
     if min(sub.shape) < 2:
         raise RuntimeError('No surface found at the given iso value.')
+    if m is not None and step_size > 1:
+        m = m[::step_size, ::step_size, ::step_size]   # read at each cell's highest corner
     _, verts, faces, normals, values = _saddle._marching_cubes(
         a, sub, level, _METHODS[method], step_size, gradient_direction == "descent", m, int(threads))
     if not len(verts):

@@ -271,83 +271,8 @@ py::object extract_view(const VolumeView& view, double iso, const std::string& m
 }
 
 // ---------------------------------------------------------------------------------------------
-// marching_cubes: the mesh in scikit-image's conventions, rearranged in place.
-
-// scikit-image's `values`: for every vertex, the largest spread of corner values
-// max(0, max(v - t)) - min(0, min(v - t)) over the cells whose triangles use the vertex.
-template <class T>
-void cell_spreads(const Samples& s, double iso, const Mesh& mesh, const std::vector<std::int64_t>& cells,
-                  float* values) {
-  const std::size_t nv = mesh.vertex_count();
-  std::fill(values, values + nv, 0.0f);
-  const std::int64_t nx = s.dims[0] - 1, ny = s.dims[1] - 1;
-  std::int64_t last = -1;
-  float spread = 0.0f;
-  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
-    const std::int64_t c = cells[t];
-    if (c != last) {  // a cell's triangles are consecutive
-      const std::int64_t i = c % nx, j = (c / nx) % ny, k = c / (nx * ny);
-      double lo = 0.0, hi = 0.0;
-      for (int n = 0; n < 8; ++n) {
-        // scikit-image reads the samples as float32.
-        const double v =
-            static_cast<double>(static_cast<float>(s.at<T>(i + (n & 1), j + ((n >> 1) & 1), k + (n >> 2)))) - iso;
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-      }
-      spread = static_cast<float>(hi - lo);
-      last = c;
-    }
-    for (std::uint32_t vi : mesh.triangles[t]) values[vi] = std::max(values[vi], spread);
-  }
-}
-
-// The cell (linear index over the cell grid) each triangle lies in: every triangle of saddle's
-// meshes lies inside one cell, so the floor of its centroid (index coordinates) names it.
-std::vector<std::int64_t> triangle_cells(const Mesh& mesh, const Index3& dims) {
-  std::vector<std::int64_t> cells(mesh.triangle_count());
-  const std::array<std::int64_t, 3> n{dims[0] - 1, dims[1] - 1, dims[2] - 1};
-  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
-    std::array<std::int64_t, 3> c{};
-    for (std::size_t a = 0; a < 3; ++a) {
-      const double centroid = (static_cast<double>(mesh.positions[mesh.triangles[t][0]][a]) +
-                               static_cast<double>(mesh.positions[mesh.triangles[t][1]][a]) +
-                               static_cast<double>(mesh.positions[mesh.triangles[t][2]][a])) / 3.0;
-      c[a] = std::clamp(static_cast<std::int64_t>(std::floor(centroid)), std::int64_t{0}, n[a] - 1);
-    }
-    cells[t] = c[0] + n[0] * (c[1] + n[1] * c[2]);
-  }
-  return cells;
-}
-
-// Keeps the triangles of the cells `keep` accepts and the vertices they use (in order).
-template <class Keep>
-void keep_cells(Mesh& mesh, std::vector<std::int64_t>& cells, Keep&& keep) {
-  std::size_t kept = 0;
-  for (std::size_t t = 0; t < mesh.triangle_count(); ++t)
-    if (keep(cells[t])) {
-      mesh.triangles[kept] = mesh.triangles[t];
-      cells[kept] = cells[t];
-      ++kept;
-    }
-  mesh.triangles.resize(kept);
-  cells.resize(kept);
-  std::vector<std::uint32_t> renumber(mesh.vertex_count(), 0xFFFFFFFFu);
-  for (const Triangle& tri : mesh.triangles)
-    for (std::uint32_t v : tri) renumber[v] = 0;
-  std::uint32_t next = 0;
-  for (std::size_t v = 0; v < renumber.size(); ++v)
-    if (renumber[v] == 0) {
-      renumber[v] = next;
-      mesh.positions[next] = mesh.positions[v];
-      if (mesh.has_normals()) mesh.normals[next] = mesh.normals[v];
-      ++next;
-    }
-  mesh.positions.resize(next);
-  if (mesh.has_normals()) mesh.normals.resize(next);
-  for (Triangle& tri : mesh.triangles)
-    for (std::uint32_t& v : tri) v = renumber[v];
-}
+// marching_cubes: the mesh in scikit-image's conventions, which extract_array_order writes in
+// their final layout (saddle/extract.hpp); the arrays are views of it.
 
 // Smallest and largest finite sample, in one pass (NaN and Inf are left to the library's scan,
 // which names the first one). Comparisons ignore NaN; a pass that met an infinity is redone
@@ -401,23 +326,31 @@ std::pair<double, double> finite_range(const Samples& s) {
   return r;
 }
 
-// Extracts `array` (already subsampled by step) and rewrites the result as scikit-image lays it
-// out: index coordinates times `step`, columns in array-axis order, winding per
-// gradient_direction, scikit-image's `values`. `level` defaults to the middle of the range of
-// `full` (the whole array, as scikit-image takes it) and must lie in that range. Returns (mesh,
-// verts, faces, normals, values); the arrays are views of the mesh.
+// Extracts `array` (already subsampled by step) in scikit-image's layout: index coordinates
+// times `step`, columns in array-axis order, winding per gradient_direction, scikit-image's
+// `values`. `level` defaults to the middle of the range of `full` (the whole array, as
+// scikit-image takes it) and must lie in that range; `mask` is the mask subsampled as `array`.
+// Returns (mesh, verts, faces, normals, values); the arrays are views of the mesh.
 py::tuple marching_cubes_array(const py::array& full, const py::array& array, std::optional<double> level,
                                const std::string& method, int step, bool descent,
                                const std::optional<py::array>& mask, int threads) {
   const Samples whole = samples_of(full);
-  Samples s = samples_of(array);
+  const Samples s = samples_of(array);
   std::optional<Samples> m;
   if (mask) m = samples_of(*mask);
   const auto watch = watch_of(py::none());
-  ExtractOptions o = extract_options(method, true, false, false, "index", threads, watch);
+  ArrayOrderOptions o;
+  const auto parsed = parse_method(method);
+  if (!parsed) throw Error(ErrorCode::usage, "method", "unknown method '" + method + "'", "use saddle, greedy or mc");
+  o.method = *parsed;
+  o.scale = step;
+  o.descent = descent;
+  if (threads < 0) throw Error(ErrorCode::usage, "threads", "the thread count is negative", "pass 0 for all hardware threads");
+  o.threads = threads;
+  o.progress = progress_of(watch);
   auto result = std::make_unique<PyMesh>();
-  std::pair<double, double> range;
-  range = released(watch, [&] { return with_sample_type(whole.type, [&](auto tag) { return finite_range<decltype(tag)>(whole); }); });
+  const std::pair<double, double> range = released(
+      watch, [&] { return with_sample_type(whole.type, [&](auto tag) { return finite_range<decltype(tag)>(whole); }); });
   double iso = 0.0;
   if (!level) {
     // No finite sample: any threshold lets the library name the first non-finite one.
@@ -428,35 +361,14 @@ py::tuple marching_cubes_array(const py::array& full, const py::array& array, st
       throw py::value_error("Surface level must be within volume data range.");
   }
   released(watch, [&] {
-    Mesh& mesh = result->mesh;
-    mesh = extract(view_of_samples(s, Geometry{}), iso, o, &result->stats);
-    if (mesh.vertex_count() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
+    const VolumeView mask_view = m ? view_of_samples(*m, Geometry{}) : VolumeView{};
+    if (m) o.mask = &mask_view;
+    result->mesh = extract_array_order(view_of_samples(s, Geometry{}), iso, o, &result->stats);
+    if (result->mesh.vertex_count() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
       throw Error(ErrorCode::too_large, "marching_cubes",
-                  "the mesh has " + std::to_string(mesh.vertex_count()) + " vertices; int32 faces allow 2,147,483,647",
+                  "the mesh has " + std::to_string(result->mesh.vertex_count()) +
+                      " vertices; int32 faces allow 2,147,483,647",
                   "use saddle.extract, whose faces are uint32");
-    std::vector<std::int64_t> cells = triangle_cells(mesh, s.dims);
-    if (m) {
-      // scikit-image visits the cell with lowest corner (z, y, x), in steps, when
-      // mask[z + step, y + step, x + step] is true: the cell's highest corner.
-      const std::int64_t nx = s.dims[0] - 1, ny = s.dims[1] - 1;
-      keep_cells(mesh, cells, [&](std::int64_t c) {
-        const std::int64_t i = c % nx, j = (c / nx) % ny, k = c / (nx * ny);
-        return m->at<std::uint8_t>((i + 1) * step, (j + 1) * step, (k + 1) * step) != 0;
-      });
-    }
-    mesh.values.resize(mesh.vertex_count());
-    with_sample_type(s.type, [&](auto tag) {
-      cell_spreads<decltype(tag)>(s, iso, mesh, cells, mesh.values.data());
-      return 0;
-    });
-    const auto scale = static_cast<float>(step);
-    for (Vec3f& p : mesh.positions) p = {p[2] * scale, p[1] * scale, p[0] * scale};
-    for (Vec3f& n : mesh.normals) n = {n[2], n[1], n[0]};
-    // Reversing the columns mirrors the mesh: saddle's right-hand normals, toward decreasing
-    // values in (x, y, z), point toward increasing values in (z, y, x) — scikit-image's
-    // winding for 'descent'.
-    if (!descent)
-      for (Triangle& t : mesh.triangles) std::swap(t[1], t[2]);
     return 0;
   });
   py::object owner = py::cast(std::move(result));

@@ -1,1 +1,1 @@
-set(extract_SOURCES pipeline.cpp extract.cpp smooth.cpp closed.cpp)
+set(extract_SOURCES pipeline.cpp extract.cpp smooth.cpp closed.cpp array_order.cpp)
