@@ -11,10 +11,12 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <new>
@@ -418,10 +420,27 @@ py::object read_volume_file(const std::string& path, std::optional<Index3> dims,
   layout.spacing = spacing;
   layout.origin = origin;
   auto result = std::make_unique<PyVolume>();
-  {
-    py::gil_scoped_release release;
-    result->volume = std::make_shared<Volume>(read_volume(path, layout, &result->info));
-  }
+  // Ctrl-C: the readers report progress but have no stop request (saddle/io.hpp). Every 20 ms
+  // of reading the callback takes the GIL so that Python runs its signal handlers, and when one
+  // raised (KeyboardInterrupt) it throws Error(cancelled), which unwinds the reader as a read
+  // error does (the readers hold their files and buffers in RAII objects; nothing is returned);
+  // released() then raises the Python exception.
+  // The first check comes 20 ms in, never from the report of 0 that opens the read (the
+  // progress scope would not be closed if its constructor threw).
+  const auto watch = watch_of(py::none());
+  auto next_check = std::chrono::steady_clock::now() + std::chrono::milliseconds(20);
+  const std::function<void(double)> interruptible = [&](double) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now < next_check) return;
+    next_check = now + std::chrono::milliseconds(20);
+    py::gil_scoped_acquire gil;
+    if (!watch->pending && PyErr_CheckSignals() != 0) watch->pending.emplace();
+    if (watch->pending) throw Error(ErrorCode::cancelled, path, "cancelled: interrupted while reading");
+  };
+  released(watch, [&] {
+    result->volume = std::make_shared<Volume>(read_volume(path, layout, &result->info, interruptible));
+    return 0;
+  });
   return py::cast(std::move(result));
 }
 
