@@ -132,8 +132,8 @@ Mesh extract(const Volume& volume, double iso, const ExtractOptions& options = {
 //              of the cells whose triangles use it,
 // each written once, in this layout, by the extraction itself or one pass over the vertices
 // (no array is rearranged or copied afterwards), so a binding hands them over as they are.
-// The vertices and triangles are those of extract() in the same order; without a mask the mesh
-// does not depend on the thread count either.
+// The vertices and triangles are those of extract() in the same order (less those a mask
+// drops), the same for any thread count.
 struct ArrayOrderOptions {
   Method method = Method::saddle;
   double scale = 1.0;    // > 0; scikit-image's step_size, for a view of every step-th sample

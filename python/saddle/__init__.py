@@ -186,8 +186,8 @@ def marching_cubes(volume, level=None, *, spacing=(1., 1., 1.), gradient_directi
     scikit-image's Lewiner method, in another order. Where cells are ambiguous it follows the
     trilinear interpolant; ``saddle.verify`` certifies the result.
 
-    The arrays returned for ``allow_degenerate=True``, ``spacing=(1, 1, 1)`` and no mask are
-    views of the C++ result (no copy).
+    The arrays returned for ``allow_degenerate=True`` and ``spacing=(1, 1, 1)`` (with or without
+    a mask) are views of the C++ result, written once in this layout (no copy).
 
     Examples
     --------

@@ -54,6 +54,15 @@ def test_marching_cubes_outputs_share_one_cpp_mesh():
     assert not any(a.flags.owndata for a in (verts, faces, normals, values))
 
 
+def test_masked_and_stepped_marching_cubes_outputs_are_views_of_the_mesh_too():
+    v = gyroid(24)
+    for kwargs in ({"mask": v > -0.5}, {"step_size": 2}, {"mask": v > -0.5, "step_size": 3}):
+        verts, faces, normals, values = saddle.marching_cubes(v, 0.1, **kwargs)
+        assert len(faces) > 0
+        assert len({id(base_chain(a)[-1]) for a in (verts, faces, normals, values)}) == 1, kwargs
+        assert not any(a.flags.owndata for a in (verts, faces, normals, values)), kwargs
+
+
 def test_read_volume_samples_are_a_view_of_the_volume(data):
     vol = saddle.read_volume(data / "real" / "headsq" / "quarter.nhdr")
     s1, s2 = vol.samples, vol.samples
