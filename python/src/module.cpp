@@ -95,14 +95,6 @@ struct Samples {
   ScalarType type = ScalarType::f32;
   Index3 dims{0, 0, 0};
   std::array<std::int64_t, 3> strides{0, 0, 0};  // in elements
-
-  template <class T>
-  T at(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
-    T v;
-    std::memcpy(&v, data + sizeof(T) * static_cast<std::size_t>(i * strides[0] + j * strides[1] + k * strides[2]),
-                sizeof(T));
-    return v;
-  }
 };
 
 Samples samples_of(const py::array& a) {

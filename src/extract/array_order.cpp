@@ -13,7 +13,7 @@
 // vertex), and every one of them is crossed and uses it (each cell's triangulation joins the
 // vertices of all its crossed edges), so scikit-image's per-cell spread is a function of the
 // vertex's own place: found from its index position where float32 holds it exactly (every
-// axis below 2^15 samples: an edge vertex keeps 1/256 of a cell from the samples, more than a
+// axis below 2^15 samples: an edge vertex keeps 1/256 of a cell from the samples, at least a
 // float32 step there), otherwise from the pipeline's carriers, which a mask needs anyway to
 // know each triangle's cell.
 #include <tbb/blocked_range.h>
@@ -25,9 +25,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <new>
-#include <optional>
 
 #include "core/arenas.hpp"
 #include "core/dispatch.hpp"
