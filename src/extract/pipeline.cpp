@@ -851,7 +851,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
   std::optional<tbb::global_control> forced_workers;
   if (partition.slabs > 0)
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
-  tbb::task_arena arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
+  ArenaLease arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
   const std::int64_t nz = geometry.dims[2], layers = nz - 1;
   const std::int64_t first = std::clamp<std::int64_t>(plan.first_layer, 0, layers);
   const std::int64_t end = plan.end_layer < 0 ? layers : std::clamp<std::int64_t>(plan.end_layer, first, layers);
