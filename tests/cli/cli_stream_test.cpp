@@ -188,8 +188,8 @@ TEST_F(CliStream, TooLittleAvailableMemoryChoosesSlabsAndSaysSo) {
   EXPECT_EQ(roomy.err.find("slabs"), std::string::npos) << roomy.err;
   // 1 MB available cannot hold even one slab: the plan's exit 4, with the minimum.
   EXPECT_EQ(b.status, 4) << b.err;
-  EXPECT_NE(b.err.find("saddle: note: vol.raw needs about 1.7 MiB in memory but 1.0 MiB is available: extracting in "
-                       "slabs under a memory limit of 0.7 MiB (choose one with --memory-limit)"),
+  EXPECT_NE(b.err.find("saddle: note: vol.raw needs about 1.7 MiB in memory but 976.6 KiB is available: extracting "
+                       "in slabs under a memory limit of 732.4 KiB (choose one with --memory-limit)"),
             std::string::npos)
       << b.err;
 }
