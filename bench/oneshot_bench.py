@@ -14,11 +14,10 @@ Rewrites the table between the BEGIN/END ONESHOT markers of bench/README.md.
 """
 import json, os, statistics, subprocess, sys, time, datetime, platform
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_common import cpu_model, load, option, replace_block  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def option(name, default):
-    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
 
 
 def gyroid(n, path):
@@ -46,23 +45,6 @@ def median_of(repeat, f):
     return statistics.median(f() for _ in range(repeat))
 
 
-def load():
-    try:
-        return open("/proc/loadavg").read().split()[0]
-    except OSError:
-        return "?"
-
-
-def cpu_model():
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
 def main():
     saddle = os.path.abspath(sys.argv[1])
     sizes = [int(s) for s in option("--sizes", "512,1024").split(",")]
@@ -72,7 +54,7 @@ def main():
     work = option("--dir", "/tmp/saddle-oneshot")
     os.makedirs(work, exist_ok=True)
     rows = []
-    load_before = load()
+    load_before = load()[0]
     for n in sizes:
         volume = os.path.join(work, f"gyroid{n}.raw")
         gyroid(n, volume)
@@ -111,7 +93,7 @@ def main():
                "cat_seconds": read, "dd_seconds": write, "wall_seconds": wall, **stage, "ratio": wall / parts}
         rows.append(row)
         print(json.dumps(row), flush=True)
-    write_readme(rows, repeat, stats_repeat, threads, load_before, load())
+    write_readme(rows, repeat, stats_repeat, threads, load_before, load()[0])
 
 
 def write_readme(rows, repeat, stats_repeat, threads, load_before, load_after):
@@ -131,16 +113,7 @@ def write_readme(rows, repeat, stats_repeat, threads, load_before, load_after):
             f'{r["extract_seconds"]:.2f} s | {r["dd_seconds"]:.2f} s ({mb / 1e3 / r["dd_seconds"]:.2f} GB/s) | '
             f'{r["write_seconds"]:.2f} s ({mb / 1e3 / r["write_seconds"]:.2f} GB/s) | {r["wall_seconds"]:.2f} s | '
             f'{r["ratio"]:.2f} |')
-    path = os.path.join(HERE, "README.md")
-    text = open(path).read()
-    begin, end = "<!-- BEGIN ONESHOT -->", "<!-- END ONESHOT -->"
-    block = begin + "\n" + "\n".join(lines) + "\n" + end
-    if begin in text:
-        text = text[:text.index(begin)] + block + text[text.index(end) + len(end):]
-    else:
-        text += "\n" + block + "\n"
-    open(path, "w").write(text)
-
+    replace_block(os.path.join(HERE, "README.md"), "ONESHOT", lines)
 
 if __name__ == "__main__":
     main()

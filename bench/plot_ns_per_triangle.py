@@ -12,30 +12,12 @@ between the BEGIN/END NS PER TRIANGLE markers of bench/README.md.
 """
 import json, os, platform, subprocess, sys, datetime
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_common import cpu_model, load, option  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 METHODS = ["saddle", "mc", "vtk-flying-edges"]
 LABELS = {"saddle": "saddle", "mc": "saddle mc", "vtk-flying-edges": "VTK FlyingEdges3D"}
-
-
-def option(name, default):
-    return sys.argv[sys.argv.index(name) + 1] if name in sys.argv else default
-
-
-def cpu_model():
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
-def load():
-    try:
-        return open("/proc/loadavg").read().split()[:3]
-    except OSError:
-        return ["?", "?", "?"]
 
 
 def measure(build):

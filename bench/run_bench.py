@@ -12,6 +12,9 @@ time to read the samples once at the bandwidth measured here).
 """
 import json, os, platform, subprocess, sys, time, statistics, datetime
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_common import replace_block  # noqa: E402
+
 def run(exe, args):
     out = subprocess.run([exe] + args, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -109,15 +112,7 @@ def write_readme(here, rows, octree, bw, quick):
                      f'{scan["median_seconds"]*1e3:.1f} ms, through the min–max octree {tree["median_seconds"]*1e3:.1f} ms '
                      f'({scan["median_seconds"]/tree["median_seconds"]:.1f}× faster; octree built once in '
                      f'{tree["octree_seconds"]*1e3:.1f} ms).')
-    path = os.path.join(here, "README.md")
-    text = open(path).read() if os.path.exists(path) else ""
-    begin, end = "<!-- BEGIN RESULTS -->", "<!-- END RESULTS -->"
-    block = begin + "\n" + "\n".join(lines) + "\n" + end
-    if begin in text:
-        text = text[:text.index(begin)] + block + text[text.index(end) + len(end):]
-    else:
-        text += "\n" + block + "\n"
-    open(path, "w").write(text)
+    replace_block(os.path.join(here, "README.md"), "RESULTS", lines)
 
 if __name__ == "__main__":
     main()

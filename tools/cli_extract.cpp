@@ -206,6 +206,19 @@ std::uint64_t available_memory() {
   return available_memory_bytes();
 }
 
+// What every extraction of the command shares, in memory or in slabs: method, attributes,
+// orientation, frame, threads.
+ExtractOptions extraction_options_of(const ExtractArgs& args, Method method) {
+  ExtractOptions options;
+  options.method = method;
+  options.normals = args.normals;
+  options.values = args.values;
+  options.flip = args.flip;
+  options.frame = *parse_frame(args.frame);
+  options.threads = args.threads;
+  return options;
+}
+
 int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos, const std::vector<fs::path>& outputs,
                        const std::vector<NamedFile>& named_outputs, SlabSource& source, std::uint64_t memory_limit,
                        const MeshWriteOptions& mesh_options, Method method) {
@@ -224,13 +237,7 @@ int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos,
     }
     targets.push_back(std::move(t));
   }
-  ExtractOptions options;
-  options.method = method;
-  options.normals = args.normals;
-  options.values = args.values;
-  options.flip = args.flip;
-  options.frame = *parse_frame(args.frame);
-  options.threads = args.threads;
+  ExtractOptions options = extraction_options_of(args, method);
   StreamOptions stream;
   stream.memory_limit = memory_limit;
   ProgressBar bar(isos.size() > 1 ? fmt::format("saddle: {} surfaces: extracting in slabs", isos.size())
@@ -509,13 +516,7 @@ int run_extract(const ExtractArgs& args) {
   bool all_passed = true;
   for (std::size_t i = 0; i < isos.size(); ++i) {
     const double iso = isos[i];
-    ExtractOptions options;
-    options.method = method;
-    options.normals = args.normals;
-    options.values = args.values;
-    options.flip = args.flip;
-    options.frame = *parse_frame(args.frame);
-    options.threads = args.threads;
+    ExtractOptions options = extraction_options_of(args, method);
     options.smooth = args.smooth;
     options.interpolant = *parse_interpolant(args.interpolant);
     options.closed = args.closed;

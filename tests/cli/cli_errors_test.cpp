@@ -28,11 +28,6 @@ namespace fs = std::filesystem;
 const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::vector<std::string> kBuckyLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 // Runs the program in `cwd` with its address space limited to `limit_bytes` (RLIMIT_AS, what
 // `ulimit -v` sets), so that allocations and thread stacks fail as on a small machine.
 CliResult run_limited(const std::vector<std::string>& args, const fs::path& cwd, std::uint64_t limit_bytes) {

@@ -21,11 +21,6 @@ const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::string kNucleon = SADDLE_TEST_DATA "/real/nucleon/nucleon.nrrd";
 const std::vector<std::string> kBuckyLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 // A little-endian float32 volume of 5 x 6 x 7 samples with NaN at (3, 4, 5).
 void write_float_volume_with_nan(const fs::path& path) {
   std::vector<float> samples(5 * 6 * 7);

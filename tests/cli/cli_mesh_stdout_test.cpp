@@ -30,11 +30,6 @@ namespace fs = std::filesystem;
 const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::vector<std::string> kBucky128{kBucky, "--dims", "32", "32", "32", "--type", "uint8", "--iso", "128"};
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 using CliMeshStdout = CliTest;
 
 // Every format with everything it can store.

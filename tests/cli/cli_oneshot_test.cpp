@@ -19,11 +19,6 @@ const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::string kNucleon = SADDLE_TEST_DATA "/real/nucleon/nucleon.nrrd";
 const std::vector<std::string> kBuckyLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 class CliOneShot : public CliTest {
  protected:
   // The same threshold, once alone (plain scan) and once next to a second one (octree): the

@@ -26,11 +26,6 @@ namespace fs = std::filesystem;
 const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::vector<std::string> kBuckyLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 using CliOutputOptions = CliTest;
 
 // One row per (format, option): the line on stderr when refused, empty when honoured.

@@ -23,11 +23,6 @@ const std::vector<std::string> kRawLayout{"--dims", "2", "2", "2", "--type", "ui
 // Eight samples 0..7: iso 3.5 crosses the one cell, so there is a mesh to (not) write.
 const std::string kSamples("\x00\x01\x02\x03\x04\x05\x06\x07", 8);
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 bool has(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }

@@ -61,4 +61,10 @@ void write_file(const std::filesystem::path& path, const std::string& bytes);
 // Lines of `text` without their terminators.
 std::vector<std::string> lines(const std::string& text);
 
+// `a` followed by `b`: arguments built from shared pieces.
+inline std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
 }  // namespace saddle::test

@@ -26,11 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 // A uint8 gyroid of nx x ny x nz samples, x fastest.
 void write_gyroid(const fs::path& path, int nx, int ny, int nz) {
   std::string bytes(static_cast<std::size_t>(nx) * ny * nz, '\0');

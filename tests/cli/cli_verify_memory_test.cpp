@@ -15,11 +15,6 @@ const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::vector<std::string> kBuckyLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 const std::string kIso = "127.5";
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 // The report without the verdict line, which carries the seconds.
 std::string without_verdict(const std::string& report) { return report.substr(0, report.find("verdict:")); }
 

@@ -17,11 +17,6 @@ const std::vector<std::string> kBuckyLayout{"--dims", "32", "32", "32", "--type"
 // about the program's plumbing, the tie conventions are tested in tests/extract and tests/verify.
 const std::string kIso = "127.5";
 
-std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
-  a.insert(a.end(), b.begin(), b.end());
-  return a;
-}
-
 // Removes one triangle whose corners all lie well inside the 32^3 box, so that the hole cannot
 // be mistaken for the surface's own boundary at the box faces.
 std::string delete_one_interior_triangle(const std::string& ply) {
