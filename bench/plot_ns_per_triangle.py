@@ -13,7 +13,7 @@ between the BEGIN/END NS PER TRIANGLE markers of bench/README.md.
 import json, os, platform, subprocess, sys, datetime
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import cpu_model, load, option  # noqa: E402
+from bench_common import cpu_model, load, option, replace_block  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 METHODS = ["saddle", "mc", "vtk-flying-edges"]
@@ -87,15 +87,7 @@ def table(data):
         ratio = f'{r["median_seconds"] / ref["median_seconds"]:.2f}' if ref else "–"
         lines.append(f'| {r["n"]}³ | {r["method"]} | {r["threads"]} | {r["median_seconds"]*1e3:.1f} | '
                      f'{r["cold_seconds"]*1e3:.1f} | {r["triangles"]:,} | {ns(r):.1f} | {ratio} |')
-    path = os.path.join(HERE, "README.md")
-    text = open(path).read()
-    begin, end = "<!-- BEGIN NS PER TRIANGLE -->", "<!-- END NS PER TRIANGLE -->"
-    block = begin + "\n" + "\n".join(lines) + "\n" + end
-    if begin in text:
-        text = text[:text.index(begin)] + block + text[text.index(end) + len(end):]
-    else:
-        text += "\n" + block + "\n"
-    open(path, "w").write(text)
+    replace_block(os.path.join(HERE, "README.md"), "NS PER TRIANGLE", lines)
 
 
 def main():
