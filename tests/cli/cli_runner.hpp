@@ -61,6 +61,15 @@ void write_file(const std::filesystem::path& path, const std::string& bytes);
 // Lines of `text` without their terminators.
 std::vector<std::string> lines(const std::string& text);
 
+// An AddressSanitizer or ThreadSanitizer build (the test is built like the program): its shadow
+// memory and its quarantine of freed blocks are resident memory that is not the program's, so
+// peak-memory assertions do not apply.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr bool kSanitizedBuild = true;
+#else
+inline constexpr bool kSanitizedBuild = false;
+#endif
+
 // `a` followed by `b`: arguments built from shared pieces.
 inline std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());

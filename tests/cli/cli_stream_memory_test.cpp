@@ -45,6 +45,7 @@ std::uint64_t children_peak_rss() {
 using CliStreamMemory = CliTest;
 
 TEST_F(CliStreamMemory, PeakResidentMemoryStaysUnderALimitHalfTheVolume) {
+  if (kSanitizedBuild) GTEST_SKIP() << "a sanitizer build's resident memory is not the program's";
   write_balls(path("big.raw"));
   const std::vector<std::string> input{"extract", "big.raw", "--dims", "512", "512", "512", "--type", "uint8",
                                        "--iso", "100", "-q"};

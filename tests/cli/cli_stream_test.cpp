@@ -79,7 +79,7 @@ TEST_F(CliStream, EveryFormatHasTheInMemoryBytesUnderATightLimit) {
     const auto stats = nlohmann::json::parse(read_file(path("s.json")));
     EXPECT_GT(stats["streaming"]["slabs"].get<int>(), 2) << c.file;
     EXPECT_EQ(stats["streaming"]["bytes_read"].get<std::uint64_t>(), 120u * 100u * 60u);
-    EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::stoull(limit)) << c.file;
+    if (!kSanitizedBuild) EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::stoull(limit)) << c.file;
   }
 }
 
@@ -103,7 +103,8 @@ TEST_F(CliStream, SeveralThresholdsInOnePassAreNamedAsInMemory) {
 TEST_F(CliStream, StandardOutputGetsTheSameBytes) {
   const auto args = concat(concat({"extract"}, layout), {"--iso", "128", "-q", "--format", "ply", "-o", "-"});
   const CliResult a = run(args);
-  const CliResult b = run(concat(args, {"--memory-limit", "100M"}));
+  // 1G: room for a sanitizer build's own resident memory; the streamed bytes are the point here.
+  const CliResult b = run(concat(args, {"--memory-limit", "1G"}));
   ASSERT_EQ(a.status, 0);
   ASSERT_EQ(b.status, 0) << b.err;
   EXPECT_GT(a.out.size(), 1000u);
