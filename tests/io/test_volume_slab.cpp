@@ -87,6 +87,17 @@ void expect_same_as_read_volume(const fs::path& path, const VolumeLayout& layout
   for (std::int64_t s : starts) ASSERT_TRUE(slab_matches(*source, volume, 2 * s, std::min(nz, 2 * s + 2)));
 }
 
+// The message of the Error that `action` throws; empty when it throws none.
+template <class Action>
+std::string error_message(Action&& action) {
+  try {
+    action();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return {};
+}
+
 bool is_refusal(const Error& e) {
   return e.code() == ErrorCode::bad_input && e.problem().find("cannot be read a slab at a time") != std::string::npos;
 }
@@ -537,17 +548,8 @@ TEST(SlabSource, TextAndBase64EncodingsRefuseNamingTheEncoding) {
 
 TEST(SlabSource, HeaderProblemsGiveReadVolumesMessage) {
   const std::string path = volume_fixture("nrrd/no_endian.nrrd");
-  std::string whole, slab;
-  try {
-    read_volume(path);
-  } catch (const Error& e) {
-    whole = e.what();
-  }
-  try {
-    open_slab_source(path);
-  } catch (const Error& e) {
-    slab = e.what();
-  }
+  const std::string whole = error_message([&] { read_volume(path); });
+  const std::string slab = error_message([&] { open_slab_source(path); });
   EXPECT_FALSE(whole.empty());
   EXPECT_EQ(slab, whole);
 }
@@ -595,20 +597,13 @@ TEST(SlabSource, RawFileCutAfterOpeningFailsNamingIt) {
 
 TEST(SlabSource, CorruptStreamFailsWithReadVolumesMessage) {
   const std::string path = volume_fixture("nrrd/corrupt_gzip.nrrd");
-  std::string whole, slab;
-  try {
-    read_volume(path);
-  } catch (const Error& e) {
-    whole = e.what();
-  }
-  try {
+  const std::string whole = error_message([&] { read_volume(path); });
+  const std::string slab = error_message([&] {
     const auto source = open_slab_source(path);
     std::vector<std::byte> buffer(static_cast<std::size_t>(source->geometry().sample_count() *
                                                            scalar_size(source->geometry().type)));
     source->read(0, source->geometry().dims[2], buffer.data());
-  } catch (const Error& e) {
-    slab = e.what();
-  }
+  });
   EXPECT_FALSE(whole.empty());
   EXPECT_EQ(slab, whole);
 }
