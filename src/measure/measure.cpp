@@ -45,10 +45,6 @@ Vec3d cross(const Vec3d& a, const Vec3d& b) {
 }
 double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
-  return a < b ? (std::uint64_t{a} << 32 | b) : (std::uint64_t{b} << 32 | a);
-}
-
 }  // namespace
 
 MeshComponents label_components(const Mesh& mesh) {
@@ -107,28 +103,45 @@ MeshMeasures measure_mesh(const Mesh& mesh) {
     }
     ++c.vertices;
   }
-  // Edges: every triangle's three, sorted, so that runs of one key are the uses of one edge.
-  std::vector<std::uint64_t> edges;
-  edges.reserve(3 * mesh.triangles.size());
+  // Edges: every triangle's three, grouped by their lower vertex with a counting sort, then
+  // each vertex's short list of upper ends sorted, so that runs of one upper end are the uses
+  // of one edge. Linear in the triangles (a sort of all 3T keys took most of the time on large
+  // meshes) and 4 bytes per use instead of 8.
+  const std::size_t vertex_count = mesh.positions.size();
+  std::vector<std::uint64_t> end(vertex_count + 1, 0);  // after the fill: end[v + 1] ends v's list
   for (const Triangle& t : mesh.triangles)
-    for (int e = 0; e < 3; ++e) edges.push_back(edge_key(t[static_cast<std::size_t>(e)], t[static_cast<std::size_t>((e + 1) % 3)]));
-  std::sort(edges.begin(), edges.end());
-  UnionFind boundary(mesh.positions.size());
-  std::vector<std::uint8_t> on_boundary(mesh.positions.size(), 0);
-  for (std::size_t i = 0; i < edges.size();) {
-    std::size_t j = i;
-    while (j < edges.size() && edges[j] == edges[i]) ++j;
-    const auto lo = static_cast<std::uint32_t>(edges[i] >> 32), hi = static_cast<std::uint32_t>(edges[i]);
-    ComponentMeasures& c = out.components[labels.vertex[lo]];
-    ++c.edges;
-    if (j - i == 1) {
-      ++c.boundary_edges;
-      boundary.join(lo, hi);
-      on_boundary[lo] = on_boundary[hi] = 1;
-    } else if (j - i > 2) {
-      ++c.nonmanifold_edges;
+    for (std::size_t e = 0; e < 3; ++e) ++end[std::min(t[e], t[(e + 1) % 3]) + std::size_t{1}];
+  for (std::size_t v = 0; v < vertex_count; ++v) end[v + 1] += end[v];
+  std::vector<std::uint32_t> upper(3 * mesh.triangles.size());
+  for (const Triangle& t : mesh.triangles)
+    for (std::size_t e = 0; e < 3; ++e) {
+      const std::uint32_t a = t[e], b = t[(e + 1) % 3];
+      upper[end[std::min(a, b)]++] = std::max(a, b);
     }
-    i = j;
+  // end[v] now ends v's list (it began where end[v - 1] ends).
+  UnionFind boundary(vertex_count);
+  std::vector<std::uint8_t> on_boundary(vertex_count, 0);
+  for (std::size_t lo_index = 0; lo_index < vertex_count; ++lo_index) {
+    const auto lo = static_cast<std::uint32_t>(lo_index);
+    const auto first = upper.begin() + static_cast<std::ptrdiff_t>(lo_index == 0 ? 0 : end[lo_index - 1]);
+    const auto last = upper.begin() + static_cast<std::ptrdiff_t>(end[lo_index]);
+    if (first == last) continue;
+    std::sort(first, last);
+    ComponentMeasures& c = out.components[labels.vertex[lo]];
+    for (auto i = first; i != last;) {
+      auto j = i;
+      while (j != last && *j == *i) ++j;
+      const std::uint32_t hi = *i;
+      ++c.edges;
+      if (j - i == 1) {
+        ++c.boundary_edges;
+        boundary.join(lo, hi);
+        on_boundary[lo] = on_boundary[hi] = 1;
+      } else if (j - i > 2) {
+        ++c.nonmanifold_edges;
+      }
+      i = j;
+    }
   }
   for (std::size_t v = 0; v < mesh.positions.size(); ++v)
     if (on_boundary[v] && boundary.find(static_cast<std::uint32_t>(v)) == v) ++out.components[labels.vertex[v]].boundary_loops;

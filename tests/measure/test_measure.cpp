@@ -2,6 +2,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <random>
+#include <utility>
 
 #include "saddle/error.hpp"
 #include "saddle/measure.hpp"
@@ -64,6 +67,59 @@ TEST(Measure, AnOpenPieceHasBoundaryLoopsAndNoVolume) {
   EXPECT_FALSE(c.volume);
   EXPECT_FALSE(mm.volume);
   EXPECT_FALSE(mm.closed);
+}
+
+TEST(Measure, AnEdgeOfThreeTrianglesIsNonManifold) {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};  // a fin: edge {0, 1} in all three
+  const ComponentMeasures c = measure_mesh(m).components.at(0);
+  EXPECT_EQ(c.edges, 7u);
+  EXPECT_EQ(c.nonmanifold_edges, 1u);
+  EXPECT_EQ(c.boundary_edges, 6u);
+  EXPECT_FALSE(c.closed);
+  EXPECT_FALSE(c.genus);
+}
+
+// Edge counts against a map of every edge's uses, on soups with repeated, reversed and
+// doubled edges, many vertices of no triangle, and components of every kind.
+TEST(Measure, EdgeCountsMatchAMapOfEdgeUsesOnRandomSoups) {
+  std::mt19937 random(20261217);
+  const auto below = [&](std::uint64_t n) { return static_cast<std::uint32_t>(random() % n); };
+  for (int round = 0; round < 40; ++round) {
+    Mesh m;
+    const std::uint32_t n = 5 + below(60);
+    for (std::uint32_t v = 0; v < n; ++v) m.positions.push_back({float(v), float(v % 7), float(v % 3)});
+    const std::size_t triangles = below(120);
+    for (std::size_t t = 0; t < triangles; ++t) {
+      std::uint32_t a = below(n), b = below(n), c = below(n);
+      while (b == a) b = below(n);
+      while (c == a || c == b) c = below(n);
+      m.triangles.push_back({a, b, c});
+    }
+    std::map<std::pair<std::uint32_t, std::uint32_t>, int> uses;
+    for (const Triangle& t : m.triangles)
+      for (std::size_t e = 0; e < 3; ++e) ++uses[std::minmax(t[e], t[(e + 1) % 3])];
+    std::uint64_t edges = 0, boundary = 0, nonmanifold = 0;
+    for (const auto& [edge, count] : uses) {
+      ++edges;
+      boundary += count == 1;
+      nonmanifold += count > 2;
+    }
+    const MeshMeasures mm = measure_mesh(m);
+    std::uint64_t got_edges = 0, got_boundary = 0, got_nonmanifold = 0, got_triangles = 0;
+    for (const ComponentMeasures& c : mm.components) {
+      got_edges += c.edges;
+      got_boundary += c.boundary_edges;
+      got_nonmanifold += c.nonmanifold_edges;
+      got_triangles += c.triangles;
+    }
+    SCOPED_TRACE(round);
+    EXPECT_EQ(got_edges, edges);
+    EXPECT_EQ(got_boundary, boundary);
+    EXPECT_EQ(got_nonmanifold, nonmanifold);
+    EXPECT_EQ(got_triangles, m.triangles.size());
+  }
 }
 
 TEST(Measure, ComponentsAreNumberedByTheirFirstTriangle) {
