@@ -125,3 +125,24 @@ def test_an_unaligned_array_is_read_correctly():
     got = saddle.extract(unaligned, 0.1)
     np.testing.assert_array_equal(got.vertices, ref.vertices)
     np.testing.assert_array_equal(got.faces, ref.faces)
+
+
+def test_a_transposed_array_moves_only_vertices_inside_tunnel_cells():
+    a = np.random.default_rng(1).random((12, 13, 14)).astype(np.float32)
+    v1, f1, _, _ = saddle.marching_cubes(a, 0.5)
+    v2, f2, _, _ = saddle.marching_cubes(np.ascontiguousarray(a.T), 0.5)
+    assert len(v1) == len(v2) and len(f1) == len(f2)
+    assert saddle.extract(a, 0.5).stats["interior_vertices"] == 278
+
+    def on_edge(v):  # a vertex on a grid edge has two whole coordinates
+        return (np.abs(v - np.round(v)) < 1e-6).sum(axis=1) >= 2
+
+    edge1 = set(map(tuple, np.round(v1[on_edge(v1)], 5)))
+    edge2 = set(map(tuple, np.round(v2[on_edge(v2)][:, ::-1], 5)))
+    assert edge1 == edge2
+    inside1 = set(map(tuple, np.round(v1[~on_edge(v1)], 5)))
+    inside2 = set(map(tuple, np.round(v2[~on_edge(v2)][:, ::-1], 5)))
+    assert len(inside1) == len(inside2) == 278
+    assert len(inside1 - inside2) == 15
+    for verts, faces, vol in ((v1, f1, a), (v2, f2, np.ascontiguousarray(a.T))):
+        assert saddle.verify(vol, 0.5, verts, faces, order="array", normals="descent").passed
