@@ -71,7 +71,7 @@ def main():
     wall, rss, _ = run(["dd", f"if={volume}", "of=/dev/null", "bs=16M", "status=none"])
     rows.append(("read the file once (dd)", wall, rss, None))
     mem_out = os.path.join(a.work, "memory.ply")
-    # No --stats in memory: there it also measures the mesh (sorting every edge).
+    # No --stats in memory: there it also measures the mesh (components and edges).
     wall, rss, _ = run(base + ["-o", mem_out])
     t_mem = wall
     rows.append(("in memory", wall, rss, None))
