@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <new>
@@ -16,10 +17,20 @@ using Triangle = std::array<std::uint32_t, 3>;
 static_assert(sizeof(Vec3f) == 3 * sizeof(float) && sizeof(Triangle) == 3 * sizeof(std::uint32_t),
               "mesh arrays are handed over as packed n x 3 arrays");
 
+namespace detail {
+// Asks for transparent huge pages on the whole aligned 2 MiB blocks inside [p, p + bytes), when
+// there are at least two and the system allows it: memory nothing has touched yet then takes
+// one page fault per 2 MiB instead of one per 4 KiB. A hint: no byte outside the range is
+// affected, and its failure changes nothing.
+void advise_huge_pages(void* p, std::size_t bytes) noexcept;
+}  // namespace detail
+
 // An allocator whose resize() leaves new elements default-initialised instead of zeroing
 // them. The extractor sizes its output once and then writes every element from several
 // threads, so the pages of a large mesh are first touched in parallel by the threads that
-// fill them rather than zeroed by one thread beforehand. Otherwise a std::allocator.
+// fill them rather than zeroed by one thread beforehand; large blocks ask for huge pages,
+// which on a virtual machine cut the cost of those first touches (one fault per 2 MiB).
+// Otherwise a std::allocator.
 template <class T>
 struct UninitializedAllocator : std::allocator<T> {
   using value_type = T;
@@ -30,6 +41,11 @@ struct UninitializedAllocator : std::allocator<T> {
   UninitializedAllocator() noexcept = default;
   template <class U>
   UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    T* p = std::allocator<T>::allocate(n);
+    detail::advise_huge_pages(p, n * sizeof(T));
+    return p;
+  }
   template <class U>
   void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
     ::new (static_cast<void*>(p)) U;

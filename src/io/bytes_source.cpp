@@ -5,7 +5,6 @@
 #include "io/read_progress.hpp"
 
 #include <fmt/format.h>
-#include <sys/mman.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -14,6 +13,7 @@
 #include <system_error>
 
 #include "saddle/error.hpp"
+#include "saddle/mesh.hpp"
 #include "saddle/printable.hpp"
 
 namespace saddle::io_detail {
@@ -21,25 +21,6 @@ namespace {
 
 [[noreturn]] void fail(const std::string& context, std::string problem, std::string hint = {}) {
   throw Error(ErrorCode::bad_input, context, std::move(problem), std::move(hint));
-}
-
-// A large read fills memory that nothing has touched yet (a new volume's samples): the kernel
-// then takes one page fault per 4 KiB page, which costs more than copying the page. Asking for
-// transparent huge pages on the destination (where the system allows them) takes one fault
-// per 2 MiB instead. Only the whole aligned 2 MiB blocks inside the destination are advised,
-// so no byte outside it is affected; the advice is a hint, and its failure changes nothing.
-void advise_huge_pages(void* dst, std::uint64_t n) noexcept {
-#ifdef MADV_HUGEPAGE
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  if (n < 2 * kHuge) return;
-  const auto begin = reinterpret_cast<std::uintptr_t>(dst);
-  const std::uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1);
-  const std::uintptr_t last = (begin + static_cast<std::uintptr_t>(n)) & ~(kHuge - 1);
-  if (last > first) (void)::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
-#else
-  (void)dst;
-  (void)n;
-#endif
 }
 
 bool is_space(int c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
@@ -119,7 +100,8 @@ void ByteSource::read_exact(std::uint64_t offset, void* dst, std::uint64_t n, st
     fail(context_, fmt::format("truncated: {} needs {} bytes from byte {}, but the file has {} bytes", what, n,
                                offset, size_));
   }
-  if (file_) advise_huge_pages(dst, n);
+  // A large read fills memory nothing has touched yet (a new volume's samples).
+  if (file_) detail::advise_huge_pages(dst, n);
   auto* out = static_cast<char*>(dst);
   // Chunked so that a multi-gigabyte read never asks the stream for more than it can count,
   // and so that read_volume's progress moves during one large read.
