@@ -15,6 +15,9 @@ option(SADDLE_BUILD_BENCH "Build the benchmarks (peer comparison needs libvtk9-d
 option(SADDLE_BUILD_FUZZERS "Build libFuzzer targets (clang only)" OFF)
 option(SADDLE_BUILD_PYTHON "Build the Python package (python/, needs pybind11-dev, python3-dev, python3-numpy)" ON)
 set(SADDLE_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+# `mpirun -n P saddle extract ...` (src/distributed, docs/scaling.md): Open MPI's
+# libopenmpi-dev and openmpi-bin, which scripts/install-deps.sh installs. Off: no MPI needed.
+option(SADDLE_MPI "Build the distributed extraction (mpirun -n P saddle extract; needs an MPI library)" OFF)
 
 include(GNUInstallDirs)
 include(cmake/SaddleWarnings.cmake)
@@ -44,6 +47,9 @@ find_package(Threads REQUIRED)
 # (src/verify/self_intersections.cpp) and the extractor's embedding check
 # (src/topology/embedding.cpp), the only two translation units that include CGAL.
 find_package(CGAL REQUIRED)
+if(SADDLE_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+endif()
 
 if(SADDLE_SANITIZE)
   add_compile_options(-fsanitize=${SADDLE_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -76,7 +82,8 @@ install(TARGETS saddle EXPORT saddleTargets
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS saddle_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/saddle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# distributed.hpp belongs to the program's saddle_distributed library, not to the package.
+install(DIRECTORY include/saddle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN distributed.hpp EXCLUDE)
 install(EXPORT saddleTargets NAMESPACE saddle:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/saddle)
 configure_package_config_file(cmake/saddleConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/saddleConfig.cmake

@@ -10,6 +10,7 @@ packages=(
   libcgal-dev
   gcc libtiff-dev libhdf5-dev libgdcm-dev
   libgtest-dev libbenchmark-dev
+  libopenmpi-dev openmpi-bin
   python3-dev python3-numpy pybind11-dev python3-pytest python3-skimage python3-scipy
   python3-setuptools python3-wheel python3-pip python3-venv python3-vtk9
 )

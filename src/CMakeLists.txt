@@ -45,3 +45,19 @@ target_link_libraries(saddle
   PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json $<LINK_ONLY:CGAL::CGAL>
           TIFF::TIFF HDF5::HDF5 gdcmMSFF)
 set_target_properties(saddle PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The distributed run (saddle/distributed.hpp), only with -DSADDLE_MPI=ON: a library of its
+# own, which the program links, so that the package and every other user of libsaddle need
+# no MPI. MPI is linked privately.
+if(SADDLE_MPI)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/distributed/sources.cmake)
+  list(TRANSFORM distributed_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/distributed/)
+  add_library(saddle_distributed STATIC ${distributed_SOURCES})
+  add_library(saddle::distributed ALIAS saddle_distributed)
+  saddle_warnings(saddle_distributed)
+  target_include_directories(saddle_distributed PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(saddle_distributed PUBLIC saddle::saddle PRIVATE MPI::MPI_C fmt::fmt)
+  # mpi.h, included from C++, would otherwise pull in the deprecated C++ bindings, which need
+  # their own library.
+  target_compile_definitions(saddle_distributed PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+endif()

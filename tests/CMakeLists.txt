@@ -16,7 +16,7 @@ endfunction()
 
 # One folder per module of src/ that has tests (same name), then the program, the installed
 # package and the module table (docs/architecture.md).
-foreach(suite core io cases topology assembly accel measure extract verify cli package architecture)
+foreach(suite core io cases topology assembly accel measure extract verify distributed cli package architecture)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
     add_subdirectory(${suite})
   endif()

@@ -20,6 +20,10 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#ifdef SADDLE_MPI
+#include "cli_distributed.hpp"
+#include "saddle/distributed.hpp"
+#endif
 #include "console.hpp"
 #include "mesh_capabilities.hpp"
 #include "output_guard.hpp"
@@ -449,6 +453,12 @@ int run_extract(const ExtractArgs& args) {
   if (!args.input.empty()) {
     require_outputs_spare_inputs(named_outputs, {{"the input volume", args.input}});
   }
+
+#ifdef SADDLE_MPI
+  // Started by mpirun or srun: every rank meshes its slab into the same files.
+  if (distributed::launched())
+    return run_extract_distributed(args, isos, outputs, mesh_options, extraction_options_of(args, method));
+#endif
 
   // Out-of-core: asked for with --memory-limit, or chosen when the in-memory path would not
   // fit in the memory available now.

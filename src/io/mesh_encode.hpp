@@ -165,6 +165,19 @@ inline void ply_ascii_faces(fmt::memory_buffer& out, const Mesh& mesh, PlyLayout
 // ---- STL ----------------------------------------------------------------------------------
 
 inline constexpr std::size_t kStlFacetSize = 50;
+// The 80 bytes of text and the triangle count before the facets.
+inline constexpr std::size_t kStlHeaderSize = 84;
+
+// The binary STL header into `dst` (kStlHeaderSize bytes): "binary STL <banner>" padded with
+// zeros (never "solid" first, which readers would take for ASCII STL), then the count.
+inline void stl_header(char* dst, std::string_view banner, std::uint32_t triangles) noexcept {
+  std::memset(dst, 0, kStlHeaderSize - 4);
+  constexpr std::string_view kPrefix = "binary STL ";
+  const std::size_t prefix = std::min(kPrefix.size(), kStlHeaderSize - 4);
+  std::memcpy(dst, kPrefix.data(), prefix);
+  std::memcpy(dst + prefix, banner.data(), std::min(banner.size(), kStlHeaderSize - 4 - prefix));
+  detail::put_le(dst + kStlHeaderSize - 4, triangles);
+}
 
 // Binary STL facets of triangles [f0, f1) into `dst` ((f1 - f0) * kStlFacetSize bytes): the
 // unit normal of the triangle, its three corners, and a zero attribute count. `positions` holds

@@ -214,12 +214,7 @@ void write_stl_header(OutputBuffer& out, std::uint64_t triangle_count, const Ato
                             std::numeric_limits<std::uint32_t>::max(), triangle_count),
                 "write PLY instead");
   }
-  // The header must not begin with "solid": readers would take the file for ASCII STL.
-  char* header = out.claim(kHeaderSize + 4);
-  std::memset(header, 0, kHeaderSize);
-  const std::string banner = fmt::format("binary STL {}", writer_banner());
-  std::memcpy(header, banner.data(), std::min(banner.size(), kHeaderSize));
-  store_le(header + kHeaderSize, static_cast<std::uint32_t>(triangle_count));
+  encode::stl_header(out.claim(encode::kStlHeaderSize), writer_banner(), static_cast<std::uint32_t>(triangle_count));
 }
 
 void write_stl_facets(OutputBuffer& out, const Vec3f* positions, std::uint64_t first_vertex,

@@ -196,7 +196,7 @@ fs::path module_folder(const std::string& module) {
 TEST(Layering, TheModuleTableIsReadFromTheDocument) {
   const Rules r = parse_rules(read_text(kRoot / kDoc));
   EXPECT_EQ(r.modules, (std::vector<std::string>{"core", "io", "cases", "topology", "assembly", "accel", "measure",
-                                                 "extract", "verify", "tools", "python"}));
+                                                 "extract", "verify", "distributed", "tools", "python"}));
   EXPECT_EQ(r.uses.at("core"), std::set<std::string>{});
   EXPECT_EQ(r.uses.at("accel"), std::set<std::string>{"core"});
   EXPECT_EQ(r.uses.at("topology"), (std::set<std::string>{"cases", "core"}));

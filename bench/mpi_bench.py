@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""`mpirun -n P saddle extract` against the single process, on a gyroid and a CT-like volume.
+
+    bench/mpi_bench.py BUILD_DIR WORK_DIR [--n 320] [--ranks 1 2] [--write docs/scaling.md]
+
+BUILD_DIR must be configured with -DSADDLE_MPI=ON. Writes once into WORK_DIR a gyroid
+(N^3 uint8, 6 periods) and a procedural CT-like volume (N x N x 3N/4 uint16: a skull-like
+shell of bone values in soft tissue with noise, air outside; its surface at the bone threshold
+is crowded in the middle layers and absent at the ends, so equal layer counts would not
+balance). For each volume: the single process (no mpirun) and every P, each writing binary
+PLY; checks that every file is byte for byte the single process's, and prints per run the wall
+time, each rank's layers and slab time (reading, extracting, writing: the balanced phase), the
+load imbalance (slowest / mean of the slab times), the bytes each rank read, wrote and passed
+to collectives, and the load average (the machine is shared). With --write, the table goes
+between the <!-- BEGIN mpi-bench --> markers of that file.
+"""
+import argparse
+import filecmp
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_common  # noqa: E402
+
+
+def write_gyroid(path, n):
+    if os.path.exists(path) and os.path.getsize(path) == n ** 3:
+        return
+    k = 2.0 * math.pi * 6 / (n - 1)
+    x = np.arange(n, dtype=np.float32) * np.float32(k)
+    sx, cx = np.sin(x), np.cos(x)
+    with open(path + ".part", "wb") as out:
+        for z in range(n):
+            g = sx[None, :] * cx[:, None] + sx[:, None] * cx[z] + sx[z] * cx[None, :]
+            out.write(np.clip((g + 1.5) / 3.0 * 255.0 + 0.5, 0, 255).astype(np.uint8).tobytes())
+    os.replace(path + ".part", path)
+
+
+def write_ct(path, n):
+    nz = 3 * n // 4
+    if os.path.exists(path) and os.path.getsize(path) == n * n * nz * 2:
+        return
+    rng = np.random.default_rng(7)
+    y, x = np.mgrid[0:n, 0:n].astype(np.float32)
+    x = (x - n / 2) / (0.42 * n)
+    y = (y - n / 2) / (0.5 * n)
+    with open(path + ".part", "wb") as out:
+        for k in range(nz):
+            z = (k - nz / 2) / (0.45 * nz)
+            r = np.sqrt(x * x + y * y + z * z)
+            v = np.full((n, n), -1000.0, np.float32)           # air
+            v[r < 1.0] = 40.0                                   # soft tissue
+            v[(r < 0.95) & (r > 0.85)] = 1200.0                 # a bone shell
+            v[(r < 0.5) & (np.abs(np.sin(12 * x) * np.cos(9 * y)) > 0.7)] = 700.0  # trabecular bone
+            v += rng.normal(0.0, 30.0, v.shape).astype(np.float32)
+            out.write(np.clip(v + 1024.0, 0, 65535).astype(np.uint16).tobytes())
+    os.replace(path + ".part", path)
+
+
+def run(cmd, env=None):
+    start = time.monotonic()
+    p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    if p.returncode != 0:
+        sys.exit(f"failed: {' '.join(cmd)}\n{p.stderr.decode()}")
+    return time.monotonic() - start
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("build")
+    ap.add_argument("work")
+    ap.add_argument("--n", type=int, default=320)
+    ap.add_argument("--ranks", type=int, nargs="*", default=[1, 2])
+    ap.add_argument("--mpirun", default="mpirun")
+    ap.add_argument("--write", default="")
+    a = ap.parse_args()
+    saddle = os.path.join(a.build, "tools", "saddle")
+    os.makedirs(a.work, exist_ok=True)
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    n = a.n
+    gyroid = os.path.join(a.work, f"gyroid-{n}.raw")
+    ct = os.path.join(a.work, f"ct-{n}.raw")
+    write_gyroid(gyroid, n)
+    write_ct(ct, n)
+    volumes = [
+        ("gyroid", [gyroid, "--dims", str(n), str(n), str(n), "--type", "uint8", "--iso", "128"]),
+        ("CT-like", [ct, "--dims", str(n), str(n), str(3 * n // 4), "--type", "uint16", "--iso", "1424"]),
+    ]
+    rows = [f"CPU: {bench_common.cpu_model()}, {os.cpu_count()} hardware threads shared with other work "
+            f"(load average at the start: {' '.join(bench_common.load())}).", "",
+            "| volume | run | wall s | per rank: layers, slab s (read + extract + write) | imbalance | "
+            "read MB per rank | written MB per rank | communicated B per rank | same bytes | load 1 min |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, args in volumes:
+        serial_out = os.path.join(a.work, f"{name}-serial.ply")
+        run(["cat", args[0]])  # into the page cache, as every run below finds it
+        wall = run([saddle, "extract"] + args + ["-o", serial_out, "-q"])
+        rows.append(f"| {name} | single process | {wall:.2f} | | | | | | | {bench_common.load()[0]} |")
+        for p in a.ranks:
+            out = os.path.join(a.work, f"{name}-mpi{p}.ply")
+            stats_path = os.path.join(a.work, f"{name}-mpi{p}.json")
+            wall = run([a.mpirun, "--oversubscribe", "-n", str(p), saddle, "extract"] + args +
+                       ["-o", out, "-q", "--stats", stats_path], env)
+            st = json.load(open(stats_path))
+            m = st["mpi"]
+            ranks = "; ".join(f"[{r['first_layer']}, {r['end_layer']}) {r['slab_seconds']:.2f} "
+                              f"({r['read_seconds']:.2f} + {r['extract_seconds']:.2f} + {r['write_seconds']:.2f})"
+                              for r in m["per_rank"])
+            same = filecmp.cmp(serial_out, out, shallow=False)
+            rows.append(f"| {name} | mpirun -n {p} | {wall:.2f} | {ranks} | {m['imbalance']:.3f} | "
+                        + ", ".join(f"{r['bytes_read'] / 1e6:.1f}" for r in m["per_rank"]) + " | "
+                        + ", ".join(f"{r['bytes_written'] / 1e6:.1f}" for r in m["per_rank"]) + " | "
+                        + ", ".join(str(r["bytes_communicated"]) for r in m["per_rank"])
+                        + f" | {'yes' if same else 'NO'} | {bench_common.load()[0]} |")
+            if not same:
+                print(f"{name}: mpirun -n {p} differs from the single process", file=sys.stderr)
+    print("\n".join(rows))
+    if a.write:
+        bench_common.replace_block(a.write, "mpi-bench", rows)
+
+
+if __name__ == "__main__":
+    main()

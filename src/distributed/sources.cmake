@@ -1,0 +1,1 @@
+set(distributed_SOURCES distributed.cpp split.cpp)

@@ -1,0 +1,212 @@
+// `mpirun -n P saddle extract ...` (builds with -DSADDLE_MPI=ON): the serial program's bytes for
+// every P, the per-rank statistics, and failures that end every rank alike. The runner is the
+// CLI tests' one, starting /usr/bin/env so that a test runs mpirun or the plain program.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_runner.hpp"
+
+namespace saddle::test {
+namespace {
+
+const std::string kData = SADDLE_TEST_DATA;
+const std::string kHead = kData + "/real/headsq/quarter.nhdr";
+const std::string kBucky = kData + "/real/bucky/Bucky.raw";
+
+class DistributedCli : public CliTest {
+ protected:
+  CliResult serial(const std::vector<std::string>& args) const { return run(concat({SADDLE_PROGRAM}, args)); }
+  // Every rank through a shell that reports its exit status on stderr as "rank R exit S".
+  CliResult mpi(int ranks, const std::vector<std::string>& args) const {
+    return run(concat({MPIEXEC, "--oversubscribe", "-n", std::to_string(ranks), "/bin/sh", "-c",
+                       "\"$0\" \"$@\"; s=$?; echo \"rank $OMPI_COMM_WORLD_RANK exit $s\" >&2; exit $s", SADDLE_PROGRAM},
+                      args));
+  }
+  // A float32 raw volume nx x ny x nz of a gyroid-like field, with `nan_layer` (if >= 0) NaN.
+  std::string write_field(const std::string& name, int nx, int ny, int nz, int nan_layer = -1) const {
+    std::vector<float> v;
+    for (int k = 0; k < nz; ++k)
+      for (int j = 0; j < ny; ++j)
+        for (int i = 0; i < nx; ++i)
+          v.push_back(k == nan_layer ? std::numeric_limits<float>::quiet_NaN()
+                                     : static_cast<float>(std::sin(0.5 * i) * std::cos(0.4 * j) +
+                                                          std::sin(0.4 * j) * std::cos(0.3 * k) +
+                                                          std::sin(0.3 * k) * std::cos(0.5 * i)));
+    std::string bytes(v.size() * sizeof(float), '\0');
+    std::memcpy(bytes.data(), v.data(), bytes.size());
+    write_file(path(name), bytes);
+    return path(name).string();
+  }
+  static std::vector<std::string> raw_layout(int nx, int ny, int nz) {
+    return {"--dims", std::to_string(nx), std::to_string(ny), std::to_string(nz), "--type", "float32"};
+  }
+};
+
+// Lines of `err` that saddle printed (mpirun's own notes left out).
+std::vector<std::string> saddle_lines(const std::string& err) {
+  std::vector<std::string> out;
+  for (const std::string& l : lines(err))
+    if (l.rfind("saddle:", 0) == 0) out.push_back(l);
+  return out;
+}
+
+void expect_every_rank_exits(const CliResult& r, int ranks, int status) {
+  for (int rank = 0; rank < ranks; ++rank)
+    EXPECT_NE(r.err.find("rank " + std::to_string(rank) + " exit " + std::to_string(status)), std::string::npos)
+        << "rank " << rank << " did not exit " << status << ":\n" << r.err;
+}
+
+// Every rank printed the same one line.
+void expect_one_message(const CliResult& r, int ranks, const std::string& expected) {
+  const std::vector<std::string> got = saddle_lines(r.err);
+  EXPECT_EQ(got, std::vector<std::string>(static_cast<std::size_t>(ranks), expected)) << r.err;
+}
+
+TEST_F(DistributedCli, CtScanWithNormalsIsTheSerialPlyForOneToFourRanks) {
+  const std::vector<std::string> args{"extract", kHead, "--iso", "1150", "--normals", "-q"};
+  ASSERT_EQ(serial(concat(args, {"-o", "serial.ply"})).status, 0);
+  const std::string expected = read_file(path("serial.ply"));
+  ASSERT_GT(read_ply_header(path("serial.ply")).faces, 1000u);
+  for (int p = 1; p <= 4; ++p) {
+    const CliResult r = mpi(p, concat(args, {"-o", "mpi.ply"}));
+    ASSERT_EQ(r.status, 0) << r.err;
+    expect_every_rank_exits(r, p, 0);
+    EXPECT_TRUE(read_file(path("mpi.ply")) == expected) << "P = " << p;
+  }
+}
+
+TEST_F(DistributedCli, TwoThresholdsWithoutNormalsAreTheSerialPlysForOneToFourRanks) {
+  const std::vector<std::string> args{"extract", kBucky, "--dims", "32", "32", "32", "--type", "uint8",
+                                      "--iso", "100", "--iso", "150", "-q"};
+  ASSERT_EQ(serial(concat(args, {"-o", "serial.ply"})).status, 0);
+  const std::string low = read_file(path("serial-iso100.ply")), high = read_file(path("serial-iso150.ply"));
+  for (int p = 1; p <= 4; ++p) {
+    const CliResult r = mpi(p, concat(args, {"-o", "mpi.ply"}));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(read_file(path("mpi-iso100.ply")) == low) << "P = " << p;
+    EXPECT_TRUE(read_file(path("mpi-iso150.ply")) == high) << "P = " << p;
+  }
+}
+
+TEST_F(DistributedCli, SyntheticFieldIsTheSerialStlForOneToFourRanks) {
+  const std::string volume = write_field("field.raw", 23, 17, 29);
+  const std::vector<std::string> args = concat({"extract", volume, "--iso", "0.25", "-q"}, raw_layout(23, 17, 29));
+  ASSERT_EQ(serial(concat(args, {"-o", "serial.stl"})).status, 0);
+  const std::string expected = read_file(path("serial.stl"));
+  ASSERT_GT(expected.size(), 84u + 50u * 100u);
+  for (int p = 1; p <= 4; ++p) {
+    const CliResult r = mpi(p, concat(args, {"-o", "mpi.stl"}));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(read_file(path("mpi.stl")) == expected) << "P = " << p;
+  }
+}
+
+TEST_F(DistributedCli, MoreRanksThanLayersLeaveRanksEmptyAndTheFileTheSame) {
+  // 3 samples along z: 2 cell layers for 4 ranks; 2 samples: 1 layer for 3 ranks.
+  for (const auto& [nz, ranks] : {std::pair{3, 4}, std::pair{2, 3}}) {
+    const std::string volume = write_field("thin.raw", 20, 18, nz);
+    const std::vector<std::string> args =
+        concat({"extract", volume, "--iso", "0.1", "--normals", "-q"}, raw_layout(20, 18, nz));
+    ASSERT_EQ(serial(concat(args, {"-o", "serial.ply"})).status, 0);
+    const CliResult r = mpi(ranks, concat(args, {"-o", "mpi.ply", "--stats", "stats.json"}));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(read_file(path("mpi.ply")) == read_file(path("serial.ply"))) << "nz = " << nz;
+    const auto stats = nlohmann::json::parse(read_file(path("stats.json")));
+    int empty = 0;
+    for (const auto& rank : stats["mpi"]["per_rank"]) empty += rank["first_layer"] == rank["end_layer"];
+    EXPECT_EQ(empty, ranks - (nz - 1));
+  }
+}
+
+TEST_F(DistributedCli, StatsGiveEveryRanksSlabTimesBytesAndTheImbalance) {
+  const CliResult r = mpi(3, {"extract", kHead, "--iso", "1150", "-o", "mpi.ply", "--stats", "stats.json", "-q"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto stats = nlohmann::json::parse(read_file(path("stats.json")));
+  const auto& m = stats["mpi"];
+  EXPECT_EQ(m["ranks"], 3);
+  ASSERT_EQ(m["per_rank"].size(), 3u);
+  std::int64_t next = 0;
+  std::uint64_t written = 0, read = 0;
+  double slowest = 0, sum = 0;
+  for (const auto& rank : m["per_rank"]) {
+    EXPECT_EQ(rank["first_layer"].get<std::int64_t>(), next);  // the slabs tile the 92 layers in order
+    next = rank["end_layer"].get<std::int64_t>();
+    written += rank["bytes_written"].get<std::uint64_t>();
+    read += rank["bytes_read"].get<std::uint64_t>();
+    for (const char* key : {"prepass_seconds", "read_seconds", "extract_seconds", "write_seconds", "seconds"})
+      EXPECT_GE(rank[key].get<double>(), 0.0) << key;
+    slowest = std::max(slowest, rank["slab_seconds"].get<double>());
+    sum += rank["slab_seconds"].get<double>();
+  }
+  EXPECT_EQ(next, 92);
+  EXPECT_EQ(written, read_file(path("mpi.ply")).size());
+  EXPECT_EQ(stats["bytes_written"].get<std::uint64_t>(), written);
+  // Every sample once in the pre-pass, and each slab with its ghost layers once more.
+  const std::uint64_t volume_bytes = 64ull * 64 * 93 * 2;
+  EXPECT_GE(read, 2 * volume_bytes);
+  EXPECT_LE(read, 2 * volume_bytes + 3 * 3 * 64 * 64 * 2);
+  // Payloads passed to collectives (docs/scaling.md): 100 bytes for one threshold and 8 per layer
+  // of the pre-pass share (92 layers: 30, 31, 31); rank 0 also sends the temporary file's name.
+  EXPECT_EQ(m["per_rank"][1]["bytes_communicated"].get<std::uint64_t>(), 100u + 8u * 31u);
+  EXPECT_EQ(m["per_rank"][2]["bytes_communicated"].get<std::uint64_t>(), 100u + 8u * 31u);
+  EXPECT_GT(m["per_rank"][0]["bytes_communicated"].get<std::uint64_t>(), 100u + 8u * 30u);
+  EXPECT_NEAR(m["imbalance"].get<double>(), slowest / (sum / 3), 1e-9);
+  EXPECT_GE(m["imbalance"].get<double>(), 1.0);
+}
+
+TEST_F(DistributedCli, NanSeenByTheLastRankAloneEndsEveryRankWithTheSerialMessage) {
+  // Only the top layer is NaN: in the pre-pass, only the last rank reads it.
+  const std::string volume = write_field("nan.raw", 16, 16, 12, 11);
+  const std::vector<std::string> args = concat({"extract", volume, "--iso", "0.2"}, raw_layout(16, 16, 12));
+  const CliResult alone = serial(concat(args, {"-o", "serial.ply"}));
+  ASSERT_EQ(alone.status, 2);
+  ASSERT_EQ(saddle_lines(alone.err).size(), 1u) << alone.err;
+  const CliResult r = mpi(3, concat(args, {"-o", "mpi.ply"}));
+  EXPECT_EQ(r.status, 2);
+  expect_every_rank_exits(r, 3, 2);
+  expect_one_message(r, 3, saddle_lines(alone.err).front());
+  EXPECT_EQ(files(), (std::vector<std::string>{"nan.raw"}));
+}
+
+TEST_F(DistributedCli, AWriteErrorEndsEveryRankWithTheSameMessage) {
+  const CliResult r = mpi(2, {"extract", kHead, "--iso", "1150", "-o", "/dev/full", "--format", "ply", "-q"});
+  EXPECT_EQ(r.status, 3);
+  expect_every_rank_exits(r, 2, 3);
+  const std::vector<std::string> got = saddle_lines(r.err);
+  ASSERT_EQ(got.size(), 2u) << r.err;
+  EXPECT_EQ(got[0], got[1]);
+  EXPECT_NE(got[0].find("saddle: error: /dev/full: rank "), std::string::npos) << got[0];
+}
+
+TEST_F(DistributedCli, AnOutputDirectoryThatCannotBeWrittenLeavesNothing) {
+  // /proc/self is a directory in which no one, root included, can create a file.
+  const CliResult r = mpi(2, {"extract", kHead, "--iso", "1150", "-o", "/proc/self/mesh.ply", "-q"});
+  EXPECT_EQ(r.status, 3);
+  expect_every_rank_exits(r, 2, 3);
+  const std::vector<std::string> got = saddle_lines(r.err);
+  ASSERT_EQ(got.size(), 2u) << r.err;
+  EXPECT_EQ(got[0], got[1]);
+  EXPECT_EQ(got[0].rfind("saddle: error: /proc/self/mesh.ply: ", 0), 0u) << got[0];
+  EXPECT_TRUE(files().empty());
+}
+
+TEST_F(DistributedCli, FormatsWithoutOffsetsAreRefusedOnEveryRank) {
+  const CliResult r = mpi(2, {"extract", kHead, "--iso", "1150", "-o", "mesh.obj"});
+  EXPECT_EQ(r.status, 1);
+  expect_every_rank_exits(r, 2, 1);
+  expect_one_message(r, 2,
+                     "saddle: error: mpirun: OBJ output cannot be combined with a distributed run, which writes binary "
+                     "PLY or STL files that every rank reads and writes a slab of (hint: run saddle without mpirun for "
+                     "it)");
+  EXPECT_TRUE(files().empty());
+}
+
+}  // namespace
+}  // namespace saddle::test

@@ -1,0 +1,21 @@
+// saddle extract started by mpirun or srun (builds with -DSADDLE_MPI=ON): every rank meshes
+// its z-slab into the same output files (saddle/distributed.hpp, docs/scaling.md).
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "commands.hpp"
+#include "saddle/extract.hpp"
+#include "saddle/io.hpp"
+
+namespace saddle::cli {
+
+// After run_extract's checks of the options and output names; `options` are the extraction
+// options every path of the command shares. Returns the exit status (0) on every rank, or
+// throws the same Error on every rank.
+int run_extract_distributed(const ExtractArgs& args, const std::vector<double>& isos,
+                            const std::vector<std::filesystem::path>& outputs, const MeshWriteOptions& mesh_options,
+                            const ExtractOptions& options);
+
+}  // namespace saddle::cli
