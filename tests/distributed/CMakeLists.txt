@@ -16,9 +16,11 @@ if(SADDLE_MPI)
     SADDLE_PROGRAM="$<TARGET_FILE:saddle_cli>"
     MPIEXEC="${MPIEXEC_EXECUTABLE}")
   add_dependencies(distributed_cli_test saddle_cli)
-  # CI runs as root, which Open MPI refuses unless told.
-  gtest_discover_tests(distributed_cli_test DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT 300 ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  # CI runs as root, which Open MPI refuses unless told. The tests are listed from the source
+  # (gtest_discover_tests would split the two variables of the ENVIRONMENT list apart).
+  gtest_add_tests(TARGET distributed_cli_test SOURCES distributed_cli_test.cpp TEST_LIST distributed_cli_tests)
+  set_tests_properties(${distributed_cli_tests} PROPERTIES TIMEOUT 300
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 else()
   add_test(NAME distributed_cli_test
            COMMAND sh -c "echo 'skipped: the mpirun tests need a build configured with -DSADDLE_MPI=ON'; exit 77")

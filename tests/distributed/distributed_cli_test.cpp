@@ -23,9 +23,17 @@ const std::string kBucky = kData + "/real/bucky/Bucky.raw";
 class DistributedCli : public CliTest {
  protected:
   CliResult serial(const std::vector<std::string>& args) const { return run(concat({SADDLE_PROGRAM}, args)); }
-  // Every rank through a shell that reports its exit status on stderr as "rank R exit S".
+  // mpirun as a user runs it: it ends the job when a rank exits with an error, and exits with
+  // that status.
+  CliResult plain_mpi(int ranks, const std::vector<std::string>& args) const {
+    return run(concat({MPIEXEC, "--oversubscribe", "-n", std::to_string(ranks), SADDLE_PROGRAM}, args));
+  }
+  // Every rank through a shell that reports its exit status on stderr as "rank R exit S"; mpirun
+  // is told not to end the other ranks when one exits with an error, so that every rank's own
+  // status is seen.
   CliResult mpi(int ranks, const std::vector<std::string>& args) const {
-    return run(concat({MPIEXEC, "--oversubscribe", "-n", std::to_string(ranks), "/bin/sh", "-c",
+    return run(concat({MPIEXEC, "--oversubscribe", "--mca", "orte_abort_on_non_zero_status", "0", "-n",
+                       std::to_string(ranks), "/bin/sh", "-c",
                        "\"$0\" \"$@\"; s=$?; echo \"rank $OMPI_COMM_WORLD_RANK exit $s\" >&2; exit $s", SADDLE_PROGRAM},
                       args));
   }
@@ -125,6 +133,25 @@ TEST_F(DistributedCli, MoreRanksThanLayersLeaveRanksEmptyAndTheFileTheSame) {
   }
 }
 
+TEST_F(DistributedCli, AMemoryLimitPerRankReadsTheSlabInPartsAndGivesTheSameFile) {
+  const std::vector<std::string> args{"extract", kHead, "--iso", "1150", "--normals", "-q"};
+  ASSERT_EQ(serial(concat(args, {"-o", "serial.ply"})).status, 0);
+  // The smallest limit that works (from the refusal of one that does not): a few layers a read.
+  const CliResult refused = mpi(3, concat(args, {"-o", "mpi.ply", "--memory-limit", "1M"}));
+  expect_every_rank_exits(refused, 3, 4);
+  const std::string text = saddle_lines(refused.err).at(0);
+  const std::size_t at = text.find("give --memory-limit ");
+  ASSERT_NE(at, std::string::npos) << text;
+  const int minimum = std::stoi(text.substr(at + 20));
+  const CliResult r =
+      mpi(3, concat(args, {"-o", "mpi.ply", "--memory-limit", std::to_string(minimum) + "M", "--stats", "stats.json"}));
+  expect_every_rank_exits(r, 3, 0);
+  EXPECT_TRUE(read_file(path("mpi.ply")) == read_file(path("serial.ply")));
+  const auto stats = nlohmann::json::parse(read_file(path("stats.json")));
+  for (const auto& rank : stats["mpi"]["per_rank"])
+    EXPECT_GT(rank["slab_reads"].get<int>(), 2) << "rank " << rank["rank"] << " read its slab whole";
+}
+
 TEST_F(DistributedCli, StatsGiveEveryRanksSlabTimesBytesAndTheImbalance) {
   const CliResult r = mpi(3, {"extract", kHead, "--iso", "1150", "-o", "mpi.ply", "--stats", "stats.json", "-q"});
   ASSERT_EQ(r.status, 0) << r.err;
@@ -169,7 +196,6 @@ TEST_F(DistributedCli, NanSeenByTheLastRankAloneEndsEveryRankWithTheSerialMessag
   ASSERT_EQ(alone.status, 2);
   ASSERT_EQ(saddle_lines(alone.err).size(), 1u) << alone.err;
   const CliResult r = mpi(3, concat(args, {"-o", "mpi.ply"}));
-  EXPECT_EQ(r.status, 2);
   expect_every_rank_exits(r, 3, 2);
   expect_one_message(r, 3, saddle_lines(alone.err).front());
   EXPECT_EQ(files(), (std::vector<std::string>{"nan.raw"}));
@@ -177,7 +203,6 @@ TEST_F(DistributedCli, NanSeenByTheLastRankAloneEndsEveryRankWithTheSerialMessag
 
 TEST_F(DistributedCli, AWriteErrorEndsEveryRankWithTheSameMessage) {
   const CliResult r = mpi(2, {"extract", kHead, "--iso", "1150", "-o", "/dev/full", "--format", "ply", "-q"});
-  EXPECT_EQ(r.status, 3);
   expect_every_rank_exits(r, 2, 3);
   const std::vector<std::string> got = saddle_lines(r.err);
   ASSERT_EQ(got.size(), 2u) << r.err;
@@ -188,7 +213,6 @@ TEST_F(DistributedCli, AWriteErrorEndsEveryRankWithTheSameMessage) {
 TEST_F(DistributedCli, AnOutputDirectoryThatCannotBeWrittenLeavesNothing) {
   // /proc/self is a directory in which no one, root included, can create a file.
   const CliResult r = mpi(2, {"extract", kHead, "--iso", "1150", "-o", "/proc/self/mesh.ply", "-q"});
-  EXPECT_EQ(r.status, 3);
   expect_every_rank_exits(r, 2, 3);
   const std::vector<std::string> got = saddle_lines(r.err);
   ASSERT_EQ(got.size(), 2u) << r.err;
@@ -199,13 +223,13 @@ TEST_F(DistributedCli, AnOutputDirectoryThatCannotBeWrittenLeavesNothing) {
 
 TEST_F(DistributedCli, FormatsWithoutOffsetsAreRefusedOnEveryRank) {
   const CliResult r = mpi(2, {"extract", kHead, "--iso", "1150", "-o", "mesh.obj"});
-  EXPECT_EQ(r.status, 1);
   expect_every_rank_exits(r, 2, 1);
   expect_one_message(r, 2,
                      "saddle: error: mpirun: OBJ output cannot be combined with a distributed run, which writes binary "
                      "PLY or STL files that every rank reads and writes a slab of (hint: run saddle without mpirun for "
                      "it)");
   EXPECT_TRUE(files().empty());
+  EXPECT_EQ(plain_mpi(2, {"extract", kHead, "--iso", "1150", "-o", "mesh.obj"}).status, 1);
 }
 
 }  // namespace
