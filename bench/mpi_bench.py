@@ -52,11 +52,15 @@ def write_ct(path, n):
     y = (y - n / 2) / (0.5 * n)
     with open(path + ".part", "wb") as out:
         for k in range(nz):
-            z = (k - nz / 2) / (0.45 * nz)
+            # A head in the upper 60 % of the layers, a neck below it: the bone surface is
+            # dense in the head and sparse in the neck.
+            z = (k - 0.65 * nz) / (0.33 * nz)
             r = np.sqrt(x * x + y * y + z * z)
             v = np.full((n, n), -1000.0, np.float32)           # air
-            v[r < 1.0] = 40.0                                   # soft tissue
-            v[(r < 0.95) & (r > 0.85)] = 1200.0                 # a bone shell
+            neck = (x * x + y * y < 0.12) & (z < -0.5)
+            v[(r < 1.0) | neck] = 40.0                          # soft tissue
+            v[(r < 0.95) & (r > 0.85)] = 1200.0                 # the skull
+            v[neck & (x * x + y * y < 0.01)] = 1200.0           # the spine
             v[(r < 0.5) & (np.abs(np.sin(12 * x) * np.cos(9 * y)) > 0.7)] = 700.0  # trabecular bone
             v += rng.normal(0.0, 30.0, v.shape).astype(np.float32)
             out.write(np.clip(v + 1024.0, 0, 65535).astype(np.uint16).tobytes())
@@ -85,7 +89,7 @@ def main():
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     n = a.n
     gyroid = os.path.join(a.work, f"gyroid-{n}.raw")
-    ct = os.path.join(a.work, f"ct-{n}.raw")
+    ct = os.path.join(a.work, f"ct2-{n}.raw")
     write_gyroid(gyroid, n)
     write_ct(ct, n)
     volumes = [
@@ -120,6 +124,25 @@ def main():
                         + f" | {'yes' if same else 'NO'} | {bench_common.load()[0]} |")
             if not same:
                 print(f"{name}: mpirun -n {p} differs from the single process", file=sys.stderr)
+    # The per-slab costs of the model (docs/scaling.md): one rank, one thread, on the gyroid at
+    # its threshold and at one no cell crosses, against the cells and crossed cells.
+    fit = []
+    for iso in ("128", "300"):
+        stats_path = os.path.join(a.work, f"fit-{iso}.json")
+        run([a.mpirun, "-n", "1", saddle, "extract", gyroid, "--dims", str(n), str(n), str(n), "--type", "uint8",
+             "--iso", iso, "--threads", "1", "-o", os.path.join(a.work, "fit.ply"), "-q", "--stats", stats_path], env)
+        st = json.load(open(stats_path))
+        fit.append((st["crossed_cells"], st["mpi"]["per_rank"][0]))
+    cells = (n - 1) ** 3
+    per_cell = fit[1][1]["extract_seconds"] / cells
+    per_crossed = (fit[0][1]["extract_seconds"] - per_cell * cells) / fit[0][0]
+    read_rate = fit[0][1]["bytes_read"] / max(1e-9, fit[0][1]["read_seconds"] + fit[0][1]["prepass_seconds"])
+    write_rate = fit[0][1]["bytes_written"] / max(1e-9, fit[0][1]["write_seconds"])
+    rows += ["", f"Model fit (one rank, one thread, gyroid {n}^3): {per_cell * 1e9:.2f} ns per cell, "
+             f"{per_crossed * 1e9:.1f} ns per crossed cell (ratio {per_cell / per_crossed:.3f}), "
+             f"pre-pass and reading {read_rate / 1e6:.0f} MB/s, writing {write_rate / 1e6:.0f} MB/s; "
+             f"pre-pass {fit[0][1]['prepass_seconds']:.3f} s for {n ** 3 / 1e6:.1f} M samples; "
+             f"{fit[0][0]} crossed cells."]
     print("\n".join(rows))
     if a.write:
         bench_common.replace_block(a.write, "mpi-bench", rows)

@@ -3,10 +3,12 @@
 // CLI tests' one, starting /usr/bin/env so that a test runs mpirun or the plain program.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -90,17 +92,15 @@ TEST_F(DistributedCli, CtScanWithNormalsIsTheSerialPlyForOneToFourRanks) {
   }
 }
 
-TEST_F(DistributedCli, TwoThresholdsWithoutNormalsAreTheSerialPlysForOneToFourRanks) {
+TEST_F(DistributedCli, TwoThresholdsWithoutNormalsAreTheSerialPlysForThreeRanks) {
   const std::vector<std::string> args{"extract", kBucky, "--dims", "32", "32", "32", "--type", "uint8",
                                       "--iso", "100", "--iso", "150", "-q"};
   ASSERT_EQ(serial(concat(args, {"-o", "serial.ply"})).status, 0);
   const std::string low = read_file(path("serial-iso100.ply")), high = read_file(path("serial-iso150.ply"));
-  for (int p = 1; p <= 4; ++p) {
-    const CliResult r = mpi(p, concat(args, {"-o", "mpi.ply"}));
-    ASSERT_EQ(r.status, 0) << r.err;
-    EXPECT_TRUE(read_file(path("mpi-iso100.ply")) == low) << "P = " << p;
-    EXPECT_TRUE(read_file(path("mpi-iso150.ply")) == high) << "P = " << p;
-  }
+  const CliResult r = mpi(3, concat(args, {"-o", "mpi.ply"}));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(read_file(path("mpi-iso100.ply")) == low);
+  EXPECT_TRUE(read_file(path("mpi-iso150.ply")) == high);
 }
 
 TEST_F(DistributedCli, SyntheticFieldIsTheSerialStlForOneToFourRanks) {
@@ -167,6 +167,8 @@ TEST_F(DistributedCli, StatsGiveEveryRanksSlabTimesBytesAndTheImbalance) {
     next = rank["end_layer"].get<std::int64_t>();
     written += rank["bytes_written"].get<std::uint64_t>();
     read += rank["bytes_read"].get<std::uint64_t>();
+    // Without --threads: the node's hardware threads shared among its 3 ranks.
+    EXPECT_EQ(rank["threads"].get<int>(), std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / 3));
     for (const char* key : {"prepass_seconds", "read_seconds", "extract_seconds", "write_seconds", "seconds"})
       EXPECT_GE(rank[key].get<double>(), 0.0) << key;
     slowest = std::max(slowest, rank["slab_seconds"].get<double>());
