@@ -9,7 +9,7 @@ namespace saddle::distributed {
 // The weight the pre-pass gives a cell that no surface crosses, against 1 for each surface
 // crossing a cell: every cell is classified (and its samples read), only crossed cells make
 // vertices and triangles. Measured (docs/scaling.md, "A model of the time"): a cell no surface
-// crosses costs 1/36 to 1/24 of a crossed one, reading its sample included.
+// crosses costs 1/38 to 1/24 of a crossed one, reading its sample included.
 inline constexpr double kPlainCellWeight = 1.0 / 32.0;
 
 // Estimated work of each cell layer: crossed[k] (cells crossed by any surface, counted once per
