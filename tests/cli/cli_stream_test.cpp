@@ -79,7 +79,9 @@ TEST_F(CliStream, EveryFormatHasTheInMemoryBytesUnderATightLimit) {
     const auto stats = nlohmann::json::parse(read_file(path("s.json")));
     EXPECT_GT(stats["streaming"]["slabs"].get<int>(), 2) << c.file;
     EXPECT_EQ(stats["streaming"]["bytes_read"].get<std::uint64_t>(), 120u * 100u * 60u);
-    if (!kSanitizedBuild) EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::stoull(limit)) << c.file;
+    if (!kSanitizedBuild) {
+      EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::stoull(limit)) << c.file;
+    }
   }
 }
 
