@@ -97,6 +97,7 @@ int main(int argc, char** argv) {
   std::vector<double> times;
   std::uint64_t triangles = 0, vertices = 0;
   double octree_seconds = 0.0;
+  std::uint64_t octree_bytes = 0;
   using clock = std::chrono::steady_clock;
 
   if (method == "saddle" || method == "greedy" || method == "mc") {
@@ -107,6 +108,7 @@ int main(int argc, char** argv) {
     if (octree) {
       ex.emplace(v, threads);
       octree_seconds = ex->octree_build_seconds();
+      octree_bytes = ex->octree_bytes();
     }
     for (int r = 0; r < repeat; ++r) {
       const auto a = clock::now();
@@ -139,9 +141,10 @@ int main(int argc, char** argv) {
   const double median = warm[warm.size() / 2];
   std::printf("%s\n", fmt::format(R"({{"volume":"{}","n":{},"iso":{},"method":"{}","threads":{},"octree":{},)"
                                   R"("cold_seconds":{:.6f},"median_seconds":{:.6f},"min_seconds":{:.6f},"triangles":{},)"
-                                  R"("vertices":{},"peak_rss_bytes":{},"rss_before_bytes":{},"volume_bytes":{},"octree_seconds":{:.6f}}})",
+                                  R"("vertices":{},"peak_rss_bytes":{},"rss_before_bytes":{},"volume_bytes":{},"octree_seconds":{:.6f},)"
+                                  R"("octree_bytes":{}}})",
                                   volume, n, t, method, threads, octree, times.front(), median, warm.front(), triangles,
-                                  vertices, peak_rss_bytes(), rss_before, v.byte_count(), octree_seconds)
+                                  vertices, peak_rss_bytes(), rss_before, v.byte_count(), octree_seconds, octree_bytes)
                           .c_str());
   return 0;
 }

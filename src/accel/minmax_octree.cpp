@@ -1,6 +1,7 @@
 #include "accel/minmax_octree.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 
@@ -13,30 +14,69 @@
 
 namespace saddle::accel {
 
-Index3 MinMaxOctree::brick_grid(const Index3& dims) {
-  Index3 b{};
-  for (int a = 0; a < 3; ++a) b[static_cast<std::size_t>(a)] = (dims[static_cast<std::size_t>(a)] - 1 + kBrick - 1) / kBrick;
-  return b;
+namespace {
+
+// The code of v on a brick's range starting at lo: (v - lo) scale, rounded down, in [0, 255].
+// Each step (the subtraction, the product, the cut) is monotone non-decreasing in v, so
+// a <= t <= b gives code(a) <= code(t) <= code(b) whatever the rounding. Scale 0 (a range too
+// wide or too narrow for a finite scale) codes everything 0: every row is kept.
+inline std::uint8_t code(double v, double lo, double scale) {
+  const double x = (v - lo) * scale;
+  if (!(x > 0.0)) return 0;
+  return x >= 255.0 ? std::uint8_t{255} : static_cast<std::uint8_t>(x);
 }
+inline double code_scale(double lo, double hi) {
+  const double s = 255.0 / (hi - lo);
+  return s > 0.0 && s < std::numeric_limits<double>::infinity() ? s : 0.0;
+}
+
+// Per worker, reused across brick layers: the ranges of the sample-row segments of two point
+// layers, and the ranges of the cell rows of one brick layer.
+template <class T>
+struct BuildScratch {
+  std::vector<T> seg_lo[2], seg_hi[2];  // [y * bricks_x + bx]
+  std::vector<T> row_lo, row_hi;        // [(kk * (ny - 1) + j) * bricks_x + bx]
+  std::vector<T> acc_lo, acc_hi;        // [bx]
+};
+
+// Minimum and maximum of samples [x0, x1] of a row.
+template <class T>
+inline void segment_range(const T* row, std::int64_t sx, std::int64_t x0, std::int64_t x1, T& lo, T& hi) {
+  T l = row[x0 * sx], h = l;
+  for (std::int64_t x = x0 + 1; x <= x1; ++x) {
+    l = std::min(l, row[x * sx]);
+    h = std::max(h, row[x * sx]);
+  }
+  lo = l;
+  hi = h;
+}
+
+}  // namespace
 
 std::uint64_t MinMaxOctree::brick_count() const noexcept {
   return static_cast<std::uint64_t>(bricks_[0] * bricks_[1] * bricks_[2]);
 }
 
 std::uint64_t MinMaxOctree::bytes() const noexcept {
-  std::uint64_t n = 0;
+  std::uint64_t n = rows_.size();
   for (const auto& l : levels_) n += (l.lo.size() + l.hi.size()) * sizeof(double);
   return n;
 }
 
+// Per brick layer, each sample row of its point layers is cut into segments of kBrick + 1
+// samples (one per brick along x, sharing its end sample with the next), read once; a cell
+// row's range joins the four segments at its cells' corners, a brick's range its cell rows'.
+// Only the layer shared with the next brick layer is read twice.
 MinMaxOctree::MinMaxOctree(const VolumeView& volume, int threads, ProgressPoll* poll, double begin, double end) {
   const Index3 dims = volume.dims;
+  dims_ = dims;
   bricks_ = brick_grid(dims);
   Level base;
   base.size = bricks_;
   const auto nb = static_cast<std::size_t>(bricks_[0] * bricks_[1] * bricks_[2]);
   base.lo.assign(nb, 0.0);
   base.hi.assign(nb, 0.0);
+  rows_.assign(nb * kRowBytes, 0);
   // Never more workers than hardware threads, as in the pipeline: TBB would cap them anyway and
   // say so on stderr. (accel may not use extract, so the two-line rule is not shared.)
   const int hardware = tbb::info::default_concurrency();
@@ -46,33 +86,99 @@ MinMaxOctree::MinMaxOctree(const VolumeView& volume, int threads, ProgressPoll* 
     using T = typename decltype(tag)::type;
     const T* data = reinterpret_cast<const T*>(volume.data);
     const std::int64_t sx = volume.strides[0], sy = volume.strides[1], sz = volume.strides[2];
+    const std::int64_t nx = dims[0], ny = dims[1], nz = dims[2];
+    const std::int64_t nbx = bricks_[0], nby = bricks_[1];
+    const auto seg_size = static_cast<std::size_t>(ny * nbx);
+    const auto layer_rows = static_cast<std::size_t>((ny - 1) * nbx);
+    // Bricks along x whose segment is a whole kBrick + 1 samples.
+    const std::int64_t whole = (nx - 1) / kBrick;
+    tbb::enumerable_thread_specific<BuildScratch<T>> scratches;
     arena.execute([&] {
       tbb::parallel_for(std::int64_t{0}, bricks_[2], [&](std::int64_t bz) {
         if (poll && poll->stopped()) return;
-        const std::int64_t z0 = bz * kBrick, z1 = std::min(z0 + kBrick, dims[2] - 1);
-        for (std::int64_t by = 0; by < bricks_[1]; ++by) {
-          const std::int64_t y0 = by * kBrick, y1 = std::min(y0 + kBrick, dims[1] - 1);
-          for (std::int64_t bx = 0; bx < bricks_[0]; ++bx) {
-            const std::int64_t x0 = bx * kBrick, x1 = std::min(x0 + kBrick, dims[0] - 1);
-            T lo = data[x0 * sx + y0 * sy + z0 * sz], hi = lo;
-            for (std::int64_t z = z0; z <= z1; ++z)
-              for (std::int64_t y = y0; y <= y1; ++y) {
-                const T* row = data + (y * sy + z * sz);
-                if (sx == 1) {
-                  for (std::int64_t x = x0; x <= x1; ++x) {
-                    lo = std::min(lo, row[x]);
-                    hi = std::max(hi, row[x]);
-                  }
-                } else {
-                  for (std::int64_t x = x0; x <= x1; ++x) {
-                    lo = std::min(lo, row[x * sx]);
-                    hi = std::max(hi, row[x * sx]);
-                  }
+        BuildScratch<T>& sc = scratches.local();
+        for (int p = 0; p < 2; ++p) {
+          sc.seg_lo[p].resize(seg_size);
+          sc.seg_hi[p].resize(seg_size);
+        }
+        sc.row_lo.resize(static_cast<std::size_t>(kBrick) * layer_rows);
+        sc.row_hi.resize(static_cast<std::size_t>(kBrick) * layer_rows);
+        sc.acc_lo.resize(static_cast<std::size_t>(nbx));
+        sc.acc_hi.resize(static_cast<std::size_t>(nbx));
+        const std::int64_t z0 = bz * kBrick, z1 = std::min(z0 + kBrick, nz - 1);
+        for (std::int64_t z = z0; z <= z1; ++z) {
+          const int cur = static_cast<int>((z - z0) & 1);
+          T* slo = sc.seg_lo[cur].data();
+          T* shi = sc.seg_hi[cur].data();
+          for (std::int64_t y = 0; y < ny; ++y) {
+            const T* row = data + (y * sy + z * sz);
+            T* lo = slo + y * nbx;
+            T* hi = shi + y * nbx;
+            std::int64_t bx = 0;
+            if (sx == 1) {
+              for (; bx < whole; ++bx) {
+                const T* p = row + bx * kBrick;
+                T l = p[0], h = p[0];
+                for (std::int64_t d = 1; d <= kBrick; ++d) {
+                  l = std::min(l, p[d]);
+                  h = std::max(h, p[d]);
                 }
+                lo[bx] = l;
+                hi[bx] = h;
               }
-            const auto b = static_cast<std::size_t>(bx + bricks_[0] * (by + bricks_[1] * bz));
-            base.lo[b] = static_cast<double>(lo);
-            base.hi[b] = static_cast<double>(hi);
+            }
+            for (; bx < nbx; ++bx)
+              segment_range(row, sx, bx * kBrick, std::min(bx * kBrick + kBrick, nx - 1), lo[bx], hi[bx]);
+          }
+          if (z == z0) continue;
+          // Cell layer z - 1: its rows j join segments j and j + 1 of point layers z - 1 and z.
+          const T* plo = sc.seg_lo[cur ^ 1].data();
+          const T* phi = sc.seg_hi[cur ^ 1].data();
+          T* rlo = sc.row_lo.data() + static_cast<std::size_t>(z - 1 - z0) * layer_rows;
+          T* rhi = sc.row_hi.data() + static_cast<std::size_t>(z - 1 - z0) * layer_rows;
+          const auto n = static_cast<std::ptrdiff_t>(layer_rows);
+          for (std::ptrdiff_t r = 0; r < n; ++r) {
+            rlo[r] = std::min(std::min(plo[r], plo[r + nbx]), std::min(slo[r], slo[r + nbx]));
+            rhi[r] = std::max(std::max(phi[r], phi[r + nbx]), std::max(shi[r], shi[r + nbx]));
+          }
+        }
+        const std::int64_t layers = z1 - z0;
+        T* alo = sc.acc_lo.data();
+        T* ahi = sc.acc_hi.data();
+        for (std::int64_t by = 0; by < nby; ++by) {
+          const std::int64_t j0 = by * kBrick, j1 = std::min(j0 + kBrick, ny - 1);
+          const std::size_t first = static_cast<std::size_t>(j0 * nbx);
+          std::copy_n(sc.row_lo.data() + first, nbx, alo);
+          std::copy_n(sc.row_hi.data() + first, nbx, ahi);
+          for (std::int64_t kk = 0; kk < layers; ++kk)
+            for (std::int64_t j = j0; j < j1; ++j) {
+              const std::size_t r = static_cast<std::size_t>(kk) * layer_rows + static_cast<std::size_t>(j * nbx);
+              const T* rlo = sc.row_lo.data() + r;
+              const T* rhi = sc.row_hi.data() + r;
+              for (std::int64_t bx = 0; bx < nbx; ++bx) {
+                alo[bx] = std::min(alo[bx], rlo[bx]);
+                ahi[bx] = std::max(ahi[bx], rhi[bx]);
+              }
+            }
+          const auto b0 = static_cast<std::size_t>(nbx * (by + nby * bz));
+          for (std::int64_t bx = 0; bx < nbx; ++bx) {
+            const auto b = b0 + static_cast<std::size_t>(bx);
+            const double lo = static_cast<double>(alo[bx]), hi = static_cast<double>(ahi[bx]);
+            base.lo[b] = lo;
+            base.hi[b] = hi;
+            const double scale = code_scale(lo, hi);
+            std::uint8_t* codes = rows_.data() + b * kRowBytes;
+            for (std::size_t c = 0; c < kRowBytes; c += 2) {
+              codes[c] = 255;
+              codes[c + 1] = 0;
+            }
+            for (std::int64_t kk = 0; kk < layers; ++kk)
+              for (std::int64_t j = j0; j < j1; ++j) {
+                const std::size_t r = static_cast<std::size_t>(kk) * layer_rows + static_cast<std::size_t>(j * nbx + bx);
+                const auto c = static_cast<std::size_t>(2 * ((j - j0) + kBrick * kk));
+                codes[c] = code(static_cast<double>(sc.row_lo[r]), lo, scale);
+                codes[c + 1] = code(static_cast<double>(sc.row_hi[r]), lo, scale);
+              }
           }
         }
         const std::int64_t d = done.fetch_add(1, std::memory_order_relaxed) + 1;
@@ -123,6 +229,46 @@ std::uint64_t MinMaxOctree::query(double t, std::vector<std::uint8_t>& active) c
   std::uint64_t count = 0;
   if (!levels_.empty()) descend(levels_.size() - 1, 0, 0, 0, t, active, count);
   return count;
+}
+
+CellRows MinMaxOctree::cell_rows(double t) const {
+  CellRows rows(dims_, 0);
+  std::vector<std::uint8_t> active;
+  rows.set_visited_bricks(query(t, active));
+  // Per brick row, its marked bricks with t's code on each.
+  struct Marked {
+    std::int32_t bx;
+    std::uint8_t code;
+    const std::uint8_t* codes;
+  };
+  const std::int64_t nbx = bricks_[0], nby = bricks_[1], nbz = bricks_[2];
+  std::vector<std::uint32_t> first(static_cast<std::size_t>(nby * nbz) + 1, 0);
+  std::vector<Marked> marked;
+  const Level& base = levels_.front();
+  for (std::int64_t g = 0; g < nby * nbz; ++g) {
+    for (std::int64_t bx = 0; bx < nbx; ++bx) {
+      const auto b = static_cast<std::size_t>(bx + nbx * g);
+      if (!active[b]) continue;
+      const double lo = base.lo[b];
+      marked.push_back({static_cast<std::int32_t>(bx), code(t, lo, code_scale(lo, base.hi[b])), rows_.data() + b * kRowBytes});
+    }
+    first[static_cast<std::size_t>(g) + 1] = static_cast<std::uint32_t>(marked.size());
+  }
+  for (std::int64_t k = 0; k + 1 < dims_[2]; ++k) {
+    rows.open_layer();
+    const std::int64_t kk = k % kBrick, bz = k / kBrick;
+    for (std::int64_t j = 0; j + 1 < dims_[1]; ++j) {
+      rows.open_row();
+      const auto g = static_cast<std::size_t>(j / kBrick + nby * bz);
+      const auto c = static_cast<std::size_t>(2 * (j % kBrick + kBrick * kk));
+      for (std::uint32_t m = first[g]; m < first[g + 1]; ++m) {
+        const Marked& b = marked[m];
+        if (b.codes[c] <= b.code && b.code <= b.codes[c + 1]) rows.add(b.bx);
+      }
+    }
+    rows.close_layer();
+  }
+  return rows;
 }
 
 }  // namespace saddle::accel

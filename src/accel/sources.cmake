@@ -1,1 +1,1 @@
-set(accel_SOURCES minmax_octree.cpp)
+set(accel_SOURCES cell_rows.cpp minmax_octree.cpp)

@@ -1,5 +1,6 @@
 // Public entry points: one-shot extraction (plain scan) and the Extractor, which keeps a
-// min-max octree so that each further threshold visits only the crossed bricks.
+// min-max octree so that each further threshold visits only the cell rows of the crossed
+// bricks that its row summary lets through.
 #include "saddle/extract.hpp"
 
 #include <fmt/format.h>
@@ -88,11 +89,11 @@ void require_closable(const ExtractOptions& options) {
 // extract/smooth.hpp. Extraction takes the first half of the progress range when vertices are
 // moved afterwards.
 Mesh extract_and_move(const VolumeView& volume, double iso, const ExtractOptions& options,
-                      const std::vector<std::uint8_t>* active, ExtractStats* stats) {
+                      const accel::CellRows& rows, ExtractStats* stats) {
   if (options.smooth < 0)
     throw Error(ErrorCode::usage, "smooth", fmt::format("{} smoothing iterations: the count must be >= 0", options.smooth));
   if (options.smooth == 0 && options.interpolant == Interpolant::trilinear) {
-    Mesh mesh = pipeline::run(volume, iso, options, active, stats);
+    Mesh mesh = pipeline::run(volume, iso, options, rows, stats);
     if (options.closed) closing::close_on_box(volume, iso, options, mesh);
     return mesh;
   }
@@ -102,7 +103,7 @@ Mesh extract_and_move(const VolumeView& volume, double iso, const ExtractOptions
   if (options.progress) first.progress = [&](double f) { return options.progress(0.5 * f); };
   pipeline::Carriers carriers;
   ExtractStats st;
-  Mesh mesh = pipeline::run(volume, iso, first, active, &st, {}, &carriers);
+  Mesh mesh = pipeline::run(volume, iso, first, rows, &st, {}, &carriers);
   const auto moving = std::chrono::steady_clock::now();
   std::function<void(double)> progress;
   if (options.progress) progress = [&](double f) { (void)options.progress(0.5 + 0.5 * f); };
@@ -138,7 +139,7 @@ Mesh extract(const VolumeView& volume, double iso, const ExtractOptions& options
   }
   require_closable(options);
   // One threshold: building the octree costs a full pass, as much as the scan it would save.
-  return extract_and_move(volume, iso, options, nullptr, stats);
+  return extract_and_move(volume, iso, options, accel::CellRows::all(volume.dims), stats);
 }
 
 struct Extractor::Impl {
@@ -177,9 +178,7 @@ Extractor::~Extractor() = default;
 
 Mesh Extractor::extract(double iso, const ExtractOptions& options, ExtractStats* stats) const {
   require_closable(options);
-  std::vector<std::uint8_t> active;
-  impl_->octree.query(iso, active);
-  return extract_and_move(impl_->volume, iso, options, &active, stats);
+  return extract_and_move(impl_->volume, iso, options, impl_->octree.cell_rows(iso), stats);
 }
 
 const VolumeView& Extractor::volume() const noexcept { return impl_->volume; }

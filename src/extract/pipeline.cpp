@@ -65,10 +65,6 @@ using cases::Tables;
 // vertices are kept the same distance inside their cell.
 constexpr double kEdgeClamp = 1.0 / 256.0;
 
-struct Span {
-  std::int64_t begin, end;  // brick x range [begin, end)
-};
-
 struct LayerCounts {
   std::uint64_t edge_vertices = 0;      // crossed edges owned by the cells of this layer
   std::uint64_t interior_vertices = 0;  // in cells of this layer
@@ -167,8 +163,7 @@ class Kernel {
  public:
   // Samples are read through the view's element strides (any order and sign); the x stride
   // of a contiguous volume is 1, which keeps the row loops of for_cells vectorised.
-  Kernel(const VolumeView& v, double iso, const ExtractOptions& o, const std::vector<std::vector<Span>>& spans,
-         const Index3& bricks, Carriers* carriers)
+  Kernel(const VolumeView& v, double iso, const ExtractOptions& o, const accel::CellRows& rows, Carriers* carriers)
       : data_(reinterpret_cast<const T*>(v.data)),
         nx_(v.dims[0]),
         ny_(v.dims[1]),
@@ -181,8 +176,7 @@ class Kernel {
         frame_(frame_transform(v, o.frame)),
         reverse_(o.flip != frame_.mirrored),
         opt_(o),
-        spans_(spans),
-        bricks_(bricks),
+        rows_(rows),
         tables_(Tables::get()),
         custom_(static_cast<std::size_t>(std::max<std::int64_t>(nz_ - 1, 0))),
         carriers_(carriers) {
@@ -292,7 +286,7 @@ class Kernel {
   // The logical linear index i + nx (j + ny k), whatever the strides: carriers' keys.
   std::int64_t linear(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
 
-  // Visits the crossed cells of layer k in the active bricks, row by row, with their
+  // Visits the crossed cells of layer k in the spans of rows_, row by row, with their
   // colouring; stores every visited cell's colouring in
   // `cases` (nx * ny bytes, x fastest). Colourings are computed a row at a time in loops the
   // compiler vectorises: the colours of the four sample rows, then the eight corner bits of
@@ -319,15 +313,20 @@ class Kernel {
 
   template <class F>
   void for_cells(std::int64_t k, std::uint8_t* cases, std::uint8_t* colour, F&& f) const {
-    const std::int64_t bz = k / accel::kBrick;
     std::uint8_t* b0 = colour;
     std::uint8_t* b1 = colour + nx_;
     std::uint8_t* b2 = colour + 2 * nx_;
     std::uint8_t* b3 = colour + 3 * nx_;
+    const accel::BrickSpan* prev_first = nullptr;
+    const accel::BrickSpan* prev_last = nullptr;
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
-      // Within a brick row the spans stay the same, so the upper sample rows of row j-1 are
-      // the lower ones of row j.
-      const bool reuse = j > 0 && j / accel::kBrick == (j - 1) / accel::kBrick;
+      const accel::BrickSpan* first = rows_.first(j, k);
+      const accel::BrickSpan* last = rows_.last(j, k);
+      // Where row j has row j-1's spans, the upper sample rows of row j-1 are the lower ones
+      // of row j.
+      const bool reuse = j > 0 && std::equal(first, last, prev_first, prev_last);
+      prev_first = first;
+      prev_last = last;
       if (reuse) {
         std::swap(b0, b1);
         std::swap(b2, b3);
@@ -337,8 +336,8 @@ class Kernel {
       const T* r01 = r00 + sz_;
       const T* r11 = r01 + sy_;
       std::uint8_t* out = cases + nx_ * j;
-      for (const Span& s : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
-        const std::int64_t i0 = s.begin * accel::kBrick, i1 = std::min(s.end * accel::kBrick, nx_ - 1);
+      for (const accel::BrickSpan* s = first; s != last; ++s) {
+        const std::int64_t i0 = s->begin * accel::kBrick, i1 = std::min(s->end * accel::kBrick, nx_ - 1);
         if (!reuse) {
           colour_row(r00, b0, i0, i1 + 1);
           colour_row(r01, b2, i0, i1 + 1);
@@ -636,8 +635,7 @@ class Kernel {
   // index-space winding would otherwise face the other way in the frame.
   bool reverse_;
   const ExtractOptions& opt_;
-  const std::vector<std::vector<Span>>& spans_;
-  Index3 bricks_;
+  const accel::CellRows& rows_;
   const Tables& tables_;
   std::int64_t corner_offset_[8];
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
@@ -703,6 +701,13 @@ void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
 // task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
+         ExtractStats* stats, const Partition& partition, Carriers* carriers) {
+  return run(volume, iso, options,
+             active ? accel::CellRows::bricks(volume.dims, *active) : accel::CellRows::all(volume.dims), stats, partition,
+             carriers);
+}
+
+Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const accel::CellRows& rows,
          ExtractStats* stats, const Partition& partition, Carriers* carriers) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
@@ -712,27 +717,9 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
                 fmt::format("a {} x {} slice exceeds the 2^32 cells per layer the pipeline indexes", volume.dims[0],
                             volume.dims[1]));
   const Index3 bricks = accel::MinMaxOctree::brick_grid(volume.dims);
-  // Active brick spans per brick row (by, bz).
-  std::vector<std::vector<Span>> spans(static_cast<std::size_t>(bricks[1] * bricks[2]));
-  std::uint64_t visited = 0;
-  for (std::int64_t bz = 0; bz < bricks[2]; ++bz)
-    for (std::int64_t by = 0; by < bricks[1]; ++by) {
-      auto& row = spans[static_cast<std::size_t>(by + bricks[1] * bz)];
-      if (!active) {
-        row.push_back({0, bricks[0]});
-        visited += static_cast<std::uint64_t>(bricks[0]);
-        continue;
-      }
-      const std::size_t base = static_cast<std::size_t>(bricks[0] * (by + bricks[1] * bz));
-      for (std::int64_t bx = 0; bx < bricks[0]; ++bx) {
-        if (!(*active)[base + static_cast<std::size_t>(bx)]) continue;
-        ++visited;
-        if (!row.empty() && row.back().end == bx) row.back().end = bx + 1;
-        else row.push_back({bx, bx + 1});
-      }
-    }
+  const std::uint64_t visited = rows.visited_bricks();
   // Every crossed edge is owned by a cell that contains it, which is then crossed and lies
-  // in an active brick: skipping inactive bricks loses no vertex.
+  // in a visited cell row: skipping the other rows loses no vertex.
 
   // A forced partition also gets its worker count past the hardware cap.
   std::optional<tbb::global_control> forced_workers;
@@ -745,7 +732,7 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
   ProgressPoll poll(options.progress);
   dispatch_scalar(volume.type, [&](auto tag) {
     using T = typename decltype(tag)::type;
-    Kernel<T> kernel(volume, iso, options, spans, bricks, carriers);
+    Kernel<T> kernel(volume, iso, options, rows, carriers);
     const std::int64_t layers = kernel.cell_layers();
     std::vector<LayerCounts> counts(static_cast<std::size_t>(layers));
     std::vector<std::vector<CellRecord>> records(static_cast<std::size_t>(layers));
@@ -846,8 +833,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
                 fmt::format("a {} x {} slice exceeds the 2^32 cells per layer the pipeline indexes", geometry.dims[0],
                             geometry.dims[1]));
   const Index3 bricks = accel::MinMaxOctree::brick_grid(geometry.dims);
-  const std::vector<std::vector<Span>> spans(static_cast<std::size_t>(bricks[1] * bricks[2]),
-                                             std::vector<Span>{Span{0, bricks[0]}});
+  const accel::CellRows rows = accel::CellRows::all(geometry.dims);
   std::optional<tbb::global_control> forced_workers;
   if (partition.slabs > 0)
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
@@ -865,9 +851,8 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
     using T = typename decltype(tag)::type;
     using Scratch = typename Kernel<T>::Scratch;
     struct Surface {
-      Surface(const VolumeView& v, double iso, const ExtractOptions& o, const std::vector<std::vector<Span>>& sp,
-              const Index3& b, std::int64_t n)
-          : kernel(v, iso, o, sp, b, nullptr),
+      Surface(const VolumeView& v, double iso, const ExtractOptions& o, const accel::CellRows& r, std::int64_t n)
+          : kernel(v, iso, o, r, nullptr),
             counts(static_cast<std::size_t>(n)),
             records(static_cast<std::size_t>(n)),
             vbase(static_cast<std::size_t>(n) + 1),
@@ -880,7 +865,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
     };
     std::vector<std::unique_ptr<Surface>> surfaces;
     for (double iso : isos) {
-      surfaces.push_back(std::make_unique<Surface>(geometry, iso, options, spans, bricks, layers));
+      surfaces.push_back(std::make_unique<Surface>(geometry, iso, options, rows, layers));
       surfaces.back()->vbase[static_cast<std::size_t>(first)] = plan.first_vertex;
       surfaces.back()->tbase[static_cast<std::size_t>(first)] = plan.first_triangle;
     }

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "accel/cell_rows.hpp"
 #include "saddle/extract.hpp"
 
 namespace saddle::pipeline {
@@ -38,6 +39,10 @@ struct Carriers {
 // Error(cancelled) when options.progress asks to stop. `carriers`, when given, is filled for
 // every vertex and triangle.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
+         ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr);
+// The same over the cell rows and spans of `rows` (accel/cell_rows.hpp), which must cover
+// every crossed cell.
+Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const accel::CellRows& rows,
          ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr);
 inline Mesh run(const Volume& volume, double iso, const ExtractOptions& options,
                 const std::vector<std::uint8_t>* active, ExtractStats* stats, const Partition& partition = {},

@@ -1,1 +1,2 @@
 saddle_add_test(test_accel_octree test_minmax_octree.cpp)
+saddle_add_test(test_accel_row_summary test_row_summary.cpp)
