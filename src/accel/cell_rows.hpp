@@ -60,6 +60,9 @@ class CellRows {
   CellRows(const Index3& dims, int shift);
   void open_layer() { bases_.push_back(spans_.size()); }
   void open_row() { offsets_.push_back(static_cast<std::uint32_t>(spans_.size() - bases_.back())); }
+  void open_rows(std::int64_t n) {  // n rows without spans
+    offsets_.insert(offsets_.end(), static_cast<std::size_t>(n), static_cast<std::uint32_t>(spans_.size() - bases_.back()));
+  }
   void add(std::int32_t bx) {
     if (spans_.size() - bases_.back() > offsets_.back() && spans_.back().end == bx) ++spans_.back().end;
     else spans_.push_back({bx, bx + 1});

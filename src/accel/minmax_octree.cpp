@@ -16,14 +16,14 @@ namespace saddle::accel {
 
 namespace {
 
-// The code of v on a brick's range starting at lo: (v - lo) scale, rounded down, in [0, 255].
-// Each step (the subtraction, the product, the cut) is monotone non-decreasing in v, so
-// a <= t <= b gives code(a) <= code(t) <= code(b) whatever the rounding. Scale 0 (a range too
-// wide or too narrow for a finite scale) codes everything 0: every row is kept.
+// The code of v on a brick's range starting at lo: (v - lo) scale, clamped to [0, 255] and
+// rounded down. Each step (the subtraction, the product, the clamps, the cut) is monotone
+// non-decreasing in v, so a <= t <= b gives code(a) <= code(t) <= code(b) whatever the
+// rounding. Scale 0 (a range too wide or too narrow for a finite scale) codes everything 0,
+// so every row is kept; max(0, NaN) is 0, which covers an infinite difference times 0.
 inline std::uint8_t code(double v, double lo, double scale) {
-  const double x = (v - lo) * scale;
-  if (!(x > 0.0)) return 0;
-  return x >= 255.0 ? std::uint8_t{255} : static_cast<std::uint8_t>(x);
+  const double x = std::min(std::max(0.0, (v - lo) * scale), 255.0);
+  return static_cast<std::uint8_t>(static_cast<int>(x));
 }
 inline double code_scale(double lo, double hi) {
   const double s = 255.0 / (hi - lo);
@@ -37,6 +37,7 @@ struct BuildScratch {
   std::vector<T> seg_lo[2], seg_hi[2];  // [y * bricks_x + bx]
   std::vector<T> row_lo, row_hi;        // [(kk * (ny - 1) + j) * bricks_x + bx]
   std::vector<T> acc_lo, acc_hi;        // [bx]
+  std::vector<double> lo, scale;        // [bx]: the code of each brick of a brick row
 };
 
 // Minimum and maximum of samples [x0, x1] of a row.
@@ -76,7 +77,7 @@ MinMaxOctree::MinMaxOctree(const VolumeView& volume, int threads, ProgressPoll* 
   const auto nb = static_cast<std::size_t>(bricks_[0] * bricks_[1] * bricks_[2]);
   base.lo.assign(nb, 0.0);
   base.hi.assign(nb, 0.0);
-  rows_.assign(nb * kRowBytes, 0);
+  rows_.resize(nb * kRowBytes);
   // Never more workers than hardware threads, as in the pipeline: TBB would cap them anyway and
   // say so on stderr. (accel may not use extract, so the two-line rule is not shared.)
   const int hardware = tbb::info::default_concurrency();
@@ -105,6 +106,8 @@ MinMaxOctree::MinMaxOctree(const VolumeView& volume, int threads, ProgressPoll* 
         sc.row_hi.resize(static_cast<std::size_t>(kBrick) * layer_rows);
         sc.acc_lo.resize(static_cast<std::size_t>(nbx));
         sc.acc_hi.resize(static_cast<std::size_t>(nbx));
+        sc.lo.resize(static_cast<std::size_t>(nbx));
+        sc.scale.resize(static_cast<std::size_t>(nbx));
         const std::int64_t z0 = bz * kBrick, z1 = std::min(z0 + kBrick, nz - 1);
         for (std::int64_t z = z0; z <= z1; ++z) {
           const int cur = static_cast<int>((z - z0) & 1);
@@ -166,20 +169,28 @@ MinMaxOctree::MinMaxOctree(const VolumeView& volume, int threads, ProgressPoll* 
             const double lo = static_cast<double>(alo[bx]), hi = static_cast<double>(ahi[bx]);
             base.lo[b] = lo;
             base.hi[b] = hi;
-            const double scale = code_scale(lo, hi);
-            std::uint8_t* codes = rows_.data() + b * kRowBytes;
-            for (std::size_t c = 0; c < kRowBytes; c += 2) {
+            sc.lo[static_cast<std::size_t>(bx)] = lo;
+            sc.scale[static_cast<std::size_t>(bx)] = code_scale(lo, hi);
+          }
+          std::uint8_t* codes = rows_.data() + b0 * kRowBytes;
+          // Bricks on the upper faces: rows past the volume bracket nothing.
+          if (layers < kBrick || j1 - j0 < kBrick)
+            for (std::size_t c = 0; c < static_cast<std::size_t>(nbx) * kRowBytes; c += 2) {
               codes[c] = 255;
               codes[c + 1] = 0;
             }
-            for (std::int64_t kk = 0; kk < layers; ++kk)
-              for (std::int64_t j = j0; j < j1; ++j) {
-                const std::size_t r = static_cast<std::size_t>(kk) * layer_rows + static_cast<std::size_t>(j * nbx + bx);
-                const auto c = static_cast<std::size_t>(2 * ((j - j0) + kBrick * kk));
-                codes[c] = code(static_cast<double>(sc.row_lo[r]), lo, scale);
-                codes[c + 1] = code(static_cast<double>(sc.row_hi[r]), lo, scale);
+          for (std::int64_t kk = 0; kk < layers; ++kk)
+            for (std::int64_t j = j0; j < j1; ++j) {
+              const std::size_t r = static_cast<std::size_t>(kk) * layer_rows + static_cast<std::size_t>(j * nbx);
+              const T* rlo = sc.row_lo.data() + r;
+              const T* rhi = sc.row_hi.data() + r;
+              std::uint8_t* out = codes + 2 * ((j - j0) + kBrick * kk);
+              for (std::int64_t bx = 0; bx < nbx; ++bx) {
+                const auto x = static_cast<std::size_t>(bx);
+                out[x * kRowBytes] = code(static_cast<double>(rlo[x]), sc.lo[x], sc.scale[x]);
+                out[x * kRowBytes + 1] = code(static_cast<double>(rhi[x]), sc.lo[x], sc.scale[x]);
               }
-          }
+            }
         }
         const std::int64_t d = done.fetch_add(1, std::memory_order_relaxed) + 1;
         // Below `end` until the whole build is done (the caller reports `end` itself).
@@ -235,11 +246,11 @@ CellRows MinMaxOctree::cell_rows(double t) const {
   CellRows rows(dims_, 0);
   std::vector<std::uint8_t> active;
   rows.set_visited_bricks(query(t, active));
-  // Per brick row, its marked bricks with t's code on each.
+  // Per brick row, its marked bricks, each with the cell rows whose codes bracket t's (bit
+  // jj + kBrick kk).
   struct Marked {
     std::int32_t bx;
-    std::uint8_t code;
-    const std::uint8_t* codes;
+    std::uint64_t rows;
   };
   const std::int64_t nbx = bricks_[0], nby = bricks_[1], nbz = bricks_[2];
   std::vector<std::uint32_t> first(static_cast<std::size_t>(nby * nbz) + 1, 0);
@@ -250,20 +261,30 @@ CellRows MinMaxOctree::cell_rows(double t) const {
       const auto b = static_cast<std::size_t>(bx + nbx * g);
       if (!active[b]) continue;
       const double lo = base.lo[b];
-      marked.push_back({static_cast<std::int32_t>(bx), code(t, lo, code_scale(lo, base.hi[b])), rows_.data() + b * kRowBytes});
+      const std::uint8_t c = code(t, lo, code_scale(lo, base.hi[b]));
+      const std::uint8_t* codes = rows_.data() + b * kRowBytes;
+      std::uint64_t bits = 0;
+      for (std::size_t r = 0; r < kRowBytes / 2; ++r)
+        bits |= std::uint64_t{codes[2 * r] <= c && c <= codes[2 * r + 1]} << r;
+      marked.push_back({static_cast<std::int32_t>(bx), bits});
     }
     first[static_cast<std::size_t>(g) + 1] = static_cast<std::uint32_t>(marked.size());
   }
   for (std::int64_t k = 0; k + 1 < dims_[2]; ++k) {
     rows.open_layer();
     const std::int64_t kk = k % kBrick, bz = k / kBrick;
-    for (std::int64_t j = 0; j + 1 < dims_[1]; ++j) {
-      rows.open_row();
-      const auto g = static_cast<std::size_t>(j / kBrick + nby * bz);
-      const auto c = static_cast<std::size_t>(2 * (j % kBrick + kBrick * kk));
-      for (std::uint32_t m = first[g]; m < first[g + 1]; ++m) {
-        const Marked& b = marked[m];
-        if (b.codes[c] <= b.code && b.code <= b.codes[c + 1]) rows.add(b.bx);
+    for (std::int64_t by = 0; by < nby; ++by) {
+      const auto g = static_cast<std::size_t>(by + nby * bz);
+      const std::int64_t j0 = by * kBrick, j1 = std::min(j0 + kBrick, dims_[1] - 1);
+      if (first[g] == first[g + 1]) {
+        rows.open_rows(j1 - j0);
+        continue;
+      }
+      for (std::int64_t j = j0; j < j1; ++j) {
+        rows.open_row();
+        const int bit = static_cast<int>((j - j0) + kBrick * kk);
+        for (std::uint32_t m = first[g]; m < first[g + 1]; ++m)
+          if (marked[m].rows >> bit & 1) rows.add(marked[m].bx);
       }
     }
     rows.close_layer();

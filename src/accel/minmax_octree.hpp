@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "accel/cell_rows.hpp"
+#include "saddle/mesh.hpp"
 #include "saddle/progress.hpp"
 #include "saddle/volume.hpp"
 
@@ -65,8 +66,9 @@ class MinMaxOctree {
   std::vector<Level> levels_;  // levels_[0] = bricks
   // kRowBytes per brick (x fastest): for cell row jj + kBrick kk of the brick, the codes of
   // its minimum and maximum at 2 (jj + kBrick kk) and the byte after. Rows past the volume's
-  // upper faces hold (255, 0), which brackets no code.
-  std::vector<std::uint8_t> rows_;
+  // upper faces hold (255, 0), which brackets no code. Every byte is written by the build
+  // (in parallel, which also spreads the first touch of its pages), so none is zeroed first.
+  Buffer<std::uint8_t> rows_;
 };
 
 }  // namespace saddle::accel

@@ -35,6 +35,10 @@
 #include <new>
 #include <thread>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "accel/minmax_octree.hpp"
 #include "assembly/vertex_ids.hpp"
 #include "cases/cube.hpp"
@@ -64,6 +68,10 @@ using cases::Tables;
 // 1e-3 matching tolerance) and distinct in float32 up to 2^15 cells per axis. Interior
 // vertices are kept the same distance inside their cell.
 constexpr double kEdgeClamp = 1.0 / 256.0;
+
+// Spans of at most this many cells are classified from bit masks (Kernel::short_span): their
+// n + 1 sample colours fit one word.
+constexpr std::int64_t kShortSpanCells = 56;
 
 struct LayerCounts {
   std::uint64_t edge_vertices = 0;      // crossed edges owned by the cells of this layer
@@ -209,7 +217,8 @@ class Kernel {
     std::vector<std::uint8_t> colour;
     void prepare(std::int64_t nx, std::int64_t ny) {
       cases.resize(static_cast<std::size_t>(nx * ny));
-      colour.resize(static_cast<std::size_t>(4 * nx));
+      // Four sample rows, each padded so that short_span can keep a word at its last span.
+      colour.resize(static_cast<std::size_t>(4 * (nx + 8)));
     }
   };
 
@@ -311,12 +320,64 @@ class Kernel {
                                          b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
   }
 
+  // The colours of samples [i0, i0 + count) of a row (count <= 64) as the bits of a word. A
+  // float row is compared four samples at a time where whole groups of four lie in the row.
+  std::uint64_t colour_bits(const T* row, std::int64_t i0, std::int64_t count) const {
+    std::uint64_t m = 0;
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) {
+      if (sx_ == 1 && i0 + ((count + 3) & ~std::int64_t{3}) <= nx_) {
+        const __m128 t = _mm_set1_ps(black_.flo);
+        for (std::int64_t q = 0; q < count; q += 4)
+          m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(row + i0 + q), t)))) << q;
+        return count == 64 ? m : m & ((std::uint64_t{1} << count) - 1);
+      }
+    }
+#endif
+    const BlackTest<T> black = black_;
+    const std::int64_t sx = sx_;
+    for (std::int64_t d = 0; d < count; ++d) m |= std::uint64_t{black(row[(i0 + d) * sx])} << d;
+    return m;
+  }
+
+  // A span [i0, i1) of at most kShortSpanCells cells (the octree's cell rows leave spans of a
+  // brick or two, where the byte loops of colour_row and pack_cases cost more than their
+  // cells): the four sample rows' colours as bit masks, the cells with corners of both colours
+  // found a word at a time, and only those unpacked. Bits d and d + 1 of mask r are cell
+  // i0 + d's corners on sample row r. The upper rows' masks are kept in b1 and b3 at i0 (spans
+  // of a row are at least a brick apart, and each buffer is padded by a word), where the next row
+  // finds them as its lower ones when it has the same spans.
+  template <class F>
+  void short_span(const T* r00, const T* r10, const T* r01, const T* r11, std::uint8_t* b0, std::uint8_t* b1,
+                  std::uint8_t* b2, std::uint8_t* b3, bool reuse, std::int64_t i0, std::int64_t i1, std::int64_t j,
+                  F& f) const {
+    const std::int64_t n = i1 - i0;
+    std::uint64_t m0, m2;
+    if (reuse) {
+      std::memcpy(&m0, b0 + i0, 8);
+      std::memcpy(&m2, b2 + i0, 8);
+    } else {
+      m0 = colour_bits(r00, i0, n + 1);
+      m2 = colour_bits(r01, i0, n + 1);
+    }
+    const std::uint64_t m1 = colour_bits(r10, i0, n + 1), m3 = colour_bits(r11, i0, n + 1);
+    std::memcpy(b1 + i0, &m1, 8);
+    std::memcpy(b3 + i0, &m3, 8);
+    const std::uint64_t all = m0 & m0 >> 1 & m1 & m1 >> 1 & m2 & m2 >> 1 & m3 & m3 >> 1;
+    const std::uint64_t any = m0 | m0 >> 1 | m1 | m1 >> 1 | m2 | m2 >> 1 | m3 | m3 >> 1;
+    for (std::uint64_t mixed = any & ~all & ((std::uint64_t{1} << n) - 1); mixed; mixed &= mixed - 1) {
+      const int d = std::countr_zero(mixed);
+      const auto c = static_cast<unsigned>((m0 >> d & 3) | (m1 >> d & 3) << 2 | (m2 >> d & 3) << 4 | (m3 >> d & 3) << 6);
+      f(i0 + d, j, c);
+    }
+  }
+
   template <class F>
   void for_cells(std::int64_t k, std::uint8_t* cases, std::uint8_t* colour, F&& f) const {
     std::uint8_t* b0 = colour;
-    std::uint8_t* b1 = colour + nx_;
-    std::uint8_t* b2 = colour + 2 * nx_;
-    std::uint8_t* b3 = colour + 3 * nx_;
+    std::uint8_t* b1 = colour + (nx_ + 8);
+    std::uint8_t* b2 = colour + 2 * (nx_ + 8);
+    std::uint8_t* b3 = colour + 3 * (nx_ + 8);
     const accel::BrickSpan* prev_first = nullptr;
     const accel::BrickSpan* prev_last = nullptr;
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
@@ -338,6 +399,10 @@ class Kernel {
       std::uint8_t* out = cases + nx_ * j;
       for (const accel::BrickSpan* s = first; s != last; ++s) {
         const std::int64_t i0 = s->begin * accel::kBrick, i1 = std::min(s->end * accel::kBrick, nx_ - 1);
+        if (i1 - i0 <= kShortSpanCells) {
+          short_span(r00, r10, r01, r11, b0, b1, b2, b3, reuse, i0, i1, j, f);
+          continue;
+        }
         if (!reuse) {
           colour_row(r00, b0, i0, i1 + 1);
           colour_row(r01, b2, i0, i1 + 1);

@@ -149,6 +149,24 @@ TEST(RowSummary, ExtractorMeshIsThePlainScanByteForByteOnSyntheticVolumes) {
   expect_extractor_is_plain_scan(tied, {0.0, 1.0, 3.0, 3.5, 6.0}, "tied noise");
 }
 
+TEST(RowSummary, ExtractorMeshIsThePlainScanByteForByteWithLongAndShortSpans) {
+  // An ellipsoid in a wide box: rows along its top and bottom cross many bricks in a row (spans
+  // longer than the bit-mask path takes), rows at its sides one or two.
+  const Volume wide = testing::make_volume({150, 34, 30}, ScalarType::f32, [](auto x, auto y, auto z) {
+    const double X = (double(x) - 74.5) / 70.0, Y = (double(y) - 16.5) / 14.0, Z = (double(z) - 14.5) / 12.0;
+    return 1.0 - X * X - Y * Y - Z * Z;
+  });
+  const MinMaxOctree octree(wide, 1);
+  bool long_span = false, short_span = false;
+  const CellRows rows = octree.cell_rows(0.0);
+  for (std::int64_t k = 0; k < 29; ++k)
+    for (std::int64_t j = 0; j < 33; ++j)
+      for (const accel::BrickSpan* s = rows.first(j, k); s != rows.last(j, k); ++s)
+        (s->end - s->begin > 7 ? long_span : short_span) = true;
+  EXPECT_TRUE(long_span && short_span) << "a weak test";
+  expect_extractor_is_plain_scan(wide, thresholds(wide, {0.0, 0.4}, 8), "ellipsoid");
+}
+
 TEST(RowSummary, ExtractorMeshIsThePlainScanByteForByteOnARealVolume) {
   // 8-bit MR head, 48 x 62 x 42: flat background, integer thresholds equal to many samples.
   const Volume head = read_volume(SADDLE_TEST_DATA "/real/HeadMRVolume/HeadMRVolume.mhd");
