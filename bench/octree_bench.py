@@ -69,7 +69,7 @@ def main():
     if baseline:
         head += " before: query ms | before: × faster | before: build ms |"
         rule += "---|---|---|"
-    head += " summary bytes per cell (volume's) |"
+    head += " octree bytes per cell (the volume's) |"
     rule += "---|"
     lines += [head, rule]
     for r in rows:
