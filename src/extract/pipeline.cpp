@@ -35,6 +35,10 @@
 #include <new>
 #include <thread>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "accel/minmax_octree.hpp"
 #include "assembly/vertex_ids.hpp"
 #include "cases/cube.hpp"
@@ -65,9 +69,9 @@ using cases::Tables;
 // vertices are kept the same distance inside their cell.
 constexpr double kEdgeClamp = 1.0 / 256.0;
 
-struct Span {
-  std::int64_t begin, end;  // brick x range [begin, end)
-};
+// Spans of at most this many cells are classified from bit masks (Kernel::short_span): their
+// n + 1 sample colours fit one word.
+constexpr std::int64_t kShortSpanCells = 56;
 
 struct LayerCounts {
   std::uint64_t edge_vertices = 0;      // crossed edges owned by the cells of this layer
@@ -167,8 +171,7 @@ class Kernel {
  public:
   // Samples are read through the view's element strides (any order and sign); the x stride
   // of a contiguous volume is 1, which keeps the row loops of for_cells vectorised.
-  Kernel(const VolumeView& v, double iso, const ExtractOptions& o, const std::vector<std::vector<Span>>& spans,
-         const Index3& bricks, Carriers* carriers)
+  Kernel(const VolumeView& v, double iso, const ExtractOptions& o, const accel::CellRows& rows, Carriers* carriers)
       : data_(reinterpret_cast<const T*>(v.data)),
         nx_(v.dims[0]),
         ny_(v.dims[1]),
@@ -181,8 +184,7 @@ class Kernel {
         frame_(frame_transform(v, o.frame)),
         reverse_(o.flip != frame_.mirrored),
         opt_(o),
-        spans_(spans),
-        bricks_(bricks),
+        rows_(rows),
         tables_(Tables::get()),
         custom_(static_cast<std::size_t>(std::max<std::int64_t>(nz_ - 1, 0))),
         carriers_(carriers) {
@@ -215,7 +217,8 @@ class Kernel {
     std::vector<std::uint8_t> colour;
     void prepare(std::int64_t nx, std::int64_t ny) {
       cases.resize(static_cast<std::size_t>(nx * ny));
-      colour.resize(static_cast<std::size_t>(4 * nx));
+      // Four sample rows, each padded so that short_span can keep a word at its last span.
+      colour.resize(static_cast<std::size_t>(4 * (nx + 8)));
     }
   };
 
@@ -292,7 +295,7 @@ class Kernel {
   // The logical linear index i + nx (j + ny k), whatever the strides: carriers' keys.
   std::int64_t linear(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
 
-  // Visits the crossed cells of layer k in the active bricks, row by row, with their
+  // Visits the crossed cells of layer k in the spans of rows_, row by row, with their
   // colouring; stores every visited cell's colouring in
   // `cases` (nx * ny bytes, x fastest). Colourings are computed a row at a time in loops the
   // compiler vectorises: the colours of the four sample rows, then the eight corner bits of
@@ -317,17 +320,74 @@ class Kernel {
                                          b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
   }
 
+  // The colours of samples [i0, i0 + count) of a row (count <= 64) as the bits of a word. A
+  // float row is compared four samples at a time where whole groups of four lie in the row.
+  std::uint64_t colour_bits(const T* row, std::int64_t i0, std::int64_t count) const {
+    std::uint64_t m = 0;
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) {
+      if (sx_ == 1 && i0 + ((count + 3) & ~std::int64_t{3}) <= nx_) {
+        const __m128 t = _mm_set1_ps(black_.flo);
+        for (std::int64_t q = 0; q < count; q += 4)
+          m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(row + i0 + q), t)))) << q;
+        return count == 64 ? m : m & ((std::uint64_t{1} << count) - 1);
+      }
+    }
+#endif
+    const BlackTest<T> black = black_;
+    const std::int64_t sx = sx_;
+    for (std::int64_t d = 0; d < count; ++d) m |= std::uint64_t{black(row[(i0 + d) * sx])} << d;
+    return m;
+  }
+
+  // A span [i0, i1) of at most kShortSpanCells cells (the octree's cell rows leave spans of a
+  // brick or two, where the byte loops of colour_row and pack_cases cost more than their
+  // cells): the four sample rows' colours as bit masks, the cells with corners of both colours
+  // found a word at a time, and only those unpacked. Bits d and d + 1 of mask r are cell
+  // i0 + d's corners on sample row r. The upper rows' masks are kept in b1 and b3 at i0 (spans
+  // of a row are at least a brick apart, and each buffer is padded by a word), where the next row
+  // finds them as its lower ones when it has the same spans.
+  template <class F>
+  void short_span(const T* r00, const T* r10, const T* r01, const T* r11, std::uint8_t* b0, std::uint8_t* b1,
+                  std::uint8_t* b2, std::uint8_t* b3, bool reuse, std::int64_t i0, std::int64_t i1, std::int64_t j,
+                  F& f) const {
+    const std::int64_t n = i1 - i0;
+    std::uint64_t m0, m2;
+    if (reuse) {
+      std::memcpy(&m0, b0 + i0, 8);
+      std::memcpy(&m2, b2 + i0, 8);
+    } else {
+      m0 = colour_bits(r00, i0, n + 1);
+      m2 = colour_bits(r01, i0, n + 1);
+    }
+    const std::uint64_t m1 = colour_bits(r10, i0, n + 1), m3 = colour_bits(r11, i0, n + 1);
+    std::memcpy(b1 + i0, &m1, 8);
+    std::memcpy(b3 + i0, &m3, 8);
+    const std::uint64_t all = m0 & m0 >> 1 & m1 & m1 >> 1 & m2 & m2 >> 1 & m3 & m3 >> 1;
+    const std::uint64_t any = m0 | m0 >> 1 | m1 | m1 >> 1 | m2 | m2 >> 1 | m3 | m3 >> 1;
+    for (std::uint64_t mixed = any & ~all & ((std::uint64_t{1} << n) - 1); mixed; mixed &= mixed - 1) {
+      const int d = std::countr_zero(mixed);
+      const auto c = static_cast<unsigned>((m0 >> d & 3) | (m1 >> d & 3) << 2 | (m2 >> d & 3) << 4 | (m3 >> d & 3) << 6);
+      f(i0 + d, j, c);
+    }
+  }
+
   template <class F>
   void for_cells(std::int64_t k, std::uint8_t* cases, std::uint8_t* colour, F&& f) const {
-    const std::int64_t bz = k / accel::kBrick;
     std::uint8_t* b0 = colour;
-    std::uint8_t* b1 = colour + nx_;
-    std::uint8_t* b2 = colour + 2 * nx_;
-    std::uint8_t* b3 = colour + 3 * nx_;
+    std::uint8_t* b1 = colour + (nx_ + 8);
+    std::uint8_t* b2 = colour + 2 * (nx_ + 8);
+    std::uint8_t* b3 = colour + 3 * (nx_ + 8);
+    const accel::BrickSpan* prev_first = nullptr;
+    const accel::BrickSpan* prev_last = nullptr;
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
-      // Within a brick row the spans stay the same, so the upper sample rows of row j-1 are
-      // the lower ones of row j.
-      const bool reuse = j > 0 && j / accel::kBrick == (j - 1) / accel::kBrick;
+      const accel::BrickSpan* first = rows_.first(j, k);
+      const accel::BrickSpan* last = rows_.last(j, k);
+      // Where row j has row j-1's spans, the upper sample rows of row j-1 are the lower ones
+      // of row j.
+      const bool reuse = j > 0 && std::equal(first, last, prev_first, prev_last);
+      prev_first = first;
+      prev_last = last;
       if (reuse) {
         std::swap(b0, b1);
         std::swap(b2, b3);
@@ -337,8 +397,12 @@ class Kernel {
       const T* r01 = r00 + sz_;
       const T* r11 = r01 + sy_;
       std::uint8_t* out = cases + nx_ * j;
-      for (const Span& s : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
-        const std::int64_t i0 = s.begin * accel::kBrick, i1 = std::min(s.end * accel::kBrick, nx_ - 1);
+      for (const accel::BrickSpan* s = first; s != last; ++s) {
+        const std::int64_t i0 = s->begin * accel::kBrick, i1 = std::min(s->end * accel::kBrick, nx_ - 1);
+        if (i1 - i0 <= kShortSpanCells) {
+          short_span(r00, r10, r01, r11, b0, b1, b2, b3, reuse, i0, i1, j, f);
+          continue;
+        }
         if (!reuse) {
           colour_row(r00, b0, i0, i1 + 1);
           colour_row(r01, b2, i0, i1 + 1);
@@ -636,8 +700,7 @@ class Kernel {
   // index-space winding would otherwise face the other way in the frame.
   bool reverse_;
   const ExtractOptions& opt_;
-  const std::vector<std::vector<Span>>& spans_;
-  Index3 bricks_;
+  const accel::CellRows& rows_;
   const Tables& tables_;
   std::int64_t corner_offset_[8];
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
@@ -703,6 +766,13 @@ void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
 // task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
+         ExtractStats* stats, const Partition& partition, Carriers* carriers) {
+  return run(volume, iso, options,
+             active ? accel::CellRows::bricks(volume.dims, *active) : accel::CellRows::all(volume.dims), stats, partition,
+             carriers);
+}
+
+Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const accel::CellRows& rows,
          ExtractStats* stats, const Partition& partition, Carriers* carriers) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
@@ -712,27 +782,9 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
                 fmt::format("a {} x {} slice exceeds the 2^32 cells per layer the pipeline indexes", volume.dims[0],
                             volume.dims[1]));
   const Index3 bricks = accel::MinMaxOctree::brick_grid(volume.dims);
-  // Active brick spans per brick row (by, bz).
-  std::vector<std::vector<Span>> spans(static_cast<std::size_t>(bricks[1] * bricks[2]));
-  std::uint64_t visited = 0;
-  for (std::int64_t bz = 0; bz < bricks[2]; ++bz)
-    for (std::int64_t by = 0; by < bricks[1]; ++by) {
-      auto& row = spans[static_cast<std::size_t>(by + bricks[1] * bz)];
-      if (!active) {
-        row.push_back({0, bricks[0]});
-        visited += static_cast<std::uint64_t>(bricks[0]);
-        continue;
-      }
-      const std::size_t base = static_cast<std::size_t>(bricks[0] * (by + bricks[1] * bz));
-      for (std::int64_t bx = 0; bx < bricks[0]; ++bx) {
-        if (!(*active)[base + static_cast<std::size_t>(bx)]) continue;
-        ++visited;
-        if (!row.empty() && row.back().end == bx) row.back().end = bx + 1;
-        else row.push_back({bx, bx + 1});
-      }
-    }
+  const std::uint64_t visited = rows.visited_bricks();
   // Every crossed edge is owned by a cell that contains it, which is then crossed and lies
-  // in an active brick: skipping inactive bricks loses no vertex.
+  // in a visited cell row: skipping the other rows loses no vertex.
 
   // A forced partition also gets its worker count past the hardware cap.
   std::optional<tbb::global_control> forced_workers;
@@ -745,7 +797,7 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
   ProgressPoll poll(options.progress);
   dispatch_scalar(volume.type, [&](auto tag) {
     using T = typename decltype(tag)::type;
-    Kernel<T> kernel(volume, iso, options, spans, bricks, carriers);
+    Kernel<T> kernel(volume, iso, options, rows, carriers);
     const std::int64_t layers = kernel.cell_layers();
     std::vector<LayerCounts> counts(static_cast<std::size_t>(layers));
     std::vector<std::vector<CellRecord>> records(static_cast<std::size_t>(layers));
@@ -846,8 +898,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
                 fmt::format("a {} x {} slice exceeds the 2^32 cells per layer the pipeline indexes", geometry.dims[0],
                             geometry.dims[1]));
   const Index3 bricks = accel::MinMaxOctree::brick_grid(geometry.dims);
-  const std::vector<std::vector<Span>> spans(static_cast<std::size_t>(bricks[1] * bricks[2]),
-                                             std::vector<Span>{Span{0, bricks[0]}});
+  const accel::CellRows rows = accel::CellRows::all(geometry.dims);
   std::optional<tbb::global_control> forced_workers;
   if (partition.slabs > 0)
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
@@ -865,9 +916,8 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
     using T = typename decltype(tag)::type;
     using Scratch = typename Kernel<T>::Scratch;
     struct Surface {
-      Surface(const VolumeView& v, double iso, const ExtractOptions& o, const std::vector<std::vector<Span>>& sp,
-              const Index3& b, std::int64_t n)
-          : kernel(v, iso, o, sp, b, nullptr),
+      Surface(const VolumeView& v, double iso, const ExtractOptions& o, const accel::CellRows& r, std::int64_t n)
+          : kernel(v, iso, o, r, nullptr),
             counts(static_cast<std::size_t>(n)),
             records(static_cast<std::size_t>(n)),
             vbase(static_cast<std::size_t>(n) + 1),
@@ -880,7 +930,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
     };
     std::vector<std::unique_ptr<Surface>> surfaces;
     for (double iso : isos) {
-      surfaces.push_back(std::make_unique<Surface>(geometry, iso, options, spans, bricks, layers));
+      surfaces.push_back(std::make_unique<Surface>(geometry, iso, options, rows, layers));
       surfaces.back()->vbase[static_cast<std::size_t>(first)] = plan.first_vertex;
       surfaces.back()->tbase[static_cast<std::size_t>(first)] = plan.first_triangle;
     }
