@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -67,6 +68,15 @@ std::string gib_text(std::uint64_t bytes) {
   if (gib >= 1.0) return fmt::format("{:.1f}G", std::ceil(gib * 10.0) / 10.0);
   return fmt::format("{:.0f}M", std::ceil(static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 20)));
 }
+
+// What a streamed verification holds besides the library's working memory: the mesh (12
+// bytes per vertex and per triangle), the source's decoder and the program itself (code,
+// libraries, the thread pool: measured at about 20 MB resident, taken as 32 MiB).
+std::uint64_t streamed_held_bytes(const MeshCounts& mesh, const SlabSource& source) {
+  return 12 * mesh.vertices + 12 * mesh.triangles + source.working_bytes() + (std::uint64_t{32} << 20);
+}
+
+int print_report(const VerifyReport& report, const VerifyArgs& args);
 
 [[noreturn]] void refuse_limit(const std::string& mesh_path, std::uint64_t needed, std::uint64_t limit) {
   throw Error(ErrorCode::too_large, mesh_path,
@@ -158,10 +168,53 @@ int run_verify(const VerifyArgs& args) {
   const NamedFile mesh_input{"the mesh", args.mesh};
   require_outputs_spare_inputs(outputs, {{"the input volume", args.volume}, mesh_input});
 
-  // Under --memory-limit the need is judged from the headers before anything large is read
-  // where the formats allow (a volume that opens for slab reading, a PLY mesh), and again from
-  // what was read otherwise.
   const std::uint64_t limit = args.memory_limit.empty() ? 0 : parse_memory_size(args.memory_limit);
+  VerifyOptions options;
+  options.frame = args.index_coords ? Frame::index : *parse_frame(args.frame);
+  if (args.tolerance) options.edge_tolerance = *args.tolerance;
+  options.check_geometry = !args.skip_geometry;
+  if (args.max_displacement) options.max_displacement = *args.max_displacement;
+  options.check_self_intersections = !args.skip_self_intersections;
+  options.threads = args.threads;
+  options.closed = args.closed;
+  options.subset = args.subset;
+  options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing
+                    : args.normals == "either"   ? NormalDirection::either
+                                                 : NormalDirection::toward_decreasing;
+
+  // Under --memory-limit a volume that opens for slab reading is checked a slab at a time
+  // (VerifyOptions::memory_limit); the limit then covers the mesh, the slabs and the checks.
+  std::unique_ptr<SlabSource> source;
+  if (limit != 0 && !args.closed) {
+    try {
+      source = open_slab_source(args.volume, to_layout(args.layout));
+    } catch (const Error&) {
+      // Not readable a slab at a time: read whole below, the limit refusing what would not fit.
+    }
+  }
+  if (source) {
+    std::vector<NamedFile> inputs = volume_inputs(args.volume, source->info().files);
+    inputs.push_back(mesh_input);
+    require_outputs_spare_inputs(outputs, inputs);
+    if (const std::optional<MeshCounts> counts = ply_header_counts(args.mesh))
+      if (streamed_held_bytes(*counts, *source) > limit) refuse_limit(args.mesh, streamed_held_bytes(*counts, *source), limit);
+    const Mesh mesh = read_mesh(args.mesh);
+    const std::uint64_t held = streamed_held_bytes({mesh.positions.size(), mesh.triangles.size()}, *source);
+    const std::uint64_t needed = held + verify_streaming_minimum(source->geometry(), mesh, options);
+    if (needed > limit) refuse_limit(args.mesh, needed, limit);
+    options.memory_limit = limit - held;
+    ProgressBar verify_bar("saddle: verifying", true);
+    options.progress = verify_bar.callback();
+    const VerifyReport report = verify_mesh(
+        source->geometry(), [&](std::int64_t k0, std::int64_t k1, void* out) { source->read(k0, k1, static_cast<std::byte*>(out)); },
+        args.iso, mesh, options);
+    verify_bar.finish();
+    return print_report(report, args);
+  }
+
+  // Otherwise the need is judged from the headers before anything large is read where the
+  // formats allow (a volume that opens for slab reading, a PLY mesh), and again from what was
+  // read.
   std::optional<MeshCounts> header_counts;
   if (limit != 0) {
     std::optional<VolumeView> geometry;
@@ -201,24 +254,17 @@ int run_verify(const VerifyArgs& args) {
     working_limit = limit - held;
   }
 
-  VerifyOptions options;
-  options.frame = args.index_coords ? Frame::index : *parse_frame(args.frame);
-  if (args.tolerance) options.edge_tolerance = *args.tolerance;
-  options.check_geometry = !args.skip_geometry;
-  if (args.max_displacement) options.max_displacement = *args.max_displacement;
-  options.check_self_intersections = !args.skip_self_intersections;
-  options.threads = args.threads;
-  options.closed = args.closed;
-  options.subset = args.subset;
   options.memory_limit = working_limit;
-  options.normals = args.normals == "increasing" ? NormalDirection::toward_increasing
-                    : args.normals == "either"   ? NormalDirection::either
-                                                 : NormalDirection::toward_decreasing;
   ProgressBar verify_bar("saddle: verifying", true);
   options.progress = verify_bar.callback();
   const VerifyReport report = verify_mesh(volume, args.iso, mesh, options);
   verify_bar.finish();
+  return print_report(report, args);
+}
 
+namespace {
+
+int print_report(const VerifyReport& report, const VerifyArgs& args) {
   std::string text = report.text();
   if (text.empty() || text.back() != '\n') text.push_back('\n');
   // With --json -, stdout carries the JSON alone, so that it can be piped into a parser.
@@ -230,5 +276,7 @@ int run_verify(const VerifyArgs& args) {
   }
   return report.passed() ? 0 : 1;
 }
+
+}  // namespace
 
 }  // namespace saddle::cli

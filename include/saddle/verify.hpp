@@ -95,12 +95,20 @@ struct VerifyOptions {
   int max_triangles_per_cell = 24;
   // At most this many offending cells are listed in the report (all are counted).
   std::size_t max_listed_cells = 64;
-  // Most bytes of working memory verify_mesh may use besides the caller's volume and mesh;
-  // 0 = no limit. When verify_memory_estimate says more, verify_mesh throws Error(too_large)
-  // before any check runs, naming the minimum that would do; so does the global partition
-  // comparison of a mesh whose cells already disagree with the truth (16 bytes per sample
-  // point, see "partition") when that does not fit in what is left. The checks run in memory;
-  // the limit refuses early what would not fit rather than streaming.
+  // Most bytes of working memory verify_mesh may use besides the caller's volume and mesh
+  // (with a VerifySlabReader: besides the mesh, the slabs of samples included); 0 = no limit.
+  // When verify_memory_estimate says more, the checks stream: a z-slab of cell layers at a
+  // time, each with the triangles within three layers of it, the global checks merging slab
+  // boundaries (the partition's regions carry the top layer's union-find labels forward); the
+  // report is the in-memory one, bit for bit. When one cell layer does not fit, verify_mesh
+  // throws Error(too_large) before any check runs, naming the minimum that would do. Three
+  // kinds of mesh need the whole mesh at once and are checked in memory, Error(too_large)
+  // naming the need when that does not fit: a triangle spanning more than two cell layers
+  // (no extractor makes one); a mesh whose cells disagree with the truth's partition (the
+  // comparison of the two global partitions needs 16 bytes per sample point on top, see
+  // "partition"); and one whose self-intersections cannot be searched cell by cell (a
+  // triangle spanning cells, two vertices on one grid edge). With `closed` the checks do not
+  // stream: the limit refuses what would not fit.
   std::uint64_t memory_limit = 0;
   // When set, called on the calling thread with the fraction of the work done: 0 first, after
   // each stage of the checks, and within stages at least every ~20 ms of work; increasing,
@@ -212,6 +220,24 @@ VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
                          const VerifyOptions& options = {});
 VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh,
                          const VerifyOptions& options = {});
+
+// Reads point layers [k0, k1) (0 <= k0 < k1 <= nz) of the volume into `out`: (k1 - k0) * nx * ny
+// samples of the volume's type, x fastest, in host byte order (what saddle::SlabSource::read
+// does, saddle/io.hpp). Called on verify_mesh's thread.
+using VerifySlabReader = std::function<void(std::int64_t k0, std::int64_t k1, void* out)>;
+// verify_mesh of a volume that is read as it is checked: `geometry` gives its type, dims,
+// spacing, origin and direction (its data and strides are not used). Under
+// options.memory_limit (which here counts the slabs of samples too) the checks stream a slab
+// at a time as above, each slab read with a margin of a few layers; without a limit, or when
+// the whole volume and the in-memory checks fit in it, the volume is read whole. The report is
+// the one verify_mesh gives on the whole volume.
+VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& read, double iso, const Mesh& mesh,
+                         const VerifyOptions& options = {});
+// The least VerifyOptions::memory_limit with which that verify_mesh runs: the smaller of the
+// whole volume's samples plus verify_memory_estimate, and the largest one-layer slab of the
+// streamed checks (only the former for a closed mesh or one that needs the whole mesh at once,
+// see memory_limit).
+std::uint64_t verify_streaming_minimum(const VolumeView& geometry, const Mesh& mesh, const VerifyOptions& options = {});
 
 // Bytes of working memory verify_mesh needs at most for a mesh of `vertices` and `triangles`
 // against a volume of `dims` (with options.closed: the solid's checks too), besides the

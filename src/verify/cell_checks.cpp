@@ -51,36 +51,34 @@ struct ChunkResult {
   std::uint64_t offending_total = 0;
 };
 
+}  // namespace
+
 // The regions of the sample points under the truth's per-cell corner partitions (a cell with
-// no record joins all its corners), counted a z-layer of cells at a time. The union-find holds
+// no code joins all its corners), counted a z-layer of cells at a time. The union-find holds
 // the two point layers of the current cell layer; once a cell layer is joined, a region with no
 // point in the upper layer can never grow again and is counted; the upper layer's connectivity
 // carries over as the next lower layer (each set keeps its smallest slot as the root). Every
 // region lies in one colour class, so any of its points tells black from white.
-struct RegionCount {
-  std::uint64_t regions = 0, black = 0;
-};
-RegionCount count_regions_by_layer(const SampleGrid& grid, const std::vector<ChunkResult>& results) {
-  const Index3& d = grid.dims();
+LayerRegions::LayerRegions(const Index3& dims)
+    : dims_(dims),
+      sets_(2 * static_cast<std::size_t>(dims[0] * dims[1])),
+      upper_of_(static_cast<std::size_t>(dims[0] * dims[1])),
+      carried_(static_cast<std::size_t>(dims[0] * dims[1])) {}
+
+void LayerRegions::add(const SampleGrid& grid, const std::vector<std::pair<std::uint64_t, std::uint32_t>>& codes,
+                       std::int64_t k0, std::int64_t k1) {
+  const Index3& d = dims_;
   const auto layer = static_cast<std::size_t>(d[0] * d[1]);
   const auto nx = static_cast<std::size_t>(d[0]);
-  DisjointSets sets(2 * layer);
-  std::vector<std::uint32_t> upper_of(layer);  // lower root -> its smallest upper slot
-  std::vector<std::uint32_t> carried(layer);   // upper slot -> its root, one layer down
   constexpr std::uint32_t kNoSlot = ~0u;
-  RegionCount count;
-  std::size_t ri = 0, rc = 0;
-  std::uint64_t cell = 0;
-  for (std::int64_t k = 0; k + 1 < d[2]; ++k) {
+  std::size_t rc = 0;
+  std::uint64_t cell = grid.cell_index(0, 0, k0);
+  for (std::int64_t k = k0; k < k1; ++k) {
     for (std::int64_t j = 0; j + 1 < d[1]; ++j)
       for (std::int64_t i = 0; i + 1 < d[0]; ++i, ++cell) {
         poll_progress(cell);
-        while (ri < results.size() && rc >= results[ri].records.size()) {
-          ++ri;
-          rc = 0;
-        }
         std::uint32_t code = 0;
-        if (ri < results.size() && results[ri].records[rc].cell == cell) code = results[ri].records[rc++].truth;
+        if (rc < codes.size() && codes[rc].first == cell) code = codes[rc++].second;
         std::array<std::uint32_t, 8> first{};
         first.fill(kNoSlot);
         for (std::size_t n = 0; n < 8; ++n) {
@@ -89,40 +87,104 @@ RegionCount count_regions_by_layer(const SampleGrid& grid, const std::vector<Chu
                                                        nx * (static_cast<std::size_t>(j) + ((n >> 1) & 1)) +
                                                        layer * ((n >> 2) & 1));
           if (first[label] == kNoSlot) first[label] = slot;
-          else sets.join(first[label], slot);
+          else sets_.join(first[label], slot);
         }
       }
     // Close the regions confined to the lower layer; carry the upper layer down.
-    std::fill(upper_of.begin(), upper_of.end(), kNoSlot);
+    std::fill(upper_of_.begin(), upper_of_.end(), kNoSlot);
     for (std::size_t s = layer; s < 2 * layer; ++s) {
-      const std::uint32_t r = sets.find(static_cast<std::uint32_t>(s));
-      if (r < layer && upper_of[r] == kNoSlot) upper_of[r] = static_cast<std::uint32_t>(s);
+      const std::uint32_t r = sets_.find(static_cast<std::uint32_t>(s));
+      if (r < layer && upper_of_[r] == kNoSlot) upper_of_[r] = static_cast<std::uint32_t>(s);
     }
     const bool last = k + 2 == d[2];
     // After the last cell layer every region is complete; before it, only those without an
     // upper point are.
     for (std::size_t s = 0; s < (last ? 2 * layer : layer); ++s)
-      if (sets.find(static_cast<std::uint32_t>(s)) == s && (last || upper_of[s] == kNoSlot)) {
+      if (sets_.find(static_cast<std::uint32_t>(s)) == s && (last || upper_of_[s] == kNoSlot)) {
         const std::size_t p = s % layer;
-        ++count.regions;
-        count.black += grid.black(grid.point_index(static_cast<std::int64_t>(p % nx), static_cast<std::int64_t>(p / nx),
-                                                   k + static_cast<std::int64_t>(s / layer)));
+        ++regions;
+        black += grid.black(grid.point_index(static_cast<std::int64_t>(p % nx), static_cast<std::int64_t>(p / nx),
+                                             k + static_cast<std::int64_t>(s / layer)));
       }
     if (last) break;
     for (std::size_t s = layer; s < 2 * layer; ++s) {
-      const std::uint32_t r = sets.find(static_cast<std::uint32_t>(s));
-      carried[s - layer] = (r >= layer ? r : upper_of[r]) - static_cast<std::uint32_t>(layer);
+      const std::uint32_t r = sets_.find(static_cast<std::uint32_t>(s));
+      carried_[s - layer] = (r >= layer ? r : upper_of_[r]) - static_cast<std::uint32_t>(layer);
     }
-    sets.reset(2 * layer);
-    for (std::size_t s = 0; s < layer; ++s) sets.join(static_cast<std::uint32_t>(s), carried[s]);
+    sets_.reset(2 * layer);
+    for (std::size_t s = 0; s < layer; ++s) sets_.join(static_cast<std::uint32_t>(s), carried_[s]);
   }
-  return count;
 }
 
-}  // namespace
+std::string agreeing_regions_text(const LayerRegions& regions) {
+  return fmt::format("; globally {} true regions ({} of {{F >= t}}, {} of {{F < t}}) vs {} mesh regions",
+                     group_digits(regions.regions), group_digits(regions.black),
+                     group_digits(regions.regions - regions.black), group_digits(regions.regions));
+}
+
+void CellTally::add(CellTally&& o, std::size_t cap) {
+  crossed += o.crossed;
+  analyzed += o.analyzed;
+  topology_failed += o.topology_failed;
+  partition_failed += o.partition_failed;
+  malformed += o.malformed;
+  touching += o.touching;
+  true_c += o.true_c;
+  true_l += o.true_l;
+  true_chi += o.true_chi;
+  mesh_c += o.mesh_c;
+  mesh_l += o.mesh_l;
+  mesh_chi += o.mesh_chi;
+  for (OffendingCell& c : o.topology_cells)
+    if (topology_cells.size() < cap) topology_cells.push_back(std::move(c));
+  for (OffendingCell& c : o.partition_cells)
+    if (partition_cells.size() < cap) partition_cells.push_back(std::move(c));
+  partitions_agree = partitions_agree && o.partitions_agree;
+}
+
+void CellSizeTally::add(const CellSizeTally& o) {
+  if (o.max_per_cell > max_per_cell) {
+    max_per_cell = o.max_per_cell;
+    max_cell = o.max_cell;
+  }
+  assigned += o.assigned;
+  spanning += o.spanning;
+  on_cell_boundary += o.on_cell_boundary;
+}
+
+CellSizeTally tally_cell_sizes(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                               std::int64_t k0, std::int64_t k1) {
+  CellSizeTally tally;
+  tally.on_cell_boundary = cells.on_cell_boundary;
+  for (std::uint32_t t : cells.triangles_by_cell) tally.assigned += mesh.owns_triangle(t);
+  for (std::uint32_t t : cells.spanning) tally.spanning += mesh.owns_triangle(t);
+  const std::uint64_t first = grid.cell_index(0, 0, k0), last = grid.cell_index(0, 0, k1);
+  auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), first);
+  while (it != cells.cells.end() && *it < last) {
+    auto jt = it;
+    while (jt != cells.cells.end() && *jt == *it) ++jt;
+    if (static_cast<std::uint64_t>(jt - it) > tally.max_per_cell) {
+      tally.max_per_cell = static_cast<std::uint32_t>(jt - it);
+      tally.max_cell = *it;
+    }
+    it = jt;
+  }
+  return tally;
+}
 
 void check_cell_sizes(const SampleGrid& grid, const CellAssignment& cells, const VerifyOptions& options,
                       VerifyReport& report) {
+  CellSizeTally tally;
+  tally.max_per_cell = cells.max_per_cell;
+  tally.max_cell = cells.max_cell;
+  tally.assigned = cells.triangles_by_cell.size();
+  tally.spanning = cells.spanning.size();
+  tally.on_cell_boundary = cells.on_cell_boundary;
+  report_cell_sizes(grid, tally, options, report);
+}
+
+void report_cell_sizes(const SampleGrid& grid, const CellSizeTally& cells, const VerifyOptions& options,
+                       VerifyReport& report) {
   VerifyCheck check;
   check.name = "triangles_per_cell";
   check.tested = report.crossed_cells;
@@ -130,22 +192,26 @@ void check_cell_sizes(const SampleGrid& grid, const CellAssignment& cells, const
   check.failed = over ? 1 : 0;
   check.passed = !over;
   const Index3 c = grid.cell_of_index(cells.max_cell);
-  const double ratio = report.crossed_cells ? static_cast<double>(cells.triangles_by_cell.size()) /
+  const double ratio = report.crossed_cells ? static_cast<double>(cells.assigned) /
                                                   static_cast<double>(report.crossed_cells)
                                             : 0.0;
   check.summary = fmt::format(
       "at most {} triangles in one cell{} (limit {}); {} triangles over {} crossed cells ({:.2f} "
       "per cell); {} triangles span several cells, {} lie on a cell face",
       cells.max_per_cell, cells.max_per_cell ? fmt::format(" ({},{},{})", c[0], c[1], c[2]) : std::string(),
-      options.max_triangles_per_cell, group_digits(cells.triangles_by_cell.size()),
-      group_digits(report.crossed_cells), ratio, group_digits(cells.spanning.size()),
+      options.max_triangles_per_cell, group_digits(cells.assigned),
+      group_digits(report.crossed_cells), ratio, group_digits(cells.spanning),
       group_digits(cells.on_cell_boundary));
   report.checks.push_back(std::move(check));
 }
 
-void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
-                 const VerifyOptions& options, int threads, VerifyReport& report) {
-  const std::uint64_t cell_count = grid.cell_count();
+namespace {
+
+// The per-cell comparison over cell layers [k0, k1), a chunk of cells per slot.
+std::vector<ChunkResult> compare_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                                       const VerifyOptions& options, int threads, std::int64_t k0, std::int64_t k1) {
+  const std::uint64_t first_cell = grid.cell_index(0, 0, k0);
+  const std::uint64_t cell_count = grid.cell_index(0, 0, k1) - first_cell;
   constexpr std::size_t grain = 1 << 14;
   const std::size_t chunks = chunk_count(cell_count, grain);
   std::vector<ChunkResult> results(chunks);
@@ -153,6 +219,8 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
 
   parallel_chunks(cell_count, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     ChunkResult& r = results[chunk];
+    begin += first_cell;
+    end += first_cell;
     PieceScratch scratch;
     auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), static_cast<std::uint64_t>(begin));
     for (std::uint64_t cell = begin; cell < end; ++cell) {
@@ -213,8 +281,11 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
     }
   });
 
-  ChunkResult total;
-  std::vector<OffendingCell> topology_cells, partition_cells;
+  return results;
+}
+
+CellTally tally_of(std::vector<ChunkResult>& results, std::size_t cap, bool keep_codes) {
+  CellTally total;
   for (ChunkResult& r : results) {
     total.crossed += r.crossed;
     total.analyzed += r.analyzed;
@@ -228,28 +299,50 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
     total.mesh_c += r.mesh_c;
     total.mesh_l += r.mesh_l;
     total.mesh_chi += r.mesh_chi;
-    for (OffendingCell& o : r.offending) (o.check == "topology" ? topology_cells : partition_cells).push_back(std::move(o));
+    for (OffendingCell& o : r.offending) {
+      auto& list = o.check == "topology" ? total.topology_cells : total.partition_cells;
+      if (list.size() < cap) list.push_back(std::move(o));
+    }
+    for (const CellRecord& rec : r.records) {
+      total.partitions_agree = total.partitions_agree && rec.truth == rec.mesh;
+      if (keep_codes && rec.truth != 0) total.codes.emplace_back(rec.cell, rec.truth);
+    }
   }
-  report.crossed_cells = total.crossed;
+  return total;
+}
+
+}  // namespace
+
+CellTally tally_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                      const VerifyOptions& options, int threads, std::int64_t k0, std::int64_t k1) {
+  std::vector<ChunkResult> results = compare_cells(grid, mesh, cells, options, threads, k0, k1);
+  return tally_of(results, options.max_listed_cells, true);
+}
+
+void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                 const VerifyOptions& options, int threads, VerifyReport& report) {
+  const Index3& d = grid.dims();
+  std::vector<ChunkResult> results = compare_cells(grid, mesh, cells, options, threads, 0, d[2] - 1);
+  const std::uint64_t cell_count = grid.cell_count();
+  CellTally total = tally_of(results, options.max_listed_cells, false);
 
   // Global partition of the sample points.
-  const Index3& d = grid.dims();
   const std::uint64_t points = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]) *
                                static_cast<std::uint64_t>(d[2]);
-  constexpr std::uint64_t kGlobalLimit = std::uint64_t{1} << 31;
+  constexpr std::uint64_t kGlobalLimit = kGlobalPartitionLimit;
   std::string global;
   bool global_ok = true;
-  bool partitions_agree = true;
-  for (const ChunkResult& r : results)
-    for (const CellRecord& rec : r.records) partitions_agree = partitions_agree && rec.truth == rec.mesh;
-  if (points < kGlobalLimit && partitions_agree && !always_full_partition_union_find()) {
+  if (points < kGlobalLimit && total.partitions_agree && !always_full_partition_union_find()) {
     // Every cell joins the mesh's corners as the truth does, so the two global partitions are
     // one: count its regions a layer at a time (two point layers in memory, not 16 bytes per
     // sample point; at 1024^3 that is the difference between 12 MB and 17 GB).
-    const RegionCount regions = count_regions_by_layer(grid, results);
-    global = fmt::format("; globally {} true regions ({} of {{F >= t}}, {} of {{F < t}}) vs {} mesh regions",
-                         group_digits(regions.regions), group_digits(regions.black),
-                         group_digits(regions.regions - regions.black), group_digits(regions.regions));
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> codes;
+    for (const ChunkResult& r : results)
+      for (const CellRecord& rec : r.records)
+        if (rec.truth != 0) codes.emplace_back(rec.cell, rec.truth);
+    LayerRegions regions(d);
+    regions.add(grid, codes, 0, d[2] - 1);
+    global = agreeing_regions_text(regions);
   } else if (points < kGlobalLimit) {
     if (options.memory_limit != 0) {
       const std::uint64_t needed = verify_memory_estimate(d, mesh.info.size(), mesh.triangles.size()) + 16 * points;
@@ -320,9 +413,15 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
                                    : fmt::format(", {} sample points in a region the mesh splits, {} in one it merges",
                                                  group_digits(split), group_digits(merged)));
   } else {
-    global = "; global union-find skipped (more than 2^31 sample points)";
+    global = kGlobalPartitionSkipped;
   }
+  report_cells(std::move(total), global, global_ok, options, report);
+}
 
+void report_cells(CellTally&& total, const std::string& global, bool global_ok, const VerifyOptions& options,
+                  VerifyReport& report) {
+  const std::size_t list_cap = options.max_listed_cells;
+  report.crossed_cells = total.crossed;
   VerifyCheck partition;
   partition.name = "partition";
   partition.tested = total.analyzed;
@@ -347,7 +446,7 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
   report.checks.push_back(std::move(topology));
 
   report.offending_cell_count += total.topology_failed + total.partition_failed;
-  for (auto* list : {&topology_cells, &partition_cells})
+  for (auto* list : {&total.topology_cells, &total.partition_cells})
     for (OffendingCell& o : *list)
       if (report.offending_cells.size() < list_cap) report.offending_cells.push_back(std::move(o));
 }

@@ -128,7 +128,7 @@ CellAssignment assign_triangles_to_cells(const SampleGrid& grid, const WorkMesh&
       }
       if (common.count == 1) cell_of[t] = common.cell[0];
       if (common.count > 1) {
-        ++boundary_per_chunk[chunk];
+        boundary_per_chunk[chunk] += mesh.owns_triangle(t);
         ambiguous_per_chunk[chunk].emplace_back(static_cast<std::uint32_t>(t), common);
       }
     }
@@ -179,15 +179,20 @@ CellAssignment assign_triangles_to_cells(const SampleGrid& grid, const WorkMesh&
   // when the cell range is comparable to the mesh, else a stable comparison sort.
   out.cells.resize(assigned);
   out.triangles_by_cell.resize(assigned);
-  const std::uint64_t cells = grid.cell_count();
-  if (cells <= 4 * static_cast<std::uint64_t>(nt) + (std::uint64_t{1} << 20)) {
+  // A slab's grid holds some cell layers: the counting sort covers those (the same order).
+  const std::uint64_t base = grid.first_cell();
+  const std::uint64_t cells = grid.end_cell() - base;
+  bool in_range = true;
+  for (std::size_t t = 0; t < nt && in_range; ++t)
+    in_range = cell_of[t] == kNone || (cell_of[t] >= base && cell_of[t] - base < cells);
+  if (in_range && cells <= 4 * static_cast<std::uint64_t>(nt) + (std::uint64_t{1} << 20)) {
     std::vector<std::uint32_t> start(cells + 1, 0);
     for (std::size_t t = 0; t < nt; ++t)
-      if (cell_of[t] != kNone) ++start[cell_of[t] + 1];
+      if (cell_of[t] != kNone) ++start[cell_of[t] - base + 1];
     for (std::uint64_t c = 0; c < cells; ++c) start[c + 1] += start[c];
     for (std::size_t t = 0; t < nt; ++t) {
       if (cell_of[t] == kNone) continue;
-      const std::uint32_t slot = start[cell_of[t]]++;
+      const std::uint32_t slot = start[cell_of[t] - base]++;
       out.triangles_by_cell[slot] = static_cast<std::uint32_t>(t);
       out.cells[slot] = cell_of[t];
     }

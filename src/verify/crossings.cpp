@@ -12,7 +12,24 @@
 
 namespace saddle::verify_detail {
 
+void CrossingTally::add(const CrossingTally& o) {
+  crossed += o.crossed;
+  missing += o.missing;
+  extra += o.extra;
+  uncrossed += o.uncrossed;
+  on_face += o.on_face;
+  outside += o.outside;
+  interior += o.interior;
+  max_interior = std::max(max_interior, o.max_interior);
+  worst_param = std::max(worst_param, o.worst_param);
+}
+
 void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, VerifyReport& report) {
+  report_crossings(tally_crossings(grid, mesh, threads, 0, grid.dims()[2]), report);
+}
+
+CrossingTally tally_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, std::int64_t k0,
+                              std::int64_t k1) {
   const std::size_t nv = mesh.info.size();
   std::vector<std::uint64_t> keys;
   std::uint64_t uncrossed = 0, on_face = 0, outside = 0, interior = 0;
@@ -20,7 +37,7 @@ void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, 
   double worst_param = 0.0;
   for (std::size_t v = 0; v < nv; ++v) {
     poll_progress(v);
-    if (!mesh.used[v]) continue;
+    if (!mesh.used[v] || !mesh.owns_vertex(v)) continue;
     const VertexInfo& info = mesh.info[v];
     switch (info.kind) {
       case VertexKind::edge: {
@@ -42,10 +59,8 @@ void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, 
         break;
     }
   }
-  poll_progress();
-  std::sort(keys.begin(), keys.end());
-  poll_progress();
-  std::sort(interior_cells.begin(), interior_cells.end());
+  polled_sort(keys.begin(), keys.end());
+  polled_sort(interior_cells.begin(), interior_cells.end());
   std::uint64_t max_interior = 0;
   for (std::size_t i = 0; i < interior_cells.size();) {
     std::size_t j = i;
@@ -56,8 +71,8 @@ void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, 
 
   // Walk the grid edges.
   const Index3& d = grid.dims();
-  const std::uint64_t points = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]) *
-                               static_cast<std::uint64_t>(d[2]);
+  const std::uint64_t first_point = grid.point_index(0, 0, k0);
+  const std::uint64_t points = grid.point_index(0, 0, k1) - first_point;
   constexpr std::size_t grain = 1 << 16;
   const std::size_t chunks = chunk_count(points, grain);
   struct Counts {
@@ -66,6 +81,8 @@ void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, 
   std::vector<Counts> counts(chunks);
   parallel_chunks(points, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     Counts& c = counts[chunk];
+    begin += first_point;
+    end += first_point;
     auto it = std::lower_bound(keys.begin(), keys.end(), edge_key(begin, 0));
     for (std::size_t p = begin; p < end; ++p) {
       const Index3 q = grid.point_of_index(p);
@@ -89,26 +106,36 @@ void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, 
       }
     }
   });
-  Counts total;
+  CrossingTally total;
   for (const Counts& c : counts) {
     total.crossed += c.crossed;
     total.missing += c.missing;
     total.extra += c.extra;
   }
+  total.uncrossed = uncrossed;
+  total.on_face = on_face;
+  total.outside = outside;
+  total.interior = interior;
+  total.max_interior = max_interior;
+  total.worst_param = worst_param;
+  return total;
+}
+
+void report_crossings(const CrossingTally& total, VerifyReport& report) {
   report.crossed_edges = total.crossed;
 
   VerifyCheck check;
   check.name = "crossings";
   check.tested = total.crossed;
-  check.failed = total.missing + total.extra + uncrossed + on_face + outside;
+  check.failed = total.missing + total.extra + total.uncrossed + total.on_face + total.outside;
   check.passed = check.failed == 0;
   check.summary = fmt::format(
       "{} crossed grid edges: {} without a vertex, {} extra vertices on them; {} vertices on "
       "uncrossed edges, {} on cell faces off the edges, {} outside the box; {} interior vertices "
       "(at most {} in a cell); largest edge-parameter error {:.3g} cells",
       group_digits(total.crossed), group_digits(total.missing), group_digits(total.extra),
-      group_digits(uncrossed), group_digits(on_face), group_digits(outside), group_digits(interior),
-      max_interior, worst_param);
+      group_digits(total.uncrossed), group_digits(total.on_face), group_digits(total.outside),
+      group_digits(total.interior), total.max_interior, total.worst_param);
   report.checks.push_back(std::move(check));
 }
 

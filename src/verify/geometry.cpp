@@ -54,13 +54,21 @@ bool triangle_meets_box(const P3& center, double half, const P3& a, const P3& b,
   return true;
 }
 
+// One bit per cell of [first, first + n) (a slab's grid holds some cell layers).
 class CellBits {
  public:
-  explicit CellBits(std::uint64_t n) : bits_((n + 63) / 64, 0) {}
-  void set(std::uint64_t i) { bits_[i / 64] |= std::uint64_t{1} << (i % 64); }
-  bool test(std::uint64_t i) const { return (bits_[i / 64] >> (i % 64)) & 1u; }
+  CellBits(std::uint64_t first, std::uint64_t n) : first_(first), n_(n), bits_((n + 63) / 64, 0) {}
+  void set(std::uint64_t i) {
+    i -= first_;
+    if (i < n_) bits_[i / 64] |= std::uint64_t{1} << (i % 64);
+  }
+  bool test(std::uint64_t i) const {
+    i -= first_;
+    return i < n_ && ((bits_[i / 64] >> (i % 64)) & 1u) != 0;
+  }
 
  private:
+  std::uint64_t first_, n_;
   std::vector<std::uint64_t> bits_;
 };
 
@@ -98,12 +106,26 @@ double displacement(const SampleGrid& grid, const WorkMesh& mesh, std::size_t v)
   return len > 0.0 ? std::min(std::abs(f) / len, diagonal) : diagonal;
 }
 
+void GeometryTally::add(const GeometryTally& o) {
+  mesh_samples += o.mesh_samples;
+  mesh_far += o.mesh_far;
+  surface_samples += o.surface_samples;
+  surface_far += o.surface_far;
+  displaced += o.displaced;
+  largest = std::max(largest, o.largest);
+}
+
 void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
                     int threads, double max_displacement, VerifyReport& report) {
+  report_geometry(tally_geometry(grid, mesh, cells, threads, max_displacement, 0, grid.dims()[2]), max_displacement,
+                  report);
+}
+
+GeometryTally tally_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                             int threads, double max_displacement, std::int64_t k0, std::int64_t k1) {
   const Index3& d = grid.dims();
   const double iso = grid.iso();
-  const std::uint64_t cell_count = grid.cell_count();
-  CellBits has_triangles(cell_count);
+  CellBits has_triangles(grid.first_cell(), grid.end_cell() - grid.first_cell());
   for (std::uint64_t c : cells.cells) has_triangles.set(c);
 
   // Triangles that span cells, bucketed by the cells their bounding box overlaps (large ones
@@ -204,13 +226,14 @@ void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssi
   std::vector<std::uint64_t> vertex_samples(far_vertex.size(), 0);
   parallel_chunks(nv, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     for (std::size_t v = begin; v < end; ++v) {
-      if (!mesh.used[v]) continue;
+      if (!mesh.used[v] || !mesh.owns_vertex(v)) continue;
       ++vertex_samples[chunk];
       if (!surface_near(mesh.index_pos[v])) ++far_vertex[chunk];
     }
   });
   parallel_chunks(nt, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     for (std::size_t t = begin; t < end; ++t) {
+      if (!mesh.owns_triangle(t)) continue;
       const Triangle& tri = mesh.triangles[t];
       P3 c{};
       for (std::size_t a = 0; a < 3; ++a)
@@ -218,7 +241,8 @@ void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssi
       if (!surface_near(c)) ++far_centroid[chunk];
     }
   });
-  std::uint64_t mesh_samples = nt, mesh_far = 0;
+  std::uint64_t mesh_samples = 0, mesh_far = 0;
+  for (std::size_t t = 0; t < nt; ++t) mesh_samples += mesh.owns_triangle(t);
   for (std::size_t c = 0; c < far_vertex.size(); ++c) {
     mesh_samples += vertex_samples[c];
     mesh_far += far_vertex[c];
@@ -226,13 +250,13 @@ void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssi
   for (std::uint64_t f : far_centroid) mesh_far += f;
 
   // I -> S over the grid points' edges and the crossed cells' x-lines.
-  const std::uint64_t points = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]) *
-                               static_cast<std::uint64_t>(d[2]);
+  const std::uint64_t first_point = grid.point_index(0, 0, k0);
+  const std::uint64_t points = grid.point_index(0, 0, k1) - first_point;
   constexpr std::size_t pgrain = 1 << 15;
   const std::size_t pchunks = chunk_count(points, pgrain);
   std::vector<std::uint64_t> surf_samples(pchunks, 0), surf_far(pchunks, 0);
   parallel_chunks(points, pgrain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
-    for (std::size_t p = begin; p < end; ++p) {
+    for (std::size_t p = begin + first_point; p < end + first_point; ++p) {
       const Index3 q = grid.point_of_index(p);
       const double f0 = grid.value(p);
       // Edge crossings.
@@ -290,11 +314,26 @@ void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssi
   double largest = 0.0;
   std::uint64_t displaced = 0;
   for (std::size_t v = 0; v < mesh.info.size(); ++v) {
-    if (!mesh.used[v]) continue;
+    if (!mesh.used[v] || !mesh.owns_vertex(v)) continue;
     const double dv = displacement(grid, mesh, v);
     largest = std::max(largest, dv);
     displaced += dv > max_displacement;
   }
+  GeometryTally tally;
+  tally.mesh_samples = mesh_samples;
+  tally.mesh_far = mesh_far;
+  tally.surface_samples = surface_samples;
+  tally.surface_far = surface_far;
+  tally.displaced = displaced;
+  tally.largest = largest;
+  return tally;
+}
+
+void report_geometry(const GeometryTally& tally, double max_displacement, VerifyReport& report) {
+  const std::uint64_t mesh_samples = tally.mesh_samples, mesh_far = tally.mesh_far;
+  const std::uint64_t surface_samples = tally.surface_samples, surface_far = tally.surface_far;
+  const std::uint64_t displaced = tally.displaced;
+  const double largest = tally.largest;
   report.max_displacement = largest;
 
   VerifyCheck check;

@@ -13,6 +13,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <functional>
+#include <limits>
 #include <mutex>
 #include <new>
 #include <string>
@@ -164,6 +166,19 @@ inline void poll_progress(std::size_t item) {
   if ((item & 0xFFFF) == 0) poll_progress();
 }
 
+// std::sort that polls (poll_progress above) every 2^20 comparisons: a sort of tens of
+// millions of items runs for a fifth of a second, too long to leave a stop request waiting. An
+// Error(cancelled) thrown from the comparison leaves the range in some order, which callers
+// discard.
+template <class It>
+void polled_sort(It first, It last) {
+  std::uint32_t calls = 0;
+  std::sort(first, last, [&calls](const auto& a, const auto& b) {
+    if ((++calls & 0xFFFFFu) == 0) poll_progress();
+    return a < b;
+  });
+}
+
 template <class Body>
 void parallel_chunks(std::size_t count, std::size_t grain, int threads, Body&& body) {
   if (count == 0) return;
@@ -217,6 +232,10 @@ inline std::size_t chunk_count(std::size_t count, std::size_t grain) {
 class SampleGrid {
  public:
   SampleGrid(const VolumeView& volume, double iso);
+  // A slab of the volume (verify_streaming.cpp): `slab` holds point layers [first_layer,
+  // first_layer + slab.dims[2]) of a volume of `dims`; every address stays that of the whole
+  // volume, and only the slab's layers may be read.
+  SampleGrid(const VolumeView& slab, double iso, const Index3& dims, std::int64_t first_layer);
 
   const Index3& dims() const noexcept { return dims_; }
   double iso() const noexcept { return iso_; }
@@ -232,13 +251,18 @@ class SampleGrid {
   Index3 point_of_index(std::uint64_t point) const noexcept;
 
   double value(std::uint64_t point) const noexcept {
-    if (contiguous_) return sample(static_cast<std::int64_t>(point));
+    if (contiguous_) return sample(static_cast<std::int64_t>(point) - base_);
     const Index3 p = point_of_index(point);
     return value(p[0], p[1], p[2]);
   }
   double value(std::int64_t i, std::int64_t j, std::int64_t k) const noexcept {
-    return sample(i * strides_[0] + j * strides_[1] + k * strides_[2]);
+    return sample(i * strides_[0] + j * strides_[1] + k * strides_[2] - base_);
   }
+  // Cell indices of the loaded layers: [first_cell(), end_cell()).
+  std::uint64_t first_cell() const noexcept { return cell_index(0, 0, first_layer_); }
+  std::uint64_t end_cell() const noexcept { return cell_index(0, 0, first_layer_ + layers_ - 1); }
+  std::int64_t first_layer() const noexcept { return first_layer_; }
+  std::int64_t layers() const noexcept { return layers_; }
   bool black(std::uint64_t point) const noexcept { return value(point) >= iso_; }
   std::array<double, 8> cell_values(const Index3& cell) const noexcept;
   static int case_index(const std::array<double, 8>& values, double iso) noexcept;
@@ -258,6 +282,9 @@ class SampleGrid {
   std::array<std::int64_t, 3> strides_;  // of the view, in elements
   bool contiguous_;                      // strides {1, nx, nx*ny}: offset = point index
   double iso_;
+  std::int64_t first_layer_ = 0;         // the first loaded point layer
+  std::int64_t layers_ = 0;              // loaded point layers
+  std::int64_t base_ = 0;                // first_layer_ * strides_[2]
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -285,6 +312,21 @@ inline std::uint64_t edge_key(std::uint64_t point, int axis) {
   return 3 * point + static_cast<std::uint64_t>(axis);
 }
 
+// Which items a pass counts. The in-memory pass counts everything; a slab of the streamed
+// verification (verify_streaming.cpp) holds its own cell layers [cell_k0, cell_k1) and point
+// layers [point_k0, point_k1) plus ghost layers around them, and counts only what it owns, so
+// that every vertex, edge, triangle, cell and sample point is counted by exactly one slab:
+//   a cell or a sample point by its layer; a welded vertex on a grid edge by the edge's lower
+//   point, any other by its cell (an outside vertex: its z clamped into the cell layers); an
+//   edge of the mesh by its lower vertex; a triangle by the cell layer of its lowest input
+//   vertex (clamped), given by the caller per input triangle.
+struct Ownership {
+  static constexpr std::int64_t kAll = std::numeric_limits<std::int64_t>::max();
+  std::int64_t cell_k0 = 0, cell_k1 = kAll, point_k0 = 0, point_k1 = kAll;
+  bool cell_layer(std::int64_t k) const noexcept { return k >= cell_k0 && k < cell_k1; }
+  bool point_layer(std::int64_t k) const noexcept { return k >= point_k0 && k < point_k1; }
+};
+
 // The mesh after welding, in index coordinates.
 struct WorkMesh {
   std::vector<std::array<double, 3>> index_pos;   // per welded vertex, index coordinates
@@ -292,6 +334,11 @@ struct WorkMesh {
   std::vector<Triangle> triangles;                // welded indices, repeated-index ones removed
   std::vector<std::uint8_t> used;                 // per welded vertex: referenced by a triangle
   std::vector<std::uint32_t> source_triangle;     // per triangle: its index in the input mesh
+  // Ownership (above); both empty when everything is owned.
+  std::vector<std::uint8_t> owned_vertex;         // per welded vertex
+  std::vector<std::uint8_t> owned_triangle;       // per triangle
+  bool owns_vertex(std::size_t v) const noexcept { return owned_vertex.empty() || owned_vertex[v] != 0; }
+  bool owns_triangle(std::size_t t) const noexcept { return owned_triangle.empty() || owned_triangle[t] != 0; }
 };
 
 struct WeldResult {
@@ -302,8 +349,13 @@ struct WeldResult {
 };
 
 // Maps positions to index coordinates, welds coincident vertices, classifies each vertex.
+// With `owned_input_triangle` (per input triangle; empty: all), the weld counts and the
+// ownership flags follow `own`.
 WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const Mesh& mesh,
                          const VerifyOptions& options, int threads, WeldResult& weld);
+WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const Mesh& mesh,
+                         const VerifyOptions& options, int threads, WeldResult& weld, const Ownership& own,
+                         const std::vector<std::uint8_t>& owned_input_triangle);
 
 // ---------------------------------------------------------------------------------------------
 // Assignment of triangles to cells.
@@ -347,16 +399,65 @@ PieceTopology analyze_piece(const Index3& cell, const std::uint32_t* triangles, 
 // ---------------------------------------------------------------------------------------------
 // The checks, in report order; each appends its VerifyCheck(s) (and offending cells) to `report`.
 
+// A sum of non-negative finite doubles that does not depend on the order or the grouping of
+// its terms: each term is added exactly, as an integer multiple of a power of two, into one
+// 128-bit bin per exponent, and the bins are rounded to a double in one fixed order. The
+// streamed verification sums the normals' areas slab by slab and must print what the
+// in-memory pass prints.
+class ExactSum {
+ public:
+  void add(double x);
+  void add(const ExactSum& other);
+  double value() const;
+
+ private:
+  __extension__ typedef unsigned __int128 Bin;
+  std::vector<std::pair<int, Bin>> bins_;  // (exponent, sum of 53-bit mantissas), by exponent
+};
+
+// What the hygiene checks counted (over the owned items: see Ownership).
+struct HygieneTally {
+  WeldResult weld;
+  std::uint64_t welded_vertices = 0, triangles = 0, zero = 0;
+  ExactSum toward_decreasing, toward_increasing;
+  std::uint64_t edges = 0, boundary = 0, holes = 0, nonmanifold = 0, interior = 0, misoriented = 0;
+  std::uint64_t nonmanifold_vertices = 0, used_vertices = 0, duplicates = 0;
+  void add(const HygieneTally& o);
+};
 // welded, degenerate_triangles, duplicate_triangles, manifold_edges, manifold_vertices, holes,
 // orientation, normals (mesh_hygiene.cpp).
 void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkMesh& mesh,
                    const WeldResult& weld, const VerifyOptions& options, int threads,
                    VerifyReport& report);
+HygieneTally tally_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkMesh& mesh,
+                           const WeldResult& weld, const VerifyOptions& options, int threads);
+void report_hygiene(const HygieneTally& tally, const VerifyOptions& options, VerifyReport& report);
 // triangles_per_cell (cell_checks.cpp).
+struct CellSizeTally {
+  std::uint32_t max_per_cell = 0;
+  std::uint64_t max_cell = 0;  // the lowest cell with max_per_cell triangles
+  std::uint64_t assigned = 0, spanning = 0, on_cell_boundary = 0;
+  void add(const CellSizeTally& o);  // o: later cells
+};
 void check_cell_sizes(const SampleGrid& grid, const CellAssignment& cells, const VerifyOptions& options,
                       VerifyReport& report);
+// Over the owned triangles and the cells of layers [k0, k1).
+CellSizeTally tally_cell_sizes(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                               std::int64_t k0, std::int64_t k1);
+void report_cell_sizes(const SampleGrid& grid, const CellSizeTally& tally, const VerifyOptions& options,
+                       VerifyReport& report);
 // crossings (crossings.cpp).
+struct CrossingTally {
+  std::uint64_t crossed = 0, missing = 0, extra = 0, uncrossed = 0, on_face = 0, outside = 0, interior = 0;
+  std::uint64_t max_interior = 0;
+  double worst_param = 0.0;
+  void add(const CrossingTally& o);
+};
 void check_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, VerifyReport& report);
+// Over the owned vertices and the sample points of point layers [k0, k1).
+CrossingTally tally_crossings(const SampleGrid& grid, const WorkMesh& mesh, int threads, std::int64_t k0,
+                              std::int64_t k1);
+void report_crossings(const CrossingTally& tally, VerifyReport& report);
 // partition and topology (cell_checks.cpp).
 // When every cell's mesh partition equals the truth's, the global regions are counted a z-layer
 // at a time (two point layers in memory); otherwise two union-finds over every sample point
@@ -368,11 +469,81 @@ inline bool& always_full_partition_union_find() noexcept {
 }
 void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
                  const VerifyOptions& options, int threads, VerifyReport& report);
+
+// The regions of the sample points when every cell's mesh partition equals the truth's,
+// counted a cell layer at a time (cell_checks.cpp): the union-find holds two point layers, and
+// the upper layer's sets carry over to the next cell layer, so that slabs can be fed in order.
+class LayerRegions {
+ public:
+  explicit LayerRegions(const Index3& dims);
+  std::uint64_t regions = 0, black = 0;
+  // Cell layers [k0, k1), after every layer below k0; `codes` holds (cell, packed truth
+  // partition) in cell order for the cells of those layers that have one.
+  void add(const SampleGrid& grid, const std::vector<std::pair<std::uint64_t, std::uint32_t>>& codes,
+           std::int64_t k0, std::int64_t k1);
+
+ private:
+  Index3 dims_;
+  DisjointSets sets_;
+  std::vector<std::uint32_t> upper_of_, carried_;
+};
+
+// What the partition and topology checks counted over cell layers [k0, k1).
+struct CellTally {
+  std::uint64_t crossed = 0, analyzed = 0, topology_failed = 0, partition_failed = 0;
+  std::uint64_t malformed = 0, touching = 0;
+  std::int64_t true_c = 0, true_l = 0, true_chi = 0, mesh_c = 0, mesh_l = 0, mesh_chi = 0;
+  std::vector<OffendingCell> topology_cells, partition_cells;  // the first max_listed_cells of each
+  bool partitions_agree = true;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> codes;  // (cell, truth) for LayerRegions
+  void add(CellTally&& o, std::size_t cap);
+};
+CellTally tally_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                      const VerifyOptions& options, int threads, std::int64_t k0, std::int64_t k1);
+// partition and topology from the tally; `global` is the global comparison's part of the
+// partition summary and `global_ok` its verdict.
+void report_cells(CellTally&& tally, const std::string& global, bool global_ok, const VerifyOptions& options,
+                  VerifyReport& report);
+// The partition summary's global part when every cell agrees ("; globally ...").
+std::string agreeing_regions_text(const LayerRegions& regions);
+inline constexpr std::uint64_t kGlobalPartitionLimit = std::uint64_t{1} << 31;
+inline constexpr const char* kGlobalPartitionSkipped = "; global union-find skipped (more than 2^31 sample points)";
 // geometry (geometry.cpp).
+struct GeometryTally {
+  std::uint64_t mesh_samples = 0, mesh_far = 0, surface_samples = 0, surface_far = 0, displaced = 0;
+  double largest = 0.0;
+  void add(const GeometryTally& o);
+};
 void check_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
                     int threads, double max_displacement, VerifyReport& report);
+// Over the owned vertices and triangles and the sample points of point layers [k0, k1).
+GeometryTally tally_geometry(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                             int threads, double max_displacement, std::int64_t k0, std::int64_t k1);
+void report_geometry(const GeometryTally& tally, double max_displacement, VerifyReport& report);
 
 // self_intersections (self_intersections.cpp, the only file that uses CGAL).
+// One intersecting pair as the report lists it: input triangle indices (first < second), their
+// input vertices and cells (kNoPairCell when a triangle spans cells).
+inline constexpr std::uint64_t kNoPairCell = ~std::uint64_t{0};
+struct PairInfo {
+  std::array<std::uint64_t, 2> triangles{};
+  std::array<Triangle, 2> vertices{};
+  std::array<std::uint64_t, 2> cells{kNoPairCell, kNoPairCell};
+};
+struct SelfIntersectionTally {
+  bool by_cell = true;  // the pairs were searched cell by cell (every owned triangle in its cell)
+  std::uint64_t tested = 0, degenerate = 0;
+  std::vector<PairInfo> pairs;  // input indices of the given mesh
+  std::vector<std::pair<std::uint64_t, std::array<double, 8>>> cell_values;  // of the pairs' cells
+};
+// Over the owned triangles and the runs of cell layers [k0, k1); only cell by cell (by_cell
+// false and no pairs when the mesh does not allow it).
+SelfIntersectionTally tally_self_intersections(const SampleGrid& grid, const WorkMesh& mesh,
+                                               const CellAssignment& cells, const Mesh& input, int threads,
+                                               std::int64_t k0, std::int64_t k1);
+// The check from every pair (sorted by triangles), the pairs' cells' values and the counts.
+void report_self_intersections(const SampleGrid& grid, SelfIntersectionTally&& tally, const VerifyOptions& options,
+                               VerifyReport& report);
 void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
                               const Mesh& input, const VerifyOptions& options, int threads,
                               VerifyReport& report);
@@ -392,6 +563,36 @@ VerifyCheck make_check(std::string name, std::uint64_t tested, std::uint64_t fai
 // verify_mesh with options.closed (closed_checks.cpp); options already validated.
 VerifyReport verify_closed(const VolumeView& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
                            int threads);
+
+// ---------------------------------------------------------------------------------------------
+// Streamed verification (verify_streaming.cpp).
+
+// Point layers [k0, k1) of the volume as a view: into the caller's volume, or read into
+// `buffer` (`copies`: those bytes count against the limit).
+struct SlabLoader {
+  std::function<VolumeView(std::int64_t k0, std::int64_t k1, std::vector<std::byte>& buffer)> read;
+  bool copies = false;
+  VolumeView operator()(std::int64_t k0, std::int64_t k1, std::vector<std::byte>& buffer) const {
+    return read(k0, k1, buffer);
+  }
+};
+// What verify_streamed returns when the mesh needs the in-memory checks (`why` says which part).
+using WholeMeshFallback = std::function<VerifyReport(const char* why)>;
+// The checks of verify_mesh (options.closed false, options validated, poll active) a slab of
+// cell layers at a time within `limit` bytes of working memory; the report verify_mesh gives.
+// Error(too_large) naming the minimum when one cell layer does not fit.
+VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load, double iso, const Mesh& mesh,
+                             const VerifyOptions& options, int threads, std::uint64_t limit, ProgressPoll& poll,
+                             const WholeMeshFallback& fallback);
+// Tests: stream with this many cell layers per slab, whatever the limit (0: by the limit).
+std::int64_t& forced_slab_layers() noexcept;
+// Tests: the slabs the last streamed run checked (0 when it fell back to the in-memory checks).
+std::int64_t& streamed_slabs() noexcept;
+// Tests: why the last streamed run fell back to the in-memory checks (nullptr when it did not).
+const char*& fallback_reason() noexcept;
+// require_finite on layers [first_layer, ...) of a volume of `dims`, naming the sample by its
+// place in the whole volume.
+void require_finite_layers(const VolumeView& layers, std::int64_t first_layer, const Index3& dims);
 
 // A byte count as --memory-limit takes it, rounded up: "6.2G", "350M".
 std::string byte_size_text(std::uint64_t bytes);

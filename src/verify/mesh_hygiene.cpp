@@ -53,30 +53,78 @@ std::string group_digits(std::uint64_t n) {
   return out;
 }
 
+void ExactSum::add(double x) {
+  if (!(x > 0.0)) return;
+  int e = 0;
+  const double m = std::frexp(x, &e);  // x = m 2^e, 0.5 <= m < 1
+  const auto mantissa = static_cast<std::uint64_t>(std::ldexp(m, 53));
+  e -= 53;
+  auto it = std::lower_bound(bins_.begin(), bins_.end(), e,
+                             [](const std::pair<int, Bin>& b, int exponent) { return b.first < exponent; });
+  if (it == bins_.end() || it->first != e) it = bins_.insert(it, {e, 0});
+  it->second += mantissa;
+}
+
+void ExactSum::add(const ExactSum& other) {
+  for (const auto& [e, sum] : other.bins_) {
+    auto it = std::lower_bound(bins_.begin(), bins_.end(), e,
+                               [](const std::pair<int, Bin>& b, int exponent) { return b.first < exponent; });
+    if (it == bins_.end() || it->first != e) it = bins_.insert(it, {e, 0});
+    it->second += sum;
+  }
+}
+
+double ExactSum::value() const {
+  double total = 0.0;
+  for (const auto& [e, sum] : bins_) total += std::ldexp(static_cast<double>(sum), e);
+  return total;
+}
+
+void HygieneTally::add(const HygieneTally& o) {
+  weld.duplicate_vertices += o.weld.duplicate_vertices;
+  weld.unreferenced += o.weld.unreferenced;
+  weld.repeated_index_input += o.weld.repeated_index_input;
+  weld.collapsed_by_weld += o.weld.collapsed_by_weld;
+  welded_vertices += o.welded_vertices;
+  triangles += o.triangles;
+  zero += o.zero;
+  toward_decreasing.add(o.toward_decreasing);
+  toward_increasing.add(o.toward_increasing);
+  edges += o.edges;
+  boundary += o.boundary;
+  holes += o.holes;
+  nonmanifold += o.nonmanifold;
+  interior += o.interior;
+  misoriented += o.misoriented;
+  nonmanifold_vertices += o.nonmanifold_vertices;
+  used_vertices += o.used_vertices;
+  duplicates += o.duplicates;
+}
+
 void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkMesh& mesh,
                    const WeldResult& weld, const VerifyOptions& options, int threads,
                    VerifyReport& report) {
+  report_hygiene(tally_hygiene(grid, volume, mesh, weld, options, threads), options, report);
+}
+
+HygieneTally tally_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkMesh& mesh,
+                           const WeldResult& weld, const VerifyOptions& options, int threads) {
   const std::size_t nv = mesh.info.size();
   const std::size_t nt = mesh.triangles.size();
-
-  // welded
-  report.checks.push_back(make_check(
-      "welded", report.input_vertices, weld.duplicate_vertices,
-      fmt::format("{} duplicate vertex positions among {} vertices ({} distinct){}",
-                  group_digits(weld.duplicate_vertices), group_digits(report.input_vertices),
-                  group_digits(nv),
-                  weld.unreferenced ? fmt::format("; {} vertices unused by any triangle",
-                                                  group_digits(weld.unreferenced))
-                                    : std::string())));
+  HygieneTally tally;
+  tally.weld = weld;
+  for (std::size_t v = 0; v < nv; ++v) tally.welded_vertices += mesh.owns_vertex(v);
+  for (std::size_t t = 0; t < nt; ++t) tally.triangles += mesh.owns_triangle(t);
 
   // degenerate_triangles (zero area measured in world coordinates)
   const FrameTransform frame = frame_transform(volume, mesh_frame(options));
   constexpr std::size_t grain = 1 << 15;
   const std::size_t chunks = chunk_count(nt, grain);
   std::vector<std::uint64_t> zero_area(chunks, 0);
-  std::vector<double> agree_area(chunks, 0.0), oppose_area(chunks, 0.0);
+  std::vector<ExactSum> agree_area(chunks), oppose_area(chunks);
   parallel_chunks(nt, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     for (std::size_t t = begin; t < end; ++t) {
+      if (!mesh.owns_triangle(t)) continue;
       const Triangle& tri = mesh.triangles[t];
       // Edge vectors in the mesh's frame: index differences through the frame's linear map.
       auto world_edge = [&](std::uint32_t to) { return frame.vector(sub(mesh.index_pos[to], mesh.index_pos[tri[0]])); };
@@ -93,23 +141,15 @@ void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkM
       // The gradient in the frame is a covector: divided by the spacing, turned by R^-T.
       const Vec3d w = frame.covector(g);
       const double dot = n[0] * w[0] + n[1] * w[1] + n[2] * w[2];
-      if (dot < 0.0) agree_area[chunk] += twice_area;
-      else if (dot > 0.0) oppose_area[chunk] += twice_area;
+      if (dot < 0.0) agree_area[chunk].add(twice_area);
+      else if (dot > 0.0) oppose_area[chunk].add(twice_area);
     }
   });
-  std::uint64_t zero = 0;
-  double toward_decreasing = 0.0, toward_increasing = 0.0;
   for (std::size_t c = 0; c < chunks; ++c) {
-    zero += zero_area[c];
-    toward_decreasing += agree_area[c];
-    toward_increasing += oppose_area[c];
+    tally.zero += zero_area[c];
+    tally.toward_decreasing.add(agree_area[c]);
+    tally.toward_increasing.add(oppose_area[c]);
   }
-  const std::uint64_t degenerate = weld.repeated_index_input + weld.collapsed_by_weld + zero;
-  report.checks.push_back(make_check(
-      "degenerate_triangles", report.input_triangles, degenerate,
-      fmt::format("{} triangles with a repeated vertex index, {} collapsed by welding, {} of zero area",
-                  group_digits(weld.repeated_index_input), group_digits(weld.collapsed_by_weld),
-                  group_digits(zero))));
 
   // Edges, gathered by their lower vertex: entry = (other vertex << 1) | (lower vertex first).
   Rows by_lower;
@@ -148,6 +188,7 @@ void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkM
   parallel_chunks(nv, vgrain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     EdgeCounts& c = edge_counts[chunk];
     for (std::size_t v = begin; v < end; ++v) {
+      if (!mesh.owns_vertex(v)) continue;
       auto first = by_lower.entry.begin() + static_cast<std::ptrdiff_t>(by_lower.offset[v]);
       auto last = by_lower.entry.begin() + static_cast<std::ptrdiff_t>(by_lower.offset[v + 1]);
       std::sort(first, last);
@@ -170,14 +211,13 @@ void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkM
       }
     }
   });
-  EdgeCounts total;
   for (const EdgeCounts& c : edge_counts) {
-    total.edges += c.edges;
-    total.boundary += c.boundary;
-    total.holes += c.holes;
-    total.nonmanifold += c.nonmanifold;
-    total.interior += c.interior;
-    total.misoriented += c.misoriented;
+    tally.edges += c.edges;
+    tally.boundary += c.boundary;
+    tally.holes += c.holes;
+    tally.nonmanifold += c.nonmanifold;
+    tally.interior += c.interior;
+    tally.misoriented += c.misoriented;
   }
   by_lower = Rows{};
 
@@ -203,7 +243,7 @@ void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkM
     DisjointSets sets;
     for (std::size_t v = begin; v < end; ++v) {
       const std::uint64_t b = incident.offset[v], e = incident.offset[v + 1];
-      if (b == e) continue;
+      if (b == e || !mesh.owns_vertex(v)) continue;
       ++used_count[chunk];
       neighbours.clear();
       link.clear();
@@ -237,12 +277,36 @@ void check_hygiene(const SampleGrid& grid, const VolumeView& volume, const WorkM
       for (std::size_t i = 1; i < lowest_here.size(); ++i) duplicate_count[chunk] += lowest_here[i] == lowest_here[i - 1];
     }
   });
-  std::uint64_t nonmanifold_vertices = 0, used_vertices = 0, duplicates = 0;
   for (std::size_t c = 0; c < vchunks; ++c) {
-    nonmanifold_vertices += multi_fan[c];
-    used_vertices += used_count[c];
-    duplicates += duplicate_count[c];
+    tally.nonmanifold_vertices += multi_fan[c];
+    tally.used_vertices += used_count[c];
+    tally.duplicates += duplicate_count[c];
   }
+  return tally;
+}
+
+void report_hygiene(const HygieneTally& tally, const VerifyOptions& options, VerifyReport& report) {
+  const WeldResult& weld = tally.weld;
+  report.checks.push_back(make_check(
+      "welded", report.input_vertices, weld.duplicate_vertices,
+      fmt::format("{} duplicate vertex positions among {} vertices ({} distinct){}",
+                  group_digits(weld.duplicate_vertices), group_digits(report.input_vertices),
+                  group_digits(tally.welded_vertices),
+                  weld.unreferenced ? fmt::format("; {} vertices unused by any triangle",
+                                                  group_digits(weld.unreferenced))
+                                    : std::string())));
+  const std::uint64_t zero = tally.zero;
+  const std::uint64_t degenerate = weld.repeated_index_input + weld.collapsed_by_weld + zero;
+  report.checks.push_back(make_check(
+      "degenerate_triangles", report.input_triangles, degenerate,
+      fmt::format("{} triangles with a repeated vertex index, {} collapsed by welding, {} of zero area",
+                  group_digits(weld.repeated_index_input), group_digits(weld.collapsed_by_weld),
+                  group_digits(zero))));
+  const std::uint64_t nt = tally.triangles, duplicates = tally.duplicates;
+  const std::uint64_t nonmanifold_vertices = tally.nonmanifold_vertices, used_vertices = tally.used_vertices;
+  const HygieneTally& total = tally;
+  const double toward_decreasing = tally.toward_decreasing.value(), toward_increasing = tally.toward_increasing.value();
+
   report.checks.push_back(make_check(
       "duplicate_triangles", nt, duplicates,
       fmt::format("{} triangles repeat another triangle's three vertices", group_digits(duplicates))));

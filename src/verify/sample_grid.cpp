@@ -26,7 +26,19 @@ SampleGrid::SampleGrid(const VolumeView& volume, double iso)
       dims_(volume.dims),
       strides_(volume.strides),
       contiguous_(volume.contiguous()),
-      iso_(iso) {}
+      iso_(iso),
+      layers_(volume.dims[2]) {}
+
+SampleGrid::SampleGrid(const VolumeView& slab, double iso, const Index3& dims, std::int64_t first_layer)
+    : bytes_(slab.data),
+      type_(slab.type),
+      dims_(dims),
+      strides_(slab.strides),
+      contiguous_(slab.contiguous()),
+      iso_(iso),
+      first_layer_(first_layer),
+      layers_(slab.dims[2]),
+      base_(first_layer * slab.strides[2]) {}
 
 std::uint64_t SampleGrid::cell_count() const noexcept {
   return static_cast<std::uint64_t>(dims_[0] - 1) * static_cast<std::uint64_t>(dims_[1] - 1) *

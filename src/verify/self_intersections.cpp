@@ -135,6 +135,7 @@ bool triangles_in_their_cells(const SampleGrid& grid, const WorkMesh& mesh, cons
   std::vector<std::uint8_t> outside(chunk_count(cells.cells.size(), grain), 0);
   parallel_chunks(cells.cells.size(), grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end && !outside[chunk]; ++i) {
+      if (!mesh.owns_triangle(cells.triangles_by_cell[i])) continue;
       const Index3 c = grid.cell_of_index(cells.cells[i]);
       for (std::uint32_t v : mesh.triangles[cells.triangles_by_cell[i]])
         for (std::size_t a = 0; a < 3; ++a) {
@@ -147,7 +148,7 @@ bool triangles_in_their_cells(const SampleGrid& grid, const WorkMesh& mesh, cons
 }
 
 // No grid edge (a closed segment between neighbouring grid points) holds two vertices.
-bool one_vertex_per_grid_edge(const SampleGrid& grid, const WorkMesh& mesh) {
+bool one_vertex_per_grid_edge(const SampleGrid& grid, const WorkMesh& mesh, const Ownership& own) {
   const Index3& d = grid.dims();
   std::vector<std::uint64_t> keys;
   for (std::size_t v = 0; v < mesh.index_pos.size(); ++v) {
@@ -171,14 +172,28 @@ bool one_vertex_per_grid_edge(const SampleGrid& grid, const WorkMesh& mesh) {
     }
   }
   std::sort(keys.begin(), keys.end());
-  return std::adjacent_find(keys.begin(), keys.end()) == keys.end();
+  // Only the edges of owned point layers count (all the vertices near them are at hand).
+  const auto layer = static_cast<std::uint64_t>(d[0] * d[1]);
+  for (std::size_t i = 1; i < keys.size(); ++i)
+    if (keys[i] == keys[i - 1] && own.point_layer(static_cast<std::int64_t>(keys[i] / 3 / layer))) return false;
+  return true;
 }
 
 }  // namespace
 
-void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
-                              const Mesh& input, const VerifyOptions& options, int threads,
-                              VerifyReport& report) {
+namespace {
+
+struct Search {
+  bool by_cell = true;
+  std::uint64_t tested = 0, degenerate = 0;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;  // work indices, sorted
+};
+
+// The candidate pairs' exact tests: cell by cell (within a cell, across its upper faces) when
+// every triangle lies in its cell and no grid edge holds two vertices, else (when
+// `allow_grid`) on a uniform grid of the triangles' boxes. Counts what `own` owns.
+Search search_pairs(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells, int threads,
+                    const Ownership& own, bool allow_grid) {
   const std::size_t nt = mesh.triangles.size();
   std::vector<Point> pts;
   pts.reserve(mesh.index_pos.size());
@@ -193,7 +208,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
     }
   });
   std::uint64_t degenerate_count = 0;
-  for (std::uint8_t d : degenerate) degenerate_count += d;
+  for (std::size_t t = 0; t < nt; ++t) degenerate_count += degenerate[t] != 0 && mesh.owns_triangle(t);
   // Boxes are recomputed where needed rather than stored (the mesh may have millions of triangles).
   auto box_of = [&](std::uint32_t t) {
     Box b;
@@ -206,8 +221,14 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
     return b;
   };
 
-  const bool by_cell = cells.spanning.empty() && triangles_in_their_cells(grid, mesh, cells, threads) &&
-                       one_vertex_per_grid_edge(grid, mesh);
+  bool spanning_owned = false;
+  for (std::uint32_t t : cells.spanning) spanning_owned = spanning_owned || mesh.owns_triangle(t);
+  const bool by_cell = !spanning_owned && triangles_in_their_cells(grid, mesh, cells, threads) &&
+                       one_vertex_per_grid_edge(grid, mesh, own);
+  Search result;
+  result.by_cell = by_cell;
+  result.degenerate = degenerate_count;
+  if (!by_cell && !allow_grid) return result;
 
   // Tests one candidate pair (boxes already known to meet, neither triangle degenerate).
   auto test = [&](PairList& out, std::uint32_t s, std::uint32_t t) {
@@ -229,6 +250,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
     parallel_chunks(run_count, run_grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
       PairList& out = lists[chunk];
       for (std::size_t r = begin; r < end; ++r) {
+        if (!own.cell_layer(grid.cell_of_index(runs.cell[r])[2])) continue;
         const std::size_t first = runs.begin[r], last = runs.begin[r + 1];
         const std::uint32_t* tris = cells.triangles_by_cell.data();
         // Pairs within the cell.
@@ -359,14 +381,22 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
     }
   }
 
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
-  std::uint64_t tested = 0;
   for (PairList& l : lists) {
-    tested += l.tested;
-    pairs.insert(pairs.end(), l.pairs.begin(), l.pairs.end());
+    result.tested += l.tested;
+    result.pairs.insert(result.pairs.end(), l.pairs.begin(), l.pairs.end());
   }
-  std::sort(pairs.begin(), pairs.end());
+  std::sort(result.pairs.begin(), result.pairs.end());
+  return result;
+}
 
+// The report's form of the pairs: input indices, vertices, cells, and the cells' values.
+SelfIntersectionTally tally_of(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                               const Mesh& input, Search&& found) {
+  SelfIntersectionTally tally;
+  tally.by_cell = found.by_cell;
+  tally.tested = found.tested;
+  tally.degenerate = found.degenerate;
+  const auto& pairs = found.pairs;
   // The cell of every triangle of an intersecting pair (kNoCell when it spans cells).
   std::vector<std::uint32_t> involved;
   for (const auto& [a, b] : pairs) {
@@ -385,6 +415,56 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
   auto cell_of = [&](std::uint32_t t) {
     return involved_cell[static_cast<std::size_t>(std::lower_bound(involved.begin(), involved.end(), t) - involved.begin())];
   };
+  for (const auto& [a, b] : pairs) {
+    PairInfo info;
+    const std::array<std::uint32_t, 2> w{a, b};
+    for (std::size_t k = 0; k < 2; ++k) {
+      const std::uint32_t src = mesh.source_triangle[w[k]];
+      info.triangles[k] = src;
+      info.vertices[k] = input.triangles[src];
+      info.cells[k] = cell_of(w[k]);
+    }
+    tally.pairs.push_back(info);
+  }
+  std::vector<std::uint64_t> hit_cells;
+  for (std::uint64_t c : involved_cell)
+    if (c != kNoCell) hit_cells.push_back(c);
+  std::sort(hit_cells.begin(), hit_cells.end());
+  hit_cells.erase(std::unique(hit_cells.begin(), hit_cells.end()), hit_cells.end());
+  for (std::uint64_t c : hit_cells) tally.cell_values.emplace_back(c, grid.cell_values(grid.cell_of_index(c)));
+  return tally;
+}
+
+}  // namespace
+
+SelfIntersectionTally tally_self_intersections(const SampleGrid& grid, const WorkMesh& mesh,
+                                               const CellAssignment& cells, const Mesh& input, int threads,
+                                               std::int64_t k0, std::int64_t k1) {
+  Ownership own;
+  own.cell_k0 = k0;
+  own.cell_k1 = k1;
+  own.point_k0 = k0;
+  own.point_k1 = k1 + 1 >= grid.dims()[2] ? Ownership::kAll : k1;
+  return tally_of(grid, mesh, cells, input, search_pairs(grid, mesh, cells, threads, own, false));
+}
+
+void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
+                              const Mesh& input, const VerifyOptions& options, int threads,
+                              VerifyReport& report) {
+  report_self_intersections(grid, tally_of(grid, mesh, cells, input, search_pairs(grid, mesh, cells, threads, Ownership{}, true)),
+                            options, report);
+}
+
+void report_self_intersections(const SampleGrid& grid, SelfIntersectionTally&& tally, const VerifyOptions& options,
+                               VerifyReport& report) {
+  const std::vector<PairInfo>& pairs = tally.pairs;
+  const bool by_cell = tally.by_cell;
+  const std::uint64_t tested = tally.tested, degenerate_count = tally.degenerate;
+  auto values_of = [&](std::uint64_t cell) {
+    const auto it = std::lower_bound(tally.cell_values.begin(), tally.cell_values.end(), cell,
+                                     [](const auto& e, std::uint64_t c) { return e.first < c; });
+    return it->second;
+  };
 
   // Cells holding a triangle of an intersecting pair, with their pair count and first pair.
   struct CellHit {
@@ -393,7 +473,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
   };
   std::vector<CellHit> hits;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
-    const std::uint64_t a = cell_of(pairs[p].first), b = cell_of(pairs[p].second);
+    const std::uint64_t a = pairs[p].cells[0], b = pairs[p].cells[1];
     if (a != kNoCell) hits.push_back({a, p});
     if (b != kNoCell && b != a) hits.push_back({b, p});
   }
@@ -401,18 +481,15 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
     return x.cell != y.cell ? x.cell < y.cell : x.pair < y.pair;
   });
 
-  auto make_pair = [&](const std::pair<std::uint32_t, std::uint32_t>& p) {
+  auto make_pair = [&](const PairInfo& p) {
     IntersectingPair out;
-    const std::array<std::uint32_t, 2> w{p.first, p.second};
     for (std::size_t k = 0; k < 2; ++k) {
-      const std::uint32_t src = mesh.source_triangle[w[k]];
-      out.triangles[k] = src;
-      out.vertices[k] = input.triangles[src];
-      out.cells[k] = cell_of(w[k]) == kNoCell ? Index3{-1, -1, -1} : grid.cell_of_index(cell_of(w[k]));
+      out.triangles[k] = p.triangles[k];
+      out.vertices[k] = p.vertices[k];
+      out.cells[k] = p.cells[k] == kNoCell ? Index3{-1, -1, -1} : grid.cell_of_index(p.cells[k]);
     }
     return out;
   };
-
   std::size_t cell_count = 0;
   for (std::size_t i = 0; i < hits.size();) {
     std::size_t j = i;
@@ -423,7 +500,7 @@ void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, cons
       const IntersectingPair first = make_pair(pairs[hits[i].pair]);
       OffendingCell o;
       o.cell = grid.cell_of_index(hits[i].cell);
-      o.values = grid.cell_values(o.cell);
+      o.values = values_of(hits[i].cell);
       o.case_index = SampleGrid::case_index(o.values, grid.iso());
       o.check = "self_intersections";
       o.problem = fmt::format("{} intersecting triangle pair{}, first triangles {} and {}", j - i, j - i == 1 ? "" : "s",

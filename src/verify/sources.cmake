@@ -10,6 +10,7 @@ set(verify_SOURCES
   geometry.cpp
   report.cpp
   verify_mesh.cpp
+  verify_streaming.cpp
   closed_checks.cpp)
 # Compiled on its own with CGAL's flags (-frounding-math), which the other files must not get.
 set(verify_EXACT_SOURCES self_intersections.cpp)

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <new>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -61,8 +63,25 @@ VerifyReport verify_mesh(const Volume& volume, double iso, const Mesh& mesh, con
   return verify_mesh(volume.view(), iso, mesh, options);
 }
 
-VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh, const VerifyOptions& options) try {
-  const auto start = std::chrono::steady_clock::now();
+namespace {
+
+[[noreturn]] void refuse(const Index3& dims, std::uint64_t triangles, std::uint64_t needed, std::uint64_t limit) {
+  throw Error(ErrorCode::too_large, "verify",
+              fmt::format("checking {} triangles against a {} x {} x {} volume needs about {} of working memory, "
+                          "over the limit of {}",
+                          triangles, dims[0], dims[1], dims[2], verify_detail::byte_size_text(needed),
+                          verify_detail::byte_size_text(limit)),
+              fmt::format("a limit of at least {} would do", verify_detail::byte_size_text(needed)));
+}
+
+// The progress callback of a nested in-memory run that follows some streamed work: its
+// fractions map onto [base, 1].
+Progress after(const Progress& progress, double base) {
+  if (!progress) return nullptr;
+  return [progress, base](double f) { return progress(base + (1.0 - base) * f); };
+}
+
+void validate(const VolumeView& volume, double iso, const Mesh& mesh, const VerifyOptions& options, bool view) {
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "verify", fmt::format("threshold {} is not a finite number", iso),
                 "pass the threshold the mesh was extracted at");
@@ -83,37 +102,54 @@ VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
   for (std::int64_t d : volume.dims)
     if (d < 2)
       throw Error(ErrorCode::bad_input, "verify", fmt::format("volume dimension {} is below 2", d));
-  require_valid_view(volume, "volume");
+  if (view) require_valid_view(volume, "volume");
   if (mesh.positions.size() >= (std::size_t{1} << 31))
     throw Error(ErrorCode::too_large, "verify",
                 fmt::format("{} vertices: verify handles up to 2^31 - 1", mesh.positions.size()));
   if (!(options.volume_tolerance >= 0.0))
     throw Error(ErrorCode::usage, "verify", fmt::format("volume tolerance {} is negative", options.volume_tolerance),
                 "it is in cell volumes per crossed cell; the default is 0.05");
+}
+
+struct Active {
+  // verify_closed verifies the surface without its caps through verify_mesh: the inner call's
+  // poll is active while it runs, then the outer one again.
+  explicit Active(ProgressPoll* p) : previous(verify_detail::active_poll()) { verify_detail::active_poll() = p; }
+  ~Active() { verify_detail::active_poll() = previous; }
+  ProgressPoll* previous;
+  Active(const Active&) = delete;
+  Active& operator=(const Active&) = delete;
+};
+
+[[noreturn]] void out_of_memory(const VolumeView& volume, const Mesh& mesh) {
+  throw Error(ErrorCode::too_large, "verify",
+              fmt::format("out of memory while checking a mesh of {} vertices and {} triangles against a {} x {} x {} "
+                          "volume",
+                          mesh.positions.size(), mesh.triangles.size(), volume.dims[0], volume.dims[1],
+                          volume.dims[2]),
+              "use a machine with more memory, or check a smaller volume or mesh");
+}
+
+}  // namespace
+
+VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh, const VerifyOptions& options) try {
+  const auto start = std::chrono::steady_clock::now();
+  validate(volume, iso, mesh, options, true);
+  // Under a memory limit the checks stream when they would not fit in memory: a slab of cell
+  // layers at a time (verify_streaming.cpp), with the same report.
+  bool stream = verify_detail::forced_slab_layers() > 0 && !options.closed;
   if (options.memory_limit != 0) {
     const std::uint64_t needed = verify_memory_estimate(volume.dims, mesh.positions.size(), mesh.triangles.size(),
                                                         options.closed);
-    if (needed > options.memory_limit)
-      throw Error(ErrorCode::too_large, "verify",
-                  fmt::format("checking {} triangles against a {} x {} x {} volume needs about {} of working memory, "
-                              "over the limit of {}",
-                              mesh.triangles.size(), volume.dims[0], volume.dims[1], volume.dims[2],
-                              verify_detail::byte_size_text(needed),
-                              verify_detail::byte_size_text(options.memory_limit)),
-                  fmt::format("a limit of at least {} would do", verify_detail::byte_size_text(needed)));
+    if (needed > options.memory_limit) {
+      if (options.closed) refuse(volume.dims, mesh.triangles.size(), needed, options.memory_limit);
+      stream = true;
+    }
   }
   // Progress and stop requests for every stage (internal.hpp, parallel_chunks); the scan
   // belongs to the first one.
   ProgressPoll poll(options.progress);
-  struct Active {
-    // verify_closed verifies the surface without its caps through this function: the inner
-    // call's poll is active while it runs, then the outer one again.
-    explicit Active(ProgressPoll* p) : previous(verify_detail::active_poll()) { verify_detail::active_poll() = p; }
-    ~Active() { verify_detail::active_poll() = previous; }
-    ProgressPoll* previous;
-    Active(const Active&) = delete;
-    Active& operator=(const Active&) = delete;
-  } active(&poll);
+  Active active(&poll);
   auto progress = [&](double fraction, double next_end) {
     if (!poll.report(fraction)) poll.throw_if_stopped("verify");
     poll.set_stage_end(next_end);
@@ -122,6 +158,35 @@ VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
   require_finite(volume, "volume", poll);
 
   const int threads = verify_detail::resolve_threads(options.threads);
+  if (stream) {
+    verify_detail::SlabLoader load;
+    load.read = [&volume](std::int64_t k0, std::int64_t k1, std::vector<std::byte>&) {
+      VolumeView slab = volume;
+      slab.data += k0 * volume.strides[2] * static_cast<std::int64_t>(scalar_size(volume.type));
+      slab.dims[2] = k1 - k0;
+      return slab;
+    };
+    auto in_memory = [&](const char*) {
+      VerifyOptions whole = options;
+      whole.progress = after(options.progress, poll.last());
+      const std::int64_t forced = std::exchange(verify_detail::forced_slab_layers(), 0);
+      struct Restore {
+        std::int64_t layers;
+        ~Restore() { verify_detail::forced_slab_layers() = layers; }
+      } restore{forced};
+      if (options.memory_limit != 0) {
+        const std::uint64_t needed =
+            verify_memory_estimate(volume.dims, mesh.positions.size(), mesh.triangles.size(), false);
+        if (needed > options.memory_limit) refuse(volume.dims, mesh.triangles.size(), needed, options.memory_limit);
+      }
+      return verify_mesh(volume, iso, mesh, whole);
+    };
+    VerifyReport report = verify_detail::verify_streamed(volume, load, iso, mesh, options, threads,
+                                                         options.memory_limit, poll, in_memory);
+    report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    progress(1.0, 1.0);
+    return report;
+  }
   if (options.closed) {
     VerifyReport closed = verify_detail::verify_closed(volume, iso, mesh, options, threads);
     closed.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -174,12 +239,66 @@ VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
   progress(1.0, 1.0);
   return report;
 } catch (const std::bad_alloc&) {
-  throw Error(ErrorCode::too_large, "verify",
-              fmt::format("out of memory while checking a mesh of {} vertices and {} triangles against a {} x {} x {} "
-                          "volume",
-                          mesh.positions.size(), mesh.triangles.size(), volume.dims[0], volume.dims[1],
-                          volume.dims[2]),
-              "use a machine with more memory, or check a smaller volume or mesh");
+  out_of_memory(volume, mesh);
+}
+
+VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& read, double iso, const Mesh& mesh,
+                         const VerifyOptions& options) try {
+  const auto start = std::chrono::steady_clock::now();
+  validate(geometry, iso, mesh, options, false);
+  const std::size_t sample_size = scalar_size(geometry.type);
+  const std::uint64_t samples = geometry.sample_count() * sample_size;
+  const std::uint64_t whole_need =
+      samples + verify_memory_estimate(geometry.dims, mesh.positions.size(), mesh.triangles.size(), options.closed);
+  // The whole volume in memory, then verify_mesh on it, within what the limit leaves.
+  auto in_memory = [&](double base) {
+    if (options.memory_limit != 0 && whole_need > options.memory_limit)
+      refuse(geometry.dims, mesh.triangles.size(), whole_need, options.memory_limit);
+    std::vector<std::byte> all(samples);
+    if (geometry.dims[2] > 0) read(0, geometry.dims[2], all.data());
+    VolumeView view = geometry;
+    view.data = all.data();
+    view.strides = {1, geometry.dims[0], geometry.dims[0] * geometry.dims[1]};
+    VerifyOptions rest = options;
+    if (rest.memory_limit != 0) rest.memory_limit -= samples;
+    rest.progress = after(options.progress, base);
+    const std::int64_t forced = std::exchange(verify_detail::forced_slab_layers(), 0);
+    struct Restore {
+      std::int64_t layers;
+      ~Restore() { verify_detail::forced_slab_layers() = layers; }
+    } restore{forced};
+    VerifyReport report = verify_mesh(view, iso, mesh, rest);
+    report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return report;
+  };
+  const bool stream = !options.closed && (verify_detail::forced_slab_layers() > 0 ||
+                                          (options.memory_limit != 0 && whole_need > options.memory_limit));
+  if (!stream) return in_memory(0.0);
+  ProgressPoll poll(options.progress);
+  Active active(&poll);
+  if (!poll.report(0.0)) poll.throw_if_stopped("verify");
+  const int threads = verify_detail::resolve_threads(options.threads);
+  verify_detail::SlabLoader load;
+  load.copies = true;
+  load.read = [&](std::int64_t k0, std::int64_t k1, std::vector<std::byte>& buffer) {
+    const auto layer = static_cast<std::size_t>(geometry.dims[0] * geometry.dims[1]) * sample_size;
+    buffer.resize(static_cast<std::size_t>(k1 - k0) * layer);
+    read(k0, k1, buffer.data());
+    VolumeView slab = geometry;
+    slab.data = buffer.data();
+    slab.dims[2] = k1 - k0;
+    slab.strides = {1, geometry.dims[0], geometry.dims[0] * geometry.dims[1]};
+    return slab;
+  };
+  auto fallback = [&](const char*) { return in_memory(poll.last()); };
+  VerifyReport report = verify_detail::verify_streamed(geometry, load, iso, mesh, options, threads,
+                                                       options.memory_limit == 0 ? ~std::uint64_t{0} : options.memory_limit,
+                                                       poll, fallback);
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!poll.report(1.0)) poll.throw_if_stopped("verify");
+  return report;
+} catch (const std::bad_alloc&) {
+  out_of_memory(geometry, mesh);
 }
 
 }  // namespace saddle

@@ -124,6 +124,12 @@ VertexInfo classify_vertex(const SampleGrid& grid, const std::array<double, 3>& 
 
 WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const Mesh& mesh,
                          const VerifyOptions& options, int threads, WeldResult& weld) {
+  return build_work_mesh(grid, volume, mesh, options, threads, weld, Ownership{}, {});
+}
+
+WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const Mesh& mesh,
+                         const VerifyOptions& options, int threads, WeldResult& weld, const Ownership& own,
+                         const std::vector<std::uint8_t>& owned_input_triangle) {
   const std::size_t nv = mesh.positions.size();
   if (nv > std::numeric_limits<std::uint32_t>::max())
     throw Error(ErrorCode::too_large, "mesh", fmt::format("{} vertices exceed 32-bit indices", nv));
@@ -183,8 +189,7 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
     }
     groups[v] = {group, static_cast<std::uint32_t>(v)};
   }
-  poll_progress();
-  std::sort(groups.begin(), groups.end());
+  polled_sort(groups.begin(), groups.end());
   poll_progress();
   auto bits = [&](std::uint32_t v) {
     return std::array<std::int64_t, 3>{ordered_bits(mesh.positions[v][0]), ordered_bits(mesh.positions[v][1]),
@@ -233,27 +238,54 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
   }
   work.index_pos.resize(next);
   work.info.resize(next);
+  const bool partial = !owned_input_triangle.empty();
+  if (partial) {
+    work.owned_vertex.resize(next);
+    const std::int64_t top_cell = grid.dims()[2] - 2;
+    for (std::size_t v = 0; v < next; ++v) {
+      const VertexInfo& i = work.info[v];
+      bool owned = false;
+      switch (i.kind) {
+        case VertexKind::edge:
+        case VertexKind::uncrossed_edge: owned = own.point_layer(i.lower[2]); break;
+        case VertexKind::face:
+        case VertexKind::interior: owned = own.cell_layer(i.lower[2]); break;
+        case VertexKind::outside:
+          owned = own.cell_layer(static_cast<std::int64_t>(
+              std::clamp(std::floor(work.index_pos[v][2]), 0.0, static_cast<double>(top_cell))));
+          break;
+      }
+      work.owned_vertex[v] = owned ? 1 : 0;
+    }
+    // Only the owned sets' merged vertices count.
+    weld.duplicate_vertices = 0;
+    for (std::size_t v = 0; v < nv; ++v)
+      if (sets.find(static_cast<std::uint32_t>(v)) != v && work.owned_vertex[remap[v]]) ++weld.duplicate_vertices;
+  }
   work.used.assign(next, 0);
   std::vector<std::uint8_t> input_used(nv, 0);
   work.triangles.reserve(mesh.triangles.size());
   work.source_triangle.reserve(mesh.triangles.size());
   for (const Triangle& t : mesh.triangles) {
-    poll_progress(static_cast<std::size_t>(&t - mesh.triangles.data()));
+    const auto index = static_cast<std::size_t>(&t - mesh.triangles.data());
+    poll_progress(index);
+    const bool owned = !partial || owned_input_triangle[index] != 0;
     for (std::uint32_t v : t) input_used[v] = 1;
     if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
-      ++weld.repeated_index_input;
+      weld.repeated_index_input += owned;
       continue;
     }
     const Triangle w{remap[t[0]], remap[t[1]], remap[t[2]]};
     if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2]) {
-      ++weld.collapsed_by_weld;
+      weld.collapsed_by_weld += owned;
       continue;
     }
     for (std::uint32_t v : w) work.used[v] = 1;
     work.triangles.push_back(w);
-    work.source_triangle.push_back(static_cast<std::uint32_t>(&t - mesh.triangles.data()));
+    work.source_triangle.push_back(static_cast<std::uint32_t>(index));
+    if (partial) work.owned_triangle.push_back(owned ? 1 : 0);
   }
-  for (std::uint8_t u : input_used) weld.unreferenced += u == 0;
+  for (std::size_t v = 0; v < nv; ++v) weld.unreferenced += input_used[v] == 0 && work.owns_vertex(remap[v]);
   return work;
 }
 

@@ -55,3 +55,6 @@ add_dependencies(cli_stream_memory_test saddle_cli)
 # verify --memory-limit: same report under a limit that covers the need, exit 4 with the minimum.
 saddle_add_test(cli_verify_memory_test cli_runner.cpp cli_verify_memory_test.cpp)
 add_dependencies(cli_verify_memory_test saddle_cli)
+# saddle verify --memory-limit in slabs: peak resident memory under the limit, the same report.
+saddle_add_test(cli_verify_stream_test cli_runner.cpp cli_verify_stream_test.cpp)
+add_dependencies(cli_verify_stream_test saddle_cli)

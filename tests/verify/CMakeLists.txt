@@ -19,3 +19,5 @@ saddle_add_test(verify_view_test verify_view_test.cpp)
 saddle_add_test(verify_global_partition_test global_partition_test.cpp test_mesher.cpp)
 # VerifyOptions::memory_limit and verify_memory_estimate.
 saddle_add_test(verify_memory_limit_test verify_memory_limit_test.cpp test_mesher.cpp)
+# The streamed checks (VerifyOptions::memory_limit) against the in-memory report.
+saddle_add_test(verify_streaming_test streaming_test.cpp test_mesher.cpp)

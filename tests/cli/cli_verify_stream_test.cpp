@@ -1,0 +1,104 @@
+// saddle verify --memory-limit below what the in-memory checks need: the checks run a z-slab
+// of the volume at a time, the process's peak resident memory (the kernel's ru_maxrss of the
+// children of this test executable, which runs nothing else) stays under the limit, and the
+// report, text and JSON, is the in-memory one. A limit too small for one slab is exit 4 naming
+// a minimum that works.
+#include <sys/resource.h>
+
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_runner.hpp"
+
+namespace saddle::test {
+namespace {
+
+constexpr int kN = 160;
+
+// A gyroid of period 16 samples, uint8. Written a layer at a time: a child started by
+// posix_spawn inherits its parent's peak resident memory in ru_maxrss, so this process must
+// never hold much.
+void write_gyroid(const std::filesystem::path& path) {
+  std::ofstream out(path, std::ios::binary);
+  std::string layer(static_cast<std::size_t>(kN) * kN, '\0');
+  const double w = 2.0 * M_PI / 16.0;
+  for (int z = 0; z < kN; ++z) {
+    std::size_t n = 0;
+    for (int y = 0; y < kN; ++y)
+      for (int x = 0; x < kN; ++x) {
+        const double g = std::sin(w * x) * std::cos(w * y) + std::sin(w * y) * std::cos(w * z) +
+                         std::sin(w * z) * std::cos(w * x);
+        layer[n++] = static_cast<char>(static_cast<int>(std::lround(127.5 + 80.0 * g)));
+      }
+    out.write(layer.data(), static_cast<std::streamsize>(layer.size()));
+  }
+  ASSERT_TRUE(out.good());
+}
+
+std::uint64_t children_peak_rss() {
+  rusage usage{};
+  ::getrusage(RUSAGE_CHILDREN, &usage);
+  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
+}
+
+// The report without the verdict line, which carries the seconds; the JSON without them.
+std::string without_verdict(const std::string& report) { return report.substr(0, report.find("verdict:")); }
+std::string json_without_seconds(const std::string& text) {
+  nlohmann::json j = nlohmann::json::parse(text);
+  j.erase("seconds");
+  return j.dump();
+}
+
+using CliVerifyStream = CliTest;
+
+TEST_F(CliVerifyStream, UnderALimitBelowTheInMemoryNeedTheSameReportWithinTheLimit) {
+  write_gyroid(path("g.raw"));
+  const std::vector<std::string> volume{"g.raw", "--dims", "160", "160", "160", "--type", "uint8"};
+  // The mesh comes from extraction in slabs too, so that no child ever held much.
+  std::vector<std::string> extract{"extract"};
+  extract.insert(extract.end(), volume.begin(), volume.end());
+  for (const char* a : {"--iso", "127.5", "-o", "g.ply", "--memory-limit", "64M", "-q"}) extract.push_back(a);
+  const CliResult made = run(extract);
+  ASSERT_EQ(made.status, 0) << made.err;
+  ASSERT_GT(read_ply_header(path("g.ply")).faces, 1'000'000u);
+
+  auto verify = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args{"verify"};
+    args.insert(args.end(), volume.begin(), volume.end());
+    for (const char* a : {"g.ply", "--iso", "127.5"}) args.push_back(a);
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run(args);
+  };
+  const CliResult limited = verify({"--memory-limit", "192M", "--json", "limited.json"});
+  ASSERT_EQ(limited.status, 0) << limited.out << limited.err;
+  if (!kSanitizedBuild) EXPECT_LT(children_peak_rss(), std::uint64_t{192} << 20) << "ru_maxrss of the children";
+
+  // The in-memory checks need more than the limit: a limit that covers them is over 192M.
+  const CliResult refused = verify({"--memory-limit", "64M"});
+  EXPECT_EQ(refused.status, 4) << refused.err;
+  const std::regex message(
+      "saddle: error: g\\.ply: verifying needs about ([0-9]+M) of memory \\(volume, mesh and checks\\), over "
+      "--memory-limit 64M \\(hint: use --memory-limit ([0-9]+M) or more\\)\n");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_match(refused.err, m, message)) << refused.err;
+  EXPECT_EQ(m[1].str(), m[2].str());
+  EXPECT_LE(std::stoull(m[1].str()), 192u) << "the minimum is below the limit that streamed";
+
+  const CliResult plain = verify({"--json", "plain.json"});
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_EQ(without_verdict(limited.out), without_verdict(plain.out));
+  EXPECT_EQ(json_without_seconds(read_file(path("limited.json"))), json_without_seconds(read_file(path("plain.json"))));
+
+  const CliResult at_minimum = verify({"--memory-limit", m[1].str()});
+  EXPECT_EQ(at_minimum.status, 0) << at_minimum.err;
+  EXPECT_EQ(without_verdict(at_minimum.out), without_verdict(plain.out));
+}
+
+}  // namespace
+}  // namespace saddle::test
