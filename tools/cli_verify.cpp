@@ -196,8 +196,7 @@ int run_verify(const VerifyArgs& args) {
     std::vector<NamedFile> inputs = volume_inputs(args.volume, source->info().files);
     inputs.push_back(mesh_input);
     require_outputs_spare_inputs(outputs, inputs);
-    if (const std::optional<MeshCounts> counts = ply_header_counts(args.mesh))
-      if (streamed_held_bytes(*counts, *source) > limit) refuse_limit(args.mesh, streamed_held_bytes(*counts, *source), limit);
+    // The minimum depends on where the triangles lie: judged once the mesh is read.
     const Mesh mesh = read_mesh(args.mesh);
     const std::uint64_t held = streamed_held_bytes({mesh.positions.size(), mesh.triangles.size()}, *source);
     const std::uint64_t needed = held + verify_streaming_minimum(source->geometry(), mesh, options);

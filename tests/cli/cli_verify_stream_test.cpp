@@ -77,7 +77,9 @@ TEST_F(CliVerifyStream, UnderALimitBelowTheInMemoryNeedTheSameReportWithinTheLim
   };
   const CliResult limited = verify({"--memory-limit", "192M", "--json", "limited.json"});
   ASSERT_EQ(limited.status, 0) << limited.out << limited.err;
-  if (!kSanitizedBuild) EXPECT_LT(children_peak_rss(), std::uint64_t{192} << 20) << "ru_maxrss of the children";
+  if (!kSanitizedBuild) {
+    EXPECT_LT(children_peak_rss(), std::uint64_t{192} << 20) << "ru_maxrss of the children";
+  }
 
   // The in-memory checks need more than the limit: a limit that covers them is over 192M.
   const CliResult refused = verify({"--memory-limit", "64M"});

@@ -235,7 +235,9 @@ TEST(StreamedVerify, IntersectingPairsInManySlabsAreListedAsInMemory) {
   const VerifyReport r = verify_mesh(v, 0.5, m);
   EXPECT_EQ(r.intersecting_pair_count, 4u * kCells) << r.text();
   for (const VerifyCheck& c : r.checks) {
-    if (c.name != "self_intersections") EXPECT_TRUE(c.passed) << c.name << ": " << c.summary;
+    if (c.name != "self_intersections") {
+      EXPECT_TRUE(c.passed) << c.name << ": " << c.summary;
+    }
   }
   expect_same_reports(v, 0.5, m, {}, "issue 9 cells stacked");
   VerifyOptions few;
