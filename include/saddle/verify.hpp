@@ -104,11 +104,11 @@ struct VerifyOptions {
   // throws Error(too_large) before any check runs, naming the minimum that would do. Three
   // kinds of mesh need the whole mesh at once and are checked in memory, Error(too_large)
   // naming the need when that does not fit: a triangle spanning more than two cell layers
-  // (no extractor makes one); a mesh whose cells disagree with the truth's partition (the
-  // comparison of the two global partitions needs 16 bytes per sample point on top, see
-  // "partition"); and one whose self-intersections cannot be searched cell by cell (a
-  // triangle spanning cells, two vertices on one grid edge). With `closed` the checks do not
-  // stream: the limit refuses what would not fit.
+  // (no extractor makes one); below 2^31 sample points, a mesh whose cells disagree with the
+  // truth's partition (the comparison of the two global partitions needs 16 bytes per sample
+  // point on top, see "partition"); and one whose self-intersections cannot be searched cell
+  // by cell (a triangle outside its cell, two vertices on one grid edge). With `closed` the
+  // checks do not stream: the limit refuses what would not fit.
   std::uint64_t memory_limit = 0;
   // When set, called on the calling thread with the fraction of the work done: 0 first, after
   // each stage of the checks, and within stages at least every ~20 ms of work; increasing,

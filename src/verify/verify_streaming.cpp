@@ -266,7 +266,8 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
     if (!options.subset) {
       crossings.add(tally_crossings(grid, work, threads, k0, point_end));
       CellTally t = tally_cells(grid, work, cells, options, threads, k0, k1);
-      if (!t.partitions_agree || always_full_partition_union_find())
+      // (Past 2^31 sample points the global comparison is skipped either way.)
+      if ((!t.partitions_agree || always_full_partition_union_find()) && global_partition)
         return fallback("the mesh's cells disagree with the truth's partition");
       if (regions) regions->add(grid, t.codes, k0, k1);
       t.codes.clear();

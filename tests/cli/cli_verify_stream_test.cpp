@@ -104,3 +104,35 @@ TEST_F(CliVerifyStream, UnderALimitBelowTheInMemoryNeedTheSameReportWithinTheLim
 
 }  // namespace
 }  // namespace saddle::test
+
+namespace saddle::test {
+namespace {
+
+// After the test above (this executable's children's peak is its business).
+TEST_F(CliVerifyStream, AClosedSolidIsCheckedInMemoryUnderTheLimit) {
+  const std::string bucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
+  const std::vector<std::string> layout{"--dims", "32", "32", "32", "--type", "uint8", "--iso", "127.5"};
+  std::vector<std::string> extract{"extract", bucky, "--closed", "-o", "solid.ply", "-q"};
+  extract.insert(extract.end(), layout.begin(), layout.end());
+  ASSERT_EQ(run(extract).status, 0);
+  std::vector<std::string> verify{"verify", bucky, "solid.ply", "--closed"};
+  verify.insert(verify.end(), layout.begin(), layout.end());
+  const CliResult plain = run(verify);
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  verify.push_back("--memory-limit");
+  verify.push_back("1M");
+  const CliResult refused = run(verify);
+  EXPECT_EQ(refused.status, 4) << refused.err;
+  const std::regex message(
+      "saddle: error: solid\\.ply: verifying needs about ([0-9]+M) of memory \\(volume, mesh and checks\\), over "
+      "--memory-limit 1M \\(hint: use --memory-limit ([0-9]+M) or more\\)\n");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_match(refused.err, m, message)) << refused.err;
+  verify.back() = m[2].str();
+  const CliResult limited = run(verify);
+  EXPECT_EQ(limited.status, 0) << limited.err;
+  EXPECT_EQ(without_verdict(limited.out), without_verdict(plain.out));
+}
+
+}  // namespace
+}  // namespace saddle::test
