@@ -1,6 +1,8 @@
 // saddle verify — check any mesh (ours or another program's) against a volume and threshold.
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -199,7 +201,12 @@ int run_verify(const VerifyArgs& args) {
     // The minimum depends on where the triangles lie: judged once the mesh is read.
     const Mesh mesh = read_mesh(args.mesh);
     const std::uint64_t held = streamed_held_bytes({mesh.positions.size(), mesh.triangles.size()}, *source);
-    const std::uint64_t needed = held + verify_streaming_minimum(source->geometry(), mesh, options);
+    // While it is read, the mesh file is mapped besides the mesh being decoded (the peak of a
+    // large mesh's run, when it exceeds the checks' slabs).
+    std::error_code size_error;
+    const std::uint64_t file = std::filesystem::file_size(args.mesh, size_error);
+    const std::uint64_t reading = held + (size_error ? 0 : file);
+    const std::uint64_t needed = std::max(reading, held + verify_streaming_minimum(source->geometry(), mesh, options));
     if (needed > limit) refuse_limit(args.mesh, needed, limit);
     options.memory_limit = limit - held;
     ProgressBar verify_bar("saddle: verifying", true);
