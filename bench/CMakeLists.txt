@@ -21,3 +21,10 @@ endif()
 add_executable(bench_verify bench_verify.cpp)
 saddle_warnings(bench_verify)
 target_link_libraries(bench_verify PRIVATE saddle::saddle)
+
+# The extraction kernel alone, for callgrind, and a digest of its meshes over a fixed matrix of
+# volumes and options (a pure speed-up of the kernel leaves the digests unchanged).
+add_executable(kernel_probe kernel_probe.cpp)
+saddle_warnings(kernel_probe)
+target_include_directories(kernel_probe PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(kernel_probe PRIVATE saddle::saddle fmt::fmt CLI11::CLI11)
