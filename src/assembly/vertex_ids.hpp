@@ -31,6 +31,12 @@ class LayerIds {
   std::uint32_t at(std::int64_t i, std::int64_t j, int axis) const {
     return ids_[static_cast<std::size_t>(3 * (i + nx_ * j) + axis)];
   }
+  // The ids in slot order: at(i, j, axis) is data()[slot(i, j) + axis]. The kernel's inner
+  // loops add a cell's slot to per-edge offsets (slot(dx, dy) + axis) instead of recomputing
+  // the whole index for each of a cell's edges.
+  std::int64_t slot(std::int64_t i, std::int64_t j) const { return 3 * (i + nx_ * j); }
+  std::uint32_t* data() { return ids_.data(); }
+  const std::uint32_t* data() const { return ids_.data(); }
 
  private:
   std::int64_t nx_ = 0;

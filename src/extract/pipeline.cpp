@@ -190,6 +190,26 @@ class Kernel {
       const auto p = cube::corner_position(n);
       corner_offset_[n] = p[0] * sx_ + p[1] * sy_ + p[2] * sz_;
     }
+    for (std::size_t e = 0; e < 12; ++e) {
+      const EdgeSlot& slot = kSlots[e];
+      id_offset_[e] = 3 * (slot.dx + nx_ * slot.dy) + slot.axis;
+    }
+    for (unsigned c = 0; c < 256; ++c) {
+      Colouring& row = colourings_[c];
+      row.owned = static_cast<std::uint8_t>(bit_count(kCrossed[c] & kOwnBase));
+      row.ambiguous = is_ambiguous(c);
+      if (const Entry* fixed = fixed_entry(c)) {
+        const auto index = static_cast<std::uint32_t>(fixed - &tables_.entry_at(0));
+        row.record = c | index << 8;
+        row.count = fixed->count;
+        row.interior = fixed->interior_count;
+      } else {
+        row.record = Colouring::kDecide;
+        row.ambiguous = 1;
+      }
+    }
+    constexpr std::array<double, 9> identity{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    axis_frame_ = frame_.rotation == identity;
   }
 
   std::int64_t cell_layers() const { return nz_ - 1; }
@@ -207,6 +227,17 @@ class Kernel {
   }
   // Frees what the counting pass kept for cell layer k once it is meshed.
   void release_layer(std::int64_t k) const { std::vector<topology::CellMesh>().swap(custom_[static_cast<std::size_t>(k)]); }
+
+  // What a cell of one colouring adds to its layer's counts when its entry needs no values
+  // (every colouring for mc and greedy, the unambiguous ones for saddle): one lookup in place
+  // of the method switch, the case info and the entry.
+  struct Colouring {
+    static constexpr std::uint32_t kDecide = 0xFFFFFFFFu;  // saddle decides from the values
+    std::uint32_t record = kDecide;  // CellRecord::case_entry
+    std::uint8_t count = 0, interior = 0;
+    std::uint8_t ambiguous = 0;  // counted in ExtractStats::ambiguous_cells
+    std::uint8_t owned = 0;      // crossed edges among kOwnBase
+  };
 
   // Per-worker buffers, reused across layers and slabs: O(slice) memory.
   struct Scratch {
@@ -226,31 +257,34 @@ class Kernel {
     auto& custom = custom_[static_cast<std::size_t>(k)];
     custom.clear();
     scratch.prepare(nx_, ny_);
+    const bool last_layer = k + 2 == nz_;
     for_cells(k, scratch.cases.data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
-      out.edge_vertices += bit_count(kCrossed[c] & owned_edges(i, j, k));
+      const Colouring& row = colourings_[c];
+      const bool border = last_layer || j + 2 == ny_ || i + 2 == nx_;
+      out.edge_vertices += border ? bit_count(kCrossed[c] & owned_edges(i, j, k)) : row.owned;
       ++out.crossed;
-      const Entry* fixed = fixed_entry(c);
-      std::uint32_t index;
-      if (fixed) {
-        index = static_cast<std::uint32_t>(fixed - &tables_.entry_at(0));
-        out.ambiguous += is_ambiguous(c);  // mc and greedy: what saddle would have decided
-      } else {
-        double s[8];
-        load(i, j, k, s);
-        index = decide(c, s);
-        ++out.ambiguous;
-        if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom)) {
-          const topology::CellMesh& m = custom.back();
-          records.push_back({static_cast<std::uint32_t>(i + nx_ * j),
-                             c | static_cast<std::uint32_t>(custom.size() - 1) << 8 | CellRecord::kCustom});
-          out.triangles += m.count;
-          out.interior_vertices += m.interior_count;
-          out.max_triangles = std::max<std::uint32_t>(out.max_triangles, m.count);
-          return;
-        }
+      out.ambiguous += row.ambiguous;  // mc and greedy: what saddle would have decided
+      const auto pos = static_cast<std::uint32_t>(i + nx_ * j);
+      if (row.record != Colouring::kDecide) {
+        records.push_back({pos, row.record});
+        out.triangles += row.count;
+        out.interior_vertices += row.interior;
+        out.max_triangles = std::max<std::uint32_t>(out.max_triangles, row.count);
+        return;
+      }
+      double s[8];
+      load(i, j, k, s);
+      const std::uint32_t index = decide(c, s);
+      if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom)) {
+        const topology::CellMesh& m = custom.back();
+        records.push_back({pos, c | static_cast<std::uint32_t>(custom.size() - 1) << 8 | CellRecord::kCustom});
+        out.triangles += m.count;
+        out.interior_vertices += m.interior_count;
+        out.max_triangles = std::max<std::uint32_t>(out.max_triangles, m.count);
+        return;
       }
       const Entry& e = tables_.entry_at(index);
-      records.push_back({static_cast<std::uint32_t>(i + nx_ * j), c | index << 8});
+      records.push_back({pos, c | index << 8});
       out.triangles += e.count;
       out.interior_vertices += e.interior_count;
       out.max_triangles = std::max<std::uint32_t>(out.max_triangles, e.count);
@@ -296,8 +330,7 @@ class Kernel {
   // colouring; stores every visited cell's colouring in
   // `cases` (nx * ny bytes, x fastest). Colourings are computed a row at a time in loops the
   // compiler vectorises: the colours of the four sample rows, then the eight corner bits of
-  // every cell from them. Runs of eight empty or full cells are skipped a word at a time (a
-  // colouring 0 next to 255 is impossible: neighbours share four corners).
+  // every cell from them; for_crossed then finds the crossed cells of a row eight at a time.
   // 1 where a sample is black, for samples [i0, i1) of a row. The threshold is copied to a
   // local so that the byte stores cannot alias it and the loop vectorises.
   void colour_row(const T* __restrict row, std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) const {
@@ -346,21 +379,39 @@ class Kernel {
         colour_row(r10, b1, i0, i1 + 1);
         colour_row(r11, b3, i0, i1 + 1);
         pack_cases(b0, b1, b2, b3, out, i0, i1);
-        for (std::int64_t i = i0; i < i1;) {
-          if (i + 8 <= i1) {
-            std::uint64_t w;
-            std::memcpy(&w, out + i, 8);
-            if (w == 0 || w == ~std::uint64_t{0}) {
-              i += 8;
-              continue;
-            }
-          }
-          const unsigned c = out[i];
-          if (c != 0 && c != 255) f(i, j, c);
-          ++i;
-        }
+        for_crossed(out, i0, i1, [&](std::int64_t i) { f(i, j, out[i]); });
       }
     }
+  }
+
+  // Calls f(i) for the crossed cells of cases[i0, i1) (colouring neither 0 nor 255), in order.
+  // Eight colourings at a time: a byte is 0 or 255 exactly when its bits all equal their
+  // neighbours', so one word operation marks the crossed bytes of a word and only those are
+  // visited (no test, and no mispredicted branch, per uncrossed cell).
+  template <class F>
+  static void for_crossed(const std::uint8_t* cases, std::int64_t i0, std::int64_t i1, F&& f) {
+    constexpr std::uint64_t low7 = 0x7F7F7F7F7F7F7F7Full, high = 0x8080808080808080ull;
+    std::int64_t i = i0;
+    for (; i + 8 <= i1; i += 8) {
+      std::uint64_t w;
+      std::memcpy(&w, cases + i, 8);
+      if constexpr (std::endian::native == std::endian::big) w = byteswap(w);
+      // Bit b (< 7) of each byte of `d`: bit b differs from bit b + 1; a nonzero 7-bit byte
+      // sets its high bit when 0x7F is added (no carry leaves the byte).
+      const std::uint64_t d = (w ^ (w >> 1)) & low7;
+      std::uint64_t crossed = (d + low7) & high;
+      while (crossed) {
+        f(i + (std::countr_zero(crossed) >> 3));
+        crossed &= crossed - 1;
+      }
+    }
+    for (; i < i1; ++i)
+      if (cases[i] != 0 && cases[i] != 255) f(i);
+  }
+  static std::uint64_t byteswap(std::uint64_t w) {
+    std::uint64_t r = 0;
+    for (int b = 0; b < 8; ++b) r |= ((w >> (8 * b)) & 0xFFu) << (8 * (7 - b));
+    return r;
   }
 
   void load(std::int64_t i, std::int64_t j, std::int64_t k, double* s) const {
@@ -442,15 +493,21 @@ class Kernel {
   }
 
   // Index-space gradient at a sample point (central differences, one-sided at the border).
+  // Halving is a multiplication by 0.5 (exact, as the division by 2 it stands for).
   std::array<double, 3> gradient(std::int64_t i, std::int64_t j, std::int64_t k) const {
     const std::int64_t idx = index(i, j, k);
+    const T* p = data_ + idx;
+    if (i > 0 && i + 1 < nx_ && j > 0 && j + 1 < ny_ && k > 0 && k + 1 < nz_)
+      return {(static_cast<double>(p[sx_]) - static_cast<double>(p[-sx_])) * 0.5,
+              (static_cast<double>(p[sy_]) - static_cast<double>(p[-sy_])) * 0.5,
+              (static_cast<double>(p[sz_]) - static_cast<double>(p[-sz_])) * 0.5};
     std::array<double, 3> g{};
     const std::int64_t n[3] = {nx_, ny_, nz_}, stride[3] = {sx_, sy_, sz_}, c[3] = {i, j, k};
     for (int a = 0; a < 3; ++a) {
       const bool lo = c[a] > 0, hi = c[a] + 1 < n[a];
       const double f1 = static_cast<double>(data_[hi ? idx + stride[a] : idx]);
       const double f0 = static_cast<double>(data_[lo ? idx - stride[a] : idx]);
-      g[static_cast<std::size_t>(a)] = (f1 - f0) / ((hi && lo) ? 2.0 : 1.0);
+      g[static_cast<std::size_t>(a)] = (hi && lo) ? (f1 - f0) * 0.5 : f1 - f0;
     }
     return g;
   }
@@ -468,6 +525,10 @@ class Kernel {
   }
 
   Vec3f world(double x, double y, double z) const {
+    if (axis_frame_)
+      return {static_cast<float>(frame_.offset[0] + x * frame_.scale[0]),
+              static_cast<float>(frame_.offset[1] + y * frame_.scale[1]),
+              static_cast<float>(frame_.offset[2] + z * frame_.scale[2])};
     const Vec3d p = frame_.to_frame({x, y, z});
     return {static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2])};
   }
@@ -493,19 +554,42 @@ class Kernel {
   void number_layer(std::int64_t k, std::uint64_t base, LayerIds& ids, LayerIds& ids_above,
                     const std::vector<CellRecord>& records, Mesh* mesh) const {
     std::uint64_t next = base;
+    const bool last_layer = k + 2 == nz_;
+    std::uint32_t* const layer[2] = {ids.data(), ids_above.data()};
+    RowCursor rows(nx_);
     for (const CellRecord& r : records) {
-      const std::int64_t i = r.pos % nx_, j = r.pos / nx_;
-      unsigned bits = kCrossed[r.colouring()] & owned_edges(i, j, k);
+      const std::int64_t i = rows.column(r.pos), j = rows.row();
+      const bool border = last_layer || j + 2 == ny_ || i + 2 == nx_;
+      unsigned bits = kCrossed[r.colouring()] & (border ? owned_edges(i, j, k) : kOwnBase);
+      const std::int64_t slot0 = ids.slot(i, j);
       while (bits) {
-        const int e = std::countr_zero(bits);
+        const auto e = static_cast<std::size_t>(std::countr_zero(bits));
         bits &= bits - 1;
-        const EdgeSlot& slot = kSlots[static_cast<std::size_t>(e)];
+        const EdgeSlot& slot = kSlots[e];
         const auto id = static_cast<std::uint32_t>(next++);
-        (slot.dz ? ids_above : ids).at(i + slot.dx, j + slot.dy, slot.axis) = id;
+        layer[slot.dz][slot0 + id_offset_[e]] = id;
         if (mesh) write_edge_vertex(i + slot.dx, j + slot.dy, k + slot.dz, slot.axis, id, *mesh);
       }
     }
   }
+
+  // The row and column of each record's cell, without a division: records come in cell order,
+  // so the row only ever moves forward.
+  class RowCursor {
+   public:
+    explicit RowCursor(std::int64_t nx) : nx_(nx) {}
+    std::int64_t column(std::uint32_t pos) {
+      while (pos - start_ >= nx_) {
+        start_ += nx_;
+        ++row_;
+      }
+      return pos - start_;
+    }
+    std::int64_t row() const { return row_; }
+
+   private:
+    std::int64_t nx_, row_ = 0, start_ = 0;  // start_ = nx_ * row_
+  };
 
   // Parameter along the grid edge leaving point (i, j, k) along axis a, clamped.
   double edge_parameter(std::int64_t i, std::int64_t j, std::int64_t k, int a) const {
@@ -578,15 +662,17 @@ class Kernel {
   void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, const std::vector<CellRecord>& records,
                   std::uint64_t interior_base, std::uint64_t tri_base, Mesh& mesh) const {
     std::uint64_t next_interior = interior_base, next_tri = tri_base;
+    const std::uint32_t* const layer[2] = {lower.data(), upper.data()};
+    RowCursor rows(nx_);
     for (const CellRecord& r : records) {
-      const std::int64_t i = r.pos % nx_, j = r.pos / nx_;
+      const std::int64_t i = rows.column(r.pos), j = rows.row();
       std::uint32_t local[cases::kInterior + cases::kMaxInterior];
       unsigned bits = kCrossed[r.colouring()];
+      const std::int64_t slot0 = lower.slot(i, j);
       while (bits) {
-        const int edge = std::countr_zero(bits);
+        const auto edge = static_cast<std::size_t>(std::countr_zero(bits));
         bits &= bits - 1;
-        const EdgeSlot& slot = kSlots[static_cast<std::size_t>(edge)];
-        local[edge] = (slot.dz ? upper : lower).at(i + slot.dx, j + slot.dy, slot.axis);
+        local[edge] = layer[kSlots[edge].dz][slot0 + id_offset_[edge]];
       }
       if (r.custom()) {
         const topology::CellMesh& m = custom_[static_cast<std::size_t>(k)][r.custom_index()];
@@ -640,6 +726,15 @@ class Kernel {
   Index3 bricks_;
   const Tables& tables_;
   std::int64_t corner_offset_[8];
+  // Per cell edge, its vertex id's place in a LayerIds relative to the cell's own slot.
+  std::int64_t id_offset_[12];
+  // What the counting pass adds for a cell of each colouring (see Colouring).
+  std::array<Colouring, 256> colourings_{};
+  // The frame has no rotation (index and axis-aligned frames, identity direction matrices):
+  // world() is then offset + scale * index, the same bits as the full product: its zero terms
+  // add a signed zero to x * scale, which changes nothing unless x * scale is -0, and cell
+  // coordinates are never -0.
+  bool axis_frame_ = false;
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
