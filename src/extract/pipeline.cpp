@@ -29,6 +29,7 @@
 #include <limits>
 #include <optional>
 #include <type_traits>
+#include <utility>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -209,7 +210,15 @@ class Kernel {
       }
     }
     constexpr std::array<double, 9> identity{1, 0, 0, 0, 1, 0, 0, 0, 1};
-    axis_frame_ = frame_.rotation == identity;
+    const Vec3d& sc = frame_.scale;
+    // The zero terms of the product are only zeros while every coordinate times its spacing
+    // is finite (0 * inf is NaN): coordinates stay below the dims.
+    axis_frame_ = frame_.rotation == identity && std::isfinite(static_cast<double>(nx_) * sc[0]) &&
+                  std::isfinite(static_cast<double>(ny_) * sc[1]) && std::isfinite(static_cast<double>(nz_) * sc[2]);
+    unit_scale_ = sc[0] == 1.0 && sc[1] == 1.0 && sc[2] == 1.0;
+    stride_[0] = sx_;
+    stride_[1] = sy_;
+    stride_[2] = sz_;
   }
 
   std::int64_t cell_layers() const { return nz_ - 1; }
@@ -244,6 +253,7 @@ class Kernel {
     LayerIds ids[3];
     std::vector<std::uint8_t> cases;
     std::vector<std::uint8_t> colour;
+    std::size_t records_hint = 0;  // crossed cells of the last layer counted
     void prepare(std::int64_t nx, std::int64_t ny) {
       cases.resize(static_cast<std::size_t>(nx * ny));
       colour.resize(static_cast<std::size_t>(4 * nx));
@@ -251,16 +261,18 @@ class Kernel {
   };
 
   // ---- pass 1: counting -------------------------------------------------------------
-  void count_layer(std::int64_t k, LayerCounts& out, std::vector<CellRecord>& records, Scratch& scratch) const {
-    out = {};
+  void count_layer(std::int64_t k, LayerCounts& result, std::vector<CellRecord>& records, Scratch& scratch) const {
+    LayerCounts out;  // a local, so that the counters stay in registers
     records.clear();
+    // About as many crossed cells as in the last layer this worker counted: few reallocations.
+    records.reserve(scratch.records_hint + scratch.records_hint / 8);
     auto& custom = custom_[static_cast<std::size_t>(k)];
     custom.clear();
     scratch.prepare(nx_, ny_);
     const bool last_layer = k + 2 == nz_;
     for_cells(k, scratch.cases.data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
       const Colouring& row = colourings_[c];
-      const bool border = last_layer || j + 2 == ny_ || i + 2 == nx_;
+      const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
       out.edge_vertices += border ? bit_count(kCrossed[c] & owned_edges(i, j, k)) : row.owned;
       ++out.crossed;
       out.ambiguous += row.ambiguous;  // mc and greedy: what saddle would have decided
@@ -289,6 +301,8 @@ class Kernel {
       out.interior_vertices += e.interior_count;
       out.max_triangles = std::max<std::uint32_t>(out.max_triangles, e.count);
     });
+    scratch.records_hint = records.size();
+    result = out;
   }
 
   // Meshes cell layers [k0, k1). vbase/tbase: first vertex / triangle of every cell layer.
@@ -496,11 +510,7 @@ class Kernel {
   // Halving is a multiplication by 0.5 (exact, as the division by 2 it stands for).
   std::array<double, 3> gradient(std::int64_t i, std::int64_t j, std::int64_t k) const {
     const std::int64_t idx = index(i, j, k);
-    const T* p = data_ + idx;
-    if (i > 0 && i + 1 < nx_ && j > 0 && j + 1 < ny_ && k > 0 && k + 1 < nz_)
-      return {(static_cast<double>(p[sx_]) - static_cast<double>(p[-sx_])) * 0.5,
-              (static_cast<double>(p[sy_]) - static_cast<double>(p[-sy_])) * 0.5,
-              (static_cast<double>(p[sz_]) - static_cast<double>(p[-sz_])) * 0.5};
+    if ((i > 0) & (i + 1 < nx_) & (j > 0) & (j + 1 < ny_) & (k > 0) & (k + 1 < nz_)) return inner_gradient(data_ + idx);
     std::array<double, 3> g{};
     const std::int64_t n[3] = {nx_, ny_, nz_}, stride[3] = {sx_, sy_, sz_}, c[3] = {i, j, k};
     for (int a = 0; a < 3; ++a) {
@@ -515,8 +525,21 @@ class Kernel {
   // Unit normal from an index-space gradient: the gradient is a covector, so its frame
   // components are divided (not multiplied) by the spacing and turned by the inverse transpose
   // of the direction matrix. Points toward decreasing values (black -> white) unless flipped.
+  // The gradient at an interior point whose samples are at p.
+  std::array<double, 3> inner_gradient(const T* p) const {
+    return {(static_cast<double>(p[sx_]) - static_cast<double>(p[-sx_])) * 0.5,
+            (static_cast<double>(p[sy_]) - static_cast<double>(p[-sy_])) * 0.5,
+            (static_cast<double>(p[sz_]) - static_cast<double>(p[-sz_])) * 0.5};
+  }
+
   Vec3f normal_from(const std::array<double, 3>& g) const {
-    const Vec3d w = frame_.covector(g);
+    // FrameTransform::covector, inline; a division by a spacing of 1 is skipped (x / 1 is x).
+    const Vec3d& sc = frame_.scale;
+    const double v0 = unit_scale_ ? g[0] : g[0] / sc[0], v1 = unit_scale_ ? g[1] : g[1] / sc[1],
+                 v2 = unit_scale_ ? g[2] : g[2] / sc[2];
+    const auto& m = frame_.inverse;
+    const Vec3d w = {m[0] * v0 + m[3] * v1 + m[6] * v2, m[1] * v0 + m[4] * v1 + m[7] * v2,
+                     m[2] * v0 + m[5] * v1 + m[8] * v2};
     const double len = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     const double sign = opt_.flip ? 1.0 : -1.0;
     if (!(len > 0.0)) return {0.0f, 0.0f, 0.0f};
@@ -559,9 +582,27 @@ class Kernel {
     RowCursor rows(nx_);
     for (const CellRecord& r : records) {
       const std::int64_t i = rows.column(r.pos), j = rows.row();
-      const bool border = last_layer || j + 2 == ny_ || i + 2 == nx_;
+      const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
       unsigned bits = kCrossed[r.colouring()] & (border ? owned_edges(i, j, k) : kOwnBase);
+      if (!bits) continue;
       const std::int64_t slot0 = ids.slot(i, j);
+      if (!border && mesh) {
+        // Away from the upper faces a cell owns the three edges of its corner 0: their vertices
+        // share that sample and its gradient, and their far ends are interior points whenever
+        // the corner is.
+        const T* p = data_ + index(i, j, k);
+        const bool inner = (i > 0) & (j > 0) & (k > 0);
+        std::array<double, 3> g0{};
+        if (opt_.normals) g0 = inner ? inner_gradient(p) : gradient(i, j, k);
+        std::uint32_t* out = layer[0] + slot0;
+        for (int a = 0; a < 3; ++a) {
+          if (!(bits & edge_bit(4 * a))) continue;
+          const auto id = static_cast<std::uint32_t>(next++);
+          out[a] = id;
+          write_edge_vertex(i, j, k, a, p, &g0, inner, id, *mesh);
+        }
+        continue;
+      }
       while (bits) {
         const auto e = static_cast<std::size_t>(std::countr_zero(bits));
         bits &= bits - 1;
@@ -571,6 +612,12 @@ class Kernel {
         if (mesh) write_edge_vertex(i + slot.dx, j + slot.dy, k + slot.dz, slot.axis, id, *mesh);
       }
     }
+  }
+
+  // local[e] = the id of cell edge e, from the cell's four rows of slots (dz, dy).
+  template <std::size_t... E>
+  static void gather_ids(std::uint32_t* local, const std::uint32_t* const rows[4], std::index_sequence<E...>) {
+    ((local[E] = rows[2 * kSlots[E].dz + kSlots[E].dy][3 * kSlots[E].dx + kSlots[E].axis]), ...);
   }
 
   // The row and column of each record's cell, without a division: records come in cell order,
@@ -600,19 +647,25 @@ class Kernel {
   }
 
   void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, std::uint32_t id, Mesh& mesh) const {
-    const std::int64_t stride[3] = {sx_, sy_, sz_};
-    const std::int64_t idx = index(i, j, k);
-    const double f0 = static_cast<double>(data_[idx]), f1 = static_cast<double>(data_[idx + stride[a]]);
-    const double s = edge_parameter(i, j, k, a);
-    double p[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
-    p[a] += s;
+    write_edge_vertex(i, j, k, a, data_ + index(i, j, k), nullptr, false, id, mesh);
+  }
+  // The same with the samples of (i, j, k) at p, and, for normals, the gradient there when the
+  // caller has it (g0) and whether the edge's far end is an interior point (far_inner). The
+  // arithmetic of the parameter is edge_parameter's, so reembed sees these positions.
+  void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, const T* p,
+                         const std::array<double, 3>* g0, bool far_inner, std::uint32_t id, Mesh& mesh) const {
+    const std::int64_t step = stride_[a];
+    const double f0 = static_cast<double>(p[0]), f1 = static_cast<double>(p[step]);
+    const double s = std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+    double q[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
+    q[a] += s;
     const std::size_t at = id - vout0_;
-    mesh.positions[at] = world(p[0], p[1], p[2]);
+    mesh.positions[at] = world(q[0], q[1], q[2]);
     if (carriers_) carriers_->vertex[id] = static_cast<std::uint64_t>(3 * linear(i, j, k) + a);
     if (opt_.normals) {
-      const auto g0 = gradient(i, j, k);
-      const auto g1 = gradient(i + (a == 0), j + (a == 1), k + (a == 2));
-      mesh.normals[at] = normal_from({g0[0] + s * (g1[0] - g0[0]), g0[1] + s * (g1[1] - g0[1]), g0[2] + s * (g1[2] - g0[2])});
+      const auto h0 = g0 ? *g0 : gradient(i, j, k);
+      const auto h1 = far_inner ? inner_gradient(p + step) : gradient(i + (a == 0), j + (a == 1), k + (a == 2));
+      mesh.normals[at] = normal_from({h0[0] + s * (h1[0] - h0[0]), h0[1] + s * (h1[1] - h0[1]), h0[2] + s * (h1[2] - h0[2])});
     }
     if (opt_.values) mesh.values[at] = static_cast<float>(f0 + s * (f1 - f0));
   }
@@ -663,17 +716,17 @@ class Kernel {
                   std::uint64_t interior_base, std::uint64_t tri_base, Mesh& mesh) const {
     std::uint64_t next_interior = interior_base, next_tri = tri_base;
     const std::uint32_t* const layer[2] = {lower.data(), upper.data()};
+    const std::int64_t row_slots = lower.slot(0, 1);
     RowCursor rows(nx_);
     for (const CellRecord& r : records) {
       const std::int64_t i = rows.column(r.pos), j = rows.row();
       std::uint32_t local[cases::kInterior + cases::kMaxInterior];
-      unsigned bits = kCrossed[r.colouring()];
+      // All twelve edges' ids, crossed or not, without a branch (an uncrossed edge's slot holds
+      // a stale id that no triangle of the cell uses).
       const std::int64_t slot0 = lower.slot(i, j);
-      while (bits) {
-        const auto edge = static_cast<std::size_t>(std::countr_zero(bits));
-        bits &= bits - 1;
-        local[edge] = layer[kSlots[edge].dz][slot0 + id_offset_[edge]];
-      }
+      const std::uint32_t* const rows_of_cell[4] = {layer[0] + slot0, layer[0] + slot0 + row_slots, layer[1] + slot0,
+                                                    layer[1] + slot0 + row_slots};
+      gather_ids(local, rows_of_cell, std::make_index_sequence<12>{});
       if (r.custom()) {
         const topology::CellMesh& m = custom_[static_cast<std::size_t>(k)][r.custom_index()];
         double s[8];
@@ -733,8 +786,10 @@ class Kernel {
   // The frame has no rotation (index and axis-aligned frames, identity direction matrices):
   // world() is then offset + scale * index, the same bits as the full product: its zero terms
   // add a signed zero to x * scale, which changes nothing unless x * scale is -0, and cell
-  // coordinates are never -0.
+  // coordinates are never -0 (see the constructor for the other condition).
   bool axis_frame_ = false;
+  bool unit_scale_ = false;  // spacing 1 on every axis (normal_from skips dividing by it)
+  std::int64_t stride_[3];   // sx_, sy_, sz_ by axis
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
