@@ -4,8 +4,8 @@
   bench/kernel_counts.py BUILD_DIR [--label NAME] [--only VOLUME]
 
 Runs BUILD_DIR/bench/kernel_probe once per configuration under
-`valgrind --tool=callgrind --branch-sim=yes`, counting only inside saddle::pipeline::run (the
-extraction: both passes, no volume generation, no NaN scan), and prints one Markdown row per
+`valgrind --tool=callgrind --branch-sim=yes` and takes the inclusive counts of
+saddle::pipeline::run (the extraction: both passes, no volume generation, no NaN scan); prints one Markdown row per
 configuration. Callgrind's counts do not depend on the machine's load, unlike times: they are
 the numbers to compare before and after a change of the kernel. ns per triangle comes from a
 separate plain run (median of 5, one thread) and does depend on the load.
@@ -19,6 +19,9 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REAL = os.path.join(HERE, "..", "tests", "data", "real")
+RUN = ("saddle::pipeline::run(saddle::VolumeView const&, double, saddle::ExtractOptions const&, "
+       "std::vector<unsigned char, std::allocator<unsigned char> > const*, saddle::ExtractStats*, "
+       "saddle::pipeline::Partition const&, saddle::pipeline::Carriers*)")
 
 # (label, kernel_probe arguments)
 CONFIGS = [
@@ -33,19 +36,25 @@ CONFIGS = [
 def callgrind(probe, args):
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "cg.out")
-        run = subprocess.run(["valgrind", "--tool=callgrind", "--branch-sim=yes",
-                              "--toggle-collect=saddle::pipeline::run(saddle::VolumeView const&*", f"--callgrind-out-file={out}",
+        run = subprocess.run(["valgrind", "--tool=callgrind", "--branch-sim=yes", f"--callgrind-out-file={out}",
                               probe, "--threads", "1"] + args, capture_output=True, text=True, check=True)
         result = json.loads(run.stdout.strip().splitlines()[-1])
-        events, totals = None, None
-        with open(out) as f:
-            for line in f:
-                if line.startswith("events:"):
-                    events = line.split()[1:]
-                elif line.startswith("totals:"):
-                    totals = [int(x) for x in line.split()[1:]]
-        counts = dict(zip(events, totals))
-    return result, counts
+        # The inclusive cost of pipeline::run itself. (--toggle-collect cannot select it: the
+        # names of its lambdas begin with its own, and entering one toggles collection off.)
+        ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", "--show-percs=no", out],
+                             capture_output=True, text=True, check=True).stdout
+        events = re.search(r"^Events shown:\s+(.*)$", ann, re.M).group(1).split()
+        # With debug information the function's lines come split by source file; its inclusive
+        # cost is the largest of them.
+        best = None
+        for line in ann.splitlines():
+            if RUN in line and RUN + "::" not in line:
+                values = [int(v.replace(",", "")) if v != "." else 0 for v in line.split()[:len(events)]]
+                if best is None or values[0] > best[0]:
+                    best = values
+        if best is None:
+            raise RuntimeError("pipeline::run not found in the profile")
+        return result, dict(zip(events, best))
 
 
 def timed(probe, args):

@@ -4,8 +4,8 @@
 //                [--iso T] [--method saddle] [--normals] [--values] [--threads 1] [--repeat 1]
 //       one configuration: prints a JSON line with the crossed and ambiguous cells, the mesh
 //       sizes, the median time and ns per triangle, and the mesh's digest. Under
-//       `valgrind --tool=callgrind --toggle-collect='saddle::pipeline::run*'` the counts are
-//       those of the extraction alone (bench/README.md, "Extraction kernel").
+//       `valgrind --tool=callgrind`, the inclusive counts of saddle::pipeline::run are those of
+//       the extraction alone (kernel_counts.py).
 //   kernel_probe --matrix DATA_DIR
 //       one line per configuration of a fixed matrix (synthetic volumes in every sample type,
 //       strided and mirrored views, the real volumes of DATA_DIR = tests/data/real; every

@@ -251,12 +251,12 @@ class Kernel {
   // Per-worker buffers, reused across layers and slabs: O(slice) memory.
   struct Scratch {
     LayerIds ids[3];
-    std::vector<std::uint8_t> cases;
-    std::vector<std::uint8_t> colour;
-    std::size_t records_hint = 0;  // crossed cells of the last layer counted
-    void prepare(std::int64_t nx, std::int64_t ny) {
-      cases.resize(static_cast<std::size_t>(nx * ny));
-      colour.resize(static_cast<std::size_t>(4 * nx));
+    std::vector<std::uint8_t> colour;  // four rows of colour bytes (counting)
+    std::vector<std::uint64_t> bits;   // and of colour bits
+    std::size_t records_hint = 0;      // crossed cells of the last layer counted
+    void prepare(std::int64_t nx) {
+      colour.resize(static_cast<std::size_t>(4 * colour_stride(nx)));
+      bits.resize(static_cast<std::size_t>(4 * bit_stride(nx)));
     }
   };
 
@@ -268,9 +268,9 @@ class Kernel {
     records.reserve(scratch.records_hint + scratch.records_hint / 8);
     auto& custom = custom_[static_cast<std::size_t>(k)];
     custom.clear();
-    scratch.prepare(nx_, ny_);
+    scratch.prepare(nx_);
     const bool last_layer = k + 2 == nz_;
-    for_cells(k, scratch.cases.data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
+    for_cells(k, scratch.colour.data(), scratch.bits.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
       const Colouring& row = colourings_[c];
       const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
       out.edge_vertices += border ? bit_count(kCrossed[c] & owned_edges(i, j, k)) : row.owned;
@@ -341,10 +341,11 @@ class Kernel {
   std::int64_t linear(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
 
   // Visits the crossed cells of layer k in the active bricks, row by row, with their
-  // colouring; stores every visited cell's colouring in
-  // `cases` (nx * ny bytes, x fastest). Colourings are computed a row at a time in loops the
-  // compiler vectorises: the colours of the four sample rows, then the eight corner bits of
-  // every cell from them; for_crossed then finds the crossed cells of a row eight at a time.
+  // colouring. The colours of the four sample rows of a cell row are computed a row at a time in
+  // a loop the compiler vectorises (one byte per sample), then packed into bit rows (one bit per
+  // sample, eight at a time); a cell is crossed unless its eight corner bits are equal, which
+  // word operations decide for 64 cells at once, so only crossed cells are visited and only
+  // their colourings are assembled.
   // 1 where a sample is black, for samples [i0, i1) of a row. The threshold is copied to a
   // local so that the byte stores cannot alias it and the loop vectorises.
   void colour_row(const T* __restrict row, std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) const {
@@ -356,21 +357,44 @@ class Kernel {
       for (std::int64_t i = i0; i < i1; ++i) out[i] = black(row[i * sx]);
     }
   }
-  static void pack_cases(const std::uint8_t* __restrict b0, const std::uint8_t* __restrict b1,
-                         const std::uint8_t* __restrict b2, const std::uint8_t* __restrict b3,
-                         std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) {
-    for (std::int64_t i = i0; i < i1; ++i)
-      out[i] = static_cast<std::uint8_t>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
-                                         b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
+  // Bit rows from colour bytes: bit i of words[i / 64] = colour[i], for the words that hold
+  // samples [i0, i1). Bits of other samples in those words are whatever the bytes held (colours
+  // of an earlier row): no cell visited reads them.
+  static void pack_bits(const std::uint8_t* colour, std::uint64_t* words, std::int64_t i0, std::int64_t i1) {
+    for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
+      std::uint64_t bits = 0;
+      for (int q = 0; q < 8; ++q) {
+        std::uint64_t v;
+        std::memcpy(&v, colour + 64 * w + 8 * q, 8);
+        if constexpr (std::endian::native == std::endian::big) v = byteswap(v);
+        // Bytes of 0 or 1: the product moves byte n's bit to bit 56 + n, with no carries.
+        bits |= ((v * 0x0102040810204080ull) >> 56) << (8 * q);
+      }
+      words[w] = bits;
+    }
+  }
+  static std::uint64_t byteswap(std::uint64_t w) {
+    std::uint64_t r = 0;
+    for (int b = 0; b < 8; ++b) r |= ((w >> (8 * b)) & 0xFFu) << (8 * (7 - b));
+    return r;
   }
 
+  // Scratch::colour and Scratch::bits hold four sample rows each.
+  static std::int64_t colour_stride(std::int64_t nx) { return 64 * (nx / 64 + 2); }
+  static std::int64_t bit_stride(std::int64_t nx) { return nx / 64 + 2; }
+
   template <class F>
-  void for_cells(std::int64_t k, std::uint8_t* cases, std::uint8_t* colour, F&& f) const {
+  void for_cells(std::int64_t k, std::uint8_t* colour, std::uint64_t* bit_rows, F&& f) const {
     const std::int64_t bz = k / accel::kBrick;
+    const std::int64_t cs = colour_stride(nx_), bs = bit_stride(nx_);
     std::uint8_t* b0 = colour;
-    std::uint8_t* b1 = colour + nx_;
-    std::uint8_t* b2 = colour + 2 * nx_;
-    std::uint8_t* b3 = colour + 3 * nx_;
+    std::uint8_t* b1 = colour + cs;
+    std::uint8_t* b2 = colour + 2 * cs;
+    std::uint8_t* b3 = colour + 3 * cs;
+    std::uint64_t* m0 = bit_rows;
+    std::uint64_t* m1 = bit_rows + bs;
+    std::uint64_t* m2 = bit_rows + 2 * bs;
+    std::uint64_t* m3 = bit_rows + 3 * bs;
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
       // Within a brick row the spans stay the same, so the upper sample rows of row j-1 are
       // the lower ones of row j.
@@ -378,54 +402,44 @@ class Kernel {
       if (reuse) {
         std::swap(b0, b1);
         std::swap(b2, b3);
+        std::swap(m0, m1);
+        std::swap(m2, m3);
       }
       const T* r00 = data_ + index(0, j, k);
       const T* r10 = r00 + sy_;
       const T* r01 = r00 + sz_;
       const T* r11 = r01 + sy_;
-      std::uint8_t* out = cases + nx_ * j;
       for (const Span& s : spans_[static_cast<std::size_t>(j / accel::kBrick + bricks_[1] * bz)]) {
         const std::int64_t i0 = s.begin * accel::kBrick, i1 = std::min(s.end * accel::kBrick, nx_ - 1);
         if (!reuse) {
           colour_row(r00, b0, i0, i1 + 1);
           colour_row(r01, b2, i0, i1 + 1);
+          pack_bits(b0, m0, i0, i1 + 1);
+          pack_bits(b2, m2, i0, i1 + 1);
         }
         colour_row(r10, b1, i0, i1 + 1);
         colour_row(r11, b3, i0, i1 + 1);
-        pack_cases(b0, b1, b2, b3, out, i0, i1);
-        for_crossed(out, i0, i1, [&](std::int64_t i) { f(i, j, out[i]); });
+        pack_bits(b1, m1, i0, i1 + 1);
+        pack_bits(b3, m3, i0, i1 + 1);
+        for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
+          // Corner bits of cells 64w .. 64w + 63: the samples at i (x) and at i + 1 (y).
+          const std::uint64_t x0 = m0[w], x1 = m1[w], x2 = m2[w], x3 = m3[w];
+          const std::uint64_t y0 = x0 >> 1 | m0[w + 1] << 63, y1 = x1 >> 1 | m1[w + 1] << 63;
+          const std::uint64_t y2 = x2 >> 1 | m2[w + 1] << 63, y3 = x3 >> 1 | m3[w + 1] << 63;
+          const std::uint64_t all = x0 & y0 & x1 & y1 & x2 & y2 & x3 & y3;
+          const std::uint64_t any = x0 | y0 | x1 | y1 | x2 | y2 | x3 | y3;
+          std::uint64_t crossed = any & ~all;
+          if (64 * w < i0) crossed &= ~std::uint64_t{0} << (i0 - 64 * w);
+          if (64 * w + 64 > i1) crossed &= ~(~std::uint64_t{0} << (i1 - 64 * w));
+          while (crossed) {
+            const std::int64_t i = 64 * w + std::countr_zero(crossed);
+            crossed &= crossed - 1;
+            f(i, j, static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
+                                          b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7));
+          }
+        }
       }
     }
-  }
-
-  // Calls f(i) for the crossed cells of cases[i0, i1) (colouring neither 0 nor 255), in order.
-  // Eight colourings at a time: a byte is 0 or 255 exactly when its bits all equal their
-  // neighbours', so one word operation marks the crossed bytes of a word and only those are
-  // visited (no test, and no mispredicted branch, per uncrossed cell).
-  template <class F>
-  static void for_crossed(const std::uint8_t* cases, std::int64_t i0, std::int64_t i1, F&& f) {
-    constexpr std::uint64_t low7 = 0x7F7F7F7F7F7F7F7Full, high = 0x8080808080808080ull;
-    std::int64_t i = i0;
-    for (; i + 8 <= i1; i += 8) {
-      std::uint64_t w;
-      std::memcpy(&w, cases + i, 8);
-      if constexpr (std::endian::native == std::endian::big) w = byteswap(w);
-      // Bit b (< 7) of each byte of `d`: bit b differs from bit b + 1; a nonzero 7-bit byte
-      // sets its high bit when 0x7F is added (no carry leaves the byte).
-      const std::uint64_t d = (w ^ (w >> 1)) & low7;
-      std::uint64_t crossed = (d + low7) & high;
-      while (crossed) {
-        f(i + (std::countr_zero(crossed) >> 3));
-        crossed &= crossed - 1;
-      }
-    }
-    for (; i < i1; ++i)
-      if (cases[i] != 0 && cases[i] != 255) f(i);
-  }
-  static std::uint64_t byteswap(std::uint64_t w) {
-    std::uint64_t r = 0;
-    for (int b = 0; b < 8; ++b) r |= ((w >> (8 * b)) & 0xFFu) << (8 * (7 - b));
-    return r;
   }
 
   void load(std::int64_t i, std::int64_t j, std::int64_t k, double* s) const {
