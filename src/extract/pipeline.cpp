@@ -29,6 +29,7 @@
 #include <limits>
 #include <optional>
 #include <type_traits>
+#include <utility>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -192,6 +193,34 @@ class Kernel {
       const auto p = cube::corner_position(n);
       corner_offset_[n] = p[0] * sx_ + p[1] * sy_ + p[2] * sz_;
     }
+    for (std::size_t e = 0; e < 12; ++e) {
+      const EdgeSlot& slot = kSlots[e];
+      id_offset_[e] = 3 * (slot.dx + nx_ * slot.dy) + slot.axis;
+    }
+    for (unsigned c = 0; c < 256; ++c) {
+      Colouring& row = colourings_[c];
+      row.owned = static_cast<std::uint8_t>(bit_count(kCrossed[c] & kOwnBase));
+      row.ambiguous = is_ambiguous(c);
+      if (const Entry* fixed = fixed_entry(c)) {
+        const auto index = static_cast<std::uint32_t>(fixed - &tables_.entry_at(0));
+        row.record = c | index << 8;
+        row.count = fixed->count;
+        row.interior = fixed->interior_count;
+      } else {
+        row.record = Colouring::kDecide;
+        row.ambiguous = 1;
+      }
+    }
+    constexpr std::array<double, 9> identity{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const Vec3d& sc = frame_.scale;
+    // The zero terms of the product are only zeros while every coordinate times its spacing
+    // is finite (0 * inf is NaN): coordinates stay below the dims.
+    axis_frame_ = frame_.rotation == identity && std::isfinite(static_cast<double>(nx_) * sc[0]) &&
+                  std::isfinite(static_cast<double>(ny_) * sc[1]) && std::isfinite(static_cast<double>(nz_) * sc[2]);
+    unit_scale_ = sc[0] == 1.0 && sc[1] == 1.0 && sc[2] == 1.0;
+    stride_[0] = sx_;
+    stride_[1] = sy_;
+    stride_[2] = sz_;
   }
 
   std::int64_t cell_layers() const { return nz_ - 1; }
@@ -210,54 +239,76 @@ class Kernel {
   // Frees what the counting pass kept for cell layer k once it is meshed.
   void release_layer(std::int64_t k) const { std::vector<topology::CellMesh>().swap(custom_[static_cast<std::size_t>(k)]); }
 
+  // What a cell of one colouring adds to its layer's counts when its entry needs no values
+  // (every colouring for mc and greedy, the unambiguous ones for saddle): one lookup in place
+  // of the method switch, the case info and the entry.
+  struct Colouring {
+    static constexpr std::uint32_t kDecide = 0xFFFFFFFFu;  // saddle decides from the values
+    std::uint32_t record = kDecide;  // CellRecord::case_entry
+    std::uint8_t count = 0, interior = 0;
+    std::uint8_t ambiguous = 0;  // counted in ExtractStats::ambiguous_cells
+    std::uint8_t owned = 0;      // crossed edges among kOwnBase
+  };
+
   // Per-worker buffers, reused across layers and slabs: O(slice) memory.
   struct Scratch {
     LayerIds ids[3];
-    std::vector<std::uint8_t> cases;
-    std::vector<std::uint8_t> colour;
-    void prepare(std::int64_t nx, std::int64_t ny) {
-      cases.resize(static_cast<std::size_t>(nx * ny));
-      // Four sample rows, each padded so that short_span can keep a word at its last span.
-      colour.resize(static_cast<std::size_t>(4 * (nx + 8)));
+    std::vector<std::uint8_t> colour;  // four rows of colour bytes (counting, long spans)
+    std::vector<std::uint64_t> bits;   // and of colour bits
+    // Four rows of the colour masks of short spans (short_span), each padded by a word. Kept
+    // apart from `colour`, whose bytes must stay 0 or 1 for pack_bits.
+    std::vector<std::uint8_t> masks;
+    std::size_t records_hint = 0;      // crossed cells of the last layer counted
+    void prepare(std::int64_t nx) {
+      colour.resize(static_cast<std::size_t>(4 * colour_stride(nx)));
+      bits.resize(static_cast<std::size_t>(4 * bit_stride(nx)));
+      masks.resize(static_cast<std::size_t>(4 * (nx + 8)));
     }
   };
 
   // ---- pass 1: counting -------------------------------------------------------------
-  void count_layer(std::int64_t k, LayerCounts& out, std::vector<CellRecord>& records, Scratch& scratch) const {
-    out = {};
+  void count_layer(std::int64_t k, LayerCounts& result, std::vector<CellRecord>& records, Scratch& scratch) const {
+    LayerCounts out;  // a local, so that the counters stay in registers
     records.clear();
+    // About as many crossed cells as in the last layer this worker counted: few reallocations.
+    records.reserve(scratch.records_hint + scratch.records_hint / 8);
     auto& custom = custom_[static_cast<std::size_t>(k)];
     custom.clear();
-    scratch.prepare(nx_, ny_);
-    for_cells(k, scratch.cases.data(), scratch.colour.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
-      out.edge_vertices += bit_count(kCrossed[c] & owned_edges(i, j, k));
+    scratch.prepare(nx_);
+    const bool last_layer = k + 2 == nz_;
+    for_cells(k, scratch.colour.data(), scratch.bits.data(), scratch.masks.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
+      const Colouring& row = colourings_[c];
+      const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
+      out.edge_vertices += border ? bit_count(kCrossed[c] & owned_edges(i, j, k)) : row.owned;
       ++out.crossed;
-      const Entry* fixed = fixed_entry(c);
-      std::uint32_t index;
-      if (fixed) {
-        index = static_cast<std::uint32_t>(fixed - &tables_.entry_at(0));
-        out.ambiguous += is_ambiguous(c);  // mc and greedy: what saddle would have decided
-      } else {
-        double s[8];
-        load(i, j, k, s);
-        index = decide(c, s);
-        ++out.ambiguous;
-        if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom)) {
-          const topology::CellMesh& m = custom.back();
-          records.push_back({static_cast<std::uint32_t>(i + nx_ * j),
-                             c | static_cast<std::uint32_t>(custom.size() - 1) << 8 | CellRecord::kCustom});
-          out.triangles += m.count;
-          out.interior_vertices += m.interior_count;
-          out.max_triangles = std::max<std::uint32_t>(out.max_triangles, m.count);
-          return;
-        }
+      out.ambiguous += row.ambiguous;  // mc and greedy: what saddle would have decided
+      const auto pos = static_cast<std::uint32_t>(i + nx_ * j);
+      if (row.record != Colouring::kDecide) {
+        records.push_back({pos, row.record});
+        out.triangles += row.count;
+        out.interior_vertices += row.interior;
+        out.max_triangles = std::max<std::uint32_t>(out.max_triangles, row.count);
+        return;
+      }
+      double s[8];
+      load(i, j, k, s);
+      const std::uint32_t index = decide(c, s);
+      if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom)) {
+        const topology::CellMesh& m = custom.back();
+        records.push_back({pos, c | static_cast<std::uint32_t>(custom.size() - 1) << 8 | CellRecord::kCustom});
+        out.triangles += m.count;
+        out.interior_vertices += m.interior_count;
+        out.max_triangles = std::max<std::uint32_t>(out.max_triangles, m.count);
+        return;
       }
       const Entry& e = tables_.entry_at(index);
-      records.push_back({static_cast<std::uint32_t>(i + nx_ * j), c | index << 8});
+      records.push_back({pos, c | index << 8});
       out.triangles += e.count;
       out.interior_vertices += e.interior_count;
       out.max_triangles = std::max<std::uint32_t>(out.max_triangles, e.count);
     });
+    scratch.records_hint = records.size();
+    result = out;
   }
 
   // Meshes cell layers [k0, k1). vbase/tbase: first vertex / triangle of every cell layer.
@@ -295,12 +346,13 @@ class Kernel {
   // The logical linear index i + nx (j + ny k), whatever the strides: carriers' keys.
   std::int64_t linear(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
 
-  // Visits the crossed cells of layer k in the spans of rows_, row by row, with their
-  // colouring; stores every visited cell's colouring in
-  // `cases` (nx * ny bytes, x fastest). Colourings are computed a row at a time in loops the
-  // compiler vectorises: the colours of the four sample rows, then the eight corner bits of
-  // every cell from them. Runs of eight empty or full cells are skipped a word at a time (a
-  // colouring 0 next to 255 is impossible: neighbours share four corners).
+  // Visits the crossed cells of layer k in the spans of rows_ (the octree's cell rows, or every
+  // row), row by row, with their colouring. In a long span the colours of the four sample rows of
+  // a cell row are computed a row at a time in a loop the compiler vectorises (one byte per
+  // sample), then packed into bit rows (one bit per sample, eight at a time); a cell is crossed
+  // unless its eight corner bits are equal, which word operations decide for 64 cells at once,
+  // so only crossed cells are visited and only their colourings are assembled. Short spans
+  // (a brick or two, left by the octree) go through short_span.
   // 1 where a sample is black, for samples [i0, i1) of a row. The threshold is copied to a
   // local so that the byte stores cannot alias it and the loop vectorises.
   void colour_row(const T* __restrict row, std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) const {
@@ -312,12 +364,26 @@ class Kernel {
       for (std::int64_t i = i0; i < i1; ++i) out[i] = black(row[i * sx]);
     }
   }
-  static void pack_cases(const std::uint8_t* __restrict b0, const std::uint8_t* __restrict b1,
-                         const std::uint8_t* __restrict b2, const std::uint8_t* __restrict b3,
-                         std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) {
-    for (std::int64_t i = i0; i < i1; ++i)
-      out[i] = static_cast<std::uint8_t>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
-                                         b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
+  // Bit rows from colour bytes: bit i of words[i / 64] = colour[i], for the words that hold
+  // samples [i0, i1). Bits of other samples in those words are whatever the bytes held (colours
+  // of an earlier row): no cell visited reads them.
+  static void pack_bits(const std::uint8_t* colour, std::uint64_t* words, std::int64_t i0, std::int64_t i1) {
+    for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
+      std::uint64_t bits = 0;
+      for (int q = 0; q < 8; ++q) {
+        std::uint64_t v;
+        std::memcpy(&v, colour + 64 * w + 8 * q, 8);
+        if constexpr (std::endian::native == std::endian::big) v = byteswap(v);
+        // Bytes of 0 or 1: the product moves byte n's bit to bit 56 + n, with no carries.
+        bits |= ((v * 0x0102040810204080ull) >> 56) << (8 * q);
+      }
+      words[w] = bits;
+    }
+  }
+  static std::uint64_t byteswap(std::uint64_t w) {
+    std::uint64_t r = 0;
+    for (int b = 0; b < 8; ++b) r |= ((w >> (8 * b)) & 0xFFu) << (8 * (7 - b));
+    return r;
   }
 
   // The colours of samples [i0, i0 + count) of a row (count <= 64) as the bits of a word. A
@@ -341,7 +407,7 @@ class Kernel {
   }
 
   // A span [i0, i1) of at most kShortSpanCells cells (the octree's cell rows leave spans of a
-  // brick or two, where the byte loops of colour_row and pack_cases cost more than their
+  // brick or two, where the byte loops of colour_row and pack_bits cost more than their
   // cells): the four sample rows' colours as bit masks, the cells with corners of both colours
   // found a word at a time, and only those unpacked. Bits d and d + 1 of mask r are cell
   // i0 + d's corners on sample row r. The upper rows' masks are kept in b1 and b3 at i0 (spans
@@ -372,12 +438,25 @@ class Kernel {
     }
   }
 
+  // Scratch::colour and Scratch::bits hold four sample rows each.
+  static std::int64_t colour_stride(std::int64_t nx) { return 64 * (nx / 64 + 2); }
+  static std::int64_t bit_stride(std::int64_t nx) { return nx / 64 + 2; }
+
   template <class F>
-  void for_cells(std::int64_t k, std::uint8_t* cases, std::uint8_t* colour, F&& f) const {
+  void for_cells(std::int64_t k, std::uint8_t* colour, std::uint64_t* bit_rows, std::uint8_t* masks, F&& f) const {
+    const std::int64_t cs = colour_stride(nx_), bs = bit_stride(nx_);
     std::uint8_t* b0 = colour;
-    std::uint8_t* b1 = colour + (nx_ + 8);
-    std::uint8_t* b2 = colour + 2 * (nx_ + 8);
-    std::uint8_t* b3 = colour + 3 * (nx_ + 8);
+    std::uint8_t* b1 = colour + cs;
+    std::uint8_t* b2 = colour + 2 * cs;
+    std::uint8_t* b3 = colour + 3 * cs;
+    std::uint64_t* m0 = bit_rows;
+    std::uint64_t* m1 = bit_rows + bs;
+    std::uint64_t* m2 = bit_rows + 2 * bs;
+    std::uint64_t* m3 = bit_rows + 3 * bs;
+    std::uint8_t* s0 = masks;
+    std::uint8_t* s1 = masks + (nx_ + 8);
+    std::uint8_t* s2 = masks + 2 * (nx_ + 8);
+    std::uint8_t* s3 = masks + 3 * (nx_ + 8);
     const accel::BrickSpan* prev_first = nullptr;
     const accel::BrickSpan* prev_last = nullptr;
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
@@ -391,37 +470,47 @@ class Kernel {
       if (reuse) {
         std::swap(b0, b1);
         std::swap(b2, b3);
+        std::swap(m0, m1);
+        std::swap(m2, m3);
+        std::swap(s0, s1);
+        std::swap(s2, s3);
       }
       const T* r00 = data_ + index(0, j, k);
       const T* r10 = r00 + sy_;
       const T* r01 = r00 + sz_;
       const T* r11 = r01 + sy_;
-      std::uint8_t* out = cases + nx_ * j;
       for (const accel::BrickSpan* s = first; s != last; ++s) {
         const std::int64_t i0 = s->begin * accel::kBrick, i1 = std::min(s->end * accel::kBrick, nx_ - 1);
         if (i1 - i0 <= kShortSpanCells) {
-          short_span(r00, r10, r01, r11, b0, b1, b2, b3, reuse, i0, i1, j, f);
+          short_span(r00, r10, r01, r11, s0, s1, s2, s3, reuse, i0, i1, j, f);
           continue;
         }
         if (!reuse) {
           colour_row(r00, b0, i0, i1 + 1);
           colour_row(r01, b2, i0, i1 + 1);
+          pack_bits(b0, m0, i0, i1 + 1);
+          pack_bits(b2, m2, i0, i1 + 1);
         }
         colour_row(r10, b1, i0, i1 + 1);
         colour_row(r11, b3, i0, i1 + 1);
-        pack_cases(b0, b1, b2, b3, out, i0, i1);
-        for (std::int64_t i = i0; i < i1;) {
-          if (i + 8 <= i1) {
-            std::uint64_t w;
-            std::memcpy(&w, out + i, 8);
-            if (w == 0 || w == ~std::uint64_t{0}) {
-              i += 8;
-              continue;
-            }
+        pack_bits(b1, m1, i0, i1 + 1);
+        pack_bits(b3, m3, i0, i1 + 1);
+        for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
+          // Corner bits of cells 64w .. 64w + 63: the samples at i (x) and at i + 1 (y).
+          const std::uint64_t x0 = m0[w], x1 = m1[w], x2 = m2[w], x3 = m3[w];
+          const std::uint64_t y0 = x0 >> 1 | m0[w + 1] << 63, y1 = x1 >> 1 | m1[w + 1] << 63;
+          const std::uint64_t y2 = x2 >> 1 | m2[w + 1] << 63, y3 = x3 >> 1 | m3[w + 1] << 63;
+          const std::uint64_t all = x0 & y0 & x1 & y1 & x2 & y2 & x3 & y3;
+          const std::uint64_t any = x0 | y0 | x1 | y1 | x2 | y2 | x3 | y3;
+          std::uint64_t crossed = any & ~all;
+          if (64 * w < i0) crossed &= ~std::uint64_t{0} << (i0 - 64 * w);
+          if (64 * w + 64 > i1) crossed &= ~(~std::uint64_t{0} << (i1 - 64 * w));
+          while (crossed) {
+            const std::int64_t i = 64 * w + std::countr_zero(crossed);
+            crossed &= crossed - 1;
+            f(i, j, static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
+                                          b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7));
           }
-          const unsigned c = out[i];
-          if (c != 0 && c != 255) f(i, j, c);
-          ++i;
         }
       }
     }
@@ -506,15 +595,17 @@ class Kernel {
   }
 
   // Index-space gradient at a sample point (central differences, one-sided at the border).
+  // Halving is a multiplication by 0.5 (exact, as the division by 2 it stands for).
   std::array<double, 3> gradient(std::int64_t i, std::int64_t j, std::int64_t k) const {
     const std::int64_t idx = index(i, j, k);
+    if ((i > 0) & (i + 1 < nx_) & (j > 0) & (j + 1 < ny_) & (k > 0) & (k + 1 < nz_)) return inner_gradient(data_ + idx);
     std::array<double, 3> g{};
     const std::int64_t n[3] = {nx_, ny_, nz_}, stride[3] = {sx_, sy_, sz_}, c[3] = {i, j, k};
     for (int a = 0; a < 3; ++a) {
       const bool lo = c[a] > 0, hi = c[a] + 1 < n[a];
       const double f1 = static_cast<double>(data_[hi ? idx + stride[a] : idx]);
       const double f0 = static_cast<double>(data_[lo ? idx - stride[a] : idx]);
-      g[static_cast<std::size_t>(a)] = (f1 - f0) / ((hi && lo) ? 2.0 : 1.0);
+      g[static_cast<std::size_t>(a)] = (hi && lo) ? (f1 - f0) * 0.5 : f1 - f0;
     }
     return g;
   }
@@ -522,8 +613,21 @@ class Kernel {
   // Unit normal from an index-space gradient: the gradient is a covector, so its frame
   // components are divided (not multiplied) by the spacing and turned by the inverse transpose
   // of the direction matrix. Points toward decreasing values (black -> white) unless flipped.
+  // The gradient at an interior point whose samples are at p.
+  std::array<double, 3> inner_gradient(const T* p) const {
+    return {(static_cast<double>(p[sx_]) - static_cast<double>(p[-sx_])) * 0.5,
+            (static_cast<double>(p[sy_]) - static_cast<double>(p[-sy_])) * 0.5,
+            (static_cast<double>(p[sz_]) - static_cast<double>(p[-sz_])) * 0.5};
+  }
+
   Vec3f normal_from(const std::array<double, 3>& g) const {
-    const Vec3d w = frame_.covector(g);
+    // FrameTransform::covector, inline; a division by a spacing of 1 is skipped (x / 1 is x).
+    const Vec3d& sc = frame_.scale;
+    const double v0 = unit_scale_ ? g[0] : g[0] / sc[0], v1 = unit_scale_ ? g[1] : g[1] / sc[1],
+                 v2 = unit_scale_ ? g[2] : g[2] / sc[2];
+    const auto& m = frame_.inverse;
+    const Vec3d w = {m[0] * v0 + m[3] * v1 + m[6] * v2, m[1] * v0 + m[4] * v1 + m[7] * v2,
+                     m[2] * v0 + m[5] * v1 + m[8] * v2};
     const double len = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     const double sign = opt_.flip ? 1.0 : -1.0;
     if (!(len > 0.0)) return {0.0f, 0.0f, 0.0f};
@@ -532,6 +636,10 @@ class Kernel {
   }
 
   Vec3f world(double x, double y, double z) const {
+    if (axis_frame_)
+      return {static_cast<float>(frame_.offset[0] + x * frame_.scale[0]),
+              static_cast<float>(frame_.offset[1] + y * frame_.scale[1]),
+              static_cast<float>(frame_.offset[2] + z * frame_.scale[2])};
     const Vec3d p = frame_.to_frame({x, y, z});
     return {static_cast<float>(p[0]), static_cast<float>(p[1]), static_cast<float>(p[2])};
   }
@@ -557,19 +665,66 @@ class Kernel {
   void number_layer(std::int64_t k, std::uint64_t base, LayerIds& ids, LayerIds& ids_above,
                     const std::vector<CellRecord>& records, Mesh* mesh) const {
     std::uint64_t next = base;
+    const bool last_layer = k + 2 == nz_;
+    std::uint32_t* const layer[2] = {ids.data(), ids_above.data()};
+    RowCursor rows(nx_);
     for (const CellRecord& r : records) {
-      const std::int64_t i = r.pos % nx_, j = r.pos / nx_;
-      unsigned bits = kCrossed[r.colouring()] & owned_edges(i, j, k);
+      const std::int64_t i = rows.column(r.pos), j = rows.row();
+      const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
+      unsigned bits = kCrossed[r.colouring()] & (border ? owned_edges(i, j, k) : kOwnBase);
+      if (!bits) continue;
+      const std::int64_t slot0 = ids.slot(i, j);
+      if (!border && mesh) {
+        // Away from the upper faces a cell owns the three edges of its corner 0: their vertices
+        // share that sample and its gradient, and their far ends are interior points whenever
+        // the corner is.
+        const T* p = data_ + index(i, j, k);
+        const bool inner = (i > 0) & (j > 0) & (k > 0);
+        std::array<double, 3> g0{};
+        if (opt_.normals) g0 = inner ? inner_gradient(p) : gradient(i, j, k);
+        std::uint32_t* out = layer[0] + slot0;
+        for (int a = 0; a < 3; ++a) {
+          if (!(bits & edge_bit(4 * a))) continue;
+          const auto id = static_cast<std::uint32_t>(next++);
+          out[a] = id;
+          write_edge_vertex(i, j, k, a, p, &g0, inner, id, *mesh);
+        }
+        continue;
+      }
       while (bits) {
-        const int e = std::countr_zero(bits);
+        const auto e = static_cast<std::size_t>(std::countr_zero(bits));
         bits &= bits - 1;
-        const EdgeSlot& slot = kSlots[static_cast<std::size_t>(e)];
+        const EdgeSlot& slot = kSlots[e];
         const auto id = static_cast<std::uint32_t>(next++);
-        (slot.dz ? ids_above : ids).at(i + slot.dx, j + slot.dy, slot.axis) = id;
+        layer[slot.dz][slot0 + id_offset_[e]] = id;
         if (mesh) write_edge_vertex(i + slot.dx, j + slot.dy, k + slot.dz, slot.axis, id, *mesh);
       }
     }
   }
+
+  // local[e] = the id of cell edge e, from the cell's four rows of slots (dz, dy).
+  template <std::size_t... E>
+  static void gather_ids(std::uint32_t* local, const std::uint32_t* const rows[4], std::index_sequence<E...>) {
+    ((local[E] = rows[2 * kSlots[E].dz + kSlots[E].dy][3 * kSlots[E].dx + kSlots[E].axis]), ...);
+  }
+
+  // The row and column of each record's cell, without a division: records come in cell order,
+  // so the row only ever moves forward.
+  class RowCursor {
+   public:
+    explicit RowCursor(std::int64_t nx) : nx_(nx) {}
+    std::int64_t column(std::uint32_t pos) {
+      while (pos - start_ >= nx_) {
+        start_ += nx_;
+        ++row_;
+      }
+      return pos - start_;
+    }
+    std::int64_t row() const { return row_; }
+
+   private:
+    std::int64_t nx_, row_ = 0, start_ = 0;  // start_ = nx_ * row_
+  };
 
   // Parameter along the grid edge leaving point (i, j, k) along axis a, clamped.
   double edge_parameter(std::int64_t i, std::int64_t j, std::int64_t k, int a) const {
@@ -580,19 +735,25 @@ class Kernel {
   }
 
   void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, std::uint32_t id, Mesh& mesh) const {
-    const std::int64_t stride[3] = {sx_, sy_, sz_};
-    const std::int64_t idx = index(i, j, k);
-    const double f0 = static_cast<double>(data_[idx]), f1 = static_cast<double>(data_[idx + stride[a]]);
-    const double s = edge_parameter(i, j, k, a);
-    double p[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
-    p[a] += s;
+    write_edge_vertex(i, j, k, a, data_ + index(i, j, k), nullptr, false, id, mesh);
+  }
+  // The same with the samples of (i, j, k) at p, and, for normals, the gradient there when the
+  // caller has it (g0) and whether the edge's far end is an interior point (far_inner). The
+  // arithmetic of the parameter is edge_parameter's, so reembed sees these positions.
+  void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, const T* p,
+                         const std::array<double, 3>* g0, bool far_inner, std::uint32_t id, Mesh& mesh) const {
+    const std::int64_t step = stride_[a];
+    const double f0 = static_cast<double>(p[0]), f1 = static_cast<double>(p[step]);
+    const double s = std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+    double q[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
+    q[a] += s;
     const std::size_t at = id - vout0_;
-    mesh.positions[at] = world(p[0], p[1], p[2]);
+    mesh.positions[at] = world(q[0], q[1], q[2]);
     if (carriers_) carriers_->vertex[id] = static_cast<std::uint64_t>(3 * linear(i, j, k) + a);
     if (opt_.normals) {
-      const auto g0 = gradient(i, j, k);
-      const auto g1 = gradient(i + (a == 0), j + (a == 1), k + (a == 2));
-      mesh.normals[at] = normal_from({g0[0] + s * (g1[0] - g0[0]), g0[1] + s * (g1[1] - g0[1]), g0[2] + s * (g1[2] - g0[2])});
+      const auto h0 = g0 ? *g0 : gradient(i, j, k);
+      const auto h1 = far_inner ? inner_gradient(p + step) : gradient(i + (a == 0), j + (a == 1), k + (a == 2));
+      mesh.normals[at] = normal_from({h0[0] + s * (h1[0] - h0[0]), h0[1] + s * (h1[1] - h0[1]), h0[2] + s * (h1[2] - h0[2])});
     }
     if (opt_.values) mesh.values[at] = static_cast<float>(f0 + s * (f1 - f0));
   }
@@ -642,16 +803,18 @@ class Kernel {
   void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, const std::vector<CellRecord>& records,
                   std::uint64_t interior_base, std::uint64_t tri_base, Mesh& mesh) const {
     std::uint64_t next_interior = interior_base, next_tri = tri_base;
+    const std::uint32_t* const layer[2] = {lower.data(), upper.data()};
+    const std::int64_t row_slots = lower.slot(0, 1);
+    RowCursor rows(nx_);
     for (const CellRecord& r : records) {
-      const std::int64_t i = r.pos % nx_, j = r.pos / nx_;
+      const std::int64_t i = rows.column(r.pos), j = rows.row();
       std::uint32_t local[cases::kInterior + cases::kMaxInterior];
-      unsigned bits = kCrossed[r.colouring()];
-      while (bits) {
-        const int edge = std::countr_zero(bits);
-        bits &= bits - 1;
-        const EdgeSlot& slot = kSlots[static_cast<std::size_t>(edge)];
-        local[edge] = (slot.dz ? upper : lower).at(i + slot.dx, j + slot.dy, slot.axis);
-      }
+      // All twelve edges' ids, crossed or not, without a branch (an uncrossed edge's slot holds
+      // a stale id that no triangle of the cell uses).
+      const std::int64_t slot0 = lower.slot(i, j);
+      const std::uint32_t* const rows_of_cell[4] = {layer[0] + slot0, layer[0] + slot0 + row_slots, layer[1] + slot0,
+                                                    layer[1] + slot0 + row_slots};
+      gather_ids(local, rows_of_cell, std::make_index_sequence<12>{});
       if (r.custom()) {
         const topology::CellMesh& m = custom_[static_cast<std::size_t>(k)][r.custom_index()];
         double s[8];
@@ -703,6 +866,17 @@ class Kernel {
   const accel::CellRows& rows_;
   const Tables& tables_;
   std::int64_t corner_offset_[8];
+  // Per cell edge, its vertex id's place in a LayerIds relative to the cell's own slot.
+  std::int64_t id_offset_[12];
+  // What the counting pass adds for a cell of each colouring (see Colouring).
+  std::array<Colouring, 256> colourings_{};
+  // The frame has no rotation (index and axis-aligned frames, identity direction matrices):
+  // world() is then offset + scale * index, the same bits as the full product: its zero terms
+  // add a signed zero to x * scale, which changes nothing unless x * scale is -0, and cell
+  // coordinates are never -0 (see the constructor for the other condition).
+  bool axis_frame_ = false;
+  bool unit_scale_ = false;  // spacing 1 on every axis (normal_from skips dividing by it)
+  std::int64_t stride_[3];   // sx_, sy_, sz_ by axis
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
