@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_volumes.hpp"
 #include "extract/volumes.hpp"
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
@@ -63,20 +64,7 @@ Volume convert(const Volume& in, saddle::ScalarType type, double scale, double o
   return out;
 }
 
-Volume make(const std::string& name, std::int64_t n) {
-  using namespace saddle::testing;
-  if (name == "gyroid") return gyroid(n, 8.0 * static_cast<double>(n) / 256.0);
-  if (name == "sphere") return sphere(n, 0.4 * static_cast<double>(n));
-  if (name == "marschner-lobb") return marschner_lobb(n);
-  if (name == "smoothed-noise") return smoothed_noise(n);
-  if (name == "white-noise") return white_noise(n);
-  saddle::VolumeLayout layout;
-  if (name.size() >= 4 && name.substr(name.size() - 4) == ".raw") {  // Bucky.raw
-    layout.dims = saddle::Index3{32, 32, 32};
-    layout.type = saddle::ScalarType::u8;
-  }
-  return saddle::read_volume(name, layout);
-}
+Volume make(const std::string& name, std::int64_t n) { return saddle::bench::named_volume(name, n); }
 
 double default_iso(const std::string& name) { return name == "marschner-lobb" ? 0.5 : 0.0; }
 bool is_synthetic(const std::string& name) {

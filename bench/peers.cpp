@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_volumes.hpp"
 #include "extract/volumes.hpp"
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
@@ -56,18 +57,7 @@ saddle::Volume as_float(const saddle::Volume& in) {
 }
 
 saddle::Volume make(const std::string& name, std::int64_t n) {
-  using namespace saddle::testing;
-  if (name == "gyroid") return gyroid(n, 8.0 * static_cast<double>(n) / 256.0);
-  if (name == "sphere") return sphere(n, 0.4 * static_cast<double>(n));
-  if (name == "marschner-lobb") return marschner_lobb(n);
-  if (name == "smoothed-noise") return smoothed_noise(n);
-  if (name == "white-noise") return white_noise(n);
-  saddle::VolumeLayout layout;
-  if (name.size() >= 4 && name.substr(name.size() - 4) == ".raw") {  // Bucky.raw
-    layout.dims = saddle::Index3{32, 32, 32};
-    layout.type = saddle::ScalarType::u8;
-  }
-  saddle::Volume v = saddle::read_volume(name, layout);
+  saddle::Volume v = saddle::bench::named_volume(name, n);
   return v.type() == saddle::ScalarType::f32 ? std::move(v) : as_float(v);
 }
 
