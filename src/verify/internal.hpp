@@ -439,6 +439,10 @@ struct CellSizeTally {
   std::uint64_t assigned = 0, spanning = 0, on_cell_boundary = 0;
   void add(const CellSizeTally& o);  // o: later cells
 };
+// The "subset" entry of a report for a filtered mesh (VerifyOptions::subset), the same for the
+// in-memory and the streamed checks.
+void add_subset_check(VerifyReport& report);
+
 void check_cell_sizes(const SampleGrid& grid, const CellAssignment& cells, const VerifyOptions& options,
                       VerifyReport& report);
 // Over the owned triangles and the cells of layers [k0, k1).

@@ -55,6 +55,16 @@ std::string byte_size_text(std::uint64_t bytes) {
   const double mib = static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 20);
   return fmt::format("{:.0f}M", std::ceil(mib));
 }
+
+// A filtered mesh lacks the components it dropped: what compares it with the whole surface
+// cannot hold, and is not claimed.
+void add_subset_check(VerifyReport& report) {
+  VerifyCheck subset;
+  subset.name = "subset";
+  subset.summary = "the mesh holds some components of the surface: crossings, partition, topology, geometry, "
+                   "caps and enclosed_volume not checked";
+  report.checks.push_back(std::move(subset));
+}
 }  // namespace verify_detail
 
 // A function-try-block: std::bad_alloc from any phase, a worker thread's included
@@ -221,13 +231,7 @@ VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
   std::rotate(report.checks.begin() + static_cast<std::ptrdiff_t>(hygiene_checks), report.checks.end() - 1,
               report.checks.end());
   if (options.subset) {
-    // A filtered mesh lacks the components it dropped: what compares it with the whole surface
-    // cannot hold, and is not claimed.
-    VerifyCheck subset;
-    subset.name = "subset";
-    subset.summary = "the mesh holds some components of the surface: crossings, partition, topology, geometry, "
-                     "caps and enclosed_volume not checked";
-    report.checks.push_back(std::move(subset));
+    verify_detail::add_subset_check(report);
   } else if (options.check_geometry) {
     verify_detail::check_geometry(grid, work, cells, threads, options.max_displacement, report);
   }

@@ -310,11 +310,7 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
   std::rotate(report.checks.begin() + static_cast<std::ptrdiff_t>(hygiene_checks), report.checks.end() - 1,
               report.checks.end());
   if (options.subset) {
-    VerifyCheck subset;
-    subset.name = "subset";
-    subset.summary = "the mesh holds some components of the surface: crossings, partition, topology, geometry, "
-                     "caps and enclosed_volume not checked";
-    report.checks.push_back(std::move(subset));
+    add_subset_check(report);
   } else if (options.check_geometry) {
     report_geometry(geometry_tally, options.max_displacement, report);
   }
