@@ -5,6 +5,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -235,6 +236,12 @@ PtyResult run_on_pty(const std::vector<std::string>& args, const fs::path& cwd, 
     fs::remove(err);
   }
   return result;
+}
+
+std::uint64_t children_peak_rss() {
+  rusage usage{};
+  ::getrusage(RUSAGE_CHILDREN, &usage);
+  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
 }
 
 }  // namespace saddle::test

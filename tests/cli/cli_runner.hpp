@@ -1,6 +1,7 @@
 // Runs the built saddle program the way a user's shell would, and collects what it did.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -60,6 +61,10 @@ void write_file(const std::filesystem::path& path, const std::string& bytes);
 
 // Lines of `text` without their terminators.
 std::vector<std::string> lines(const std::string& text);
+
+// The largest peak resident memory (ru_maxrss) of any child this process has waited for: the
+// program's own peak, when a test ran only it.
+std::uint64_t children_peak_rss();
 
 // An AddressSanitizer or ThreadSanitizer build (the test is built like the program): its shadow
 // memory and its quarantine of freed blocks are resident memory that is not the program's, so

@@ -1,8 +1,6 @@
 // saddle extract --memory-limit on a volume twice the limit: the process's peak resident
 // memory (VmHWM: the child's own report, and the kernel's ru_maxrss of the children of this
 // test executable, which runs nothing else) stays under the limit. Without --memory-limit, too little available memory chooses slabs by itself.
-#include <sys/resource.h>
-
 #include <fstream>
 #include <string>
 #include <vector>
@@ -34,12 +32,6 @@ void write_balls(const std::filesystem::path& path) {
     out.write(layer.data(), static_cast<std::streamsize>(layer.size()));
   }
   ASSERT_TRUE(out.good());
-}
-
-std::uint64_t children_peak_rss() {
-  rusage usage{};
-  ::getrusage(RUSAGE_CHILDREN, &usage);
-  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
 }
 
 using CliStreamMemory = CliTest;

@@ -3,8 +3,6 @@
 // children of this test executable, which runs nothing else) stays under the limit, and the
 // report, text and JSON, is the in-memory one. A limit too small for one slab is exit 4 naming
 // a minimum that works.
-#include <sys/resource.h>
-
 #include <cmath>
 #include <fstream>
 #include <regex>
@@ -39,12 +37,6 @@ void write_gyroid(const std::filesystem::path& path) {
     out.write(layer.data(), static_cast<std::streamsize>(layer.size()));
   }
   ASSERT_TRUE(out.good());
-}
-
-std::uint64_t children_peak_rss() {
-  rusage usage{};
-  ::getrusage(RUSAGE_CHILDREN, &usage);
-  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024u;
 }
 
 // The report without the verdict line, which carries the seconds; the JSON without them.
