@@ -52,10 +52,13 @@ using CliVerifyStream = CliTest;
 TEST_F(CliVerifyStream, UnderALimitBelowTheInMemoryNeedTheSameReportWithinTheLimit) {
   write_gyroid(path("g.raw"));
   const std::vector<std::string> volume{"g.raw", "--dims", "160", "160", "160", "--type", "uint8"};
-  // The mesh comes from extraction in slabs too, so that no child ever held much.
+  // The mesh comes from extraction in slabs too, so that no child ever held much. The slab
+  // plan counts the program's resident memory at its start, which a sanitizer's runtime makes
+  // larger than 64M.
   std::vector<std::string> extract{"extract"};
   extract.insert(extract.end(), volume.begin(), volume.end());
-  for (const char* a : {"--iso", "127.5", "-o", "g.ply", "--memory-limit", "64M", "-q"}) extract.push_back(a);
+  const char* extract_limit = kSanitizedBuild ? "512M" : "64M";
+  for (const char* a : {"--iso", "127.5", "-o", "g.ply", "--memory-limit", extract_limit, "-q"}) extract.push_back(a);
   const CliResult made = run(extract);
   ASSERT_EQ(made.status, 0) << made.err;
   ASSERT_GT(read_ply_header(path("g.ply")).faces, 1'000'000u);
