@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "sanitized.hpp"
+
 namespace saddle::test {
 
 struct CliResult {
@@ -65,15 +67,6 @@ std::vector<std::string> lines(const std::string& text);
 // The largest peak resident memory (ru_maxrss) of any child this process has waited for: the
 // program's own peak, when a test ran only it.
 std::uint64_t children_peak_rss();
-
-// An AddressSanitizer or ThreadSanitizer build (the test is built like the program): its shadow
-// memory and its quarantine of freed blocks are resident memory that is not the program's, so
-// peak-memory assertions do not apply.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-inline constexpr bool kSanitizedBuild = true;
-#else
-inline constexpr bool kSanitizedBuild = false;
-#endif
 
 // `a` followed by `b`: arguments built from shared pieces.
 inline std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {

@@ -50,6 +50,9 @@ std::string json_without_seconds(const std::string& text) {
 using CliVerifyStream = CliTest;
 
 TEST_F(CliVerifyStream, UnderALimitBelowTheInMemoryNeedTheSameReportWithinTheLimit) {
+  // Its peak-memory assertion does not apply under a sanitizer, and the equal reports are
+  // StreamedVerify's (tests/verify/streaming_test.cpp), which runs there.
+  if (kSanitizedBuild) GTEST_SKIP() << "peak resident memory is not the program's under a sanitizer";
   write_gyroid(path("g.raw"));
   const std::vector<std::string> volume{"g.raw", "--dims", "160", "160", "160", "--type", "uint8"};
   // The mesh comes from extraction in slabs too, so that no child ever held much. The slab

@@ -11,14 +11,18 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <vector>
 
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
 #include "saddle/verify.hpp"
+#include "sanitized.hpp"
 #include "volumes.hpp"
 
 namespace saddle {
 namespace {
+
+using test::kSanitizedBuild;
 
 std::string failed_checks(const VerifyReport& r) {
   std::string s;
@@ -42,7 +46,8 @@ void expect_certified(const Volume& v, double iso, const std::string& what) {
 
 TEST(Certified, SyntheticVolumes) {
   expect_certified(testing::white_noise(64, 21), 0.0, "white noise 64");
-  expect_certified(testing::white_noise(128, 22), 0.1, "white noise 128");
+  // Under a sanitizer the 64³ noise takes the same paths as the 128³ one, in an eighth of the time.
+  if (!kSanitizedBuild) expect_certified(testing::white_noise(128, 22), 0.1, "white noise 128");
   expect_certified(testing::smoothed_noise(64, 23), 0.0, "smoothed noise 64");
   expect_certified(testing::gyroid(80, 5.0), 0.3, "gyroid 80");
   expect_certified(testing::sphere(50, 18.2), 0.0, "sphere 50");
@@ -77,7 +82,8 @@ TEST(Certified, EveryRealVolumeAtSeveralThresholds) {
   for (const auto& rv : volumes) {
     const Volume v = read_volume(std::string(SADDLE_TEST_DATA "/real/") + rv.path, rv.layout);
     const VolumeStats s = compute_stats(v, 0);
-    for (double f : {0.2, 0.5, 0.8}) {
+    // Under a sanitizer the middle threshold of each volume.
+    for (double f : kSanitizedBuild ? std::vector<double>{0.5} : std::vector<double>{0.2, 0.5, 0.8}) {
       double iso = s.min + f * (s.max - s.min);
       if (!is_floating(v.type())) iso = std::round(iso);  // integer data at integer thresholds
       expect_certified(v, iso, fmt::format("{} iso {}", rv.path, iso));

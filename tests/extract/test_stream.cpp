@@ -17,9 +17,12 @@
 #include "saddle/error.hpp"
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
+#include "sanitized.hpp"
 
 namespace saddle {
 namespace {
+
+using test::kSanitizedBuild;
 
 namespace fs = std::filesystem;
 
@@ -174,7 +177,12 @@ TEST_F(Stream, SameBytesOnRealVolumes) {
     for (bool normals : {false, true}) {
       ExtractOptions options;
       options.normals = normals;
-      expect_same_files(dir_, volume, {r.iso}, options, {1, 5, 1000}, {1, 2}, r.path);
+      // Under a sanitizer one slab size of several per slab and one thread count.
+      if (kSanitizedBuild) {
+        expect_same_files(dir_, volume, {r.iso}, options, {5}, {2}, r.path);
+      } else {
+        expect_same_files(dir_, volume, {r.iso}, options, {1, 5, 1000}, {1, 2}, r.path);
+      }
     }
   }
 }

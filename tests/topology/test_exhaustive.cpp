@@ -18,9 +18,13 @@
 #include "saddle/verify.hpp"
 #include "topology/critical_values.hpp"
 #include "topology/decide.hpp"
+#include "sanitized.hpp"
 
 namespace saddle {
 namespace {
+
+using test::kSanitizedBuild;
+using test::sanitized_share;
 
 // Same partition up to relabelling.
 bool same_partition(const std::array<std::uint8_t, 8>& a, const std::array<std::uint8_t, 8>& b) {
@@ -143,7 +147,7 @@ TEST(Exhaustive, BaselinesAreValidButWrongOnAmbiguousCells) {
     Tally tally;
     std::map<unsigned, int> failures;
     for (unsigned c = 0; c < 256; ++c)
-      for (int r = 0; r < 1000; ++r) {
+      for (long r = 0; r < sanitized_share(1000, 4); ++r) {
         std::array<double, 8> v;
         for (int n = 0; n < 8; ++n) {
           const double x = u(rng);

@@ -17,6 +17,7 @@
 #include "saddle/verify.hpp"
 #include "verify/brute_force.hpp"
 #include "verify/cell_cases.hpp"
+#include "sanitized.hpp"
 
 namespace saddle::test {
 namespace {
@@ -208,7 +209,7 @@ bool interesting_case(int index) {
 }
 
 TEST(AnalyzeCell, AgreesWithBruteForceFloodFill) {
-  long cells = 1000000;
+  long cells = sanitized_share(1000000, 10);
   if (const char* env = std::getenv("SADDLE_CROSSCHECK_CELLS")) cells = std::atol(env);
   std::vector<int> interesting;
   for (int i = 1; i < 255; ++i)

@@ -20,6 +20,7 @@
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
 #include "saddle/verify.hpp"
+#include "sanitized.hpp"
 #include "verify/internal.hpp"
 #include "verify/test_mesher.hpp"
 
@@ -96,6 +97,7 @@ TEST(StreamedVerify, ExtractedMeshesGiveTheInMemoryReport) {
                          std::string::npos;
     EXPECT_EQ(by_cell, name.rfind("demo", 0) != 0) << name;
     expect_same_reports(volume, iso, mesh, {}, name, by_cell);
+    if (kSanitizedBuild) continue;  // the options below run the same slab code on other settings
     VerifyOptions index;
     index.frame = Frame::index;
     index.normals = NormalDirection::toward_increasing;  // fails the normals check
