@@ -19,15 +19,16 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REAL = os.path.join(HERE, "..", "tests", "data", "real")
-RUN = ("saddle::pipeline::run(saddle::VolumeView const&, double, saddle::ExtractOptions const&, "
-       "std::vector<unsigned char, std::allocator<unsigned char> > const*, saddle::ExtractStats*, "
-       "saddle::pipeline::Partition const&, saddle::pipeline::Carriers*)")
+# The function itself (`???:` or `file:` then its name), not its lambdas ("auto saddle::...")
+# nor the TBB wrappers that name it among their template arguments; any overload's parameters.
+RUN = re.compile(r"(^|\s)[^\s<]*:saddle::pipeline::run\(")
 
 # (label, kernel_probe arguments)
 CONFIGS = [
     ("gyroid 128³", ["--volume", "gyroid", "--n", "128"]),
     ("gyroid 128³ + normals", ["--volume", "gyroid", "--n", "128", "--normals"]),
     ("sphere 128³", ["--volume", "sphere", "--n", "128"]),
+    ("white noise 64³", ["--volume", "white-noise", "--n", "64"]),
     ("white noise 128³", ["--volume", "white-noise", "--n", "128"]),
     ("headsq @ 1000 (uint16)", ["--volume", os.path.join(REAL, "headsq", "quarter.nhdr"), "--iso", "1000"]),
 ]
@@ -48,7 +49,7 @@ def callgrind(probe, args):
         # cost is the largest of them.
         best = None
         for line in ann.splitlines():
-            if RUN in line and RUN + "::" not in line:
+            if RUN.search(line) and "{lambda" not in line:
                 values = [int(v.replace(",", "")) if v != "." else 0 for v in line.split()[:len(events)]]
                 if best is None or values[0] > best[0]:
                     best = values

@@ -28,7 +28,10 @@
 #include <bit>
 #include <limits>
 #include <optional>
+#include <memory>
+#include <mutex>
 #include <type_traits>
+#include <unordered_map>
 #include <utility>
 #include <chrono>
 #include <cmath>
@@ -166,6 +169,26 @@ constexpr std::array<std::uint8_t, 4096> make_bit_counts() {
 }
 constexpr auto kBitCounts = make_bit_counts();
 inline std::uint64_t bit_count(unsigned mask12) { return kBitCounts[mask12]; }
+
+
+// cases::analyse_entry, computed once per configuration for the whole process. It is a pure
+// function of (colouring, face decisions, interior connections), so a stored analysis is the
+// one a fresh call would return and no byte of any mesh depends on the cache; reembed needs it
+// only for cells whose table triangles cross, whose configurations are few and recur (white
+// noise 64³: 467 such cells, 110 configurations), and one analysis costs some 500,000
+// instructions. At most one entry per configuration of the case tables (a few thousand).
+const cases::Analysis& cached_analysis(unsigned c, unsigned faces, unsigned interior) {
+  static std::mutex mutex;
+  static std::unordered_map<std::uint32_t, std::unique_ptr<const cases::Analysis>> analyses;
+  const std::uint32_t key = c | faces << 8 | interior << 14;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (const auto it = analyses.find(key); it != analyses.end()) return *it->second;
+  }
+  auto fresh = std::make_unique<const cases::Analysis>(cases::analyse_entry(c, faces, interior));
+  const std::lock_guard<std::mutex> lock(mutex);
+  return *analyses.try_emplace(key, std::move(fresh)).first->second;
+}
 
 template <class T>
 class Kernel {
@@ -584,7 +607,7 @@ class Kernel {
     for (int f = 0; f < 6; ++f)
       if ((ci.ambiguous >> f) & 1u) faces |= static_cast<unsigned>(topology::face_joins_black(s, f)) << f;
     const unsigned interior = ci.needs_interior ? topology::interior_connections(s) : 0u;
-    const cases::Analysis a = cases::analyse_entry(c, faces, interior);
+    const cases::Analysis& a = cached_analysis(c, faces, interior);
     g.world = [&](const std::array<double, 3>& p) {
       return world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
     };

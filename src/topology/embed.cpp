@@ -35,7 +35,18 @@ struct Candidate {
   double score = 0;
 };
 
-bool chord(int a, int b) { return a < kInterior && b < kInterior && cube::edges_share_face(a, b); }
+// Bit b of kShareFace[a]: cell edges a and b lie on a common face (their segment is a chord).
+constexpr std::array<std::uint16_t, 12> kShareFace = [] {
+  std::array<std::uint16_t, 12> t{};
+  for (int a = 0; a < 12; ++a)
+    for (int b = 0; b < 12; ++b)
+      if (cube::edges_share_face(a, b)) t[static_cast<std::size_t>(a)] = static_cast<std::uint16_t>(t[static_cast<std::size_t>(a)] | 1u << b);
+  return t;
+}();
+
+bool chord(int a, int b) {
+  return a < kInterior && b < kInterior && ((kShareFace[static_cast<std::size_t>(a)] >> b) & 1u) != 0;
+}
 
 double d2(const Vec3f& a, const Vec3f& b) {
   double s = 0;
@@ -140,55 +151,93 @@ class Builder {
   }
 
   // All zips of the annulus between loops a and b (a forward, b backward; see
-  // triangulation.cpp), best score first, at most `keep`.
+  // triangulation.cpp), best score first, at most `keep`. The search walks indices i (up from
+  // a start in [0, na)) and j (down from a start in [0, nb)); the loop vertices, the diagonals'
+  // squared lengths and whether a diagonal is a face chord are looked up in tables of the
+  // wrapped indices, and the paths found (na + nb triangles each) are stored end to end.
   std::vector<Candidate> zips(const Candidate& base, const std::vector<int>& a, const std::vector<int>& b,
                               std::size_t keep, std::size_t cap) const {
     const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
-    auto A = [&](int i) { return a[static_cast<std::size_t>(((i % na) + na) % na)]; };
-    auto B = [&](int j) { return b[static_cast<std::size_t>(((j % nb) + nb) % nb)]; };
+    // A(i) for i in [0, 2 na), B(j) for j in [-nb, nb): i up to i0 + na - 1, j down to j0 - nb.
+    std::vector<int> ids_a(static_cast<std::size_t>(2 * na)), wrap_a(static_cast<std::size_t>(2 * na));
+    std::vector<int> ids_b(static_cast<std::size_t>(2 * nb)), wrap_b(static_cast<std::size_t>(2 * nb));
+    for (int i = 0; i < 2 * na; ++i) {
+      wrap_a[static_cast<std::size_t>(i)] = i % na;
+      ids_a[static_cast<std::size_t>(i)] = a[static_cast<std::size_t>(i % na)];
+    }
+    for (int j = -nb; j < nb; ++j) {
+      wrap_b[static_cast<std::size_t>(j + nb)] = (j + nb) % nb;
+      ids_b[static_cast<std::size_t>(j + nb)] = b[static_cast<std::size_t>((j + nb) % nb)];
+    }
+    const auto cells = static_cast<std::size_t>(na * nb);
+    std::vector<double> length(cells);      // d2 of diagonal (A(i), B(j)), by wrapped (i, j)
+    std::vector<std::uint8_t> blocked(cells);  // a face chord
+    for (int i = 0; i < na; ++i)
+      for (int j = 0; j < nb; ++j) {
+        const int va = a[static_cast<std::size_t>(i)], vb = b[static_cast<std::size_t>(j)];
+        length[static_cast<std::size_t>(i * nb + j)] = d2(pos(base, va), pos(base, vb));
+        blocked[static_cast<std::size_t>(i * nb + j)] = chord(va, vb);
+      }
+    auto A = [&](int i) { return ids_a[static_cast<std::size_t>(i)]; };
+    auto B = [&](int j) { return ids_b[static_cast<std::size_t>(j + nb)]; };
     auto diag = [&](int i, int j) {
-      return static_cast<std::size_t>((((i % na) + na) % na) * nb + (((j % nb) + nb) % nb));
+      return static_cast<std::size_t>(wrap_a[static_cast<std::size_t>(i)] * nb + wrap_b[static_cast<std::size_t>(j + nb)]);
     };
-    std::vector<std::pair<double, std::vector<LocalTri>>> found;
+    const auto path_size = static_cast<std::size_t>(na + nb);
+    std::vector<double> scores;
+    std::vector<LocalTri> paths;
     std::vector<LocalTri> path;
-    std::vector<bool> open(static_cast<std::size_t>(na * nb), false);
+    path.reserve(path_size);
+    std::vector<std::uint8_t> open(cells, 0);
     // Steps explored, bounded too: dead ends (chords, reopened diagonals) cost as much as paths.
     std::size_t steps = 0;
     auto search = [&](auto&& self, int i, int j, int sa, int sb, double score) -> void {
-      if (found.size() >= cap || ++steps > 8 * cap) return;
+      if (scores.size() >= cap || ++steps > 8 * cap) return;
       if (sa == na && sb == nb) {
-        found.emplace_back(score, path);
+        scores.push_back(score);
+        paths.insert(paths.end(), path.begin(), path.end());
         return;
       }
       const bool last = sa + sb + 1 == na + nb;
-      if (sa < na && (last || (!chord(A(i + 1), B(j)) && !open[diag(i + 1, j)]))) {
-        path.push_back(tri(A(i + 1), A(i), B(j)));
-        open[diag(i + 1, j)] = true;
-        self(self, i + 1, j, sa + 1, sb, score + d2(pos(base, A(i + 1)), pos(base, B(j))));
-        if (!last) open[diag(i + 1, j)] = false;
-        path.pop_back();
+      if (sa < na) {
+        const std::size_t d = diag(i + 1, j);
+        if (last || (!blocked[d] && !open[d])) {
+          path.push_back(tri(A(i + 1), A(i), B(j)));
+          open[d] = 1;
+          self(self, i + 1, j, sa + 1, sb, score + length[d]);
+          if (!last) open[d] = 0;
+          path.pop_back();
+        }
       }
-      if (sb < nb && (last || (!chord(A(i), B(j - 1)) && !open[diag(i, j - 1)]))) {
-        path.push_back(tri(B(j), B(j - 1), A(i)));
-        open[diag(i, j - 1)] = true;
-        self(self, i, j - 1, sa, sb + 1, score + d2(pos(base, A(i)), pos(base, B(j - 1))));
-        if (!last) open[diag(i, j - 1)] = false;
-        path.pop_back();
+      if (sb < nb) {
+        const std::size_t d = diag(i, j - 1);
+        if (last || (!blocked[d] && !open[d])) {
+          path.push_back(tri(B(j), B(j - 1), A(i)));
+          open[d] = 1;
+          self(self, i, j - 1, sa, sb + 1, score + length[d]);
+          if (!last) open[d] = 0;
+          path.pop_back();
+        }
       }
     };
-    for (int i = 0; i < na; ++i)
-      for (int j = 0; j < nb; ++j)
-        if (!chord(A(i), B(j))) {
-          std::fill(open.begin(), open.end(), false);
-          open[diag(i, j)] = true;
-          search(search, i, j, 0, 0, d2(pos(base, A(i)), pos(base, B(j))));
+    // Once the paths or the steps are spent every further start returns at once: stop there.
+    auto spent = [&] { return scores.size() >= cap || steps >= 8 * cap; };
+    for (int i = 0; i < na && !spent(); ++i)
+      for (int j = 0; j < nb && !spent(); ++j)
+        if (!blocked[static_cast<std::size_t>(i * nb + j)]) {
+          std::fill(open.begin(), open.end(), std::uint8_t{0});
+          open[static_cast<std::size_t>(i * nb + j)] = 1;
+          search(search, i, j, 0, 0, length[static_cast<std::size_t>(i * nb + j)]);
         }
-    std::stable_sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    std::vector<std::size_t> order(scores.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return scores[x] < scores[y]; });
     std::vector<Candidate> out;
-    for (std::size_t k = 0; k < found.size() && k < keep; ++k) {
+    for (std::size_t k = 0; k < order.size() && k < keep; ++k) {
       Candidate c = base;
-      c.tris.insert(c.tris.end(), found[k].second.begin(), found[k].second.end());
-      c.score = base.score + found[k].first;
+      const auto from = paths.begin() + static_cast<std::ptrdiff_t>(order[k] * path_size);
+      c.tris.insert(c.tris.end(), from, from + static_cast<std::ptrdiff_t>(path_size));
+      c.score = base.score + scores[order[k]];
       out.push_back(std::move(c));
     }
     return out;
@@ -285,7 +334,7 @@ class Search {
         for (auto& id : t)
           if (id >= kOwn) id = static_cast<std::uint8_t>(base + (id - kOwn));
         tris_.push_back(t);
-        boxes_.push_back(topology::box_of(g_.positions[t[0]], g_.positions[t[1]], g_.positions[t[2]]));
+        filters_.push_back(topology::triangle_filter(g_.positions.data(), t));
       }
       if (!crosses(mark)) {
         interior_.insert(interior_.end(), c.interior.begin(), c.interior.end());
@@ -293,7 +342,7 @@ class Search {
         interior_.resize(interior_.size() - c.interior.size());
       }
       tris_.resize(mark);
-      boxes_.resize(mark);
+      filters_.resize(mark);
     }
     return false;
   }
@@ -302,8 +351,9 @@ class Search {
   bool crosses(std::size_t mark) {
     for (std::size_t i = mark; i < tris_.size(); ++i)
       for (std::size_t j = 0; j < i; ++j) {
-        if (!topology::boxes_overlap(boxes_[i], boxes_[j])) continue;
+        if (!topology::boxes_overlap(filters_[i].box, filters_[j].box)) continue;
         --budget_;
+        if (topology::certainly_apart(g_.positions.data(), tris_[i], filters_[i], tris_[j], filters_[j])) continue;
         if (topology::triangles_intersect(g_.positions.data(), tris_[i], tris_[j])) return true;
       }
     return false;
@@ -312,7 +362,7 @@ class Search {
   CellGeometry& g_;
   const std::vector<std::vector<Candidate>>& cands_;
   std::vector<LocalTri> tris_;
-  std::vector<topology::Box> boxes_;
+  std::vector<topology::TriangleFilter> filters_;  // of tris_
   std::vector<P3> interior_;
   long& budget_;
 };

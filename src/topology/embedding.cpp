@@ -145,16 +145,6 @@ bool intersect(const Vec3f* pos, const std::array<Id, 3>& ta, const std::array<I
 
 }  // namespace
 
-Box box_of(const Vec3f& a, const Vec3f& b, const Vec3f& c) {
-  Box r;
-  for (int i = 0; i < 3; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    r.lo[i] = std::min({a[k], b[k], c[k]});
-    r.hi[i] = std::max({a[k], b[k], c[k]});
-  }
-  return r;
-}
-
 bool triangles_intersect(const Vec3f* positions, const LocalTri& a, const LocalTri& b) {
   return intersect(positions, a, b);
 }
@@ -162,16 +152,129 @@ bool triangles_intersect(const Vec3f* positions, const Triangle& a, const Triang
   return intersect(positions, a, b);
 }
 
+namespace {
+
+// Sign of the orientation of q against the filter's triangle when the static bound certifies
+// it, 0 when it cannot (as certain_orientation). The determinant is expanded along the query
+// point's differences, (q - a) . minors of (b - a, c - a): Shewchuk's expression for the
+// transposed matrix of differences with its columns rotated (an even permutation), the same
+// nine rounded differences, products, minors and sums, so the same static bound holds.
+int certain_side(const TriangleFilter& f, const Vec3f& q) {
+  const double dx = double(q[0]) - f.a[0], dy = double(q[1]) - f.a[1], dz = double(q[2]) - f.a[2];
+  const double det = dx * f.m[0] + dy * f.m[1] + dz * f.m[2];
+  const double permanent = f.pm[0] * std::abs(dx) + f.pm[1] * std::abs(dy) + f.pm[2] * std::abs(dz);
+  constexpr double eps = 0x1p-53;
+  constexpr double bound = (7.0 + 56.0 * eps) * eps;
+  if (!(permanent > 0x1p-900)) return 0;
+  if (det > bound * permanent) return 1;
+  if (-det > bound * permanent) return -1;
+  return 0;
+}
+
+// Does segment (p, q) certainly miss triangle t? sp and sq are the certain sides of p and q
+// against t's plane (certain_side; 0 when uncertain). Ends strictly on one side: it misses.
+// Ends strictly on both sides: it crosses the plane at one point, which lies in the closed
+// triangle iff the line's orientations against t's three edges share a sign; two of them
+// certainly of opposite signs put it outside.
+bool segment_misses(const Vec3f* pos, int sp, int sq, const Vec3f& p, const Vec3f& q, const LocalTri& t) {
+  if (sp == 0 || sq == 0) return false;
+  if (sp == sq) return true;
+  bool positive = false, negative = false;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const int o = certain_orientation(p, q, pos[t[k]], pos[t[(k + 1) % 3]]);
+    positive |= o > 0;
+    negative |= o < 0;
+    if (positive && negative) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+TriangleFilter triangle_filter(const Vec3f* pos, const LocalTri& t) {
+  TriangleFilter f;
+  f.box = box_of(pos[t[0]], pos[t[1]], pos[t[2]]);
+  double u[3], v[3];
+  for (std::size_t k = 0; k < 3; ++k) {
+    f.a[k] = double(pos[t[0]][k]);
+    u[k] = double(pos[t[1]][k]) - f.a[k];
+    v[k] = double(pos[t[2]][k]) - f.a[k];
+  }
+  const double yz = u[1] * v[2], zy = v[1] * u[2];
+  const double zx = u[2] * v[0], xz = v[2] * u[0];
+  const double xy = u[0] * v[1], yx = v[0] * u[1];
+  f.m[0] = yz - zy;
+  f.m[1] = zx - xz;
+  f.m[2] = xy - yx;
+  f.pm[0] = std::abs(yz) + std::abs(zy);
+  f.pm[1] = std::abs(zx) + std::abs(xz);
+  f.pm[2] = std::abs(xy) + std::abs(yx);
+  const bool plain = t[0] < 32 && t[1] < 32 && t[2] < 32 && t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+  f.mask = plain ? (1u << t[0]) | (1u << t[1]) | (1u << t[2]) : 0u;
+  return f;
+}
+
+bool certainly_apart(const Vec3f* pos, const LocalTri& a, const TriangleFilter& fa, const LocalTri& b,
+                     const TriangleFilter& fb) {
+  if (fa.mask == 0 || fb.mask == 0) return false;
+  // Corners of b among a's (no popcount: the portable x86-64 target calls libgcc for it).
+  const unsigned in0 = (fa.mask >> b[0]) & 1u, in1 = (fa.mask >> b[1]) & 1u, in2 = (fa.mask >> b[2]) & 1u;
+  const unsigned shared = in0 + in1 + in2;
+  if (shared == 2) {
+    const std::uint8_t y = !in0 ? b[0] : !in1 ? b[1] : b[2];
+    return certain_side(fa, pos[y]) != 0;
+  }
+  if (shared == 3) return false;
+  // Certain sides of each triangle's corners against the other's plane (common corners: 0,
+  // unused). All the unshared corners of one strictly on one side: apart.
+  int side_a[3] = {0, 0, 0}, side_b[3] = {0, 0, 0};
+  auto one_side = [](const int* sides, const LocalTri& t, std::uint32_t other_mask) {
+    int side = 0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      if ((other_mask >> t[k]) & 1u) continue;
+      if (sides[k] == 0 || (side != 0 && sides[k] != side)) return false;
+      side = sides[k];
+    }
+    return side != 0;
+  };
+  for (std::size_t k = 0; k < 3; ++k)
+    if (!((fa.mask >> b[k]) & 1u)) side_b[k] = certain_side(fa, pos[b[k]]);
+  if (one_side(side_b, b, fa.mask)) return true;
+  for (std::size_t k = 0; k < 3; ++k)
+    if (!((fb.mask >> a[k]) & 1u)) side_a[k] = certain_side(fb, pos[a[k]]);
+  if (one_side(side_a, a, fb.mask)) return true;
+  // Closed triangles meet iff a side of one meets the other (their intersection is convex and
+  // its extreme points lie on sides); with a common vertex v only the sides opposite to v can
+  // meet the other triangle beyond v (intersect's own criterion). Each such side certainly
+  // missing the other triangle certifies the pair.
+  auto sides_miss = [&](const LocalTri& t, const int* sides, const LocalTri& other, std::uint32_t other_mask) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::uint8_t p = t[k], q = t[(k + 1) % 3];
+      // With one common vertex, the sides through it end in the other triangle: not tested
+      // (the criterion is the opposite side only).
+      if (shared == 1 && (((other_mask >> p) & 1u) != 0 || ((other_mask >> q) & 1u) != 0)) continue;
+      if (!segment_misses(pos, sides[k], sides[(k + 1) % 3], pos[p], pos[q], other)) return false;
+    }
+    return true;
+  };
+  return sides_miss(a, side_a, b, fb.mask) && sides_miss(b, side_b, a, fa.mask);
+}
+
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std::size_t count, std::size_t limit) {
   std::size_t pairs = 0;
-  Box boxes[64];
-  const bool boxed = count <= 64;
-  if (boxed)
+  constexpr std::size_t kFiltered = 64;
+  if (count > kFiltered) {
     for (std::size_t i = 0; i < count; ++i)
-      boxes[i] = box_of(positions[tris[i][0]], positions[tris[i][1]], positions[tris[i][2]]);
+      for (std::size_t j = i + 1; j < count; ++j)
+        if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
+    return pairs;
+  }
+  TriangleFilter filters[kFiltered];
+  for (std::size_t i = 0; i < count; ++i) filters[i] = triangle_filter(positions, tris[i]);
   for (std::size_t i = 0; i < count; ++i)
     for (std::size_t j = i + 1; j < count; ++j) {
-      if (boxed && !boxes_overlap(boxes[i], boxes[j])) continue;
+      if (!boxes_overlap(filters[i].box, filters[j].box)) continue;
+      if (certainly_apart(positions, tris[i], filters[i], tris[j], filters[j])) continue;
       if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     }
   return pairs;

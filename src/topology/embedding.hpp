@@ -6,6 +6,7 @@
 // confined to embedding.cpp.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -21,7 +22,14 @@ using LocalTri = std::array<std::uint8_t, 3>;
 struct Box {
   float lo[3], hi[3];
 };
-Box box_of(const Vec3f& a, const Vec3f& b, const Vec3f& c);
+inline Box box_of(const Vec3f& a, const Vec3f& b, const Vec3f& c) {
+  Box r;
+  for (std::size_t k = 0; k < 3; ++k) {
+    r.lo[k] = std::min({a[k], b[k], c[k]});
+    r.hi[k] = std::max({a[k], b[k], c[k]});
+  }
+  return r;
+}
 inline bool boxes_overlap(const Box& a, const Box& b) {
   for (int i = 0; i < 3; ++i)
     if (a.hi[i] < b.lo[i] || b.hi[i] < a.lo[i]) return false;
@@ -35,6 +43,25 @@ bool triangles_intersect(const Vec3f* positions, const LocalTri& a, const LocalT
 
 // The same for triangles with global vertex ids (whole meshes, in the tests and tools).
 bool triangles_intersect(const Vec3f* positions, const Triangle& a, const Triangle& b);
+
+// What one triangle contributes to the cheap tests of its pairs, computed once per triangle:
+// its box, its plane for a static orientation filter (Shewchuk's bound, as intersect's own),
+// and its vertex ids as bits (0 when an id is 32 or more or repeats: no certificate then).
+struct TriangleFilter {
+  Box box;
+  double a[3];   // first corner
+  double m[3];   // minors of (b - a, c - a) along x, y, z: the plane's normal
+  double pm[3];  // their permanents, for the error bound
+  std::uint32_t mask;
+};
+TriangleFilter triangle_filter(const Vec3f* positions, const LocalTri& t);
+
+// True when the filters certify that triangles a and b do not intersect (triangles_intersect
+// would answer false): on a common edge, b's apex certainly off a's plane; with at most one
+// common vertex, the other corners of one certainly strictly on one side of the other's plane.
+// False means nothing: ask triangles_intersect. Boxes are not looked at.
+bool certainly_apart(const Vec3f* positions, const LocalTri& a, const TriangleFilter& fa, const LocalTri& b,
+                     const TriangleFilter& fb);
 
 // Number of intersecting pairs among `count` triangles over `positions`, stopping once
 // `limit` pairs are found.
