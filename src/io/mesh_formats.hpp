@@ -29,9 +29,13 @@ namespace saddle::io {
 
 // ---- input ------------------------------------------------------------------------------
 
-// The whole of an input file as bytes, memory-mapped (a 1 GB mesh costs no copy) or, where the
-// file system cannot map it, read. Throws Error(bad_input) when the file cannot be opened or
-// read, or is not a regular file (a FIFO, a device such as /dev/zero).
+// An open mesh file. The PLY, OBJ, STL and OFF readers go through it front to back with a
+// ChunkReader, holding a bounded window of it (mesh_read_chunk_bytes(), plus the longest line
+// or record) rather than the whole file, so that reading a mesh costs its arrays and little
+// more; VTP and GLB, whose readers jump around the file, take bytes(): the whole file,
+// memory-mapped on first use (or, where the file system cannot map it, read). Throws
+// Error(bad_input) when the file cannot be opened or read, or is not a regular file (a FIFO,
+// a device such as /dev/zero).
 class InputFile {
  public:
   explicit InputFile(const std::filesystem::path& path);
@@ -39,16 +43,64 @@ class InputFile {
   InputFile(const InputFile&) = delete;
   InputFile& operator=(const InputFile&) = delete;
 
-  std::string_view bytes() const noexcept { return {data_, size_}; }
+  // The size the file had when it was opened.
+  std::uint64_t size() const noexcept { return size_; }
+  // The whole file (mapped on the first call).
+  std::string_view bytes() const;
+  // The first min(n, size()) bytes, read now (for telling formats apart).
+  std::string head(std::size_t n) const;
+  // Reads up to `n` bytes at `offset` into `out`; returns how many (0 at the end of the file).
+  // Throws Error(bad_input) when the read fails.
+  std::size_t read_at(std::uint64_t offset, char* out, std::size_t n) const;
   // The path as the user gave it, for error messages.
   const std::string& name() const noexcept { return name_; }
 
  private:
   std::string name_;
-  const char* data_ = nullptr;
-  std::size_t size_ = 0;
-  void* mapping_ = nullptr;  // non-null when data_ is an mmap
-  std::string owned_;        // the bytes, when they were read instead of mapped
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
+  mutable const char* data_ = nullptr;  // bytes(), once asked for
+  mutable std::size_t mapped_size_ = 0;
+  mutable void* mapping_ = nullptr;     // non-null when data_ is an mmap
+  mutable std::string owned_;           // the bytes, when they were read instead of mapped
+};
+
+// The window a ChunkReader reads ahead (1 MiB); tests set it smaller to put chunk boundaries
+// everywhere (0: back to the default).
+std::size_t& mesh_read_chunk_bytes() noexcept;
+
+// Reads an InputFile front to back through a buffer of mesh_read_chunk_bytes(), grown only to
+// hold a single longer line or record.
+class ChunkReader {
+ public:
+  explicit ChunkReader(const InputFile& file, std::uint64_t start = 0);
+
+  // The next min(n, bytes left) bytes from offset(), valid until the next call. Fewer than n
+  // only at the end of the file (or where the file shrank since it was opened).
+  std::string_view peek(std::size_t n) {
+    if (end_ - pos_ < n) fill(n);
+    return {buffer_.data() + pos_, std::min(n, end_ - pos_)};
+  }
+  // Past n bytes of what peek() returned.
+  void advance(std::size_t n) noexcept { pos_ += n; }
+  // Past n bytes, buffered or not.
+  void skip(std::uint64_t n);
+  // The complete lines buffered from offset() on (up to and including the last '\n'; the
+  // rest of the file at its end), reading on until there is at least one; empty at the end
+  // of the file. offset() moves past them.
+  std::string_view lines();
+  // The file offset of the next byte peek() returns.
+  std::uint64_t offset() const noexcept { return base_ + pos_; }
+  const InputFile& file() const noexcept { return file_; }
+
+ private:
+  void fill(std::size_t n);  // reads until n bytes from pos_ are buffered or the file ends
+
+  const InputFile& file_;
+  std::string buffer_;
+  std::size_t pos_ = 0, end_ = 0;  // buffered bytes are [pos_, end_) of buffer_
+  std::uint64_t base_ = 0;         // file offset of buffer_[0]
+  bool at_end_ = false;            // the file ended at base_ + end_
 };
 
 // Throws Error(bad_input) for `file`.
@@ -162,6 +214,56 @@ class TokenStream {
   std::size_t pos_ = 0;
   std::size_t line_;
   std::size_t token_line_;
+};
+
+// LineCursor over a whole file read through a ChunkReader: the same lines, numbered the
+// same way.
+class ChunkedLines {
+ public:
+  explicit ChunkedLines(ChunkReader& reader, std::size_t first_line = 1) noexcept
+      : reader_(reader), cursor_({}, first_line), next_line_(first_line) {}
+
+  bool next(std::string_view& line) {
+    while (!cursor_.next(line)) {
+      const std::string_view block = reader_.lines();
+      if (block.empty()) return false;
+      cursor_ = LineCursor(block, next_line_);
+    }
+    next_line_ = cursor_.line() + 1;
+    line_ = cursor_.line();
+    return true;
+  }
+  // The number of the line last returned by next().
+  std::size_t line() const noexcept { return line_; }
+  // The file offset of the next line, and the bytes of the file from there on.
+  std::uint64_t offset() const noexcept { return reader_.offset() - cursor_.remaining(); }
+  std::uint64_t remaining() const noexcept { return reader_.file().size() - offset(); }
+
+ private:
+  ChunkReader& reader_;
+  LineCursor cursor_;
+  std::size_t next_line_;
+  std::size_t line_ = 0;
+};
+
+// TokenStream over the rest of a file read through a ChunkReader (a token never spans a
+// line, so never two of its blocks).
+class ChunkedTokens {
+ public:
+  ChunkedTokens(ChunkReader& reader, std::size_t first_line) noexcept : reader_(reader), tokens_({}, first_line) {}
+  bool next(std::string_view& token) {
+    while (!tokens_.next(token)) {
+      const std::string_view block = reader_.lines();
+      if (block.empty()) return false;
+      tokens_ = TokenStream(block, tokens_.line());  // exhausted: the line the block starts on
+    }
+    return true;
+  }
+  std::size_t line() const noexcept { return tokens_.line(); }
+
+ private:
+  ChunkReader& reader_;
+  TokenStream tokens_;
 };
 
 // Quotes a token for an error message: saddle::printable() cut at 40 bytes (fuzzed input can

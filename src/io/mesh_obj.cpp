@@ -57,7 +57,8 @@ Mesh read_obj(const InputFile& file) {
   std::size_t largest_line = 0;
   std::uint64_t largest_face = 0;
 
-  LineCursor lines(file.bytes());
+  ChunkReader reader(file);
+  ChunkedLines lines(reader);
   std::string_view line;
   while (lines.next(line)) {
     if (const std::size_t hash = line.find('#'); hash != std::string_view::npos) {

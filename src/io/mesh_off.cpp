@@ -19,7 +19,7 @@ namespace saddle::io {
 namespace {
 
 // The next line that holds anything besides a comment, with the comment cut off.
-bool next_content(LineCursor& lines, std::string_view& line) {
+bool next_content(ChunkedLines& lines, std::string_view& line) {
   while (lines.next(line)) {
     if (const std::size_t hash = line.find('#'); hash != std::string_view::npos) {
       line = line.substr(0, hash);
@@ -32,7 +32,8 @@ bool next_content(LineCursor& lines, std::string_view& line) {
 }  // namespace
 
 Mesh read_off(const InputFile& file) {
-  LineCursor lines(file.bytes());
+  ChunkReader reader(file);
+  ChunkedLines lines(reader);
   std::string_view line;
   if (!next_content(lines, line)) bad_input(file, "not an OFF file: it is empty");
   Tokens tokens(line);

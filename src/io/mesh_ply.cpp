@@ -90,11 +90,11 @@ const char* const kTypeNames =
     "char, uchar, short, ushort, int, uint, float, double (or int8 ... float64)";
 
 Header parse_header(const InputFile& file) {
-  const std::string_view bytes = file.bytes();
-  LineCursor lines(bytes);
+  ChunkReader reader(file);
+  ChunkedLines lines(reader);
   std::string_view line;
   // The magic must be the very first bytes, alone on its line (trailing blanks tolerated).
-  if (!bytes.starts_with("ply") || !lines.next(line) || !Tokens(line.substr(3)).rest().empty()) {
+  if (!lines.next(line) || !line.starts_with("ply") || !Tokens(line.substr(3)).rest().empty()) {
     bad_input(file, "not a PLY file: the first line is not 'ply'");
   }
 
@@ -351,12 +351,14 @@ void emit_polygons(Target& target, const Element& element) {
 }
 
 void read_binary_body(const InputFile& file, const Header& header, Target& target) {
-  const std::string_view bytes = file.bytes();
   const bool big = header.encoding == Encoding::binary_big;
-  const char* const begin = bytes.data();
-  const char* const end = begin + bytes.size();
-  const char* p = begin + header.data_offset;
-  auto offset = [&](const char* q) { return static_cast<std::size_t>(q - begin); };
+  const std::uint64_t end = file.size();
+  ChunkReader in(file, header.data_offset);
+  // The file shrank since it was opened: the bytes the header's counts were checked against
+  // are not all there.
+  auto short_read = [&](const Element& element, std::uint64_t item) {
+    bad_input(file, fmt::format("truncated: '{}' element {} ends at byte offset {}", element.name, item, in.offset()));
+  };
 
   for (const Element& element : header.elements) {
     if (element.properties.empty()) continue;  // holds no bytes, whatever its count
@@ -368,82 +370,98 @@ void read_binary_body(const InputFile& file, const Header& header, Target& targe
       fixed = fixed && !prop.is_list;
       record += type_size(prop.is_list ? prop.count_type : prop.type);
     }
-    const auto remaining = static_cast<std::uint64_t>(end - p);
+    const std::uint64_t remaining = end - std::min(end, in.offset());
     // `record` is the exact size of a fixed record and a lower bound otherwise (empty lists),
     // so this both rejects absurd counts before anything is allocated and, for fixed
     // records, proves that the loop below stays in bounds.
     if (element.count > remaining / record) {
       bad_input(file, fmt::format("truncated: the header declares {} '{}' elements of at least "
                                   "{} bytes each at byte offset {}, but only {} bytes remain",
-                                  element.count, element.name, record, offset(p), remaining));
+                                  element.count, element.name, record, in.offset(), remaining));
     }
 
     if (fixed && !is_face) {
       if (!is_vertex) {
-        p += element.count * record;
+        in.skip(element.count * record);
         continue;
       }
-      for (std::uint64_t v = 0; v < element.count; ++v) {
-        for (const Property& prop : element.properties) {
-          if (prop.role != Role::skip) {
-            store_role(target, prop.role, v, load_float(p, prop.type, big));
+      // A chunk of whole records at a time.
+      const std::uint64_t batch = std::max<std::uint64_t>(1, (std::uint64_t{1} << 20) / record);
+      for (std::uint64_t v = 0; v < element.count;) {
+        const auto n = static_cast<std::size_t>(std::min(batch, element.count - v));
+        const std::string_view chunk = in.peek(n * record);
+        if (chunk.size() < n * record) short_read(element, v + chunk.size() / record);
+        const char* p = chunk.data();
+        for (std::size_t i = 0; i < n; ++i, ++v) {
+          for (const Property& prop : element.properties) {
+            if (prop.role != Role::skip) {
+              store_role(target, prop.role, v, load_float(p, prop.type, big));
+            }
+            p += type_size(prop.type);
           }
-          p += type_size(prop.type);
         }
+        in.advance(n * record);
       }
       continue;
     }
 
     for (std::uint64_t item = 0; item < element.count; ++item) {
-      const char* const record_start = p;
+      const std::uint64_t record_start = in.offset();
       for (const Property& prop : element.properties) {
         if (!prop.is_list) {
           const std::size_t size = type_size(prop.type);
-          if (static_cast<std::size_t>(end - p) < size) {
+          const std::string_view bytes = in.peek(size);
+          if (bytes.size() < size) {
             bad_input(file, fmt::format("truncated: '{}' element {} ends at byte offset {}",
-                                        element.name, item, offset(end)));
+                                        element.name, item, end));
           }
           if (is_vertex && prop.role != Role::skip) {
-            store_role(target, prop.role, item, load_float(p, prop.type, big));
+            store_role(target, prop.role, item, load_float(bytes.data(), prop.type, big));
           }
-          p += size;
+          in.advance(size);
           continue;
         }
         const std::size_t count_size = type_size(prop.count_type);
-        if (static_cast<std::size_t>(end - p) < count_size) {
+        const std::string_view count_bytes = in.peek(count_size);
+        if (count_bytes.size() < count_size) {
           bad_input(file, fmt::format("truncated: '{}' element {} ends at byte offset {}",
-                                      element.name, item, offset(end)));
+                                      element.name, item, end));
         }
-        const std::int64_t count = load_integer(p, prop.count_type, big);
+        const std::int64_t count = load_integer(count_bytes.data(), prop.count_type, big);
         if (count < 0) {
           bad_input(file, fmt::format("byte offset {}: '{}' element {} has a list of {} items",
-                                      offset(p), element.name, item, count));
+                                      in.offset(), element.name, item, count));
         }
-        p += count_size;
+        in.advance(count_size);
         const std::size_t item_size = type_size(prop.type);
-        if (static_cast<std::uint64_t>(count) > static_cast<std::uint64_t>(end - p) / item_size) {
+        if (static_cast<std::uint64_t>(count) > (end - std::min(end, in.offset())) / item_size) {
           bad_input(file, fmt::format("truncated: '{}' element {} at byte offset {} lists {} "
                                       "items, but the file ends at byte offset {}",
-                                      element.name, item, offset(record_start), count,
-                                      offset(end)));
+                                      element.name, item, record_start, count, end));
         }
+        const std::size_t list_bytes = static_cast<std::size_t>(count) * item_size;
         if (is_face && prop.role == Role::corners) {
+          const std::string_view items = in.peek(list_bytes);
+          if (items.size() < list_bytes) short_read(element, item);
           target.corners.clear();
           for (std::int64_t i = 0; i < count; ++i) {
-            const char* at = p + static_cast<std::size_t>(i) * item_size;
-            add_corner(file, target, element, item, load_integer(at, prop.type, big),
-                       [&] { return fmt::format("byte offset {}", offset(at)); });
+            const std::size_t at = static_cast<std::size_t>(i) * item_size;
+            add_corner(file, target, element, item, load_integer(items.data() + at, prop.type, big),
+                       [&] { return fmt::format("byte offset {}", in.offset() + at); });
           }
           emit_polygons(target, element);
+          in.advance(list_bytes);
+        } else {
+          in.skip(list_bytes);
         }
-        p += static_cast<std::size_t>(count) * item_size;
       }
     }
   }
 }
 
 void read_ascii_body(const InputFile& file, const Header& header, Target& target) {
-  TokenStream tokens(file.bytes().substr(header.data_offset), header.data_line);
+  ChunkReader reader(file, header.data_offset);
+  ChunkedTokens tokens(reader, header.data_line);
   std::string_view token;
   auto next = [&](const Element& element, std::uint64_t item) {
     if (!tokens.next(token)) {
@@ -522,7 +540,7 @@ Mesh read_ply(const InputFile& file) {
   // one character and a separator per property in ASCII. Checked before allocating so that a
   // header claiming billions of vertices in a small file fails fast instead of exhausting
   // memory.
-  const std::uint64_t body = file.bytes().size() - header.data_offset;
+  const std::uint64_t body = file.size() - header.data_offset;
   auto guard = [&](const Element& element) {
     std::uint64_t minimum = 0;
     for (const Property& p : element.properties) {

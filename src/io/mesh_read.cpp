@@ -1,5 +1,5 @@
-// saddle — read_mesh: choosing the mesh reader, and what all readers share (mapping the file,
-// parsing numbers, fanning polygons).
+// saddle — read_mesh: choosing the mesh reader, and what all readers share (reading the file
+// in chunks, parsing numbers, fanning polygons).
 //
 // The format comes from the extension (mesh_format_from_path); a file with an unknown
 // extension is recognised by its first bytes ("ply", "OFF", "solid", a binary STL whose size
@@ -11,8 +11,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <new>
 #include <optional>
 #include <system_error>
@@ -59,7 +61,7 @@ std::string_view first_statement(std::string_view bytes) {
   return {};
 }
 
-std::optional<MeshFormat> sniff_format(std::string_view bytes) {
+std::optional<MeshFormat> sniff_format(std::string_view bytes, std::uint64_t file_size) {
   if (bytes.substr(0, 4) == "ply\n" || bytes.substr(0, 5) == "ply\r\n") return MeshFormat::ply;
   if (bytes.substr(0, 4) == "glTF") return MeshFormat::glb;
   if (bytes.substr(0, 1) == "<" && bytes.substr(0, 4096).find("<VTKFile") != std::string_view::npos &&
@@ -68,7 +70,7 @@ std::optional<MeshFormat> sniff_format(std::string_view bytes) {
   }
   if (bytes.size() >= 84) {
     const auto count = load<std::uint32_t>(bytes.data() + 80, false);
-    if (bytes.size() == 84 + std::uint64_t{50} * count) return MeshFormat::stl;
+    if (file_size == 84 + std::uint64_t{50} * count) return MeshFormat::stl;
   }
   const std::string_view word = first_statement(bytes);
   if (word.ends_with("OFF")) return MeshFormat::off;
@@ -107,41 +109,134 @@ InputFile::InputFile(const std::filesystem::path& path) : name_(path.string()) {
     throw Error(ErrorCode::bad_input, name_, "not a regular file",
                 "give a mesh file, not a device or a pipe");
   }
-  size_ = static_cast<std::size_t>(info.st_size);
-  if (size_ == 0) return;
-  void* map = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, guard.fd, 0);
-  if (map != MAP_FAILED) {
-    // Readers walk the file front to back once: ask the kernel to read ahead.
-    ::madvise(map, size_, MADV_SEQUENTIAL);
-    mapping_ = map;
-    data_ = static_cast<const char*>(map);
-    return;
-  }
-  // Not mappable (a file system without mmap): read it, never more than its size.
-  try {
-    owned_.resize(size_);
-  } catch (const std::bad_alloc&) {
-    throw Error(ErrorCode::too_large, name_, fmt::format("out of memory: cannot hold the {} bytes of the file", size_));
-  }
-  std::size_t used = 0;
-  while (used < size_) {
-    const ssize_t n = ::read(guard.fd, owned_.data() + used, size_ - used);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int e = errno;
-      throw Error(ErrorCode::bad_input, name_,
-                  fmt::format("reading failed after {} bytes: {}", used, describe(e)));
-    }
-    if (n == 0) break;
-    used += static_cast<std::size_t>(n);
-  }
-  owned_.resize(used);
-  data_ = owned_.data();
-  size_ = used;
+  size_ = static_cast<std::uint64_t>(info.st_size);
+  fd_ = guard.fd;
+  guard.fd = -1;
+  // Readers walk the file front to back once: ask the kernel to read ahead.
+  ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
 }
 
 InputFile::~InputFile() {
-  if (mapping_ != nullptr) ::munmap(mapping_, size_);
+  if (mapping_ != nullptr) ::munmap(mapping_, mapped_size_);
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::size_t InputFile::read_at(std::uint64_t offset, char* out, std::size_t n) const {
+  for (;;) {
+    const ssize_t got = ::pread(fd_, out, n, static_cast<off_t>(offset));
+    if (got >= 0) return static_cast<std::size_t>(got);
+    if (errno == EINTR) continue;
+    const int e = errno;
+    throw Error(ErrorCode::bad_input, name_, fmt::format("reading failed after {} bytes: {}", offset, describe(e)));
+  }
+}
+
+std::string InputFile::head(std::size_t n) const {
+  std::string out(static_cast<std::size_t>(std::min<std::uint64_t>(n, size_)), '\0');
+  std::size_t used = 0;
+  while (used < out.size()) {
+    const std::size_t got = read_at(used, out.data() + used, out.size() - used);
+    if (got == 0) break;
+    used += got;
+  }
+  out.resize(used);
+  return out;
+}
+
+std::string_view InputFile::bytes() const {
+  if (data_ != nullptr || size_ == 0) return {data_, mapped_size_};
+  const auto size = static_cast<std::size_t>(size_);
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd_, 0);
+  if (map != MAP_FAILED) {
+    ::madvise(map, size, MADV_SEQUENTIAL);
+    mapping_ = map;
+    mapped_size_ = size;
+    data_ = static_cast<const char*>(map);
+    return {data_, mapped_size_};
+  }
+  // Not mappable (a file system without mmap): read it, never more than its size.
+  try {
+    owned_.resize(size);
+  } catch (const std::bad_alloc&) {
+    throw Error(ErrorCode::too_large, name_, fmt::format("out of memory: cannot hold the {} bytes of the file", size));
+  }
+  std::size_t used = 0;
+  while (used < size) {
+    const std::size_t got = read_at(used, owned_.data() + used, size - used);
+    if (got == 0) break;
+    used += got;
+  }
+  owned_.resize(used);
+  data_ = owned_.data();
+  mapped_size_ = used;
+  return {data_, mapped_size_};
+}
+
+std::size_t& mesh_read_chunk_bytes() noexcept {
+  static std::size_t bytes = 0;
+  return bytes;
+}
+
+namespace {
+constexpr std::size_t kDefaultChunk = std::size_t{1} << 20;
+std::size_t chunk_bytes() noexcept {
+  const std::size_t set = mesh_read_chunk_bytes();
+  return set == 0 ? kDefaultChunk : set;
+}
+}  // namespace
+
+ChunkReader::ChunkReader(const InputFile& file, std::uint64_t start) : file_(file), base_(start) {
+  at_end_ = start >= file.size();
+}
+
+void ChunkReader::fill(std::size_t n) {
+  // Keep only what is not consumed, at the front.
+  if (pos_ > 0) {
+    std::memmove(buffer_.data(), buffer_.data() + pos_, end_ - pos_);
+    base_ += pos_;
+    end_ -= pos_;
+    pos_ = 0;
+  }
+  // A window of the chunk size (or of n bytes), never more than what is left of the file.
+  const std::uint64_t file_left = file_.size() - std::min(file_.size(), base_);
+  const auto want = static_cast<std::size_t>(std::min<std::uint64_t>(std::max(n, chunk_bytes()), file_left));
+  if (buffer_.size() < want) buffer_.resize(want);
+  // Never past the size the file had when opened (what a mapping of it would have shown).
+  while (!at_end_ && end_ < n) {
+    const std::uint64_t left = file_.size() - std::min(file_.size(), base_ + end_);
+    const std::size_t room = static_cast<std::size_t>(std::min<std::uint64_t>(buffer_.size() - end_, left));
+    const std::size_t got = room == 0 ? 0 : file_.read_at(base_ + end_, buffer_.data() + end_, room);
+    if (got == 0) at_end_ = true;
+    end_ += got;
+  }
+}
+
+void ChunkReader::skip(std::uint64_t n) {
+  if (n <= end_ - pos_) {
+    pos_ += static_cast<std::size_t>(n);
+    return;
+  }
+  base_ += end_ + (n - (end_ - pos_));
+  pos_ = end_ = 0;
+  at_end_ = base_ >= file_.size();
+}
+
+std::string_view ChunkReader::lines() {
+  if (pos_ == end_) fill(chunk_bytes());
+  std::size_t searched = 0;  // bytes from pos_ already known to hold no line end
+  for (;;) {
+    const std::string_view buffered(buffer_.data() + pos_, end_ - pos_);
+    const std::size_t last = buffered.substr(searched).rfind('\n');
+    if (last != std::string_view::npos || at_end_) {
+      const std::size_t size = last == std::string_view::npos ? buffered.size() : searched + last + 1;
+      pos_ += size;
+      return buffered.substr(0, size);
+    }
+    // No line ends in what is buffered: read on, doubling the window (a line longer than it
+    // grows it, in as few reads as the line's length allows).
+    searched = buffered.size();
+    fill(buffered.size() + std::max(buffered.size(), chunk_bytes()));
+  }
 }
 
 bool parse_number(std::string_view token, float& out) noexcept {
@@ -208,7 +303,7 @@ Mesh read_mesh(const std::filesystem::path& path) {
     return io::read_mesh_file(file, path);
   } catch (const std::bad_alloc&) {
     throw Error(ErrorCode::too_large, file.name(),
-                fmt::format("out of memory while reading the mesh ({} bytes of file)", file.bytes().size()),
+                fmt::format("out of memory while reading the mesh ({} bytes of file)", file.size()),
                 "use a machine with more memory");
   }
 }
@@ -216,7 +311,7 @@ Mesh read_mesh(const std::filesystem::path& path) {
 namespace io {
 Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path) {
   std::optional<MeshFormat> format = mesh_format_from_path(path);
-  if (!format) format = io::sniff_format(file.bytes());
+  if (!format) format = io::sniff_format(file.head(4096), file.size());
   if (!format) {
     throw Error(ErrorCode::bad_input, file.name(), "unsupported mesh format",
                 "saddle reads .ply, .obj, .stl, .off, .vtp and .glb meshes");

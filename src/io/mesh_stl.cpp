@@ -90,48 +90,68 @@ class Welder {
 };
 
 Mesh read_binary(const InputFile& file) {
-  const std::string_view bytes = file.bytes();
-  if (bytes.size() < kHeaderSize + 4) {
+  const std::uint64_t size = file.size();
+  if (size < kHeaderSize + 4) {
     bad_input(file, fmt::format("truncated: a binary STL needs at least 84 bytes, the file has {}",
-                                bytes.size()));
+                                size));
   }
-  const std::uint64_t count = load<std::uint32_t>(bytes.data() + kHeaderSize, false);
+  ChunkReader in(file, kHeaderSize);
+  const std::string_view count_bytes = in.peek(4);
+  if (count_bytes.size() < 4) {
+    bad_input(file, fmt::format("truncated: a binary STL needs at least 84 bytes, the file has {}",
+                                kHeaderSize + count_bytes.size()));
+  }
+  const std::uint64_t count = load<std::uint32_t>(count_bytes.data(), false);
+  in.advance(4);
   const std::uint64_t needed = kHeaderSize + 4 + count * kFacetSize;
   // Extra bytes after the last facet are tolerated (some exporters pad the file); missing
   // ones are not.
-  if (bytes.size() < needed) {
+  if (size < needed) {
     bad_input(file, fmt::format("truncated: the header declares {} triangles ({} bytes), but "
                                 "the file has {} bytes; it ends inside triangle {}",
-                                count, needed, bytes.size(),
-                                (bytes.size() - kHeaderSize - 4) / kFacetSize));
+                                count, needed, size,
+                                (size - kHeaderSize - 4) / kFacetSize));
   }
   // A closed triangle mesh has about half as many vertices as triangles.
   Welder welder(file, static_cast<std::size_t>(count / 2) + 16);
   Mesh& mesh = welder.mesh();
   mesh.triangles.reserve(static_cast<std::size_t>(count));
-  const char* p = bytes.data() + kHeaderSize + 4;
-  for (std::uint64_t t = 0; t < count; ++t, p += kFacetSize) {
-    Triangle triangle{};
-    for (std::size_t corner = 0; corner < 3; ++corner) {
-      const char* at = p + 12 + corner * 12;  // past the stored facet normal
-      const Vec3f position{load<float>(at, false), load<float>(at + 4, false),
-                           load<float>(at + 8, false)};
-      triangle[corner] = welder.add(position);
+  constexpr std::uint64_t kBatch = (std::uint64_t{1} << 20) / kFacetSize;
+  for (std::uint64_t t = 0; t < count;) {
+    const auto n = static_cast<std::size_t>(std::min(kBatch, count - t));
+    const std::string_view chunk = in.peek(n * kFacetSize);
+    if (chunk.size() < n * kFacetSize) {
+      // The file shrank since it was opened.
+      bad_input(file, fmt::format("truncated: the header declares {} triangles ({} bytes), but "
+                                  "the file has {} bytes; it ends inside triangle {}",
+                                  count, needed, in.offset() + chunk.size(), t + chunk.size() / kFacetSize));
     }
-    mesh.triangles.push_back(triangle);
+    const char* p = chunk.data();
+    for (std::size_t i = 0; i < n; ++i, ++t, p += kFacetSize) {
+      Triangle triangle{};
+      for (std::size_t corner = 0; corner < 3; ++corner) {
+        const char* at = p + 12 + corner * 12;  // past the stored facet normal
+        const Vec3f position{load<float>(at, false), load<float>(at + 4, false),
+                             load<float>(at + 8, false)};
+        triangle[corner] = welder.add(position);
+      }
+      mesh.triangles.push_back(triangle);
+    }
+    in.advance(n * kFacetSize);
   }
   return std::move(mesh);
 }
 
 Mesh read_ascii(const InputFile& file) {
   // A facet takes ~250 bytes of text, and a closed mesh has half a vertex per facet.
-  Welder welder(file, file.bytes().size() / 500 + 16);
+  Welder welder(file, static_cast<std::size_t>(file.size() / 500) + 16);
   Mesh& mesh = welder.mesh();
   std::vector<std::uint32_t> polygon;
   enum class State { outside, in_solid, in_facet } state = State::outside;
   std::size_t facet_line = 0;
 
-  LineCursor lines(file.bytes());
+  ChunkReader reader(file);
+  ChunkedLines lines(reader);
   std::string_view line;
   while (lines.next(line)) {
     Tokens tokens(line);
@@ -189,22 +209,30 @@ Mesh read_ascii(const InputFile& file) {
   return std::move(mesh);
 }
 
-bool looks_ascii(std::string_view bytes) {
-  std::size_t i = 0;
-  while (i < bytes.size() && (is_space(bytes[i]) || bytes[i] == '\n')) ++i;
-  if (bytes.size() - i < 5 || !iequals(bytes.substr(i, 5), "solid")) return false;
-  return bytes.substr(0, 1024).find('\0') == std::string_view::npos;
+// The first word, after any blank space, is "solid", and the first 1024 bytes hold no NUL.
+bool looks_ascii(const InputFile& file) {
+  ChunkReader in(file);
+  for (;;) {
+    const std::string_view chunk = in.peek(4096);
+    std::size_t i = 0;
+    while (i < chunk.size() && (is_space(chunk[i]) || chunk[i] == '\n')) ++i;
+    in.advance(i);
+    if (i < chunk.size() || chunk.empty()) break;
+  }
+  const std::string_view word = in.peek(5);
+  if (word.size() < 5 || !iequals(word, "solid")) return false;
+  return file.head(1024).find('\0') == std::string::npos;
 }
 
 }  // namespace
 
 Mesh read_stl(const InputFile& file) {
-  const std::string_view bytes = file.bytes();
-  if (bytes.size() >= kHeaderSize + 4) {
-    const std::uint64_t count = load<std::uint32_t>(bytes.data() + kHeaderSize, false);
-    if (bytes.size() == kHeaderSize + 4 + count * kFacetSize) return read_binary(file);
+  if (file.size() >= kHeaderSize + 4) {
+    const std::string head = file.head(kHeaderSize + 4);
+    const std::uint64_t count = head.size() == kHeaderSize + 4 ? load<std::uint32_t>(head.data() + kHeaderSize, false) : 0;
+    if (head.size() == kHeaderSize + 4 && file.size() == kHeaderSize + 4 + count * kFacetSize) return read_binary(file);
   }
-  return looks_ascii(bytes) ? read_ascii(file) : read_binary(file);
+  return looks_ascii(file) ? read_ascii(file) : read_binary(file);
 }
 
 void write_stl_header(OutputBuffer& out, std::uint64_t triangle_count, const AtomicFile& file) {

@@ -159,8 +159,17 @@ ProgressPoll*& active_poll() noexcept;
 // Between pieces of serial work on verify_mesh's calling thread (every 64 Ki items of a long
 // loop, between sorts): reports (at most every 10 ms) and throws Error(cancelled) once a stop
 // was requested. Without a callback, or on another thread, it does nothing.
+// How many times this thread has polled with a callback active: tests bound the serial work
+// between two polls by counting them (a stop request waits for the next one).
+inline std::uint64_t& polls_made() noexcept {
+  thread_local std::uint64_t polls = 0;
+  return polls;
+}
 inline void poll_progress() {
-  if (ProgressPoll* p = active_poll(); p && !p->poll(p->in_stage())) p->throw_if_stopped("verify");
+  if (ProgressPoll* p = active_poll()) {
+    ++polls_made();
+    if (!p->poll(p->in_stage())) p->throw_if_stopped("verify");
+  }
 }
 inline void poll_progress(std::size_t item) {
   if ((item & 0xFFFF) == 0) poll_progress();
@@ -540,11 +549,13 @@ struct SelfIntersectionTally {
   std::vector<PairInfo> pairs;  // input indices of the given mesh
   std::vector<std::pair<std::uint64_t, std::array<double, 8>>> cell_values;  // of the pairs' cells
 };
-// Over the owned triangles and the runs of cell layers [k0, k1); only cell by cell (by_cell
-// false and no pairs when the mesh does not allow it).
+// Over the owned triangles and the runs of cell layers [k0, k1): cell by cell (by_cell false
+// and no pairs when the mesh does not allow it), or with `boxes` the pairs of overlapping boxes
+// whose overlap's lowest corner lies in those layers (by_cell false): the pairs, and the count,
+// the in-memory uniform grid tests, whatever the grid, since it tests each such pair once.
 SelfIntersectionTally tally_self_intersections(const SampleGrid& grid, const WorkMesh& mesh,
                                                const CellAssignment& cells, const Mesh& input, int threads,
-                                               std::int64_t k0, std::int64_t k1);
+                                               std::int64_t k0, std::int64_t k1, bool boxes = false);
 // The check from every pair (sorted by triangles), the pairs' cells' values and the counts.
 void report_self_intersections(const SampleGrid& grid, SelfIntersectionTally&& tally, const VerifyOptions& options,
                                VerifyReport& report);

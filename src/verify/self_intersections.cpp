@@ -193,7 +193,7 @@ struct Search {
 // every triangle lies in its cell and no grid edge holds two vertices, else (when
 // `allow_grid`) on a uniform grid of the triangles' boxes. Counts what `own` owns.
 Search search_pairs(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells, int threads,
-                    const Ownership& own, bool allow_grid) {
+                    const Ownership& own, bool allow_grid, bool force_grid = false) {
   const std::size_t nt = mesh.triangles.size();
   std::vector<Point> pts;
   pts.reserve(mesh.index_pos.size());
@@ -223,7 +223,7 @@ Search search_pairs(const SampleGrid& grid, const WorkMesh& mesh, const CellAssi
 
   bool spanning_owned = false;
   for (std::uint32_t t : cells.spanning) spanning_owned = spanning_owned || mesh.owns_triangle(t);
-  const bool by_cell = !spanning_owned && triangles_in_their_cells(grid, mesh, cells, threads) &&
+  const bool by_cell = !force_grid && !spanning_owned && triangles_in_their_cells(grid, mesh, cells, threads) &&
                        one_vertex_per_grid_edge(grid, mesh, own);
   Search result;
   result.by_cell = by_cell;
@@ -310,6 +310,7 @@ Search search_pairs(const SampleGrid& grid, const WorkMesh& mesh, const CellAssi
     });
   } else {
     // Uniform grid over the boxes of the non-degenerate triangles.
+    const auto top_cell = static_cast<double>(grid.dims()[2] - 2);
     std::vector<Box> boxes(nt);
     parallel_chunks(nt, grain, threads, [&](std::size_t, std::size_t begin, std::size_t end) {
       for (std::size_t t = begin; t < end; ++t) boxes[t] = box_of(static_cast<std::uint32_t>(t));
@@ -374,6 +375,9 @@ Search search_pairs(const SampleGrid& grid, const WorkMesh& mesh, const CellAssi
               std::array<double, 3> corner{};
               for (std::size_t a = 0; a < 3; ++a) corner[a] = std::max(boxes[s].lo[a], boxes[t].lo[a]);
               if (key(bucket(0, corner[0]), bucket(1, corner[1]), bucket(2, corner[2])) != here) continue;
+              // A slab counts the pairs whose corner is in its own cell layers (each pair's
+              // two boxes hold the corner, so both triangles are among the slab's).
+              if (!own.cell_layer(static_cast<std::int64_t>(std::clamp(std::floor(corner[2]), 0.0, top_cell)))) continue;
               test(out, s, t);
             }
         }
@@ -439,13 +443,13 @@ SelfIntersectionTally tally_of(const SampleGrid& grid, const WorkMesh& mesh, con
 
 SelfIntersectionTally tally_self_intersections(const SampleGrid& grid, const WorkMesh& mesh,
                                                const CellAssignment& cells, const Mesh& input, int threads,
-                                               std::int64_t k0, std::int64_t k1) {
+                                               std::int64_t k0, std::int64_t k1, bool boxes) {
   Ownership own;
   own.cell_k0 = k0;
   own.cell_k1 = k1;
   own.point_k0 = k0;
   own.point_k1 = k1 + 1 >= grid.dims()[2] ? Ownership::kAll : k1;
-  return tally_of(grid, mesh, cells, input, search_pairs(grid, mesh, cells, threads, own, false));
+  return tally_of(grid, mesh, cells, input, search_pairs(grid, mesh, cells, threads, own, boxes, boxes));
 }
 
 void check_self_intersections(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,

@@ -11,12 +11,17 @@
 // the union-find labels of the top point layer into the next slab (LayerRegions), the
 // intersecting pairs are collected and listed in triangle order at the end.
 //
-// Three cases need the whole mesh at once, and are checked in memory (when that fits the
+// A mesh whose self-intersections cannot be searched cell by cell (a triangle a hair outside
+// its cell, as float rounding puts some of saddle's own world-frame vertices) is searched on
+// boxes: the in-memory uniform grid tests every pair of triangles whose boxes overlap exactly
+// once, whatever its buckets, so each slab tests the pairs whose overlap's lowest corner is in
+// its layers, and the counts add up to the grid's. The slabs already checked cell by cell are
+// checked again that way.
+//
+// Two cases need the whole mesh at once, and are checked in memory (when that fits the
 // limit; Error(too_large) naming the need otherwise): a triangle spanning more than
-// kMaxExtent layers (no extractor makes one), a mesh whose cells disagree with the truth's
-// partition (the comparison of two global partitions is 16 bytes per sample point) and a mesh
-// whose self-intersections cannot be searched cell by cell (the uniform grid sizes its
-// buckets from all triangles).
+// kMaxExtent layers (no extractor makes one) and a mesh whose cells disagree with the truth's
+// partition (the comparison of two global partitions is 16 bytes per sample point).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -197,6 +202,10 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
   CellSizeTally sizes;
   GeometryTally geometry_tally;
   SelfIntersectionTally pairs;
+  // The pairs are searched cell by cell until a slab finds a triangle outside its cell (or two
+  // vertices on a grid edge); the in-memory checks then search the whole mesh on a uniform
+  // grid, so every slab is checked again, its pairs of overlapping boxes counted.
+  bool box_pairs = false;
   const bool global_partition = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]) *
                                     static_cast<std::uint64_t>(d[2]) <
                                 kGlobalPartitionLimit;
@@ -206,6 +215,15 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
   std::vector<std::uint32_t> local(nv);  // vertex -> its index in the slab's mesh
   std::vector<std::byte> buffer;
   for (std::size_t s = 0; s < slabs.size(); ++s) {
+    if (s == 0 && box_pairs) {
+      hygiene = {};
+      crossings = {};
+      cell_tally = {};
+      sizes = {};
+      geometry_tally = {};
+      pairs = {};
+      if (regions) regions.emplace(d);
+    }
     const auto [k0, k1] = slabs[s];
     const bool last = k1 == cell_layers;
     if (!poll.report(static_cast<double>(s) / static_cast<double>(slabs.size()))) poll.throw_if_stopped("verify");
@@ -277,8 +295,14 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
     }
     sizes.add(tally_cell_sizes(grid, work, cells, k0, k1));
     if (options.check_self_intersections) {
-      SelfIntersectionTally found = tally_self_intersections(grid, work, cells, sub, threads, k0, k1);
-      if (!found.by_cell) return fallback("the mesh's triangles cannot be searched for intersections cell by cell");
+      SelfIntersectionTally found = tally_self_intersections(grid, work, cells, sub, threads, k0, k1, box_pairs);
+      if (!box_pairs && !found.by_cell) {
+        // This slab's triangles cannot be searched cell by cell: start again on boxes.
+        box_pairs = true;
+        s = std::numeric_limits<std::size_t>::max();  // the loop's ++s makes it 0
+        continue;
+      }
+      pairs.by_cell = found.by_cell;
       pairs.tested += found.tested;
       pairs.degenerate += found.degenerate;
       for (PairInfo& p : found.pairs) {

@@ -141,11 +141,13 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
                     fmt::format("triangle {} uses vertex {} but the mesh has {} vertices", t, v, nv),
                     "the mesh file is corrupt or was truncated");
   }
-  for (std::size_t v = 0; v < nv; ++v)
+  for (std::size_t v = 0; v < nv; ++v) {
+    poll_progress(v);
     for (float c : mesh.positions[v])
       if (!std::isfinite(c))
         throw Error(ErrorCode::bad_input, "mesh", fmt::format("vertex {} has a non-finite coordinate", v),
                     "remove NaN/Inf vertices before verifying");
+  }
 
   // Index coordinates and classification of every input vertex.
   const FrameTransform frame = frame_transform(volume, mesh_frame(options));
@@ -206,13 +208,20 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
     std::size_t j = i + 1;
     while (j < nv && groups[j].first == groups[i].first) ++j;
     if (j - i > 1) {
-      // Sorted by x bits, coincident vertices lie within kWeldUlps of each other in x.
+      // Sorted by x bits, coincident vertices lie within kWeldUlps of each other in x. A group
+      // can hold most of the mesh (every vertex outside the volume is in one), so each pass
+      // over it polls.
       run.clear();
-      for (std::size_t k = i; k < j; ++k) run.emplace_back(bits(groups[k].second), groups[k].second);
-      std::sort(run.begin(), run.end());
-      for (std::size_t a = 0; a < run.size(); ++a)
+      for (std::size_t k = i; k < j; ++k) {
+        poll_progress(k - i + 1);
+        run.emplace_back(bits(groups[k].second), groups[k].second);
+      }
+      polled_sort(run.begin(), run.end());
+      for (std::size_t a = 0; a < run.size(); ++a) {
+        poll_progress(a + 1);
         for (std::size_t b = a + 1; b < run.size() && run[b].first[0] - run[a].first[0] <= kWeldUlps; ++b)
           if (coincident(run[a].first, run[b].first)) sets.join(run[a].second, run[b].second);
+      }
     }
     i = j;
   }
@@ -243,6 +252,7 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
     work.owned_vertex.resize(next);
     const std::int64_t top_cell = grid.dims()[2] - 2;
     for (std::size_t v = 0; v < next; ++v) {
+      poll_progress(v);
       const VertexInfo& i = work.info[v];
       bool owned = false;
       switch (i.kind) {
@@ -259,8 +269,10 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
     }
     // Only the owned sets' merged vertices count.
     weld.duplicate_vertices = 0;
-    for (std::size_t v = 0; v < nv; ++v)
+    for (std::size_t v = 0; v < nv; ++v) {
+      poll_progress(v);
       if (sets.find(static_cast<std::uint32_t>(v)) != v && work.owned_vertex[remap[v]]) ++weld.duplicate_vertices;
+    }
   }
   work.used.assign(next, 0);
   std::vector<std::uint8_t> input_used(nv, 0);
@@ -285,7 +297,10 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
     work.source_triangle.push_back(static_cast<std::uint32_t>(index));
     if (partial) work.owned_triangle.push_back(owned ? 1 : 0);
   }
-  for (std::size_t v = 0; v < nv; ++v) weld.unreferenced += input_used[v] == 0 && work.owns_vertex(remap[v]);
+  for (std::size_t v = 0; v < nv; ++v) {
+    poll_progress(v);
+    weld.unreferenced += input_used[v] == 0 && work.owns_vertex(remap[v]);
+  }
   return work;
 }
 

@@ -32,3 +32,6 @@ endif()
 
 # The PLY record encoders that every PLY writer shares (src/io/mesh_encode.hpp).
 saddle_add_test(test_mesh_encode ${CMAKE_CURRENT_LIST_DIR}/test_mesh_encode.cpp)
+
+# The readers through chunks of every size give what one chunk of the whole file gives.
+saddle_add_test(test_mesh_chunked_read ${CMAKE_CURRENT_LIST_DIR}/test_mesh_chunked_read.cpp)

@@ -91,19 +91,22 @@ TEST(StreamedVerify, ExtractedMeshesGiveTheInMemoryReport) {
     const Mesh mesh = extract(volume, iso);
     ASSERT_GT(mesh.triangles.size(), 100u) << name;
     // The demo volume's world frame (spacing 2/39, origin -1) rounds some vertices a hair outside
-    // their cells: its self-intersections are searched on a uniform grid, which needs the whole mesh.
+    // their cells: its self-intersections are searched on a uniform grid, streamed as the pairs
+    // of overlapping boxes each slab owns.
     const bool by_cell = verify_mesh(volume, iso, mesh).find("self_intersections")->summary.find("within a cell") !=
                          std::string::npos;
     EXPECT_EQ(by_cell, name.rfind("demo", 0) != 0) << name;
-    expect_same_reports(volume, iso, mesh, {}, name, by_cell);
+    expect_same_reports(volume, iso, mesh, {}, name);
     VerifyOptions index;
     index.frame = Frame::index;
     index.normals = NormalDirection::toward_increasing;  // fails the normals check
+    // Read as indices, the demo's world positions put its cells at odds with the truth's
+    // partition, which is compared in memory.
     expect_same_reports(volume, iso, mesh, index, name + ", index frame, wrong normals", by_cell);
     VerifyOptions subset;
     subset.subset = true;
     subset.check_geometry = false;
-    expect_same_reports(volume, iso, mesh, subset, name + ", subset", by_cell);
+    expect_same_reports(volume, iso, mesh, subset, name + ", subset");
     VerifyOptions no_pairs;
     no_pairs.check_self_intersections = false;
     expect_same_reports(volume, iso, mesh, no_pairs, name + ", no self-intersections");
