@@ -68,17 +68,56 @@ std::string gib_text(std::uint64_t bytes) {
   // Rounded up, so that a minimum printed this way is enough.
   const double gib = static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 30);
   if (gib >= 1.0) return fmt::format("{:.1f}G", std::ceil(gib * 10.0) / 10.0);
+  if (bytes < (std::uint64_t{1} << 20))
+    return fmt::format("{:.0f}K", std::ceil(static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 10)));
   return fmt::format("{:.0f}M", std::ceil(static_cast<double>(bytes) / static_cast<double>(std::uint64_t{1} << 20)));
 }
 
-// What a streamed verification holds besides the library's working memory: the mesh (12
-// bytes per vertex and per triangle), the source's decoder and the program itself (code,
-// libraries, the thread pool: measured at about 20 MB resident, taken as 32 MiB).
-std::uint64_t streamed_held_bytes(const MeshCounts& mesh, const SlabSource& source) {
-  return 12 * mesh.vertices + 12 * mesh.triangles + source.working_bytes() + (std::uint64_t{32} << 20);
+// The mesh as read, held whole for the checks: its arrays as allocated (12 bytes per vertex
+// and per triangle, 12 more per vertex with normals, 4 with values).
+std::uint64_t mesh_bytes(const Mesh& mesh) {
+  return sizeof(Vec3f) * (mesh.positions.capacity() + mesh.normals.capacity()) +
+         sizeof(float) * mesh.values.capacity() + sizeof(Triangle) * mesh.triangles.capacity() +
+         sizeof(std::uint32_t) * (mesh.vertex_component.capacity() + mesh.triangle_component.capacity());
+}
+
+// What reading the mesh holds at its peak besides the finished arrays. PLY, OBJ, STL and OFF
+// are read through a window of about 1 MiB (taken as 4 MiB, for a long record); PLY and OFF
+// size their arrays from the header, while OBJ and STL grow theirs (the last growth holds the
+// old array beside the new one: half the final size more) and STL welds through a table of 4
+// bytes per slot, at most four slots per vertex. VTP and GLB, and files whose format is
+// recognised only from their bytes, are mapped whole.
+std::uint64_t reading_extra_bytes(const std::string& path, const Mesh& mesh, std::uint64_t file_size) {
+  constexpr std::uint64_t kWindow = std::uint64_t{4} << 20;
+  const std::optional<MeshFormat> format = mesh_format_from_path(path);
+  if (!format || *format == MeshFormat::vtp || *format == MeshFormat::glb) return file_size;
+  if (*format == MeshFormat::ply || *format == MeshFormat::off) return kWindow;
+  const std::uint64_t growth = mesh_bytes(mesh) / 2;
+  const std::uint64_t table = *format == MeshFormat::stl ? 16 * static_cast<std::uint64_t>(mesh.positions.size()) : 0;
+  return kWindow + growth + table;
+}
+
+// What a streamed verification holds besides the library's working memory: the mesh, the
+// source's decoder and the program itself (code, libraries, the thread pool: measured at
+// about 20 MB resident, taken as 32 MiB).
+std::uint64_t streamed_held_bytes(const Mesh& mesh, const SlabSource& source) {
+  return mesh_bytes(mesh) + source.working_bytes() + (std::uint64_t{32} << 20);
 }
 
 int print_report(const VerifyReport& report, const VerifyArgs& args);
+
+// The mesh alone does not fit: the streamed checks hold it whole (it is not spilled to disk).
+// `needed`: the whole need once the mesh is read, or (from a PLY header, before) nullopt.
+[[noreturn]] void refuse_mesh(const std::string& mesh_path, const MeshCounts& counts, std::uint64_t mesh,
+                              std::optional<std::uint64_t> needed, std::uint64_t limit) {
+  throw Error(ErrorCode::too_large, mesh_path,
+              fmt::format("the mesh is held whole while it is checked: {} vertices and {} triangles take {} "
+                          "(12 bytes per vertex and per triangle, more with normals or values), over "
+                          "--memory-limit {}",
+                          counts.vertices, counts.triangles, gib_text(mesh), gib_text(limit)),
+              needed ? fmt::format("use --memory-limit {} or more", gib_text(*needed))
+                     : fmt::format("use --memory-limit {} or more; the checks' slabs come on top", gib_text(mesh)));
+}
 
 [[noreturn]] void refuse_limit(const std::string& mesh_path, std::uint64_t needed, std::uint64_t limit) {
   throw Error(ErrorCode::too_large, mesh_path,
@@ -198,16 +237,24 @@ int run_verify(const VerifyArgs& args) {
     std::vector<NamedFile> inputs = volume_inputs(args.volume, source->info().files);
     inputs.push_back(mesh_input);
     require_outputs_spare_inputs(outputs, inputs);
+    // A PLY header tells the mesh's size: a mesh that alone exceeds the limit is refused
+    // before it is read.
+    if (const std::optional<MeshCounts> counts = ply_header_counts(args.mesh)) {
+      const std::uint64_t mesh_size = 12 * counts->vertices + 12 * counts->triangles;
+      if (mesh_size > limit) refuse_mesh(args.mesh, *counts, mesh_size, std::nullopt, limit);
+    }
     // The minimum depends on where the triangles lie: judged once the mesh is read.
     const Mesh mesh = read_mesh(args.mesh);
-    const std::uint64_t held = streamed_held_bytes({mesh.positions.size(), mesh.triangles.size()}, *source);
-    // While it is read, the mesh file is mapped besides the mesh being decoded (the peak of a
-    // large mesh's run, when it exceeds the checks' slabs).
+    const std::uint64_t held = streamed_held_bytes(mesh, *source);
     std::error_code size_error;
     const std::uint64_t file = std::filesystem::file_size(args.mesh, size_error);
-    const std::uint64_t reading = held + (size_error ? 0 : file);
+    const std::uint64_t reading = held + reading_extra_bytes(args.mesh, mesh, size_error ? 0 : file);
     const std::uint64_t needed = std::max(reading, held + verify_streaming_minimum(source->geometry(), mesh, options));
-    if (needed > limit) refuse_limit(args.mesh, needed, limit);
+    if (needed > limit) {
+      const MeshCounts counts{mesh.positions.size(), mesh.triangles.size()};
+      if (mesh_bytes(mesh) > limit) refuse_mesh(args.mesh, counts, mesh_bytes(mesh), needed, limit);
+      refuse_limit(args.mesh, needed, limit);
+    }
     options.memory_limit = limit - held;
     ProgressBar verify_bar("saddle: verifying", true);
     options.progress = verify_bar.callback();
