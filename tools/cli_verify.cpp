@@ -85,7 +85,7 @@ std::uint64_t mesh_bytes(const Mesh& mesh) {
 // are read through a window of about 1 MiB (taken as 4 MiB, for a long record); PLY and OFF
 // size their arrays from the header, while OBJ and STL grow theirs (the last growth holds the
 // old array beside the new one: half the final size more) and STL welds through a table of 4
-// bytes per slot, at most four slots per vertex. VTP and GLB, and files whose format is
+// bytes per slot, at most four slots per vertex, six while the table grows (old and new). VTP and GLB, and files whose format is
 // recognised only from their bytes, are mapped whole.
 std::uint64_t reading_extra_bytes(const std::string& path, const Mesh& mesh, std::uint64_t file_size) {
   constexpr std::uint64_t kWindow = std::uint64_t{4} << 20;
@@ -93,7 +93,7 @@ std::uint64_t reading_extra_bytes(const std::string& path, const Mesh& mesh, std
   if (!format || *format == MeshFormat::vtp || *format == MeshFormat::glb) return file_size;
   if (*format == MeshFormat::ply || *format == MeshFormat::off) return kWindow;
   const std::uint64_t growth = mesh_bytes(mesh) / 2;
-  const std::uint64_t table = *format == MeshFormat::stl ? 16 * static_cast<std::uint64_t>(mesh.positions.size()) : 0;
+  const std::uint64_t table = *format == MeshFormat::stl ? 24 * static_cast<std::uint64_t>(mesh.positions.size()) : 0;
   return kWindow + growth + table;
 }
 
