@@ -26,6 +26,10 @@
 #include <utility>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "saddle/error.hpp"
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
@@ -270,7 +274,50 @@ py::object extract_view(const VolumeView& view, double iso, const std::string& m
 
 // Smallest and largest finite sample, in one pass (NaN and Inf are left to the library's scan,
 // which names the first one). Comparisons ignore NaN; a pass that met an infinity is redone
-// skipping them.
+// skipping them. Only needed for the default level (and to tell a level outside the range from
+// an empty surface): a given level is checked by the extraction itself.
+template <class T>
+void row_range(const T* row, std::int64_t n, T& lo, T& hi) {
+  std::int64_t i = 0;
+#if defined(__SSE2__)
+  // minps/maxps (minpd/maxpd) return their second operand when the first is NaN, so NaN
+  // samples are skipped as the comparisons below skip them.
+  if constexpr (std::is_same_v<T, float>) {
+    __m128 l0 = _mm_set1_ps(lo), l1 = l0, h0 = _mm_set1_ps(hi), h1 = h0;
+    for (; i + 8 <= n; i += 8) {
+      const __m128 a = _mm_loadu_ps(row + i), b = _mm_loadu_ps(row + i + 4);
+      l0 = _mm_min_ps(a, l0);
+      l1 = _mm_min_ps(b, l1);
+      h0 = _mm_max_ps(a, h0);
+      h1 = _mm_max_ps(b, h1);
+    }
+    alignas(16) float l[4], h[4];
+    _mm_store_ps(l, _mm_min_ps(l0, l1));
+    _mm_store_ps(h, _mm_max_ps(h0, h1));
+    for (int k = 0; k < 4; ++k) lo = l[k] < lo ? l[k] : lo, hi = h[k] > hi ? h[k] : hi;
+  } else if constexpr (std::is_same_v<T, double>) {
+    __m128d l0 = _mm_set1_pd(lo), l1 = l0, h0 = _mm_set1_pd(hi), h1 = h0;
+    for (; i + 4 <= n; i += 4) {
+      const __m128d a = _mm_loadu_pd(row + i), b = _mm_loadu_pd(row + i + 2);
+      l0 = _mm_min_pd(a, l0);
+      l1 = _mm_min_pd(b, l1);
+      h0 = _mm_max_pd(a, h0);
+      h1 = _mm_max_pd(b, h1);
+    }
+    alignas(16) double l[2], h[2];
+    _mm_store_pd(l, _mm_min_pd(l0, l1));
+    _mm_store_pd(h, _mm_max_pd(h0, h1));
+    for (int k = 0; k < 2; ++k) lo = l[k] < lo ? l[k] : lo, hi = h[k] > hi ? h[k] : hi;
+  }
+#endif
+  // Integers: a min/max reduction the compiler vectorises.
+  for (; i < n; ++i) {
+    const T v = row[i];
+    lo = v < lo ? v : lo;
+    hi = v > hi ? v : hi;
+  }
+}
+
 template <class T, bool skip_infinite>
 std::pair<double, double> sample_range(const Samples& s) {
   T lo = std::numeric_limits<T>::max(), hi = std::numeric_limits<T>::lowest();
@@ -279,24 +326,12 @@ std::pair<double, double> sample_range(const Samples& s) {
     for (std::int64_t j = 0; j < s.dims[1]; ++j) {
       const T* row = reinterpret_cast<const T*>(s.data) + (j * s.strides[1] + k * s.strides[2]);
       const std::int64_t step = s.strides[0];
-      std::int64_t i = 0;
       if (step == 1 && !skip_infinite) {
-        // Eight independent lanes: the compiler keeps them in one vector register.
-        T lo8[8], hi8[8];
-        for (int l = 0; l < 8; ++l) lo8[l] = lo, hi8[l] = hi;
-        for (; i + 8 <= s.dims[0]; i += 8)
-          for (int l = 0; l < 8; ++l) {
-            const T v = row[i + l];
-            lo8[l] = v < lo8[l] ? v : lo8[l];
-            hi8[l] = v > hi8[l] ? v : hi8[l];
-          }
-        for (int l = 0; l < 8; ++l) {
-          lo = lo8[l] < lo ? lo8[l] : lo;
-          hi = hi8[l] > hi ? hi8[l] : hi;
-        }
-        any = any || i > 0;
+        row_range(row, s.dims[0], lo, hi);
+        any = true;
+        continue;
       }
-      for (; i < s.dims[0]; ++i) {
+      for (std::int64_t i = 0; i < s.dims[0]; ++i) {
         const T v = row[i * step];
         if constexpr (skip_infinite) {
           if (!std::isfinite(v)) continue;
@@ -343,16 +378,25 @@ py::tuple marching_cubes_array(const py::array& full, const py::array& array, st
   o.threads = threads;
   o.progress = progress_of(watch);
   auto result = std::make_unique<PyMesh>();
-  const std::pair<double, double> range = released(
-      watch, [&] { return with_sample_type(whole.type, [&](auto tag) { return finite_range<decltype(tag)>(whole); }); });
+  const auto range_of_whole = [&] {
+    return released(watch, [&] {
+      return with_sample_type(whole.type, [&](auto tag) { return finite_range<decltype(tag)>(whole); });
+    });
+  };
+  const auto require_in_range = [](double iso, const std::pair<double, double>& range) {
+    if (iso < range.first || iso > range.second)
+      throw py::value_error("Surface level must be within volume data range.");
+  };
   double iso = 0.0;
   if (!level) {
     // No finite sample: any threshold lets the library name the first non-finite one.
+    const std::pair<double, double> range = range_of_whole();
     iso = std::isnan(range.first) ? 0.0 : 0.5 * (range.first + range.second);
   } else {
     iso = *level;
-    if (iso < range.first || iso > range.second)
-      throw py::value_error("Surface level must be within volume data range.");
+    // An infinite level is outside the range (scikit-image's message, not the library's
+    // "not a finite threshold"); NaN passes scikit-image's check and the library refuses it.
+    if (std::isinf(iso)) require_in_range(iso, range_of_whole());
   }
   released(watch, [&] {
     const VolumeView mask_view = m ? view_of_samples(*m, Geometry{}) : VolumeView{};
@@ -365,6 +409,10 @@ py::tuple marching_cubes_array(const py::array& full, const py::array& array, st
                   "use saddle.extract, whose faces are uint32");
     return 0;
   });
+  // A surface has a black (>= level) and a white (< level) sample, so a level that gives one
+  // lies in the data range: the range is only read when the surface is empty, to tell
+  // scikit-image's two errors apart (the Python layer raises "No surface found").
+  if (level && result->mesh.vertex_count() == 0) require_in_range(iso, range_of_whole());
   py::object owner = py::cast(std::move(result));
   Mesh& mesh = owner.cast<PyMesh&>().mesh;
   const std::size_t nv = mesh.vertex_count(), nt = mesh.triangle_count();
