@@ -8,8 +8,13 @@ Each (volume, tool, threads) runs in a fresh process: a first call, then `repeat
 reported are the median time of those and, for the first call, the peak resident memory of
 the process (VmHWM, reset once the volume is built) minus its resident memory before the call:
 the call's own memory (outputs, conversions, working set), as a script that meshes one volume
-sees it. Every tool returns what scikit-image returns — vertices, faces, normals as NumPy
-arrays — so the conversions each needs are timed with it:
+sees it. Memory is measured twice, in two processes: `extra_mb` after one call of the same
+tool on an 8^3 volume (the library's code is then paged in and its one-time set-up done, so
+what remains is the call's allocations), and `cold_mb` for the very first call of the process
+(which also counts the pages of the tool's compiled code it is the first to touch: file-backed
+memory that every process using the library shares). Every tool returns what scikit-image
+returns — vertices, faces, normals as NumPy arrays — so the conversions each needs are timed
+with it:
 
   saddle    saddle.marching_cubes(volume, level)                    (normals always computed)
   skimage   skimage.measure.marching_cubes(volume, level, method='lewiner')   (one thread)
@@ -111,7 +116,16 @@ def peak_rss():
             if line.startswith("VmHWM:"):
                 return int(line.split()[1]) * 1024
 
-# Memory: the first call in this process, from a high-water mark reset once the volume is
+if %(warm)r:
+    # One call on a small volume of the same sample type first (a surface through every
+    # cell), so that the code is paged in and one-time set-up done.
+    whole, saved = volume, level
+    volume, level = (np.indices((8, 8, 8)).sum(0) %% 5).astype(whole.dtype), 2.5
+    run()
+    volume, level = whole, saved
+    del whole
+
+# Memory: the first call on this volume, from a high-water mark reset once the volume is
 # built (Linux: 5 resets it); later calls would reuse what the allocator kept from it.
 with open("/proc/self/clear_refs", "w") as f:
     f.write("5")
@@ -126,18 +140,25 @@ for _ in range(repeat):
     result = run()
     times.append(time.perf_counter() - t)
     del result
-print(json.dumps({"median": statistics.median(times), "triangles": triangles, "extra_mb": (peak - base) / 1e6}))
+print(json.dumps({"median": statistics.median(times) if times else None, "triangles": triangles,
+                  "extra_mb": (peak - base) / 1e6}))
 """
 
 
-def measure(volume, tool, threads, repeat):
+def child(volume, tool, threads, repeat, warm):
     expr, level = VOLUMES[volume]
     code = CHILD % {"real": REAL, "volume": expr, "level": level, "tool": tool, "threads": threads,
-                    "repeat": repeat}
+                    "repeat": repeat, "warm": warm}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     if out.returncode != 0:
         raise RuntimeError(f"{volume} {tool} {threads}: {out.stderr.strip()}")
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def measure(volume, tool, threads, repeat):
+    r = child(volume, tool, threads, repeat, True)
+    r["cold_mb"] = child(volume, tool, threads, 0, False)["extra_mb"]
+    return r
 
 
 
@@ -158,7 +179,8 @@ def main():
             s, k, v = r["saddle"], r["skimage"], r["vtk"]
             print(f"| {volume} | {threads} | {s['median'] * 1e3:.1f} | {k['median'] * 1e3:.1f} | "
                   f"{v['median'] * 1e3:.1f} | {k['median'] / s['median']:.1f}x | {s['median'] / v['median']:.2f} | "
-                  f"{s['extra_mb']:.0f} / {k['extra_mb']:.0f} / {v['extra_mb']:.0f} | "
+                  f"{s['extra_mb']:.1f} / {k['extra_mb']:.1f} / {v['extra_mb']:.1f} | "
+                  f"{s['cold_mb']:.1f} / {k['cold_mb']:.1f} / {v['cold_mb']:.1f} | "
                   f"{s['triangles']:,} / {k['triangles']:,} / {v['triangles']:,} |", flush=True)
     if "--json" in sys.argv:
         with open(sys.argv[sys.argv.index("--json") + 1], "w") as f:
@@ -168,6 +190,6 @@ def main():
 
 if __name__ == "__main__":
     print("| volume | threads | saddle ms | skimage ms | VTK FE ms | skimage / saddle | saddle / VTK | "
-          "extra MB saddle / skimage / VTK | triangles saddle / skimage / VTK |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "extra MB saddle / skimage / VTK | first-call MB saddle / skimage / VTK | triangles saddle / skimage / VTK |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     main()

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -110,6 +111,33 @@ TEST(ArrayOrder, IsTheExtractMeshInReversedColumnsWithScikitImageValuesForEveryM
         expect_equal(extract_array_order(vol.view(), 60.5, o), expected(vol.view(), 60.5, method, descent, nullptr),
                      what);
       }
+  }
+}
+
+// The normals are extract()'s index-frame normals (toward decreasing values), bit for bit, with
+// their columns reversed, for both windings (the 'ascent' run is flipped and its normals
+// negated back), on the grid's faces too, where the pass takes its general path.
+TEST(ArrayOrder, NormalsAreExtractsIndexFrameNormalsBitForBitInReversedColumns) {
+  for (ScalarType type : {ScalarType::u8, ScalarType::u32, ScalarType::f32, ScalarType::f64}) {
+    const Volume vol = wavy(type);
+    ExtractOptions e;
+    e.normals = true;
+    e.frame = Frame::index;
+    const Mesh ref = extract(vol.view(), 60.5, e);
+    for (bool descent : {true, false}) {
+      ArrayOrderOptions o;
+      o.descent = descent;
+      const Mesh m = extract_array_order(vol.view(), 60.5, o);
+      ASSERT_EQ(m.vertex_count(), ref.vertex_count());
+      bool same = true;
+      for (std::size_t v = 0; v < m.vertex_count(); ++v)
+        for (std::size_t a = 0; a < 3; ++a) {
+          const float want = ref.normals[v][2 - a];
+          same = same && std::memcmp(&m.normals[v][a], &want, sizeof want) == 0 &&
+                 m.positions[v][a] == ref.positions[v][2 - a];
+        }
+      EXPECT_TRUE(same) << scalar_name(type) << (descent ? " descent" : " ascent");
+    }
   }
 }
 
