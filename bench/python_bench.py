@@ -126,7 +126,11 @@ if %(warm)r:
     del whole
 
 # Memory: the first call on this volume, from a high-water mark reset once the volume is
-# built (Linux: 5 resets it); later calls would reuse what the allocator kept from it.
+# built (Linux: 5 resets it); later calls would reuse what the allocator kept from it. The
+# heap's free pages (the temporaries that built the volume) go back to the system first:
+# otherwise a call would reuse them without raising the mark, and count less than it uses.
+import ctypes
+ctypes.CDLL("libc.so.6").malloc_trim(0)
 with open("/proc/self/clear_refs", "w") as f:
     f.write("5")
 base = rss()
