@@ -40,3 +40,15 @@ def replace_block(path, name, lines):
     else:
         text += "\n" + block + "\n"
     open(path, "w").write(text)
+
+
+def saddle_bench(exe, args):
+    """One saddle_bench process: its JSON line as a dict, or None (with the reason on stderr)
+    when it fails, e.g. a build without VTK asked for a VTK method."""
+    import json
+    import subprocess
+    out = subprocess.run([exe] + args, capture_output=True, text=True)
+    if out.returncode != 0:
+        print("skipped", " ".join(args), out.stderr.strip(), file=sys.stderr)
+        return None
+    return json.loads(out.stdout.strip().splitlines()[-1])

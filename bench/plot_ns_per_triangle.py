@@ -10,10 +10,10 @@ average before and after) and bench/ns_per_triangle.png (drawn with matplotlib; 
 python3-matplotlib, installed by scripts/install-deps.sh --bench), and rewrites the table
 between the BEGIN/END NS PER TRIANGLE markers of bench/README.md.
 """
-import json, os, platform, subprocess, sys, datetime
+import json, os, platform, sys, datetime
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import cpu_model, load, option, replace_block  # noqa: E402
+from bench_common import cpu_model, load, option, replace_block, saddle_bench  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 METHODS = ["saddle", "mc", "vtk-flying-edges"]
@@ -31,13 +31,10 @@ def measure(build):
     for n in sizes:
         for threads in (1, 2):
             for m in METHODS:
-                args = [exe, "--volume", volume, "--n", str(n), "--method", m, "--threads", str(threads),
-                        "--repeat", repeat]
-                out = subprocess.run(args, capture_output=True, text=True)
-                if out.returncode != 0:
-                    print("skipped", n, m, threads, out.stderr.strip(), file=sys.stderr)
+                d = saddle_bench(exe, ["--volume", volume, "--n", str(n), "--method", m, "--threads", str(threads),
+                                       "--repeat", repeat])
+                if d is None:
                     continue
-                d = json.loads(out.stdout.strip().splitlines()[-1])
                 data["rows"].append(d)
                 print(f'{volume} {n}³ {m:18} t{threads} {d["median_seconds"]*1e3:9.1f} ms '
                       f'{1e9 * d["median_seconds"] / max(d["triangles"], 1):6.1f} ns/tri', flush=True)

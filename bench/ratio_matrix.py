@@ -15,11 +15,10 @@ import datetime
 import json
 import os
 import platform
-import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_common import cpu_model, load, option, replace_block  # noqa: E402
+from bench_common import cpu_model, load, option, replace_block, saddle_bench  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REAL_DIR = os.path.abspath(os.path.join(HERE, "..", "tests", "data", "real"))
@@ -28,14 +27,6 @@ REAL_ISO = {"bucky/Bucky.raw": 128, "nucleon/nucleon.nrrd": 128, "headsq/quarter
             "HeadMRVolume/HeadMRVolume.mhd": 100, "frogtissue/frogtissue.mhd": 2.5, "ironProt/ironProt.vtk": 128,
             "carotid/carotid.vtk": 200, "hydrogen/hydrogen.vti": 0.05, "avg152T1/avg152T1_RL_nifti.nii.gz": 100}
 METHODS = ["saddle", "vtk-flying-edges"]
-
-
-def run(exe, args):
-    out = subprocess.run([exe] + args, capture_output=True, text=True)
-    if out.returncode != 0:
-        print("skipped", " ".join(args), out.stderr.strip(), file=sys.stderr)
-        return None
-    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def configs(sizes, quick):
@@ -63,7 +54,7 @@ def measure(build):
                     args += ["--volume", volume, "--n", str(n)]
                 else:
                     args += ["--volume", os.path.join(REAL_DIR, volume), "--iso", str(REAL_ISO[volume])]
-                d = run(exe, args)
+                d = saddle_bench(exe, args)
                 if d is None:
                     continue
                 d["label"] = f"{volume} {n}³" if n else volume

@@ -41,6 +41,19 @@ bool seg_tri(const P& s0, const P& s1, const P& a, const P& b, const P& c) {
   return CGAL::do_intersect(s, K::Triangle_3(a, b, c));
 }
 
+// The sign of an orientation determinant `det` computed in double from float input, when
+// Shewchuk's static error bound for orient3d certifies it against the determinant's
+// `permanent` (the same sum with every product taken in absolute value); 0 when it cannot.
+// Far from underflow the bound is rigorous; near it, the sign is left to the exact test.
+int certified_sign(double det, double permanent) {
+  constexpr double eps = 0x1p-53;
+  constexpr double bound = (7.0 + 56.0 * eps) * eps;
+  if (!(permanent > 0x1p-900)) return 0;
+  if (det > bound * permanent) return 1;
+  if (-det > bound * permanent) return -1;
+  return 0;
+}
+
 // Sign of the orientation determinant of (a, b, c, d) when plain double arithmetic
 // certifies it (Shewchuk's static error bound for orient3d, on double input: float positions
 // convert exactly), 0 when it cannot: the caller then asks the exact predicates. Most pairs of
@@ -55,13 +68,7 @@ int certain_orientation(const Vec3f& a, const Vec3f& b, const Vec3f& c, const Ve
   const double permanent = (std::abs(bdxcdy) + std::abs(cdxbdy)) * std::abs(adz) +
                            (std::abs(cdxady) + std::abs(adxcdy)) * std::abs(bdz) +
                            (std::abs(adxbdy) + std::abs(bdxady)) * std::abs(cdz);
-  constexpr double eps = 0x1p-53;
-  constexpr double bound = (7.0 + 56.0 * eps) * eps;
-  // Far from underflow the bound is rigorous; near it, leave the sign to the exact test.
-  if (!(permanent > 0x1p-900)) return 0;
-  if (det > bound * permanent) return 1;
-  if (-det > bound * permanent) return -1;
-  return 0;
+  return certified_sign(det, permanent);
 }
 
 // True when the vertices of `q` other than those shared with `p` lie certainly, strictly on
@@ -163,12 +170,7 @@ int certain_side(const TriangleFilter& f, const Vec3f& q) {
   const double dx = double(q[0]) - f.a[0], dy = double(q[1]) - f.a[1], dz = double(q[2]) - f.a[2];
   const double det = dx * f.m[0] + dy * f.m[1] + dz * f.m[2];
   const double permanent = f.pm[0] * std::abs(dx) + f.pm[1] * std::abs(dy) + f.pm[2] * std::abs(dz);
-  constexpr double eps = 0x1p-53;
-  constexpr double bound = (7.0 + 56.0 * eps) * eps;
-  if (!(permanent > 0x1p-900)) return 0;
-  if (det > bound * permanent) return 1;
-  if (-det > bound * permanent) return -1;
-  return 0;
+  return certified_sign(det, permanent);
 }
 
 // Does segment (p, q) certainly miss triangle t? sp and sq are the certain sides of p and q
