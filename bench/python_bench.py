@@ -26,12 +26,8 @@ their own sample types (scikit-image converts to float32 itself, which is timed)
 """
 import json
 import os
-import platform
-import resource
-import statistics
 import subprocess
 import sys
-import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_common import cpu_model  # noqa: E402
