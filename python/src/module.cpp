@@ -208,6 +208,8 @@ struct PyMesh {
   ExtractStats stats;
 };
 
+// `data` is the buffer's first element cast to its scalar (never `buffer.data()->data()`: an
+// empty mesh's buffers are null, and a member call on null is undefined behaviour).
 template <class T>
 py::array view_of(const py::object& owner, T* data, std::size_t rows, std::size_t cols, const py::dtype& dt) {
   const auto item = static_cast<py::ssize_t>(sizeof(T));
@@ -416,10 +418,10 @@ py::tuple marching_cubes_array(const py::array& full, const py::array& array, st
   py::object owner = py::cast(std::move(result));
   Mesh& mesh = owner.cast<PyMesh&>().mesh;
   const std::size_t nv = mesh.vertex_count(), nt = mesh.triangle_count();
-  return py::make_tuple(owner, view_of(owner, mesh.positions.data()->data(), nv, 3, py::dtype::of<float>()),
+  return py::make_tuple(owner, view_of(owner, reinterpret_cast<float*>(mesh.positions.data()), nv, 3, py::dtype::of<float>()),
                         view_of(owner, reinterpret_cast<std::int32_t*>(mesh.triangles.data()), nt, 3,
                                 py::dtype::of<std::int32_t>()),
-                        view_of(owner, mesh.normals.data()->data(), nv, 3, py::dtype::of<float>()),
+                        view_of(owner, reinterpret_cast<float*>(mesh.normals.data()), nv, 3, py::dtype::of<float>()),
                         view_of(owner, mesh.values.data(), nv, 1, py::dtype::of<float>()));
 }
 
@@ -595,16 +597,16 @@ PYBIND11_MODULE(_saddle, m) {
   py::class_<PyMesh>(m, "Mesh", py::module_local())
       .def_property_readonly("vertices", [](py::object self) {
         Mesh& mesh = self.cast<PyMesh&>().mesh;
-        return view_of(self, mesh.positions.data()->data(), mesh.vertex_count(), 3, py::dtype::of<float>());
+        return view_of(self, reinterpret_cast<float*>(mesh.positions.data()), mesh.vertex_count(), 3, py::dtype::of<float>());
       })
       .def_property_readonly("faces", [](py::object self) {
         Mesh& mesh = self.cast<PyMesh&>().mesh;
-        return view_of(self, mesh.triangles.data()->data(), mesh.triangle_count(), 3, py::dtype::of<std::uint32_t>());
+        return view_of(self, reinterpret_cast<std::uint32_t*>(mesh.triangles.data()), mesh.triangle_count(), 3, py::dtype::of<std::uint32_t>());
       })
       .def_property_readonly("normals", [](py::object self) -> py::object {
         Mesh& mesh = self.cast<PyMesh&>().mesh;
         if (!mesh.has_normals()) return py::none();
-        return view_of(self, mesh.normals.data()->data(), mesh.vertex_count(), 3, py::dtype::of<float>());
+        return view_of(self, reinterpret_cast<float*>(mesh.normals.data()), mesh.vertex_count(), 3, py::dtype::of<float>());
       })
       .def_property_readonly("values", [](py::object self) -> py::object {
         Mesh& mesh = self.cast<PyMesh&>().mesh;

@@ -80,3 +80,11 @@ def test_write_mesh_accepts_marching_cubes_tuples(tmp_path):
     np.testing.assert_array_equal(back.faces, faces)
     np.testing.assert_array_equal(back.normals, normals)
     np.testing.assert_array_equal(back.values, values)
+
+
+def test_an_empty_surface_gives_empty_arrays_of_the_mesh_dtypes():
+    # An empty mesh's buffers are null: the arrays are still (0, 3) views of the right dtypes
+    # (under the sanitizers this is the check that no null buffer is dereferenced).
+    mesh = saddle.extract(np.zeros((4, 4, 4), np.float32), 0.5)
+    assert mesh.vertices.shape == (0, 3) and mesh.vertices.dtype == np.float32
+    assert mesh.faces.shape == (0, 3) and mesh.faces.dtype == np.uint32
