@@ -44,6 +44,10 @@ Check = _saddle.Check
 Cancelled = _saddle.Cancelled
 
 _SUPPORTED = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", "float64", "bool")
+# The same types as (kind, itemsize): read from the dtype without building its name, which
+# NumPy assembles in Python on every access.
+_SUPPORTED_KINDS = frozenset({("u", 1), ("i", 1), ("u", 2), ("i", 2), ("u", 4), ("i", 4), ("f", 4), ("f", 8),
+                              ("b", 1)})
 _IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 _METHODS = {"saddle": "saddle", "lewiner": "saddle", "lorensen": "saddle", "greedy": "greedy", "mc": "mc"}
 
@@ -80,7 +84,7 @@ def _samples(volume, convert):
         a = a.copy()
     if a.dtype == _np.bool_:
         return a.view(_np.uint8)
-    if a.dtype.name in _SUPPORTED and a.dtype.isnative:
+    if (a.dtype.kind, a.dtype.itemsize) in _SUPPORTED_KINDS and a.dtype.isnative:
         return a
     if not convert:
         raise ValueError(

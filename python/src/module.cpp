@@ -110,7 +110,7 @@ Samples samples_of(const py::array& a) {
     throw Error(ErrorCode::usage, "volume",
                 "unsupported sample type " + std::string(py::str(a.dtype())),
                 "use uint8, int8, uint16, int16, uint32, int32, float32, float64 or bool");
-  if (a.dtype().attr("byteorder").cast<std::string>() == ">")
+  if (a.dtype().byteorder() == '>')  // read from the descriptor: no attribute name to allocate
     throw Error(ErrorCode::usage, "volume", "the samples are big-endian",
                 "convert with array.astype(array.dtype.newbyteorder('='))");
   Samples s;
