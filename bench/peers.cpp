@@ -37,6 +37,11 @@ std::uint64_t peak_rss_bytes() {
     if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
   return 0;
 }
+long minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
 std::uint64_t rss_bytes() {
   std::ifstream status("/proc/self/status");
   std::string line;
@@ -85,6 +90,7 @@ int main(int argc, char** argv) {
   const double t = iso.value_or(default_iso(volume));
   const std::uint64_t rss_before = rss_bytes();
   std::vector<double> times;
+  std::vector<long> faults;  // minor page faults of each run
   std::uint64_t triangles = 0, vertices = 0;
   double octree_seconds = 0.0;
   std::uint64_t octree_bytes = 0;
@@ -101,9 +107,11 @@ int main(int argc, char** argv) {
       octree_bytes = ex->octree_bytes();
     }
     for (int r = 0; r < repeat; ++r) {
+      const long f0 = minor_faults();
       const auto a = clock::now();
       saddle::Mesh m = ex ? ex->extract(t, o) : saddle::extract(v, t, o);
       times.push_back(std::chrono::duration<double>(clock::now() - a).count());
+      faults.push_back(minor_faults() - f0);
       triangles = m.triangle_count();
       vertices = m.vertex_count();
     }
@@ -119,6 +127,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     times = r.times;
+    faults = r.faults;
     triangles = r.triangles;
     vertices = r.vertices;
 #else
@@ -129,12 +138,15 @@ int main(int argc, char** argv) {
   std::vector<double> warm(times.begin() + (times.size() > 1 ? 1 : 0), times.end());
   std::sort(warm.begin(), warm.end());
   const double median = warm[warm.size() / 2];
+  std::vector<long> warm_faults(faults.begin() + (faults.size() > 1 ? 1 : 0), faults.end());
+  std::sort(warm_faults.begin(), warm_faults.end());
   std::printf("%s\n", fmt::format(R"({{"volume":"{}","n":{},"iso":{},"method":"{}","threads":{},"octree":{},)"
                                   R"("cold_seconds":{:.6f},"median_seconds":{:.6f},"min_seconds":{:.6f},"triangles":{},)"
                                   R"("vertices":{},"peak_rss_bytes":{},"rss_before_bytes":{},"volume_bytes":{},"octree_seconds":{:.6f},)"
-                                  R"("octree_bytes":{}}})",
+                                  R"("octree_bytes":{},"cold_faults":{},"median_faults":{},"retained_bytes":{}}})",
                                   volume, n, t, method, threads, octree, times.front(), median, warm.front(), triangles,
-                                  vertices, peak_rss_bytes(), rss_before, v.byte_count(), octree_seconds, octree_bytes)
+                                  vertices, peak_rss_bytes(), rss_before, v.byte_count(), octree_seconds, octree_bytes, faults.front(),
+                                  warm_faults[warm_faults.size() / 2], saddle::retained_working_memory())
                           .c_str());
   return 0;
 }

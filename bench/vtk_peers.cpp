@@ -9,12 +9,21 @@
 #include <vtkPolyData.h>
 #include <vtkSMPTools.h>
 
+#include <sys/resource.h>
+
 #include <chrono>
 
 namespace {
+long minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
+
 template <class Filter>
 void run_filter(vtkImageData* image, double iso, int repeat, VtkRun& out) {
   for (int r = 0; r < repeat; ++r) {
+    const long f0 = minor_faults();
     const auto a = std::chrono::steady_clock::now();
     vtkNew<Filter> f;
     f->SetInputData(image);
@@ -24,6 +33,7 @@ void run_filter(vtkImageData* image, double iso, int repeat, VtkRun& out) {
     f->ComputeScalarsOff();
     f->Update();
     out.times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+    out.faults.push_back(minor_faults() - f0);
     out.triangles = static_cast<std::uint64_t>(f->GetOutput()->GetNumberOfPolys());
     out.vertices = static_cast<std::uint64_t>(f->GetOutput()->GetNumberOfPoints());
   }

@@ -9,6 +9,7 @@
 
 struct VtkRun {
   std::vector<double> times;  // seconds per repetition; empty for an unknown method
+  std::vector<long> faults;   // minor page faults per repetition (getrusage)
   std::uint64_t triangles = 0, vertices = 0;
 };
 

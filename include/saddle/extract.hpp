@@ -156,6 +156,33 @@ struct ArrayOrderOptions {
 Mesh extract_array_order(const VolumeView& volume, double iso, const ArrayOrderOptions& options = {},
                          ExtractStats* stats = nullptr);
 
+// ---- Working memory kept between extractions ----------------------------------------------
+//
+// An extraction's working storage besides its mesh (one 8-byte record per crossed cell, the
+// per-layer counts, and per worker thread a few slices of vertex ids and colours) is kept when
+// the call returns, for the next call to reuse: a warm call then neither allocates it nor pays
+// the page faults of fresh memory (glibc returns large blocks to the system on every free, and
+// a fault costs microseconds on a virtual machine). extract() and extract_array_order() draw
+// from one process-wide pool, each Extractor from its own, freed with it. A pool keeps one
+// workspace per call that ran at once; a call that throws frees its own. Reuse never changes a
+// mesh: every call returns the bytes it would return in a fresh process.
+//
+// Bound: the idle working memory of all pools together stays at or under
+// working_memory_limit() (default kDefaultWorkingMemoryLimit). A call whose workspace does not
+// fit, after its pool's older idle workspaces are freed, frees it when it returns; each call
+// keeps only the records of its own volume's layers, so a smaller volume after a larger one
+// gives most of the larger one's back.
+inline constexpr std::uint64_t kDefaultWorkingMemoryLimit = std::uint64_t{256} << 20;
+// Idle working memory held now, in bytes, by every pool of the process.
+std::uint64_t retained_working_memory() noexcept;
+std::uint64_t working_memory_limit() noexcept;
+// Sets the limit for the workspaces given back from now on (0: keep none); when more than the
+// new limit is idle, all of it is freed at once.
+void set_working_memory_limit(std::uint64_t bytes) noexcept;
+// Frees the idle working memory of every pool (the process-wide one and every Extractor's);
+// returns the bytes freed. Calls running meanwhile keep theirs and give it back as usual.
+std::uint64_t release_working_memory() noexcept;
+
 // Holds a volume's min-max octree so that several thresholds reuse it.
 //
 // Lifetime: the Extractor keeps a view of the samples, not a copy (volumes are often
@@ -169,8 +196,12 @@ Mesh extract_array_order(const VolumeView& volume, double iso, const ArrayOrderO
 // stop them: the constructor then throws Error(cancelled).
 //
 // Thread safety: extract() is const and may be called concurrently from several threads on one
-// Extractor (the octree is only read; each call has its own worker arena and scratch memory);
+// Extractor (the octree is only read; each call has its own worker arena and workspace);
 // every call returns the same mesh it would return alone.
+//
+// Working memory: the Extractor keeps its calls' workspaces between calls (see "Working
+// memory kept between extractions" above), within the process-wide limit, until it is
+// destroyed or release_working_memory() is called.
 class Extractor {
  public:
   // Builds the octree; throws as extract() does for an empty volume, an invalid view or
@@ -189,6 +220,8 @@ class Extractor {
   const VolumeView& volume() const noexcept;
   double octree_build_seconds() const noexcept;
   std::uint64_t octree_bytes() const noexcept;
+  // Idle working memory this Extractor keeps for its next calls, in bytes.
+  std::uint64_t working_memory_bytes() const noexcept;
 
  private:
   struct Impl;

@@ -36,6 +36,7 @@ class LayerIds {
   // the whole index for each of a cell's edges.
   std::int64_t slot(std::int64_t i, std::int64_t j) const { return 3 * (i + nx_ * j); }
   std::uint32_t* data() { return ids_.data(); }
+  std::size_t capacity() const noexcept { return ids_.capacity(); }  // ids held (memory accounting)
   const std::uint32_t* data() const { return ids_.data(); }
 
  private:

@@ -89,11 +89,11 @@ void require_closable(const ExtractOptions& options) {
 // extract/smooth.hpp. Extraction takes the first half of the progress range when vertices are
 // moved afterwards.
 Mesh extract_and_move(const VolumeView& volume, double iso, const ExtractOptions& options,
-                      const accel::CellRows& rows, ExtractStats* stats) {
+                      const accel::CellRows& rows, ExtractStats* stats, pipeline::WorkspacePool* workspaces = nullptr) {
   if (options.smooth < 0)
     throw Error(ErrorCode::usage, "smooth", fmt::format("{} smoothing iterations: the count must be >= 0", options.smooth));
   if (options.smooth == 0 && options.interpolant == Interpolant::trilinear) {
-    Mesh mesh = pipeline::run(volume, iso, options, rows, stats);
+    Mesh mesh = pipeline::run(volume, iso, options, rows, stats, {}, nullptr, workspaces);
     if (options.closed) closing::close_on_box(volume, iso, options, mesh);
     return mesh;
   }
@@ -103,7 +103,7 @@ Mesh extract_and_move(const VolumeView& volume, double iso, const ExtractOptions
   if (options.progress) first.progress = [&](double f) { return options.progress(0.5 * f); };
   pipeline::Carriers carriers;
   ExtractStats st;
-  Mesh mesh = pipeline::run(volume, iso, first, rows, &st, {}, &carriers);
+  Mesh mesh = pipeline::run(volume, iso, first, rows, &st, {}, &carriers, workspaces);
   const auto moving = std::chrono::steady_clock::now();
   std::function<void(double)> progress;
   if (options.progress) progress = [&](double f) { (void)options.progress(0.5 + 0.5 * f); };
@@ -143,10 +143,14 @@ Mesh extract(const VolumeView& volume, double iso, const ExtractOptions& options
 }
 
 struct Extractor::Impl {
+  Impl(const VolumeView& v, std::shared_ptr<const void> keep, accel::MinMaxOctree&& tree, double seconds)
+      : volume(v), keep_alive(std::move(keep)), octree(std::move(tree)), build_seconds(seconds) {}
   VolumeView volume;
   std::shared_ptr<const void> keep_alive;
   accel::MinMaxOctree octree;
   double build_seconds = 0.0;
+  // Its calls' working storage, kept between thresholds (saddle/extract.hpp, "Working memory").
+  pipeline::WorkspacePool workspaces;
 };
 
 Extractor::Extractor(const Volume& volume, int threads, Progress progress)
@@ -170,7 +174,7 @@ Extractor::Extractor(const VolumeView& volume, int threads, std::shared_ptr<cons
   }
   accel::MinMaxOctree octree = std::move(*built);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  impl_ = std::make_unique<Impl>(Impl{volume, std::move(keep_alive), std::move(octree), seconds});
+  impl_ = std::make_unique<Impl>(volume, std::move(keep_alive), std::move(octree), seconds);
   if (!poll.report(1.0)) poll.throw_if_stopped("volume");
 }
 
@@ -178,11 +182,12 @@ Extractor::~Extractor() = default;
 
 Mesh Extractor::extract(double iso, const ExtractOptions& options, ExtractStats* stats) const {
   require_closable(options);
-  return extract_and_move(impl_->volume, iso, options, impl_->octree.cell_rows(iso), stats);
+  return extract_and_move(impl_->volume, iso, options, impl_->octree.cell_rows(iso), stats, &impl_->workspaces);
 }
 
 const VolumeView& Extractor::volume() const noexcept { return impl_->volume; }
 double Extractor::octree_build_seconds() const noexcept { return impl_->build_seconds; }
 std::uint64_t Extractor::octree_bytes() const noexcept { return impl_->octree.bytes(); }
+std::uint64_t Extractor::working_memory_bytes() const noexcept { return impl_->workspaces.idle_bytes(); }
 
 }  // namespace saddle

@@ -190,6 +190,39 @@ const cases::Analysis& cached_analysis(unsigned c, unsigned faces, unsigned inte
   return *analyses.try_emplace(key, std::move(fresh)).first->second;
 }
 
+// WorkerScratch::colour and WorkerScratch::bits hold four sample rows each.
+constexpr std::int64_t scratch_colour_stride(std::int64_t nx) { return 64 * (nx / 64 + 2); }
+constexpr std::int64_t scratch_bit_stride(std::int64_t nx) { return nx / 64 + 2; }
+
+// Per-worker buffers, reused across layers and slabs, and kept between runs in a Workspace:
+// O(slice) memory. Their contents carry nothing from one use to the next that a visited cell
+// reads (stale ids sit in the slots of uncrossed edges, stale colours outside the spans),
+// so reuse cannot change a mesh.
+struct WorkerScratch {
+  LayerIds ids[3];
+  std::vector<std::uint8_t> colour;  // four rows of colour bytes (counting, long spans)
+  std::vector<std::uint64_t> bits;   // and of colour bits
+  // Four rows of the colour masks of short spans (short_span), each padded by a word. Kept
+  // apart from `colour`, whose bytes must stay 0 or 1 for pack_bits.
+  std::vector<std::uint8_t> masks;
+  std::size_t records_hint = 0;      // crossed cells of the last layer counted
+  void prepare(std::int64_t nx) {
+    colour.resize(static_cast<std::size_t>(4 * scratch_colour_stride(nx)));
+    bits.resize(static_cast<std::size_t>(4 * scratch_bit_stride(nx)));
+    masks.resize(static_cast<std::size_t>(4 * (nx + 8)));
+  }
+  std::uint64_t bytes() const {
+    std::uint64_t b = colour.capacity() + bits.capacity() * sizeof(std::uint64_t) + masks.capacity();
+    for (const LayerIds& i : ids) b += i.capacity() * sizeof(std::uint32_t);
+    return b;
+  }
+  // bytes() once prepared and reset for nx x ny layers.
+  static std::uint64_t bytes_for(std::int64_t nx, std::int64_t ny) {
+    return static_cast<std::uint64_t>(4 * scratch_colour_stride(nx) + 4 * scratch_bit_stride(nx) * 8 + 4 * (nx + 8) +
+                                      3 * 3 * nx * ny * 4);
+  }
+};
+
 template <class T>
 class Kernel {
  public:
@@ -273,21 +306,7 @@ class Kernel {
     std::uint8_t owned = 0;      // crossed edges among kOwnBase
   };
 
-  // Per-worker buffers, reused across layers and slabs: O(slice) memory.
-  struct Scratch {
-    LayerIds ids[3];
-    std::vector<std::uint8_t> colour;  // four rows of colour bytes (counting, long spans)
-    std::vector<std::uint64_t> bits;   // and of colour bits
-    // Four rows of the colour masks of short spans (short_span), each padded by a word. Kept
-    // apart from `colour`, whose bytes must stay 0 or 1 for pack_bits.
-    std::vector<std::uint8_t> masks;
-    std::size_t records_hint = 0;      // crossed cells of the last layer counted
-    void prepare(std::int64_t nx) {
-      colour.resize(static_cast<std::size_t>(4 * colour_stride(nx)));
-      bits.resize(static_cast<std::size_t>(4 * bit_stride(nx)));
-      masks.resize(static_cast<std::size_t>(4 * (nx + 8)));
-    }
-  };
+  using Scratch = WorkerScratch;
 
   // ---- pass 1: counting -------------------------------------------------------------
   void count_layer(std::int64_t k, LayerCounts& result, std::vector<CellRecord>& records, Scratch& scratch) const {
@@ -461,9 +480,8 @@ class Kernel {
     }
   }
 
-  // Scratch::colour and Scratch::bits hold four sample rows each.
-  static std::int64_t colour_stride(std::int64_t nx) { return 64 * (nx / 64 + 2); }
-  static std::int64_t bit_stride(std::int64_t nx) { return nx / 64 + 2; }
+  static std::int64_t colour_stride(std::int64_t nx) { return scratch_colour_stride(nx); }
+  static std::int64_t bit_stride(std::int64_t nx) { return scratch_bit_stride(nx); }
 
   template <class F>
   void for_cells(std::int64_t k, std::uint8_t* colour, std::uint64_t* bit_rows, std::uint8_t* masks, F&& f) const {
@@ -910,6 +928,225 @@ class Kernel {
 
 }  // namespace
 
+// ---- Working memory kept between runs -----------------------------------------------------
+
+// Everything run() allocates besides the mesh. Kept in a WorkspacePool between runs: the
+// records of a layer keep their capacity, so a warm run neither allocates them nor takes the
+// page faults of fresh memory, which glibc would otherwise return to the system on every
+// free once the blocks pass its mmap threshold (measured: a third of a warm 160³ run).
+struct Workspace {
+  std::vector<LayerCounts> counts;
+  std::vector<std::vector<CellRecord>> records;
+  std::vector<std::uint64_t> vbase, tbase;
+  std::vector<WorkerScratch> scratch;  // by arena slot (tbb::this_task_arena::current_thread_index)
+  std::int64_t nx = 0, ny = 0;         // of the latest run
+  std::uint64_t kept = 0;              // bytes() when it went idle (the pools' accounting)
+
+  // Sized for a run over a volume of nx x ny x (layers + 1) samples on `workers` threads.
+  // Every count, prefix and record is rewritten by the run.
+  void prepare(std::int64_t layers, int workers, std::int64_t x, std::int64_t y) {
+    const auto n = static_cast<std::size_t>(layers);
+    counts.assign(n, LayerCounts{});
+    records.resize(n);
+    vbase.assign(n + 1, 0);
+    tbase.assign(n + 1, 0);
+    scratch.resize(static_cast<std::size_t>(workers));
+    nx = x;
+    ny = y;
+  }
+  // What is kept follows the latest run: prepare() already freed the records of layers and
+  // the scratch of workers it did not have (a larger volume's, more threads'); here a layer's
+  // records or a worker's scratch more than twice the size that run needed (a denser or wider
+  // volume's) are given back too. A steady workload keeps everything.
+  void trim() {
+    for (auto& r : records)
+      if (r.capacity() > 2 * r.size() + 64) r.shrink_to_fit();
+    const std::uint64_t enough = 2 * WorkerScratch::bytes_for(nx, ny);
+    for (auto& w : scratch)
+      if (w.bytes() > enough) w = WorkerScratch{};
+  }
+  std::uint64_t bytes() const {
+    std::uint64_t b = sizeof(Workspace) + counts.capacity() * sizeof(LayerCounts) +
+                      records.capacity() * sizeof(std::vector<CellRecord>) +
+                      (vbase.capacity() + tbase.capacity()) * sizeof(std::uint64_t) +
+                      scratch.capacity() * sizeof(WorkerScratch);
+    for (const auto& r : records) b += r.capacity() * sizeof(CellRecord);
+    for (const auto& w : scratch) b += w.bytes();
+    return b;
+  }
+};
+
+namespace {
+
+// Every pool of the process, for release_working_memory(), and what they keep idle together.
+struct PoolRegistry {
+  std::mutex mutex;
+  std::vector<WorkspacePool*> pools;
+  std::atomic<std::uint64_t> idle{0};
+  std::atomic<std::uint64_t> limit{kDefaultWorkingMemoryLimit};
+};
+// Never destroyed, as shared_workspaces() (a pool may be released after static destructors).
+PoolRegistry& registry() {
+  static PoolRegistry* r = new PoolRegistry;
+  return *r;
+}
+
+// Adds `bytes` to the registry's idle total if the total stays under the limit.
+bool reserve_idle(std::uint64_t bytes) {
+  PoolRegistry& r = registry();
+  const std::uint64_t limit = r.limit.load(std::memory_order_relaxed);
+  std::uint64_t idle = r.idle.load(std::memory_order_relaxed);
+  do {
+    if (bytes > limit || idle > limit - bytes) return false;
+  } while (!r.idle.compare_exchange_weak(idle, idle + bytes, std::memory_order_relaxed));
+  return true;
+}
+
+// The workspace of one run, given back to its pool when the run returns, freed when it throws
+// (after std::bad_alloc especially, the memory is better returned).
+class WorkspaceLease {
+ public:
+  explicit WorkspaceLease(WorkspacePool& pool) : pool_(pool), ws_(pool.take()), exceptions_(std::uncaught_exceptions()) {}
+  ~WorkspaceLease() {
+    if (std::uncaught_exceptions() == exceptions_) pool_.give_back(std::move(ws_));
+  }
+  WorkspaceLease(const WorkspaceLease&) = delete;
+  WorkspaceLease& operator=(const WorkspaceLease&) = delete;
+  Workspace& operator*() const noexcept { return *ws_; }
+
+ private:
+  WorkspacePool& pool_;
+  std::unique_ptr<Workspace> ws_;
+  int exceptions_;
+};
+
+// The calling worker's scratch (inside arena.execute: slots 0 .. workers - 1).
+WorkerScratch& local_scratch(Workspace& ws) {
+  return ws.scratch[static_cast<std::size_t>(tbb::this_task_arena::current_thread_index())];
+}
+
+}  // namespace
+
+WorkspacePool::WorkspacePool() {
+  PoolRegistry& r = registry();
+  std::lock_guard lock(r.mutex);
+  r.pools.push_back(this);
+}
+
+WorkspacePool::~WorkspacePool() {
+  {
+    PoolRegistry& r = registry();
+    std::lock_guard lock(r.mutex);
+    r.pools.erase(std::find(r.pools.begin(), r.pools.end(), this));
+  }
+  release();
+}
+
+std::unique_ptr<Workspace> WorkspacePool::take() {
+  {
+    std::lock_guard lock(mutex_);
+    if (!idle_.empty()) {
+      std::unique_ptr<Workspace> w = std::move(idle_.back());
+      idle_.pop_back();
+      idle_bytes_ -= w->kept;
+      registry().idle.fetch_sub(w->kept, std::memory_order_relaxed);
+      return w;
+    }
+  }
+  return std::make_unique<Workspace>();
+}
+
+void WorkspacePool::give_back(std::unique_ptr<Workspace> w) noexcept {
+  try {
+    w->trim();
+  } catch (...) {  // std::bad_alloc (shrinking copies): not kept
+    return;
+  }
+  std::vector<std::unique_ptr<Workspace>> evicted;  // freed after the lock is dropped
+  const std::uint64_t bytes = w->bytes();
+  {
+    std::lock_guard lock(mutex_);
+    bool kept = reserve_idle(bytes);
+    while (!kept && !idle_.empty()) {
+      // push_back cannot throw: `evicted` never outgrows idle_, whose capacity it reserves.
+      if (evicted.capacity() < idle_.size()) {
+        try {
+          evicted.reserve(idle_.size());
+        } catch (...) {
+          break;
+        }
+      }
+      std::unique_ptr<Workspace> old = std::move(idle_.front());
+      idle_.erase(idle_.begin());
+      idle_bytes_ -= old->kept;
+      registry().idle.fetch_sub(old->kept, std::memory_order_relaxed);
+      evicted.push_back(std::move(old));
+      kept = reserve_idle(bytes);
+    }
+    if (kept) {
+      try {
+        w->kept = bytes;
+        idle_.push_back(std::move(w));
+        idle_bytes_ += bytes;
+      } catch (...) {  // std::bad_alloc: the workspace is freed instead
+        registry().idle.fetch_sub(bytes, std::memory_order_relaxed);
+      }
+    }
+  }
+}
+
+std::uint64_t WorkspacePool::release() noexcept {
+  std::vector<std::unique_ptr<Workspace>> freed;
+  std::uint64_t bytes = 0;
+  {
+    std::lock_guard lock(mutex_);
+    freed.swap(idle_);
+    bytes = idle_bytes_;
+    idle_bytes_ = 0;
+    registry().idle.fetch_sub(bytes, std::memory_order_relaxed);
+  }
+  return bytes;
+}
+
+std::uint64_t WorkspacePool::idle_bytes() const noexcept {
+  std::lock_guard lock(mutex_);
+  return idle_bytes_;
+}
+
+WorkspacePool& shared_workspaces() {
+  static WorkspacePool* p = new WorkspacePool;
+  return *p;
+}
+
+}  // namespace saddle::pipeline
+
+namespace saddle {
+
+std::uint64_t retained_working_memory() noexcept {
+  return pipeline::registry().idle.load(std::memory_order_relaxed);
+}
+
+std::uint64_t working_memory_limit() noexcept {
+  return pipeline::registry().limit.load(std::memory_order_relaxed);
+}
+
+void set_working_memory_limit(std::uint64_t bytes) noexcept {
+  pipeline::registry().limit.store(bytes, std::memory_order_relaxed);
+  if (retained_working_memory() > bytes) (void)release_working_memory();
+}
+
+std::uint64_t release_working_memory() noexcept {
+  pipeline::PoolRegistry& r = pipeline::registry();
+  std::lock_guard lock(r.mutex);
+  std::uint64_t freed = 0;
+  for (pipeline::WorkspacePool* p : r.pools) freed += p->release();
+  return freed;
+}
+
+}  // namespace saddle
+
+namespace saddle::pipeline {
+
 namespace {
 // TBB ends the process (std::terminate, exit 134) when it cannot create a worker thread, and
 // under an address-space limit (ulimit -v) creating one fails once the space is used up: each
@@ -963,14 +1200,14 @@ void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
 // task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats, const Partition& partition, Carriers* carriers) {
+         ExtractStats* stats, const Partition& partition, Carriers* carriers, WorkspacePool* workspaces) {
   return run(volume, iso, options,
              active ? accel::CellRows::bricks(volume.dims, *active) : accel::CellRows::all(volume.dims), stats, partition,
-             carriers);
+             carriers, workspaces);
 }
 
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const accel::CellRows& rows,
-         ExtractStats* stats, const Partition& partition, Carriers* carriers) try {
+         ExtractStats* stats, const Partition& partition, Carriers* carriers, WorkspacePool* workspaces) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
@@ -988,6 +1225,8 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
   if (partition.slabs > 0)
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
   ArenaLease arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
+  WorkspaceLease lease(workspaces ? *workspaces : shared_workspaces());
+  Workspace& ws = *lease;
   Mesh mesh;
   // Progress and stop requests: the calling thread reports between cell layers (it takes part
   // in both passes); every worker checks the stop flag before each layer.
@@ -996,10 +1235,9 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
     using T = typename decltype(tag)::type;
     Kernel<T> kernel(volume, iso, options, rows, carriers);
     const std::int64_t layers = kernel.cell_layers();
-    std::vector<LayerCounts> counts(static_cast<std::size_t>(layers));
-    std::vector<std::vector<CellRecord>> records(static_cast<std::size_t>(layers));
-    using Scratch = typename Kernel<T>::Scratch;
-    tbb::enumerable_thread_specific<Scratch> scratch;
+    ws.prepare(layers, arena.workers(), volume.dims[0], volume.dims[1]);
+    std::vector<LayerCounts>& counts = ws.counts;
+    std::vector<std::vector<CellRecord>>& records = ws.records;
     std::atomic<std::int64_t> done{0};
     // After a layer: false when the work is to stop. Fractions stay below the pass's end,
     // which is reported once the pass is complete (so 1 comes once, at the very end).
@@ -1010,7 +1248,7 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
     arena.execute([&] {
       for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
         for (std::int64_t k = k0; k < k1 && !poll.stopped(); ++k) {
-          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], scratch.local());
+          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], local_scratch(ws));
           if (!next_layer(0.0, 0.4)) return;
         }
       });
@@ -1018,7 +1256,8 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
     poll.throw_if_stopped("extract");
     if (!poll.report(0.4)) poll.throw_if_stopped("extract");
     // Prefix sums.
-    std::vector<std::uint64_t> vbase(static_cast<std::size_t>(layers) + 1), tbase(static_cast<std::size_t>(layers) + 1);
+    std::vector<std::uint64_t>& vbase = ws.vbase;
+    std::vector<std::uint64_t>& tbase = ws.tbase;
     ExtractStats st;
     for (std::size_t k = 0; k < counts.size(); ++k) {
       vbase[k + 1] = vbase[k] + counts[k].edge_vertices + counts[k].interior_vertices;
@@ -1054,7 +1293,7 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
     arena.execute([&] {
       for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
         if (poll.stopped()) return;
-        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch.local(),
+        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, local_scratch(ws),
                          [&] { return next_layer(0.4, 0.6); });
       });
     });

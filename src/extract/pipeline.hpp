@@ -1,6 +1,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include "accel/cell_rows.hpp"
@@ -34,20 +36,59 @@ struct Carriers {
   Buffer<std::uint64_t> triangle_cell;  // linear index of the cell's corner 0
 };
 
+// ---- Working memory kept between runs (saddle/extract.hpp, "Working memory") ------------
+
+// A run's working storage besides its mesh: per-layer counts, records and prefix sums, and
+// per-worker scratch (pipeline.cpp).
+struct Workspace;
+
+// Workspaces given back by runs that ended, for the next runs to reuse: as many as runs held
+// at once, while the idle bytes of every pool of the process together stay under
+// working_memory_limit(). Thread-safe. Pools register themselves, so that
+// release_working_memory() reaches every one.
+class WorkspacePool {
+ public:
+  WorkspacePool();
+  ~WorkspacePool();  // frees its idle workspaces
+  WorkspacePool(const WorkspacePool&) = delete;
+  WorkspacePool& operator=(const WorkspacePool&) = delete;
+
+  // The workspace given back last (its pages are the likeliest to be warm), or a new one.
+  std::unique_ptr<Workspace> take();
+  // Keeps `w` idle if it fits under the limit, first freeing this pool's oldest idle
+  // workspaces that stand in the way; otherwise frees it.
+  void give_back(std::unique_ptr<Workspace> w) noexcept;
+  // Frees every idle workspace; returns their bytes.
+  std::uint64_t release() noexcept;
+  std::uint64_t idle_bytes() const noexcept;
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<std::unique_ptr<Workspace>> idle_;  // oldest first
+  std::uint64_t idle_bytes_ = 0;
+};
+
+// The pool of the one-shot entry points (extract(), extract_array_order()). Never destroyed:
+// a call may come from a thread that outlives main().
+WorkspacePool& shared_workspaces();
+
 // Runs the pipeline on the bricks marked in `active` (nullptr: all bricks, a plain scan).
 // The volume must already have passed require_valid_view and require_finite. Throws
 // Error(cancelled) when options.progress asks to stop. `carriers`, when given, is filled for
-// every vertex and triangle.
+// every vertex and triangle. The working storage comes from `workspaces` (nullptr: the
+// shared pool) and goes back to it when the run returns; a run that throws frees it.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr);
+         ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr,
+         WorkspacePool* workspaces = nullptr);
 // The same over the cell rows and spans of `rows` (accel/cell_rows.hpp), which must cover
 // every crossed cell.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const accel::CellRows& rows,
-         ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr);
+         ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr,
+         WorkspacePool* workspaces = nullptr);
 inline Mesh run(const Volume& volume, double iso, const ExtractOptions& options,
                 const std::vector<std::uint8_t>* active, ExtractStats* stats, const Partition& partition = {},
-                Carriers* carriers = nullptr) {
-  return run(volume.view(), iso, options, active, stats, partition, carriers);
+                Carriers* carriers = nullptr, WorkspacePool* workspaces = nullptr) {
+  return run(volume.view(), iso, options, active, stats, partition, carriers, workspaces);
 }
 
 // ---- Out-of-core: the same pipeline over z-slabs (extract/stream.cpp drives it) ----------
