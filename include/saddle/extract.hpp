@@ -169,10 +169,11 @@ Mesh extract_array_order(const VolumeView& volume, double iso, const ArrayOrderO
 //
 // Bound: the idle working memory of all pools together stays at or under
 // working_memory_limit() (default kDefaultWorkingMemoryLimit). A call whose workspace does not
-// fit, after its pool's older idle workspaces are freed, frees it when it returns; each call
-// keeps only the records of its own volume's layers, so a smaller volume after a larger one
-// gives most of the larger one's back.
-inline constexpr std::uint64_t kDefaultWorkingMemoryLimit = std::uint64_t{256} << 20;
+// fit, after its pool's older idle workspaces are freed, frees it when it returns. A call keeps
+// only what its own run needed (the records of its volume's layers, scratch for its rows and
+// threads, none of it more than about twice its use), so a smaller volume after a larger one
+// gives most of the larger one's back. Out-of-core passes (extract_stream) keep nothing.
+inline constexpr std::uint64_t kDefaultWorkingMemoryLimit = std::uint64_t{256} << 20;  // 256 MiB
 // Idle working memory held now, in bytes, by every pool of the process.
 std::uint64_t retained_working_memory() noexcept;
 std::uint64_t working_memory_limit() noexcept;
