@@ -2,6 +2,7 @@
 // extractions"): reuse never changes a mesh — after any earlier call, on any thread count,
 // after a larger volume, with calls running at once — and what is kept idle stays under the
 // limit, follows the latest volume, is freed by a call that throws, and is given back on request.
+#include <algorithm>
 #include <cstring>
 #include <string>
 #include <thread>
@@ -112,6 +113,14 @@ TEST_F(WorkingMemory, ConcurrentExtractionsFromSeveralThreadsEqualLoneCalls) {
   std::vector<Mesh> alone, alone_octree;
   for (const Volume& v : volumes) alone.push_back(fresh(v, 0.0, with_attributes(Method::saddle, 2)));
   alone_octree.push_back(extractor.extract(0.2));
+  // The most one call keeps, shared pool and Extractor together.
+  std::uint64_t one_call = 0;
+  for (const Volume& v : volumes) {
+    release_working_memory();
+    (void)extract(v, 0.0, with_attributes(Method::saddle, 2));
+    (void)extractor.extract(0.2);
+    one_call = std::max(one_call, retained_working_memory());
+  }
   constexpr int kThreads = 4, kRounds = 12;
   std::vector<std::string> failures(kThreads);
   std::vector<std::thread> threads;
@@ -131,6 +140,9 @@ TEST_F(WorkingMemory, ConcurrentExtractionsFromSeveralThreadsEqualLoneCalls) {
   for (auto& th : threads) th.join();
   for (int t = 0; t < kThreads; ++t) EXPECT_EQ(failures[static_cast<std::size_t>(t)], "") << "thread " << t;
   EXPECT_LE(retained_working_memory(), working_memory_limit());
+  // One workspace per call that ran at once (at most kThreads per pool), not one per call
+  // made or per thread: 96 calls were made.
+  EXPECT_LE(retained_working_memory(), kThreads * (one_call + one_call / 4));
 }
 
 TEST_F(WorkingMemory, IdleMemoryIsCountedAndReleasedOnRequest) {
