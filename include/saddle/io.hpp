@@ -188,6 +188,13 @@ class SlabSource {
   // that reaches its last sample), Error(internal) for layers outside [0, nz). One source
   // serves one thread at a time: open one per thread to read in parallel.
   virtual void read(std::int64_t k0, std::int64_t k1, std::byte* out) = 0;
+  // A hint that layers [k0, k1) are read next: stored samples are then read ahead by the
+  // kernel (posix_fadvise WILLNEED) while the caller works. Never throws; the default and a
+  // compressed stream ignore it.
+  virtual void prefetch(std::int64_t k0, std::int64_t k1) noexcept {
+    (void)k0;
+    (void)k1;
+  }
   // Memory the source holds besides the caller's buffer (decoder state, read buffers), for the
   // caller's memory accounting: a few hundred bytes for stored samples, about 130 KiB with a
   // gzip/zlib decoder, plus the file list of a multi-file series; constant while reading.

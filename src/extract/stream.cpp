@@ -48,7 +48,8 @@ std::string mib(std::uint64_t bytes) { return fmt::format("{:.1f} MiB", static_c
 // layers are this one's bottom) are moved down rather than read again.
 class SlabBuffer final : public pipeline::SlabFeed {
  public:
-  using Emit = std::function<void(std::size_t, Mesh&, std::uint64_t, std::size_t)>;
+  // A part of a surface, and about the share of the volume's layers read so far.
+  using Emit = std::function<void(std::size_t, const Mesh&, std::uint64_t, std::size_t, double)>;
   SlabBuffer(SlabSource& source, std::uint64_t layer_bytes, std::int64_t capacity_layers, Emit emit, StreamStats& stats)
       : source_(source), layer_bytes_(layer_bytes), emit_(std::move(emit)), stats_(stats) {
     buffer_.reset(new std::byte[layer_bytes * static_cast<std::uint64_t>(capacity_layers)]);
@@ -70,6 +71,11 @@ class SlabBuffer final : public pipeline::SlabFeed {
       stats_.bytes_read += static_cast<std::uint64_t>(z1 - first_new) * layer_bytes_;
       require_finite_layers(at, first_new, z1);
     }
+    // The next slab's new layers, read ahead by the kernel while this one is extracted (a
+    // file larger than the page cache then arrives at the disk's rate, not one slab after
+    // another behind the extraction).
+    const std::int64_t nz = source_.geometry().dims[2];
+    if (z1 < nz) source_.prefetch(z1, std::min(nz, z1 + (z1 - z0)));
     z0_ = z0;
     z1_ = z1;
     ++stats_.slabs;
@@ -77,7 +83,8 @@ class SlabBuffer final : public pipeline::SlabFeed {
   }
 
   void emit(std::size_t surface, const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) override {
-    emit_(surface, const_cast<Mesh&>(chunk), first_vertex, vertices);
+    const std::int64_t nz = source_.geometry().dims[2];
+    emit_(surface, chunk, first_vertex, vertices, static_cast<double>(z1_) / static_cast<double>(nz));
   }
 
  private:
@@ -191,6 +198,8 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
                             geometry.dims[0], geometry.dims[1], geometry.dims[2]));
   StreamStats stats;
   if (targets.empty()) return stats;
+  // Before the writers: they hand their blocks to it, and wait for it when they go.
+  io::WriteQueue queue;
   std::vector<std::unique_ptr<io::MeshStreamWriter>> writers;
   std::vector<double> isos;
   for (const StreamTarget& t : targets) {
@@ -200,7 +209,7 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
                   fmt::format("cannot tell the mesh format from the extension '{}'", t.path.extension().string()),
                   "use one of .ply, .obj, .stl, .off");
     writers.push_back(
-        std::make_unique<io::MeshStreamWriter>(t.path, *format, t.write.ascii, options.normals, options.values, t.fd));
+        std::make_unique<io::MeshStreamWriter>(queue, t.path, *format, t.write.ascii, options.normals, options.values, t.fd));
     isos.push_back(t.iso);
   }
   stats.plan = plan_stream(geometry, targets.size(), options, stream, source.working_bytes());
@@ -214,9 +223,9 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
                                 pipeline::SlabPlan::ghost_above(options, plan.write_top) + 1;
   SlabBuffer buffer(
       source, layer_bytes, std::min(capacity, geometry.dims[2]),
-      [&](std::size_t s, Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) {
+      [&](std::size_t s, const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices, double done) {
         const auto t0 = Clock::now();
-        writers[s]->add(chunk, first_vertex, vertices);
+        writers[s]->add(chunk, first_vertex, vertices, done);
         stats.write_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
       },
       stats);

@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -212,7 +213,8 @@ AtomicFile::AtomicFile(const fs::path& target) : target_(target) {
       for (int attempt = 0; attempt < 100 && fd_ < 0; ++attempt) {
         temporary_ = directory / fmt::format(".{}.tmp-{}-{}", name, static_cast<long>(::getpid()),
                                              temporary_counter.fetch_add(1));
-        fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        // Readable too, so that a section written at an offset can be moved within it.
+        fd_ = ::open(temporary_.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
         e = errno;
         if (fd_ < 0 && e != EEXIST) break;
       }
@@ -301,6 +303,118 @@ void AtomicFile::write(const void* data, std::size_t size) {
   if (buffered_ + size > kBufferSize) flush_buffer();
   std::memcpy(buffer_.get() + buffered_, bytes, size);
   buffered_ += size;
+}
+
+void AtomicFile::write_at(const void* data, std::size_t size, std::uint64_t offset) {
+  if (committed_ || fd_ < 0 || !positional()) {
+    throw Error(ErrorCode::internal, target_.string(), "positional write after commit or failure, or to a stream");
+  }
+  const char* bytes = static_cast<const char*>(data);
+  total_ += size;
+  while (size > 0) {
+    const ssize_t n = ::pwrite(fd_, bytes, size, static_cast<off_t>(offset));
+    if (n <= 0) {
+      const int e = n < 0 ? errno : ENOSPC;
+      if (e == EINTR) continue;
+      fail(fmt::format("writing failed after {} bytes", on_disk_), e);
+    }
+    bytes += n;
+    size -= static_cast<std::size_t>(n);
+    offset += static_cast<std::uint64_t>(n);
+    on_disk_ += static_cast<std::size_t>(n);
+  }
+  if (observer_) observer_(total_);
+}
+
+void AtomicFile::move_range(std::uint64_t from, std::uint64_t to, std::uint64_t size) {
+  if (committed_ || fd_ < 0 || !positional()) {
+    throw Error(ErrorCode::internal, target_.string(), "move within a file after commit or failure, or in a stream");
+  }
+  flush_buffer();  // the buffer carries the pieces below
+  if (from == to || size == 0) return;
+  // Moving up, the last piece goes first, so that no piece overwrites bytes still to move.
+  const std::uint64_t step = kBufferSize;
+  const bool up = to > from;
+  for (std::uint64_t done = 0; done < size;) {
+    const std::uint64_t n = std::min(step, size - done);
+    const std::uint64_t at = up ? size - done - n : done;
+    std::size_t got = 0;
+    while (got < n) {
+      const ssize_t r = ::pread(fd_, buffer_.get() + got, n - got, static_cast<off_t>(from + at + got));
+      if (r < 0 && errno == EINTR) continue;
+      if (r <= 0) {
+        const int e = r < 0 ? errno : EIO;
+        fail(fmt::format("reading back the file at byte {} failed", from + at + got), e);
+      }
+      got += static_cast<std::size_t>(r);
+    }
+    const std::size_t before = total_;
+    write_at(buffer_.get(), n, to + at);
+    total_ = before;
+    done += n;
+  }
+}
+
+void AtomicFile::copy_from(const fs::path& source, std::uint64_t size, std::uint64_t offset) {
+  if (committed_ || fd_ < 0 || !positional()) {
+    throw Error(ErrorCode::internal, target_.string(), "positional copy after commit or failure, or to a stream");
+  }
+  flush_buffer();  // the buffer carries the pieces of the fallback
+  const int in = ::open(source.c_str(), O_RDONLY | O_CLOEXEC);
+  if (in < 0) {
+    const int e = errno;
+    fail(fmt::format("cannot read back '{}'", source.string()), e);
+  }
+  loff_t in_at = 0, out_at = static_cast<loff_t>(offset);
+  std::uint64_t left = size;
+  // copy_file_range moves the bytes inside the kernel (no copy through this process); a file
+  // system or kernel without it, or two file systems, take the buffered loop below.
+  while (left > 0) {
+    const ssize_t n = ::copy_file_range(in, &in_at, fd_, &out_at, static_cast<std::size_t>(std::min<std::uint64_t>(left, std::uint64_t{1} << 30)), 0);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int e = n < 0 ? errno : 0;
+      if (e == ENOSPC || e == EFBIG || e == EIO || e == EDQUOT) {
+        ::close(in);
+        fail(fmt::format("writing failed after {} bytes", on_disk_), e);
+      }
+      break;  // not supported here (EXDEV, EINVAL, ENOSYS, EOPNOTSUPP) or an early end: buffered
+    }
+    left -= static_cast<std::uint64_t>(n);
+    on_disk_ += static_cast<std::size_t>(n);
+  }
+  total_ += size - left;
+  while (left > 0) {
+    const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(left, kBufferSize));
+    const ssize_t r = ::pread(in, buffer_.get(), n, in_at);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) {
+      const int e = r < 0 ? errno : EIO;  // the source is shorter than it was written
+      ::close(in);
+      fail(fmt::format("cannot read back '{}'", source.string()), e);
+    }
+    try {
+      write_at(buffer_.get(), static_cast<std::size_t>(r), static_cast<std::uint64_t>(out_at));
+    } catch (...) {
+      ::close(in);
+      throw;
+    }
+    in_at += r;
+    out_at += r;
+    left -= static_cast<std::uint64_t>(r);
+  }
+  ::close(in);
+}
+
+void AtomicFile::truncate(std::uint64_t size) {
+  if (committed_ || fd_ < 0 || !positional()) {
+    throw Error(ErrorCode::internal, target_.string(), "truncating after commit or failure, or a stream");
+  }
+  flush_buffer();
+  if (::ftruncate(fd_, static_cast<off_t>(size)) != 0) {
+    const int e = errno;
+    fail(fmt::format("cannot set the file's size to {} bytes", size), e);
+  }
 }
 
 void AtomicFile::commit() {

@@ -38,6 +38,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -69,6 +70,21 @@ class AtomicFile {
   // Hands every byte accepted so far to the kernel, so that the temporary file can be read
   // back (a streaming writer's spool). Throws Error(output) as write() does.
   void flush() { flush_buffer(); }
+
+  // Positional writing, for writers that place sections at offsets they compute (the streaming
+  // mesh writer, mesh_stream.hpp). Only a temporary file can be written at offsets: a device,
+  // a FIFO or a borrowed descriptor (positional() false) takes appended bytes only. These
+  // bypass the buffer and do not move the append position; they count in bytes_written().
+  bool positional() const noexcept { return !direct_ && !borrowed_; }
+  // Writes `size` bytes at byte `offset` of the file. Throws Error(output) as write() does.
+  void write_at(const void* data, std::size_t size, std::uint64_t offset);
+  // Moves bytes [from, from + size) of the file to [to, to + size) (the ranges may overlap).
+  void move_range(std::uint64_t from, std::uint64_t to, std::uint64_t size);
+  // Copies the first `size` bytes of the file `source` to byte `offset` of this one, in the
+  // kernel where it can (copy_file_range), else through a buffer. Throws Error(output).
+  void copy_from(const std::filesystem::path& source, std::uint64_t size, std::uint64_t offset);
+  // Cuts the file (or extends it with zeros) to `size` bytes. Throws Error(output).
+  void truncate(std::uint64_t size);
 
   // Flushes, closes (checking the close, which is where NFS reports errors) and renames the
   // temporary file over the target. Throws Error(output) and removes the temporary file on

@@ -1,15 +1,18 @@
-// saddle — the streaming mesh writer (mesh_stream.hpp): one spool per section, then the
-// header and the spools into the output.
+// saddle — the streaming mesh writer (mesh_stream.hpp): the first section at its offset in the
+// output, the others spooled and copied after it at commit; the write calls on a thread of
+// their own.
 #include "io/mesh_stream.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
+#include <limits>
+#include <system_error>
 #include <utility>
-
-#include <fmt/format.h>
 
 #include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
@@ -18,6 +21,143 @@
 namespace saddle::io {
 
 namespace fs = std::filesystem;
+
+// ---- WriteQueue ----------------------------------------------------------------------------
+
+WriteQueue::WriteQueue() {
+  try {
+    thread_ = std::thread([this] { run(); });
+  } catch (const std::system_error&) {
+    // No thread (an address-space limit, say): every block is written as it is submitted.
+  }
+}
+
+WriteQueue::~WriteQueue() {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  changed_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void WriteQueue::reserve(std::size_t n) {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  capacity_ += n;
+}
+
+void WriteQueue::rethrow_locked() {
+  if (error_) std::rethrow_exception(error_);
+}
+
+WriteQueue::Block* WriteQueue::acquire() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    rethrow_locked();
+    if (!free_.empty()) {
+      Block* b = free_.back();
+      free_.pop_back();
+      return b;
+    }
+    if (blocks_.size() < capacity_) {
+      auto b = std::make_unique<Block>();
+      b->data.reset(new char[kBlockBytes]);
+      blocks_.push_back(std::move(b));
+      return blocks_.back().get();
+    }
+    changed_.wait(lock);
+  }
+}
+
+void WriteQueue::release(Block* block) noexcept {
+  block->size = 0;
+  block->file = nullptr;
+  block->offset = -1;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(block);
+  }
+  changed_.notify_all();
+}
+
+void WriteQueue::write(Block& block) {
+  if (block.offset >= 0) {
+    block.file->write_at(block.data.get(), block.size, static_cast<std::uint64_t>(block.offset));
+  } else {
+    block.file->write(block.data.get(), block.size);
+  }
+}
+
+void WriteQueue::submit(Block* block) {
+  if (block->size == 0) {
+    release(block);
+    return;
+  }
+  if (!thread_.joinable()) {
+    try {
+      write(*block);
+    } catch (...) {
+      release(block);
+      throw;
+    }
+    release(block);
+    return;
+  }
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (error_) {
+      block->size = 0;
+      free_.push_back(block);
+      rethrow_locked();
+    }
+    pending_.push_back(block);
+  }
+  changed_.notify_all();
+}
+
+void WriteQueue::drain() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  changed_.wait(lock, [&] { return pending_.empty() && !writing_; });
+  rethrow_locked();
+}
+
+void WriteQueue::wait_idle() noexcept {
+  std::unique_lock<std::mutex> lock(mutex_);
+  changed_.wait(lock, [&] { return pending_.empty() && !writing_; });
+}
+
+void WriteQueue::run() noexcept {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    changed_.wait(lock, [&] { return stop_ || !pending_.empty(); });
+    if (pending_.empty()) return;  // stopping, nothing left
+    Block* block = pending_.front();
+    pending_.pop_front();
+    writing_ = true;
+    // After an error nothing more is written: the run is failing, and the failed file has
+    // removed its temporary file already.
+    const bool write_it = !error_;
+    lock.unlock();
+    std::exception_ptr failure;
+    if (write_it) {
+      try {
+        write(*block);
+      } catch (...) {
+        failure = std::current_exception();
+      }
+    }
+    lock.lock();
+    if (failure && !error_) error_ = failure;
+    block->size = 0;
+    block->file = nullptr;
+    block->offset = -1;
+    free_.push_back(block);
+    writing_ = false;
+    changed_.notify_all();
+  }
+}
+
+// ---- MeshStreamWriter ----------------------------------------------------------------------
 
 namespace {
 
@@ -35,7 +175,7 @@ std::size_t section_count(MeshFormat format, bool normals) {
   return 0;
 }
 
-// Appends the bytes of `spool` (flushed) to `out`.
+// Appends the bytes of `spool` (flushed) to `out`, for an output that takes appended bytes only.
 void append_spool(AtomicFile& spool, AtomicFile& out) {
   spool.flush();
   const int fd = ::open(spool.temporary().c_str(), O_RDONLY | O_CLOEXEC);
@@ -55,7 +195,12 @@ void append_spool(AtomicFile& spool, AtomicFile& out) {
                   fmt::format("cannot read back the spool '{}': {}", spool.temporary().string(), std::strerror(e)));
     }
     if (n == 0) break;
-    out.write(buffer.get(), static_cast<std::size_t>(n));
+    try {
+      out.write(buffer.get(), static_cast<std::size_t>(n));
+    } catch (...) {
+      ::close(fd);
+      throw;
+    }
   }
   ::close(fd);
 }
@@ -63,94 +208,185 @@ void append_spool(AtomicFile& spool, AtomicFile& out) {
 }  // namespace
 
 std::uint64_t MeshStreamWriter::buffer_bytes() noexcept {
-  // Up to three spools' AtomicFile buffers (1 MiB each).
-  return 3 * (std::uint64_t{1} << 20);
+  // A block per section being filled (three at most), a batch of text records, and the
+  // AtomicFile buffers that get touched: the output's (moving or copying through a buffer)
+  // and the last, short block of each spool.
+  return 3 * WriteQueue::kBlockBytes + (std::uint64_t{1} << 20) + kCopyBuffer + 3 * (WriteQueue::kBlockBytes / 2);
 }
 
 std::uint64_t MeshStreamWriter::shared_buffer_bytes() noexcept {
-  // One part is encoded at a time, whatever the writer: an OutputBuffer filled to its flush
-  // point plus one batch of binary records (at most 32 bytes each), or commit()'s copy buffer.
-  return OutputBuffer::kFlushAt + kRecordsPerBatch * 32 + kCopyBuffer;
+  // The blocks in flight, and append_spool's buffer (one output at a time).
+  return WriteQueue::kQueuedBlocks * WriteQueue::kBlockBytes + kCopyBuffer;
 }
 
-MeshStreamWriter::MeshStreamWriter(const fs::path& target, MeshFormat format, bool ascii, bool normals, bool values,
-                                   int fd)
-    : target_(target), format_(format), ascii_(ascii && format == MeshFormat::ply), normals_(normals),
-      values_(values), fd_(fd) {
+MeshStreamWriter::MeshStreamWriter(WriteQueue& queue, const fs::path& target, MeshFormat format, bool ascii,
+                                   bool normals, bool values, int fd)
+    : queue_(queue), target_(target), format_(format), ascii_(ascii && format == MeshFormat::ply),
+      normals_(normals), values_(values), fd_(fd), text_(std::make_unique<fmt::memory_buffer>()) {
   const std::size_t sections = section_count(format, normals);
   if (sections == 0)
     throw Error(ErrorCode::usage, target.string(), "VTP and GLB files cannot be written while the mesh is made in slabs",
                 "write .ply, .stl, .obj or .off, or extract in memory");
-  // Beside the output, so that the spools share its file system; a device or descriptor
-  // output has no directory of its own to use.
+  out_ = fd >= 0 ? std::make_unique<AtomicFile>(fd, target.string()) : std::make_unique<AtomicFile>(target);
+  // Beside the output, so that the spools share its file system (and copy_file_range stays in
+  // it); a device or descriptor output has no directory of its own to use.
   fs::path spool_target = target;
-  if (fd >= 0 || resolve_output(target).in_place) spool_target = fs::temp_directory_path() / "saddle-mesh-spool";
-  for (std::size_t s = 0; s < sections; ++s) spools_.push_back(std::make_unique<AtomicFile>(spool_target));
+  if (!out_->positional()) spool_target = fs::temp_directory_path() / "saddle-mesh-spool";
+  sections_.resize(sections);
+  for (std::size_t s = 0; s < sections; ++s) {
+    if (s == 0 && out_->positional()) {
+      sections_[s].file = out_.get();
+      sections_[s].placed = true;
+      continue;
+    }
+    spools_.push_back(std::make_unique<AtomicFile>(spool_target));
+    sections_[s].file = spools_.back().get();
+  }
+  // STL's header has one length whatever the count.
+  if (format == MeshFormat::stl) {
+    base_ = encode::kStlHeaderSize;
+    based_ = true;
+  }
+  queue_.reserve(sections);
 }
 
-MeshStreamWriter::~MeshStreamWriter() = default;  // uncommitted spools remove themselves
+MeshStreamWriter::~MeshStreamWriter() {
+  // The queue's thread may still be writing this writer's blocks into its files.
+  release_blocks();
+  queue_.wait_idle();
+}  // uncommitted files remove themselves
 
-void MeshStreamWriter::add(Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) {
+void MeshStreamWriter::release_blocks() noexcept {
+  for (Section& s : sections_) {
+    if (s.block) queue_.release(s.block);
+    s.block = nullptr;
+  }
+}
+
+std::string MeshStreamWriter::header(std::uint64_t vertices, std::uint64_t triangles) {
+  OutputBuffer out(*out_);  // never flushed: only its text is used
+  switch (format_) {
+    case MeshFormat::ply: write_ply_header(out, vertices, triangles, normals_, values_, false, ascii_); break;
+    case MeshFormat::obj: write_obj_header(out, vertices, triangles); break;
+    case MeshFormat::off: write_off_header(out, vertices, triangles); break;
+    case MeshFormat::stl: write_stl_header(out, triangles, *out_); break;
+    case MeshFormat::vtp: case MeshFormat::glb: break;
+  }
+  return std::string(out.text().data(), out.text().size());
+}
+
+void MeshStreamWriter::place_first_section(std::uint64_t vertices, std::uint64_t triangles) {
+  base_ = header(vertices, triangles).size();
+  based_ = true;
+}
+
+char* MeshStreamWriter::claim(Section& s, std::size_t n) {
+  if (s.block && s.block->size + n > WriteQueue::kBlockBytes) finish(s);
+  if (!s.block) {
+    s.block = queue_.acquire();
+    s.block->file = s.file;
+    s.block->offset = s.placed ? static_cast<std::int64_t>(base_ + s.bytes) : -1;
+  }
+  char* at = s.block->data.get() + s.block->size;
+  s.block->size += n;
+  s.bytes += n;
+  return at;
+}
+
+void MeshStreamWriter::append(Section& s, const char* data, std::size_t n) {
+  while (n > 0) {
+    const std::size_t room = s.block ? WriteQueue::kBlockBytes - s.block->size : WriteQueue::kBlockBytes;
+    const std::size_t take = std::min(n, room == 0 ? WriteQueue::kBlockBytes : room);
+    std::memcpy(claim(s, take), data, take);
+    data += take;
+    n -= take;
+  }
+}
+
+void MeshStreamWriter::append_text(Section& s) {
+  append(s, text_->data(), text_->size());
+  text_->clear();
+}
+
+void MeshStreamWriter::finish(Section& s) {
+  if (!s.block) return;
+  WriteQueue::Block* block = s.block;
+  s.block = nullptr;
+  queue_.submit(block);
+}
+
+void MeshStreamWriter::add(const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices, double done) {
   const std::size_t triangles = chunk.triangles.size();
+  if (!based_ && (vertices > 0 || triangles > 0)) {
+    const double share = std::clamp(done, 1e-12, 1.0);
+    const auto extrapolate = [&](std::uint64_t count) {
+      const double e = std::round(static_cast<double>(count) / share);
+      return e >= 1.8e19 ? std::numeric_limits<std::uint64_t>::max() : static_cast<std::uint64_t>(e);
+    };
+    place_first_section(extrapolate(vertices_ + vertices), extrapolate(triangles_ + triangles));
+  }
+  constexpr std::size_t kBatch = kTextRecordsPerBatch;
   switch (format_) {
     case MeshFormat::ply: {
-      // The body encoders write a mesh's vertices then its faces: lend them one at a time.
-      Mesh part;
-      part.positions = std::move(chunk.positions);
-      part.normals = std::move(chunk.normals);
-      part.values = std::move(chunk.values);
-      part.positions.resize(vertices);
-      if (normals_) part.normals.resize(vertices);
-      if (values_) part.values.resize(vertices);
-      {
-        OutputBuffer out(*spools_[0]);
-        ascii_ ? write_ply_ascii_body(part, out) : write_ply_binary_body(part, out);
-        out.flush();
+      const encode::PlyLayout layout{normals_, values_, false};
+      if (ascii_) {
+        for (std::size_t v = 0; v < vertices; v += kBatch) {
+          encode::ply_ascii_vertices(*text_, chunk, layout, v, std::min(vertices, v + kBatch));
+          append_text(sections_[0]);
+        }
+        for (std::size_t f = 0; f < triangles; f += kBatch) {
+          encode::ply_ascii_faces(*text_, chunk, layout, f, std::min(triangles, f + kBatch));
+          append_text(sections_[1]);
+        }
+        break;
       }
-      chunk.positions = std::move(part.positions);
-      chunk.normals = std::move(part.normals);
-      chunk.values = std::move(part.values);
-      part = Mesh{};
-      part.triangles = std::move(chunk.triangles);
-      {
-        OutputBuffer out(*spools_[1]);
-        ascii_ ? write_ply_ascii_body(part, out) : write_ply_binary_body(part, out);
-        out.flush();
+      const std::size_t vr = layout.vertex_record(), fr = layout.face_record();
+      for (std::size_t v = 0; v < vertices;) {
+        const std::size_t n = std::min(vertices - v, WriteQueue::kBlockBytes / vr);
+        encode::ply_binary_vertices(chunk, layout, v, v + n, claim(sections_[0], n * vr));
+        v += n;
       }
-      chunk.triangles = std::move(part.triangles);
+      for (std::size_t f = 0; f < triangles;) {
+        const std::size_t n = std::min(triangles - f, WriteQueue::kBlockBytes / fr);
+        encode::ply_binary_faces(chunk, layout, f, f + n, claim(sections_[1], n * fr));
+        f += n;
+      }
       break;
     }
     case MeshFormat::obj: {
-      {
-        OutputBuffer out(*spools_[0]);
-        write_obj_positions(out, chunk.positions.data(), vertices);
-        out.flush();
+      for (std::size_t v = 0; v < vertices; v += kBatch) {
+        encode::obj_vertices(*text_, chunk.positions.data(), false, v, std::min(vertices, v + kBatch));
+        append_text(sections_[0]);
       }
-      if (normals_) {
-        OutputBuffer out(*spools_[1]);
-        write_obj_normals(out, chunk.normals.data(), vertices);
-        out.flush();
+      if (normals_)
+        for (std::size_t v = 0; v < vertices; v += kBatch) {
+          encode::obj_vertices(*text_, chunk.normals.data(), true, v, std::min(vertices, v + kBatch));
+          append_text(sections_[1]);
+        }
+      for (std::size_t f = 0; f < triangles; f += kBatch) {
+        encode::obj_faces(*text_, chunk.triangles.data(), normals_, f, std::min(triangles, f + kBatch));
+        append_text(sections_.back());
       }
-      OutputBuffer out(*spools_.back());
-      write_obj_faces(out, chunk.triangles.data(), triangles, normals_);
-      out.flush();
       break;
     }
     case MeshFormat::off: {
-      {
-        OutputBuffer out(*spools_[0]);
-        write_off_positions(out, chunk.positions.data(), vertices);
-        out.flush();
+      for (std::size_t v = 0; v < vertices; v += kBatch) {
+        encode::off_vertices(*text_, chunk.positions.data(), v, std::min(vertices, v + kBatch));
+        append_text(sections_[0]);
       }
-      OutputBuffer out(*spools_[1]);
-      write_off_faces(out, chunk.triangles.data(), triangles);
-      out.flush();
+      for (std::size_t f = 0; f < triangles; f += kBatch) {
+        encode::off_faces(*text_, chunk.triangles.data(), f, std::min(triangles, f + kBatch));
+        append_text(sections_[1]);
+      }
       break;
     }
     case MeshFormat::stl: {
-      OutputBuffer out(*spools_[0]);
-      write_stl_facets(out, chunk.positions.data(), first_vertex, chunk.triangles.data(), triangles);
-      out.flush();
+      for (std::size_t f = 0; f < triangles;) {
+        const std::size_t n = std::min(triangles - f, WriteQueue::kBlockBytes / encode::kStlFacetSize);
+        encode::stl_binary_facets(chunk.positions.data(), first_vertex, chunk.triangles.data(), f, f + n,
+                                  claim(sections_[0], n * encode::kStlFacetSize));
+        f += n;
+      }
       break;
     }
     case MeshFormat::vtp: case MeshFormat::glb: break;
@@ -160,22 +396,33 @@ void MeshStreamWriter::add(Mesh& chunk, std::uint64_t first_vertex, std::size_t 
 }
 
 void MeshStreamWriter::commit() {
-  std::unique_ptr<AtomicFile> file =
-      fd_ >= 0 ? std::make_unique<AtomicFile>(fd_, target_.string()) : std::make_unique<AtomicFile>(target_);
-  {
-    OutputBuffer out(*file);
-    switch (format_) {
-      case MeshFormat::ply: write_ply_header(out, vertices_, triangles_, normals_, values_, false, ascii_); break;
-      case MeshFormat::obj: write_obj_header(out, vertices_, triangles_); break;
-      case MeshFormat::off: write_off_header(out, vertices_, triangles_); break;
-      case MeshFormat::stl: write_stl_header(out, triangles_, *file); break;
-      case MeshFormat::vtp: case MeshFormat::glb: break;
+  for (Section& s : sections_) finish(s);
+  queue_.drain();
+  const std::string head = header(vertices_, triangles_);
+  if (!out_->positional()) {
+    out_->write(head);
+    for (auto& spool : spools_) append_spool(*spool, *out_);
+    bytes_ = out_->bytes_written();
+  } else {
+    const std::uint64_t first = sections_[0].bytes;
+    if (!based_) {
+      base_ = head.size();  // nothing was written at a guessed offset
+    } else if (base_ != head.size()) {
+      out_->move_range(base_, head.size(), first);
+      if (base_ > head.size()) out_->truncate(head.size() + first);  // the old tail goes
+      moved_ = true;
     }
-    out.flush();
+    out_->write_at(head.data(), head.size(), 0);
+    std::uint64_t at = head.size() + first;
+    for (std::size_t s = 1; s < sections_.size(); ++s) {
+      AtomicFile& spool = *spools_[s - 1];
+      spool.flush();
+      out_->copy_from(spool.temporary(), sections_[s].bytes, at);
+      at += sections_[s].bytes;
+    }
+    bytes_ = at;
   }
-  for (auto& spool : spools_) append_spool(*spool, *file);
-  bytes_ = file->bytes_written();
-  file->commit();
+  out_->commit();
   spools_.clear();
 }
 

@@ -103,6 +103,25 @@ class PlanSlabSource final : public SlabSource {
     if (plan_.rescale) rescale(stored_at, out, count);
   }
 
+  void prefetch(std::int64_t k0, std::int64_t k1) noexcept override {
+    if (plan_.compressed || fd_ < 0 || k0 < 0 || k1 <= k0 || k1 > view_.dims[2]) return;
+    const std::uint64_t ss = scalar_size(plan_.grid.type);
+    std::uint64_t b0 = static_cast<std::uint64_t>(k0) * layer_samples_ * ss;
+    const std::uint64_t b1 = static_cast<std::uint64_t>(k1) * layer_samples_ * ss;
+    auto idx = static_cast<std::size_t>(std::upper_bound(piece_begin_.begin(), piece_begin_.end(), b0) -
+                                        piece_begin_.begin() - 1);
+    // Only pieces of the file already open: a series of files is read ahead one file at a time
+    // by the kernel's own readahead.
+    for (; b0 < b1 && idx < plan_.pieces.size(); ++idx) {
+      const SamplePiece& piece = plan_.pieces[idx];
+      const std::uint64_t begin = piece_begin_[idx];
+      const std::uint64_t n = std::min(b1, begin + piece.bytes) - b0;
+      if (piece.file == fd_path_)
+        ::posix_fadvise(fd_, static_cast<off_t>(piece.start + (b0 - begin)), static_cast<off_t>(n), POSIX_FADV_WILLNEED);
+      b0 += n;
+    }
+  }
+
   std::uint64_t working_bytes() const noexcept override {
     std::uint64_t bytes = sizeof(*this) + piece_begin_.capacity() * sizeof(std::uint64_t);
     for (const SamplePiece& p : plan_.pieces) bytes += sizeof(SamplePiece) + p.file.native().capacity();
