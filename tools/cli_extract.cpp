@@ -286,7 +286,9 @@ int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos,
           {"slabs", st.slabs},
           {"bytes_read", st.bytes_read},
           {"bytes_written", st.bytes_written[i]},
-          {"estimated_peak_bytes", st.plan.estimated_peak}}},
+          {"estimated_peak_bytes", st.plan.estimated_peak},
+          {"finish_seconds", st.finish_seconds},
+          {"write_wait_seconds", st.write_wait_seconds}}},
         {"peak_rss_bytes", peak},
     });
   }

@@ -235,6 +235,10 @@ struct StreamStats {
   std::int64_t slabs = 0;
   std::uint64_t bytes_read = 0;  // sample bytes, ghost layers read once
   double read_seconds = 0.0, write_seconds = 0.0, seconds = 0.0;
+  // Parts of write_seconds: the files' completion at the end (headers, the spooled sections
+  // copied into place), and the time the extraction waited for the writing thread (the disk
+  // or the page cache slower than the extraction).
+  double finish_seconds = 0.0, write_wait_seconds = 0.0;
 };
 
 // The slabs and memory of a pass over `geometry` (a SlabSource's) for `targets` surfaces

@@ -52,7 +52,10 @@ class SlabBuffer final : public pipeline::SlabFeed {
   using Emit = std::function<void(std::size_t, const Mesh&, std::uint64_t, std::size_t, double)>;
   SlabBuffer(SlabSource& source, std::uint64_t layer_bytes, std::int64_t capacity_layers, Emit emit, StreamStats& stats)
       : source_(source), layer_bytes_(layer_bytes), emit_(std::move(emit)), stats_(stats) {
-    buffer_.reset(new std::byte[layer_bytes * static_cast<std::uint64_t>(capacity_layers)]);
+    const std::uint64_t bytes = layer_bytes * static_cast<std::uint64_t>(capacity_layers);
+    buffer_.reset(new std::byte[bytes]);
+    // The first slab's read touches every page of the buffer: one fault per 2 MiB, not 4 KiB.
+    detail::advise_huge_pages(buffer_.get(), bytes);
   }
 
   const std::byte* layers(std::int64_t z0, std::int64_t z1) override {
@@ -237,7 +240,9 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
     stats.triangles.push_back(w->triangles());
     stats.bytes_written.push_back(w->bytes_written());
   }
-  stats.write_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  stats.finish_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  stats.write_seconds += stats.finish_seconds;
+  stats.write_wait_seconds = queue.waited_seconds();
   stats.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   for (ExtractStats& s : stats.surfaces) s.seconds = stats.seconds;
   return stats;

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -65,7 +66,9 @@ WriteQueue::Block* WriteQueue::acquire() {
       blocks_.push_back(std::move(b));
       return blocks_.back().get();
     }
+    const auto start = std::chrono::steady_clock::now();
     changed_.wait(lock);
+    waited_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 }
 
@@ -117,7 +120,9 @@ void WriteQueue::submit(Block* block) {
 
 void WriteQueue::drain() {
   std::unique_lock<std::mutex> lock(mutex_);
+  const auto start = std::chrono::steady_clock::now();
   changed_.wait(lock, [&] { return pending_.empty() && !writing_; });
+  waited_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   rethrow_locked();
 }
 

@@ -70,6 +70,8 @@ class WriteQueue {
   void drain();
   // The same without the rethrow, for destructors.
   void wait_idle() noexcept;
+  // Seconds acquire() and drain() spent waiting for the writing thread.
+  double waited_seconds() const noexcept { return waited_; }
 
  private:
   void run() noexcept;
@@ -85,6 +87,7 @@ class WriteQueue {
   bool writing_ = false;                  // the thread holds a block
   bool stop_ = false;
   std::exception_ptr error_;
+  double waited_ = 0.0;  // the producer's, touched by it alone
   std::thread thread_;
 };
 

@@ -79,6 +79,12 @@ TEST_F(CliStream, EveryFormatHasTheInMemoryBytesUnderATightLimit) {
     const auto stats = nlohmann::json::parse(read_file(path("s.json")));
     EXPECT_GT(stats["streaming"]["slabs"].get<int>(), 2) << c.file;
     EXPECT_EQ(stats["streaming"]["bytes_read"].get<std::uint64_t>(), 120u * 100u * 60u);
+    // The final copy and the waits for the writing thread are parts of the write time.
+    const double write = stats["write_seconds"].get<double>();
+    EXPECT_GE(stats["streaming"]["finish_seconds"].get<double>(), 0.0);
+    EXPECT_LE(stats["streaming"]["finish_seconds"].get<double>(), write);
+    EXPECT_GE(stats["streaming"]["write_wait_seconds"].get<double>(), 0.0);
+    EXPECT_LE(stats["streaming"]["write_wait_seconds"].get<double>(), write);
     if (!kSanitizedBuild) {
       EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::stoull(limit)) << c.file;
     }
