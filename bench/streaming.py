@@ -67,6 +67,7 @@ def main():
     base = [saddle, "extract", volume, "--dims", str(a.n), str(a.n), str(a.n), "--type", "uint8", "--iso", a.iso,
             "--threads", a.threads, "-q"]
     rows = []
+    load_start = os.getloadavg()[0]
     wall, rss, _ = run(["cat", volume])  # page-cache state as the runs below see it
     wall, rss, _ = run(["dd", f"if={volume}", "of=/dev/null", "bs=16M", "status=none"])
     rows.append(("read the file once (dd)", wall, rss, None))
@@ -82,12 +83,17 @@ def main():
         s = json.load(open(stats))["streaming"]
         same = filecmp.cmp(out, mem_out, shallow=False)
         j = json.load(open(stats))
+        # finish: the spooled faces copied after the vertices at the end; wait: the extraction
+        # waiting for the writing thread (both inside write_seconds).
+        parts = "".join(f", {name} {s[key]:.1f} s" for name, key in (("finish", "finish_seconds"), ("wait", "write_wait_seconds"))
+                        if key in s)
         rows.append((f"--memory-limit {limit} ({s['slabs']} slabs of {s['slab_layers']} layers; read {j['read_seconds']:.1f} s, "
-                     f"encode and copy {j['write_seconds']:.1f} s)", wall, rss, same))
+                     f"write {j['write_seconds']:.1f} s{parts})", wall, rss, same))
         os.remove(out)
     m = json.load(open(os.path.join(a.work, f"stream-{a.limits[-1]}.json")))
     print(f"{a.n}^3 uint8 gyroid ({a.periods:g} periods), iso {a.iso}: {m['vertices']:,} vertices, {m['triangles']:,} triangles, "
-          f"{os.path.getsize(mem_out) / 1e9:.2f} GB PLY; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+          f"{os.path.getsize(mem_out) / 1e9:.2f} GB PLY; load average {load_start:.1f} at the start and "
+          f"{os.getloadavg()[0]:.1f} at the end on {os.cpu_count()} CPUs")
     print("| run | wall s | peak RSS MB | time / in-memory | same bytes |")
     print("|---|---|---|---|---|")
     for name, wall, rss, same in rows:

@@ -171,6 +171,28 @@ TEST_F(StreamWriter, AWrongHeaderGuessMovesTheFirstSectionAndKeepsTheBytes) {
     }
 }
 
+// Beside the output's temporary file, one spool per later section: none for STL.
+TEST_F(StreamWriter, OnlyTheSectionsAfterTheFirstAreSpooled) {
+  struct Case {
+    const char* file;
+    MeshFormat format;
+    bool normals;
+    std::size_t files;
+  };
+  for (const Case& c : {Case{"m.ply", MeshFormat::ply, true, 2}, Case{"m.stl", MeshFormat::stl, false, 1},
+                        Case{"m.obj", MeshFormat::obj, true, 3}, Case{"n.obj", MeshFormat::obj, false, 2},
+                        Case{"m.off", MeshFormat::off, false, 2}}) {
+    SCOPED_TRACE(c.file);
+    {
+      io::WriteQueue queue;
+      io::MeshStreamWriter writer(queue, dir_ / c.file, c.format, false, c.normals, false);
+      EXPECT_EQ(files().size(), c.files);
+      for (const std::string& f : files()) EXPECT_EQ(f.rfind(std::string(".") + c.file + ".tmp-", 0), 0u) << f;
+    }
+    EXPECT_TRUE(files().empty()) << "an uncommitted writer removes its files";
+  }
+}
+
 TEST_F(StreamWriter, AnEmptySurfaceIsAHeaderAlone) {
   const Volume volume = testing::gyroid(16, 1.0);
   for (const Format& f : kFormats) {
