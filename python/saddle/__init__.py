@@ -289,7 +289,8 @@ def extract(volume, iso, *, spacing=None, origin=None, direction=None, method="s
     -------
     Mesh
         ``vertices`` (V, 3) float32 ``(x, y, z)``, ``faces`` (F, 3) uint32, ``normals`` (V, 3)
-        float32 or None, ``values`` (V,) float32 or None: NumPy views of the C++ mesh. The
+        float32, ``values`` (V,) float32 (each None unless asked for; empty arrays when the
+        surface is empty, like the vertices): NumPy views of the C++ mesh. The
         same mesh, bit for bit, as ``saddle extract`` writes for the same samples. Triangles
         wind counter-clockwise seen from the side where ``F < iso`` (right-hand normals toward
         decreasing values).

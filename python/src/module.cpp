@@ -203,9 +203,12 @@ auto released(const std::shared_ptr<Watch>& watch, F&& work) {
 // ---------------------------------------------------------------------------------------------
 // Meshes: the Python object owns the C++ Mesh; its arrays are views whose base is that object.
 
+// `normals` and `values`: whether the mesh carries them (asked of the extraction, or given):
+// an empty mesh's buffers are empty either way, and its arrays are then (0, 3) and (0,), not None.
 struct PyMesh {
   Mesh mesh;
   ExtractStats stats;
+  bool normals = false, values = false;
 };
 
 // `data` is the buffer's first element cast to its scalar (never `buffer.data()->data()`: an
@@ -263,6 +266,8 @@ py::object extract_view(const VolumeView& view, double iso, const std::string& m
   const auto watch = watch_of(std::move(progress));
   ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, watch, solid);
   auto result = std::make_unique<PyMesh>();
+  result->normals = normals;
+  result->values = values;
   released(watch, [&] {
     result->mesh = extract(view, iso, o, &result->stats);
     return 0;
@@ -605,12 +610,12 @@ PYBIND11_MODULE(_saddle, m) {
       })
       .def_property_readonly("normals", [](py::object self) -> py::object {
         Mesh& mesh = self.cast<PyMesh&>().mesh;
-        if (!mesh.has_normals()) return py::none();
+        if (!mesh.has_normals() && !self.cast<PyMesh&>().normals) return py::none();
         return view_of(self, reinterpret_cast<float*>(mesh.normals.data()), mesh.vertex_count(), 3, py::dtype::of<float>());
       })
       .def_property_readonly("values", [](py::object self) -> py::object {
         Mesh& mesh = self.cast<PyMesh&>().mesh;
-        if (!mesh.has_values()) return py::none();
+        if (!mesh.has_values() && !self.cast<PyMesh&>().values) return py::none();
         return view_of(self, mesh.values.data(), mesh.vertex_count(), 1, py::dtype::of<float>());
       })
       .def_property_readonly("vertex_count", [](const PyMesh& p) { return p.mesh.vertex_count(); })
@@ -644,6 +649,8 @@ PYBIND11_MODULE(_saddle, m) {
                                 const std::optional<py::array_t<float, py::array::forcecast>>& values) {
     auto p = std::make_unique<PyMesh>();
     p->mesh = mesh_from_arrays(verts, faces);
+    p->normals = normals.has_value();
+    p->values = values.has_value();
     const std::size_t nv = p->mesh.vertex_count();
     if (normals) {
       if (normals->ndim() != 2 || static_cast<std::size_t>(normals->shape(0)) != nv || normals->shape(1) != 3)
@@ -733,6 +740,8 @@ PYBIND11_MODULE(_saddle, m) {
         ExtractOptions o = extract_options(method, normals, values, flip, frame, threads, watch,
                                            SolidOptions{closed, smooth, interpolant});
         auto result = std::make_unique<PyMesh>();
+        result->normals = normals;
+        result->values = values;
         released(watch, [&] {
           result->mesh = p.extractor->extract(iso, o, &result->stats);
           return 0;
