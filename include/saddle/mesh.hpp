@@ -23,14 +23,35 @@ namespace detail {
 // one page fault per 2 MiB instead of one per 4 KiB. A hint: no byte outside the range is
 // affected, and its failure changes nothing.
 void advise_huge_pages(void* p, std::size_t bytes) noexcept;
+
+// Blocks of at least kReusedBlockBytes come from, and go back to, a small process-wide store
+// of recently freed blocks (at most kReusedBlocks of them, kReusedBytes in all; none over half
+// of that): a request takes the smallest stored block that holds it and is at most twice its
+// size, else a fresh block (huge pages advised). A program that extracts one mesh after
+// another (a Python loop over thresholds or volumes) then writes each into pages that the
+// previous mesh already faulted in: the C library returns a freed mesh's pages to the system
+// as soon as they top its heap, and faulting them in again cost more than the extraction on
+// virtual machines (up to 20 us per 4 KiB page). Under AddressSanitizer every block is fresh
+// and freed at once, so that use after free is still caught.
+inline constexpr std::size_t kReusedBlockBytes = std::size_t{256} << 10;
+inline constexpr std::size_t kReusedBlocks = 8;
+inline constexpr std::size_t kReusedBytes = std::size_t{64} << 20;
+// For blocks of about kReusedBlockBytes and more; free_block takes the `bytes` the block was
+// allocated with.
+void* allocate_block(std::size_t bytes);
+void free_block(void* p, std::size_t bytes) noexcept;
+// What the store holds now (blocks and their bytes), and returning all of it to the system.
+std::size_t stored_blocks() noexcept;
+std::size_t stored_bytes() noexcept;
+void release_stored_blocks() noexcept;
 }  // namespace detail
 
 // An allocator whose resize() leaves new elements default-initialised instead of zeroing
 // them. The extractor sizes its output once and then writes every element from several
 // threads, so the pages of a large mesh are first touched in parallel by the threads that
 // fill them rather than zeroed by one thread beforehand; large blocks ask for huge pages,
-// which on a virtual machine cut the cost of those first touches (one fault per 2 MiB).
-// Otherwise a std::allocator.
+// which on a virtual machine cut the cost of those first touches (one fault per 2 MiB), and
+// are reused once freed (detail::allocate_block). Otherwise a std::allocator.
 template <class T>
 struct UninitializedAllocator : std::allocator<T> {
   using value_type = T;
@@ -42,9 +63,15 @@ struct UninitializedAllocator : std::allocator<T> {
   template <class U>
   UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
   T* allocate(std::size_t n) {
-    T* p = std::allocator<T>::allocate(n);
-    detail::advise_huge_pages(p, n * sizeof(T));
-    return p;
+    if (n < detail::kReusedBlockBytes / sizeof(T)) return std::allocator<T>::allocate(n);
+    if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+    return static_cast<T*>(detail::allocate_block(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (n < detail::kReusedBlockBytes / sizeof(T))
+      std::allocator<T>::deallocate(p, n);
+    else
+      detail::free_block(p, n * sizeof(T));
   }
   template <class U>
   void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {

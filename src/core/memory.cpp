@@ -1,9 +1,23 @@
-// Memory hints for large blocks that are about to be filled.
+// Memory hints for large blocks that are about to be filled, and the store of freed mesh
+// blocks (saddle/mesh.hpp, detail::allocate_block).
 #include <sys/mman.h>
 
 #include <cstdint>
+#include <mutex>
+#include <new>
 
 #include "saddle/mesh.hpp"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define SADDLE_REUSE_BLOCKS 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SADDLE_REUSE_BLOCKS 0
+#endif
+#endif
+#ifndef SADDLE_REUSE_BLOCKS
+#define SADDLE_REUSE_BLOCKS 1
+#endif
 
 namespace saddle::detail {
 
@@ -19,6 +33,112 @@ void advise_huge_pages(void* p, std::size_t bytes) noexcept {
   (void)p;
   (void)bytes;
 #endif
+}
+
+namespace {
+
+// A block is its capacity (in a header one cache line long, which keeps the data 64-byte
+// aligned) followed by the data: a block taken from the store may be larger than asked for,
+// and free_block learns its size there.
+constexpr std::size_t kHeader = 64;
+constexpr std::align_val_t kAlign{64};
+
+std::size_t& capacity_of(void* data) { return *reinterpret_cast<std::size_t*>(static_cast<char*>(data) - kHeader); }
+
+void* fresh_block(std::size_t bytes) {
+  if (bytes > std::size_t(-1) - kHeader) throw std::bad_alloc();
+  char* base = static_cast<char*>(::operator new(bytes + kHeader, kAlign));
+  void* data = base + kHeader;
+  capacity_of(data) = bytes;
+  advise_huge_pages(data, bytes);
+  return data;
+}
+
+void release(void* data) noexcept { ::operator delete(static_cast<char*>(data) - kHeader, kAlign); }
+
+// Oldest first. Trivially destructible (std::mutex and plain arrays), so a mesh freed while
+// static objects are destroyed still finds it intact; blocks left here at exit stay reachable.
+struct Store {
+  std::mutex mutex;
+  void* block[kReusedBlocks + 1] = {};
+  std::size_t count = 0, bytes = 0;
+};
+Store g_store;
+
+}  // namespace
+
+void* allocate_block(std::size_t bytes) {
+#if SADDLE_REUSE_BLOCKS
+  {
+    const std::lock_guard<std::mutex> lock(g_store.mutex);
+    std::size_t best = g_store.count;
+    for (std::size_t n = 0; n < g_store.count; ++n) {
+      const std::size_t c = capacity_of(g_store.block[n]);
+      if (c >= bytes && c / 2 <= bytes && (best == g_store.count || c < capacity_of(g_store.block[best]))) best = n;
+    }
+    if (best < g_store.count) {
+      void* data = g_store.block[best];
+      g_store.bytes -= capacity_of(data);
+      for (std::size_t n = best + 1; n < g_store.count; ++n) g_store.block[n - 1] = g_store.block[n];
+      --g_store.count;
+      return data;
+    }
+  }
+#endif
+  return fresh_block(bytes);
+}
+
+void free_block(void* p, std::size_t bytes) noexcept {
+  (void)bytes;
+  if (!p) return;
+#if SADDLE_REUSE_BLOCKS
+  const std::size_t capacity = capacity_of(p);
+  if (capacity > kReusedBytes / 2) {
+    release(p);
+    return;
+  }
+  void* evicted[kReusedBlocks + 1];
+  std::size_t n_evicted = 0;
+  {
+    const std::lock_guard<std::mutex> lock(g_store.mutex);
+    g_store.block[g_store.count++] = p;
+    g_store.bytes += capacity;
+    while (g_store.count > kReusedBlocks || g_store.bytes > kReusedBytes) {
+      void* oldest = g_store.block[0];
+      g_store.bytes -= capacity_of(oldest);
+      for (std::size_t n = 1; n < g_store.count; ++n) g_store.block[n - 1] = g_store.block[n];
+      --g_store.count;
+      evicted[n_evicted++] = oldest;
+    }
+  }
+  // The system calls of returning memory happen outside the lock.
+  for (std::size_t n = 0; n < n_evicted; ++n) release(evicted[n]);
+#else
+  release(p);
+#endif
+}
+
+std::size_t stored_blocks() noexcept {
+  const std::lock_guard<std::mutex> lock(g_store.mutex);
+  return g_store.count;
+}
+
+std::size_t stored_bytes() noexcept {
+  const std::lock_guard<std::mutex> lock(g_store.mutex);
+  return g_store.bytes;
+}
+
+void release_stored_blocks() noexcept {
+  void* taken[kReusedBlocks + 1];
+  std::size_t n_taken = 0;
+  {
+    const std::lock_guard<std::mutex> lock(g_store.mutex);
+    n_taken = g_store.count;
+    for (std::size_t n = 0; n < n_taken; ++n) taken[n] = g_store.block[n];
+    g_store.count = 0;
+    g_store.bytes = 0;
+  }
+  for (std::size_t n = 0; n < n_taken; ++n) release(taken[n]);
 }
 
 }  // namespace saddle::detail
