@@ -633,17 +633,18 @@ class Kernel {
     return g;
   }
 
-  // Unit normal from an index-space gradient: the gradient is a covector, so its frame
-  // components are divided (not multiplied) by the spacing and turned by the inverse transpose
-  // of the direction matrix. Points toward decreasing values (black -> white) unless flipped.
-  // The gradient at an interior point whose samples are at p.
-  std::array<double, 3> inner_gradient(const T* p) const {
+  // The gradient at an interior point whose samples are at p. Inlined (as normal_from): a call
+  // per vertex end cost as much as the arithmetic, the arrays passing through memory.
+  [[gnu::always_inline]] std::array<double, 3> inner_gradient(const T* p) const {
     return {(static_cast<double>(p[sx_]) - static_cast<double>(p[-sx_])) * 0.5,
             (static_cast<double>(p[sy_]) - static_cast<double>(p[-sy_])) * 0.5,
             (static_cast<double>(p[sz_]) - static_cast<double>(p[-sz_])) * 0.5};
   }
 
-  Vec3f normal_from(const std::array<double, 3>& g) const {
+  // Unit normal from an index-space gradient: the gradient is a covector, so its frame
+  // components are divided (not multiplied) by the spacing and turned by the inverse transpose
+  // of the direction matrix. Points toward decreasing values (black -> white) unless flipped.
+  [[gnu::always_inline]] Vec3f normal_from(const std::array<double, 3>& g) const {
     // FrameTransform::covector, inline; a division by a spacing of 1 is skipped (x / 1 is x).
     const Vec3d& sc = frame_.scale;
     const double v0 = unit_scale_ ? g[0] : g[0] / sc[0], v1 = unit_scale_ ? g[1] : g[1] / sc[1],
