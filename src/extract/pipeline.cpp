@@ -241,6 +241,7 @@ class Kernel {
     axis_frame_ = frame_.rotation == identity && std::isfinite(static_cast<double>(nx_) * sc[0]) &&
                   std::isfinite(static_cast<double>(ny_) * sc[1]) && std::isfinite(static_cast<double>(nz_) * sc[2]);
     unit_scale_ = sc[0] == 1.0 && sc[1] == 1.0 && sc[2] == 1.0;
+    identity_inverse_ = frame_.inverse == identity;
     stride_[0] = sx_;
     stride_[1] = sy_;
     stride_[2] = sz_;
@@ -650,8 +651,13 @@ class Kernel {
     const double v0 = unit_scale_ ? g[0] : g[0] / sc[0], v1 = unit_scale_ ? g[1] : g[1] / sc[1],
                  v2 = unit_scale_ ? g[2] : g[2] / sc[2];
     const auto& m = frame_.inverse;
-    const Vec3d w = {m[0] * v0 + m[3] * v1 + m[6] * v2, m[1] * v0 + m[4] * v1 + m[7] * v2,
-                     m[2] * v0 + m[5] * v1 + m[8] * v2};
+    // The identity's row (1 * v0 + 0 * v1) + 0 * v2 as v0 + (0 * v1 + 0 * v2), the same bits:
+    // for finite v the zero terms are signed zeros, and a sum of signed zeros and v0 is -0
+    // only when all are -0 whichever way it is grouped; an infinite or NaN v makes both NaN.
+    const Vec3d w = identity_inverse_ ? Vec3d{v0 + (0.0 * v1 + 0.0 * v2), v1 + (0.0 * v0 + 0.0 * v2),
+                                              v2 + (0.0 * v0 + 0.0 * v1)}
+                                      : Vec3d{m[0] * v0 + m[3] * v1 + m[6] * v2, m[1] * v0 + m[4] * v1 + m[7] * v2,
+                                              m[2] * v0 + m[5] * v1 + m[8] * v2};
     const double len = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     const double sign = opt_.flip ? 1.0 : -1.0;
     if (!(len > 0.0)) return {0.0f, 0.0f, 0.0f};
@@ -764,8 +770,11 @@ class Kernel {
   // The same with the samples of (i, j, k) at p, and, for normals, the gradient there when the
   // caller has it (g0) and whether the edge's far end is an interior point (far_inner). The
   // arithmetic of the parameter is edge_parameter's, so reembed sees these positions.
-  void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, const T* p,
-                         const std::array<double, 3>* g0, bool far_inner, std::uint32_t id, Mesh& mesh) const {
+  // Inlined: nine arguments, four on the stack, and the saved registers cost a fifth of its
+  // arithmetic per vertex.
+  [[gnu::always_inline]] void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, const T* p,
+                                                const std::array<double, 3>* g0, bool far_inner, std::uint32_t id,
+                                                Mesh& mesh) const {
     const std::int64_t step = stride_[a];
     const double f0 = static_cast<double>(p[0]), f1 = static_cast<double>(p[step]);
     const double s = std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
@@ -900,6 +909,7 @@ class Kernel {
   // coordinates are never -0 (see the constructor for the other condition).
   bool axis_frame_ = false;
   bool unit_scale_ = false;  // spacing 1 on every axis (normal_from skips dividing by it)
+  bool identity_inverse_ = false;  // frame_.inverse is the identity (normal_from skips the product)
   std::int64_t stride_[3];   // sx_, sy_, sz_ by axis
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
