@@ -1,6 +1,7 @@
 // saddle verify — check any mesh (ours or another program's) against a volume and threshold.
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -105,6 +106,49 @@ std::uint64_t streamed_held_bytes(const Mesh& mesh, const SlabSource& source) {
 }
 
 int print_report(const VerifyReport& report, const VerifyArgs& args);
+
+// A PLY mesh whose arrays would take more than half the limit is not held but spilled to disk
+// (verify_mesh with VerifyMeshPasses); SADDLE_VERIFY_SPILL=1 spills every PLY mesh (tests).
+bool spills(const std::string& mesh_path, const MeshCounts& counts, std::uint64_t limit) {
+  const std::optional<MeshFormat> format = mesh_format_from_path(mesh_path);
+  if (format && *format != MeshFormat::ply) return false;  // read as its extension says
+  if (const char* forced = std::getenv("SADDLE_VERIFY_SPILL"); forced && std::string(forced) == "1") return true;
+  return 12 * counts.vertices + 12 * counts.triangles > limit / 2;
+}
+
+// The spilled verification: the mesh is read in passes, each slab's part of it written to an
+// unnamed temporary file in $TMPDIR (or /tmp) and read back; the limit covers the vertices' z
+// (4 bytes each), the spill buffers and one slab, besides the program and the volume's reader.
+int verify_spilling(const VerifyArgs& args, SlabSource& source, VerifyOptions options, std::uint64_t limit) {
+  const PlyPassReader reader(args.mesh);
+  const char* tmp = std::getenv("TMPDIR");
+  const std::string directory = tmp != nullptr && *tmp != '\0' ? tmp : "/tmp";
+  eprint("saddle: note: {}: the mesh ({} vertices, {} faces) is spilled to a temporary file in {} while it is "
+         "checked, not held in memory\n",
+         args.mesh, reader.vertex_count(), reader.face_count(), directory);
+  // The program (32 MiB, as streamed_held_bytes), the volume's decoder and the PLY reader's
+  // window and chunks (counted as 4 MiB).
+  const std::uint64_t held = source.working_bytes() + (std::uint64_t{36} << 20);
+  VerifyMeshPasses passes;
+  passes.name = args.mesh;
+  passes.vertices = reader.vertex_count();
+  passes.read = [&](const VerifyMeshPasses::Vertices& vertices, const VerifyMeshPasses::Triangles& triangles) {
+    reader.read({vertices, triangles});
+  };
+  passes.read_whole = [&] { return read_mesh(args.mesh); };
+  passes.whole_vertex_bytes = reader.mesh_vertex_bytes();
+  passes.held_elsewhere = held;
+  passes.spill_directory = directory;
+  options.memory_limit = limit;
+  ProgressBar verify_bar("saddle: verifying", true);
+  options.progress = verify_bar.callback();
+  const VerifyReport report = verify_mesh(
+      source.geometry(),
+      [&](std::int64_t k0, std::int64_t k1, void* out) { source.read(k0, k1, static_cast<std::byte*>(out)); }, args.iso,
+      passes, options);
+  verify_bar.finish();
+  return print_report(report, args);
+}
 
 // The mesh alone does not fit: the streamed checks hold it whole (it is not spilled to disk).
 // `needed`: the whole need once the mesh is read, or (from a PLY header, before) nullopt.
@@ -237,9 +281,11 @@ int run_verify(const VerifyArgs& args) {
     std::vector<NamedFile> inputs = volume_inputs(args.volume, source->info().files);
     inputs.push_back(mesh_input);
     require_outputs_spare_inputs(outputs, inputs);
-    // A PLY header tells the mesh's size: a mesh that alone exceeds the limit is refused
+    // A PLY header tells the mesh's size: a mesh that would take much of the limit is spilled
+    // to disk instead of held; one in another format that alone exceeds the limit is refused
     // before it is read.
     if (const std::optional<MeshCounts> counts = ply_header_counts(args.mesh)) {
+      if (spills(args.mesh, *counts, limit)) return verify_spilling(args, *source, options, limit);
       const std::uint64_t mesh_size = 12 * counts->vertices + 12 * counts->triangles;
       if (mesh_size > limit) refuse_mesh(args.mesh, *counts, mesh_size, std::nullopt, limit);
     }

@@ -167,6 +167,36 @@ void remove_unfinished_outputs() noexcept;
 // without transforms). Throws Error(bad_input).
 Mesh read_mesh(const std::filesystem::path& path);
 
+// A PLY mesh read front to back as often as asked, never held: for checking a mesh larger
+// than memory (verify_mesh with VerifyMeshPasses, saddle/verify.hpp). Each read() hands out
+// the positions and the triangles read_mesh would give (any encoding and element layout,
+// polygons fanned, strips unrolled), in input order and in the file's element order, in
+// chunks of at most 65536; normals, values and other properties are read past. It throws the
+// Error(bad_input) read_mesh throws for the same file, at the same place (the header's
+// errors from the constructor). A read holds the ChunkReader's window (about 1 MiB) and two
+// chunks (1.5 MiB).
+class PlyPassReader {
+ public:
+  struct Chunks {
+    std::function<void(std::uint64_t first, const Vec3f* positions, std::size_t count)> vertices;
+    std::function<void(std::uint64_t first, const Triangle* triangles, std::size_t count)> triangles;
+  };
+  explicit PlyPassReader(const std::filesystem::path& path);
+  ~PlyPassReader();
+  PlyPassReader(const PlyPassReader&) = delete;
+  PlyPassReader& operator=(const PlyPassReader&) = delete;
+
+  std::uint64_t vertex_count() const noexcept;
+  std::uint64_t face_count() const noexcept;  // faces declared (triangles: once read)
+  // Bytes per vertex of read_mesh's Mesh for this file: 12, 12 more with normals, 4 with values.
+  std::uint64_t mesh_vertex_bytes() const noexcept;
+  void read(const Chunks& chunks) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // ---- Reading a volume a slab of z-layers at a time (out-of-core extraction) ------------------
 
 // A volume file opened for reading layers on demand instead of all at once. The samples, type,

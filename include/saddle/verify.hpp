@@ -233,6 +233,43 @@ using VerifySlabReader = std::function<void(std::int64_t k0, std::int64_t k1, vo
 // the one verify_mesh gives on the whole volume.
 VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& read, double iso, const Mesh& mesh,
                          const VerifyOptions& options = {});
+// A mesh read in passes, never held whole (saddle::PlyPassReader, saddle/io.hpp, reads a PLY
+// file this way): for verifying a mesh larger than memory.
+struct VerifyMeshPasses {
+  using Vertices = std::function<void(std::uint64_t first, const Vec3f* positions, std::size_t count)>;
+  using Triangles = std::function<void(std::uint64_t first, const Triangle* triangles, std::size_t count)>;
+  std::string name = "mesh";  // the context of its errors (the file)
+  std::uint64_t vertices = 0;  // known before a pass (a PLY header's count)
+  // One pass over the whole mesh: calls `vertices` and `triangles` with consecutive chunks of
+  // each, from index 0 on, in any interleaving (a PLY file's element order); throws for a
+  // malformed mesh (an index out of range included) as reading it whole would.
+  std::function<void(const Vertices& vertices, const Triangles& triangles)> read;
+  // The whole mesh, for the checks that need it at once (see VerifyOptions::memory_limit), and
+  // the bytes per vertex it takes (positions 12, with normals 24, values 4 more).
+  std::function<Mesh()> read_whole;
+  std::uint64_t whole_vertex_bytes = 12;
+  // Where the spill file goes: an unnamed file, removed from the directory as soon as it is
+  // created, so that no exit (error, cancellation, a crash or kill) leaves it behind. Empty:
+  // $TMPDIR, or /tmp.
+  std::string spill_directory;
+  // Bytes of VerifyOptions::memory_limit the caller holds besides (the program, the volume's
+  // reader): the checks keep within the rest, and the needs named in errors include them.
+  std::uint64_t held_elsewhere = 0;
+};
+// verify_mesh of a volume read as it is checked (as above) and of a mesh read in passes:
+// instead of holding the mesh (12 bytes per vertex and per triangle), one pass computes each
+// vertex's index-space z (4 bytes per vertex, held) and places the triangles in the slabs'
+// layer ranges, another writes each slab's triangles and vertices (16 bytes each, with the
+// margins the slabs share) to the spill file, and each slab reads its own back. Within
+// options.memory_limit (0: no limit), which counts the z, the spill buffers and one slab; a
+// limit too small for one cell layer is Error(too_large) naming the minimum. The meshes that
+// need the whole mesh at once (VerifyOptions::memory_limit) read it with read_whole and are
+// checked in memory when the whole volume, mesh and checks fit the limit, Error(too_large)
+// naming the need otherwise. A spill file that cannot be created or written (the disk full) is
+// Error(output) naming the directory and the bytes it needs. options.closed is Error(usage).
+// The report is the one verify_mesh gives on the whole volume and mesh.
+VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& read, double iso,
+                         const VerifyMeshPasses& mesh, const VerifyOptions& options = {});
 // The least VerifyOptions::memory_limit with which that verify_mesh runs: the smaller of the
 // whole volume's samples plus verify_memory_estimate, and the largest one-layer slab of the
 // streamed checks (only the former for a closed mesh or one that needs the whole mesh at once,

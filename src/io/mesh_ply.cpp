@@ -17,7 +17,10 @@
 #include <fmt/compile.h>
 
 #include <array>
+#include <memory>
 #include <optional>
+
+#include "saddle/io.hpp"
 
 #include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
@@ -251,11 +254,37 @@ void assign_roles(const InputFile& file, Header& header, bool& has_normals, bool
 
 // ---- body ---------------------------------------------------------------------------------
 
-// Everything the body readers fill in.
+// Everything the body readers fill in. read_ply fills the whole mesh; PlyPassReader (chunks
+// set) a chunk of it at a time: mesh.positions holds vertices [vertex_base, vertex_base +
+// its size), mesh.triangles the triangles from triangle_base on, each handed out when full.
 struct Target {
   Mesh mesh;
   std::uint64_t vertex_count = 0;  // declared in the header (faces may precede vertices)
   std::vector<std::uint32_t> corners;  // scratch for one polygon or strip
+  const PlyPassReader::Chunks* chunks = nullptr;
+  std::uint64_t vertex_base = 0, triangle_base = 0;
+
+  static constexpr std::size_t kChunk = std::size_t{1} << 16;  // records per chunk handed out
+  // Vertex `v` is next: hands out the full chunk before it (passes only).
+  void begin_vertex(std::uint64_t v) {
+    if (chunks != nullptr && v - vertex_base == mesh.positions.size()) {
+      flush_vertices();
+      vertex_base = v;
+      mesh.positions.resize(static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, vertex_count - v)));
+    }
+  }
+  void flush_vertices() {
+    if (chunks == nullptr) return;
+    if (!mesh.positions.empty()) chunks->vertices(vertex_base, mesh.positions.data(), mesh.positions.size());
+    vertex_base += mesh.positions.size();
+    mesh.positions.clear();
+  }
+  void flush_triangles(std::size_t at_least) {
+    if (chunks == nullptr || mesh.triangles.size() < at_least || mesh.triangles.empty()) return;
+    chunks->triangles(triangle_base, mesh.triangles.data(), mesh.triangles.size());
+    triangle_base += mesh.triangles.size();
+    mesh.triangles.clear();
+  }
 };
 
 constexpr std::uint32_t kStripRestart = 0xffffffffu;  // a -1 in a tristrips list
@@ -298,7 +327,8 @@ std::int64_t load_integer(const char* p, PlyType t, bool big) {
   return 0;
 }
 
-void store_role(Target& target, Role role, std::size_t vertex, float value) {
+void store_role(Target& target, Role role, std::uint64_t input_vertex, float value) {
+  const auto vertex = static_cast<std::size_t>(input_vertex - target.vertex_base);
   switch (role) {
     case Role::x: target.mesh.positions[vertex][0] = value; break;
     case Role::y: target.mesh.positions[vertex][1] = value; break;
@@ -392,6 +422,11 @@ void read_binary_body(const InputFile& file, const Header& header, Target& targe
         const std::string_view chunk = in.peek(n * record);
         if (chunk.size() < n * record) short_read(element, v + chunk.size() / record);
         const char* p = chunk.data();
+        if (target.chunks != nullptr) {
+          target.flush_vertices();
+          target.vertex_base = v;
+          target.mesh.positions.resize(n);
+        }
         for (std::size_t i = 0; i < n; ++i, ++v) {
           for (const Property& prop : element.properties) {
             if (prop.role != Role::skip) {
@@ -402,11 +437,13 @@ void read_binary_body(const InputFile& file, const Header& header, Target& targe
         }
         in.advance(n * record);
       }
+      target.flush_vertices();
       continue;
     }
 
     for (std::uint64_t item = 0; item < element.count; ++item) {
       const std::uint64_t record_start = in.offset();
+      if (is_vertex) target.begin_vertex(item);
       for (const Property& prop : element.properties) {
         if (!prop.is_list) {
           const std::size_t size = type_size(prop.type);
@@ -450,12 +487,15 @@ void read_binary_body(const InputFile& file, const Header& header, Target& targe
                        [&] { return fmt::format("byte offset {}", in.offset() + at); });
           }
           emit_polygons(target, element);
+          target.flush_triangles(Target::kChunk);
           in.advance(list_bytes);
         } else {
           in.skip(list_bytes);
         }
       }
     }
+    if (is_vertex) target.flush_vertices();
+    if (is_face) target.flush_triangles(1);
   }
 }
 
@@ -475,6 +515,7 @@ void read_ascii_body(const InputFile& file, const Header& header, Target& target
     const bool is_vertex = element.name == "vertex";
     const bool is_face = holds_polygons(element);
     for (std::uint64_t item = 0; item < element.count; ++item) {
+      if (is_vertex) target.begin_vertex(item);
       for (const Property& prop : element.properties) {
         if (!prop.is_list) {
           next(element, item);
@@ -508,18 +549,31 @@ void read_ascii_body(const InputFile& file, const Header& header, Target& target
           add_corner(file, target, element, item, index,
                      [&] { return fmt::format("line {}", tokens.line()); });
         }
-        if (corners) emit_polygons(target, element);
+        if (corners) {
+          emit_polygons(target, element);
+          target.flush_triangles(Target::kChunk);
+        }
       }
     }
+    if (is_vertex) target.flush_vertices();
+    if (is_face) target.flush_triangles(1);
   }
 }
 
-}  // namespace
+// A header read and checked as read_ply needs it, with the elements it reads.
+struct Layout {
+  Header header;
+  bool has_normals = false, has_values = false;
+  const Element* vertex = nullptr;
+  const Element* face = nullptr;
+};
 
-Mesh read_ply(const InputFile& file) {
-  Header header = parse_header(file);
-  bool has_normals = false;
-  bool has_values = false;
+Layout read_layout(const InputFile& file) {
+  Layout layout;
+  Header& header = layout.header;
+  header = parse_header(file);
+  bool& has_normals = layout.has_normals;
+  bool& has_values = layout.has_values;
   assign_roles(file, header, has_normals, has_values);
 
   const Element* vertex = nullptr;
@@ -558,7 +612,26 @@ Mesh read_ply(const InputFile& file) {
   guard(*vertex);
   if (face != nullptr) guard(*face);
   check_vertex_count(file, vertex->count);
+  layout.vertex = vertex;
+  layout.face = face;
+  return layout;
+}
 
+void read_body(const InputFile& file, const Header& header, Target& target) {
+  if (header.encoding == Encoding::ascii) {
+    read_ascii_body(file, header, target);
+  } else {
+    read_binary_body(file, header, target);
+  }
+}
+
+}  // namespace
+
+Mesh read_ply(const InputFile& file) {
+  const Layout layout = read_layout(file);
+  const Element* vertex = layout.vertex;
+  const Element* face = layout.face;
+  const bool has_normals = layout.has_normals, has_values = layout.has_values;
   Target target;
   target.vertex_count = vertex->count;
   const auto vertices = static_cast<std::size_t>(vertex->count);
@@ -566,14 +639,50 @@ Mesh read_ply(const InputFile& file) {
   if (has_normals) target.mesh.normals.resize(vertices);
   if (has_values) target.mesh.values.resize(vertices);
   if (face != nullptr) target.mesh.triangles.reserve(static_cast<std::size_t>(face->count));
-
-  if (header.encoding == Encoding::ascii) {
-    read_ascii_body(file, header, target);
-  } else {
-    read_binary_body(file, header, target);
-  }
+  read_body(file, layout.header, target);
   return std::move(target.mesh);
 }
+
+}  // namespace saddle::io
+
+namespace saddle {
+
+struct PlyPassReader::Impl {
+  explicit Impl(const std::filesystem::path& path) : file(path), layout(io::read_layout(file)) {
+    // Positions only: the other vertex properties are read past.
+    for (io::Element& element : layout.header.elements)
+      if (&element == layout.vertex)
+        for (io::Property& p : element.properties)
+          if (p.role != io::Role::x && p.role != io::Role::y && p.role != io::Role::z) p.role = io::Role::skip;
+  }
+  io::InputFile file;
+  io::Layout layout;
+};
+
+PlyPassReader::PlyPassReader(const std::filesystem::path& path) : impl_(std::make_unique<Impl>(path)) {}
+PlyPassReader::~PlyPassReader() = default;
+
+std::uint64_t PlyPassReader::vertex_count() const noexcept { return impl_->layout.vertex->count; }
+
+std::uint64_t PlyPassReader::face_count() const noexcept {
+  return impl_->layout.face != nullptr ? impl_->layout.face->count : 0;
+}
+
+std::uint64_t PlyPassReader::mesh_vertex_bytes() const noexcept {
+  return sizeof(Vec3f) * (impl_->layout.has_normals ? 2 : 1) + (impl_->layout.has_values ? sizeof(float) : 0);
+}
+
+void PlyPassReader::read(const Chunks& chunks) const {
+  io::Target target;
+  target.chunks = &chunks;
+  target.vertex_count = impl_->layout.vertex->count;
+  target.mesh.triangles.reserve(io::Target::kChunk + 4096);
+  io::read_body(impl_->file, impl_->layout.header, target);
+}
+
+}  // namespace saddle
+
+namespace saddle::io {
 
 // ---- writer -------------------------------------------------------------------------------
 

@@ -599,6 +599,17 @@ using WholeMeshFallback = std::function<VerifyReport(const char* why)>;
 VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load, double iso, const Mesh& mesh,
                              const VerifyOptions& options, int threads, std::uint64_t limit, ProgressPoll& poll,
                              const WholeMeshFallback& fallback);
+// verify_streamed of a mesh read in passes (VerifyMeshPasses) and spilled to a temporary file
+// in slab buckets instead of held: options.memory_limit (less mesh.held_elsewhere) counts the
+// z per vertex, the buckets' buffers and one slab; `whole_mesh` runs the in-memory checks (called only when they fit the limit).
+VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, double iso,
+                            const VerifyMeshPasses& mesh, const VerifyOptions& options, int threads,
+                            ProgressPoll& poll,
+                            const std::function<VerifyReport(const char* why, const Mesh& mesh)>& whole_mesh);
+// Tests: the bytes the last verify_spilled wrote to its spill file (0 before it spilled).
+std::uint64_t& spilled_bytes() noexcept;
+// Tests: a disk that is full past this many bytes of spill file (0: the real disk).
+std::uint64_t& spill_capacity() noexcept;
 // Tests: stream with this many cell layers per slab, whatever the limit (0: by the limit).
 std::int64_t& forced_slab_layers() noexcept;
 // Tests: the slabs the last streamed run checked (0 when it fell back to the in-memory checks).

@@ -305,4 +305,54 @@ VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& rea
   out_of_memory(geometry, mesh);
 }
 
+VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& read, double iso,
+                         const VerifyMeshPasses& mesh, const VerifyOptions& options) try {
+  const auto start = std::chrono::steady_clock::now();
+  validate(geometry, iso, Mesh{}, options, false);
+  if (mesh.vertices >= (std::uint64_t{1} << 31))
+    throw Error(ErrorCode::too_large, "verify", fmt::format("{} vertices: verify handles up to 2^31 - 1", mesh.vertices));
+  if (options.closed)
+    throw Error(ErrorCode::usage, "verify", "a closed solid is checked whole, not from a mesh read in passes",
+                "read the mesh into a Mesh and pass that");
+  ProgressPoll poll(options.progress);
+  Active active(&poll);
+  if (!poll.report(0.0)) poll.throw_if_stopped("verify");
+  const int threads = verify_detail::resolve_threads(options.threads);
+  const std::size_t sample_size = scalar_size(geometry.type);
+  verify_detail::SlabLoader load;
+  load.copies = true;
+  load.read = [&](std::int64_t k0, std::int64_t k1, std::vector<std::byte>& buffer) {
+    const auto layer = static_cast<std::size_t>(geometry.dims[0] * geometry.dims[1]) * sample_size;
+    buffer.resize(static_cast<std::size_t>(k1 - k0) * layer);
+    read(k0, k1, buffer.data());
+    VolumeView slab = geometry;
+    slab.data = buffer.data();
+    slab.dims[2] = k1 - k0;
+    slab.strides = {1, geometry.dims[0], geometry.dims[0] * geometry.dims[1]};
+    return slab;
+  };
+  // The in-memory checks of the whole mesh (verify_spilled has checked that they fit).
+  auto whole_mesh = [&](const char*, const Mesh& whole) {
+    VerifyOptions rest = options;
+    rest.memory_limit = 0;
+    rest.progress = after(options.progress, poll.last());
+    const std::int64_t forced = std::exchange(verify_detail::forced_slab_layers(), 0);
+    struct Restore {
+      std::int64_t layers;
+      ~Restore() { verify_detail::forced_slab_layers() = layers; }
+    } restore{forced};
+    return verify_mesh(geometry, read, iso, whole, rest);
+  };
+  VerifyReport report = verify_detail::verify_spilled(
+      geometry, load, iso, mesh, options, threads, poll, whole_mesh);
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!poll.report(1.0)) poll.throw_if_stopped("verify");
+  return report;
+} catch (const std::bad_alloc&) {
+  throw Error(ErrorCode::too_large, mesh.name,
+              fmt::format("out of memory while checking a mesh of {} vertices against a {} x {} x {} volume",
+                          mesh.vertices, geometry.dims[0], geometry.dims[1], geometry.dims[2]),
+              "give a smaller --memory-limit, or use a machine with more memory");
+}
+
 }  // namespace saddle

@@ -22,11 +22,26 @@
 // limit; Error(too_large) naming the need otherwise): a triangle spanning more than
 // kMaxExtent layers (no extractor makes one) and a mesh whose cells disagree with the truth's
 // partition (the comparison of two global partitions is 16 bytes per sample point).
+//
+// A mesh larger than memory (verify_spilled, VerifyMeshPasses) is not held: a first pass over
+// it keeps each vertex's index-space z (4 bytes per vertex) and histograms each triangle's
+// layer range, which sizes the slabs as the held mesh's would be sized; a second pass writes
+// each slab's triangles and candidate vertices (16 bytes each, in input order) to its bucket
+// of an unnamed spill file; each slab reads its bucket back and selects exactly the triangles
+// and vertices the held mesh's slab would, so every check sees the same slab meshes.
+#include <fcntl.h>
+#include <sys/statvfs.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <optional>
+#include <system_error>
 
 #include <fmt/format.h>
 
@@ -45,8 +60,13 @@ constexpr std::int64_t kSampleMargin = 3;
 
 // Where the triangles lie, for placing them in slabs and sizing the slabs.
 struct Plan {
-  Plan(const VolumeView& geometry, const Mesh& mesh, const VerifyOptions& options, bool read_copies)
+  Plan(const VolumeView& geometry, bool read_copies)
       : d(geometry.dims), nz(geometry.dims[2]), sample_size(scalar_size(geometry.type)), copies(read_copies) {
+    triangles_at.assign(static_cast<std::size_t>(nz), 0);
+    vertices_at.assign(static_cast<std::size_t>(nz), 0);
+  }
+  Plan(const VolumeView& geometry, const Mesh& mesh, const VerifyOptions& options, bool read_copies)
+      : Plan(geometry, read_copies) {
     const std::size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
     // Index z of every vertex, clamped to the box (what places triangles in slabs; the checks
     // use their own exact coordinates).
@@ -59,8 +79,6 @@ struct Plan {
       z[v] = static_cast<float>(std::clamp(frame.to_index(p)[2], 0.0, top));
     }
     // Triangles and vertices per cell layer.
-    triangles_at.assign(static_cast<std::size_t>(nz), 0);
-    vertices_at.assign(static_cast<std::size_t>(nz), 0);
     for (std::size_t t = 0; t < nt; ++t) {
       poll_progress(t);
       const Triangle& tri = mesh.triangles[t];
@@ -85,14 +103,19 @@ struct Plan {
     return {std::max<std::int64_t>(0, k0 - kGhost - 2 - kSampleMargin), std::min(nz, k1 + kGhost + 3 + kSampleMargin)};
   }
   // Working memory of that slab: its samples (when read), its mesh (positions, triangles,
-  // their input indices and ownership) and its checks, and what the whole run holds.
+  // their input indices and ownership) and its checks, and what the whole run holds. A
+  // spilled mesh's slab also holds its bucket as read back: 16 bytes per triangle, and per
+  // candidate vertex (those within two more layers, which sub_v covers) 16 bytes, 4 for its
+  // mark and up to 8 for the map of input indices.
   std::uint64_t need(std::int64_t k0, std::int64_t k1) const {
     const auto [p0, p1] = loaded(k0, k1);
     const std::uint64_t sub_t = sum(triangles_at, k0 - kGhost - 3, k1 + kGhost + 1);
     const std::uint64_t sub_v = sum(vertices_at, k0 - kGhost - 3, k1 + kGhost + 3);
     const std::uint64_t layer = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]);
     const std::uint64_t samples = copies ? static_cast<std::uint64_t>(p1 - p0) * layer * sample_size : 0;
-    return persistent + samples + 30 * sub_t + 20 * sub_v + verify_memory_estimate({d[0], d[1], p1 - p0}, sub_v, sub_t);
+    const std::uint64_t bucket = spilled ? 16 * sub_t + 28 * sub_v : 0;
+    return persistent + samples + 30 * sub_t + 20 * sub_v + bucket +
+           verify_memory_estimate({d[0], d[1], p1 - p0}, sub_v, sub_t);
   }
   // The least limit that streams: the largest one-layer slab.
   std::uint64_t minimum() const {
@@ -109,7 +132,49 @@ struct Plan {
   std::vector<std::uint64_t> triangles_at, vertices_at;
   std::uint64_t persistent = 0;
   bool too_long = false;
+  bool spilled = false;
 };
+
+using Slabs = std::vector<std::pair<std::int64_t, std::int64_t>>;
+
+// The slabs of cell layers within `limit` (forced_slab_layers() when set); `refuse(minimum)`
+// throws when one cell layer does not fit.
+template <class Refuse>
+Slabs plan_slabs(const Plan& plan, std::uint64_t limit, const Refuse& refuse) {
+  Slabs slabs;
+  const std::int64_t cell_layers = plan.nz - 1;
+  if (forced_slab_layers() > 0) {
+    for (std::int64_t k = 0; k < cell_layers; k += forced_slab_layers())
+      slabs.emplace_back(k, std::min(cell_layers, k + forced_slab_layers()));
+    return slabs;
+  }
+  const std::uint64_t minimum = plan.minimum();
+  if (minimum > limit) refuse(minimum);
+  for (std::int64_t k = 0; k < cell_layers;) {
+    std::int64_t k1 = k + 1;
+    while (k1 < cell_layers && plan.need(k, k1 + 1) <= limit) ++k1;
+    slabs.emplace_back(k, k1);
+    k = k1;
+  }
+  return slabs;
+}
+
+// What one slab's checks work on: the triangles within kGhost layers of it, in input order,
+// and their vertices with those lying there, in input order, as the slab's own mesh.
+struct SlabMesh {
+  Mesh sub;
+  std::vector<std::uint32_t> triangles;  // the input index of each of sub's triangles
+  std::vector<std::uint32_t> vertices;   // the input index of each of sub's vertices
+  std::vector<std::uint8_t> owned;       // the triangle's lowest vertex lies in the slab
+};
+// Fills a SlabMesh for slab `s`, cell layers [k0, k1), selecting z in [lo, hi].
+using SelectSlab = std::function<void(std::size_t s, std::int64_t k0, std::int64_t k1, double lo, double hi,
+                                      SlabMesh& out)>;
+
+VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, double iso, std::size_t nv,
+                         std::size_t nt, const Plan& plan, const Slabs& slabs, const VerifyOptions& options,
+                         int threads, ProgressPoll& poll, const std::function<VerifyReport(const char*)>& fallback,
+                         const SelectSlab& select);
 
 }  // namespace
 
@@ -158,7 +223,6 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
       if (!std::isfinite(c) && !mesh_error)
         mesh_error = Error(ErrorCode::bad_input, "mesh", fmt::format("vertex {} has a non-finite coordinate", v),
                            "remove NaN/Inf vertices before verifying");
-  const std::size_t sample_size = scalar_size(geometry.type);
   if (mesh_error) {
     // The in-memory order: the samples' NaN/Inf scan, then the mesh.
     std::vector<std::byte> buffer;
@@ -172,30 +236,59 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
   Plan plan(geometry, mesh, options, load.copies);
   if (plan.too_long) return fallback("a triangle spans more than two cell layers");
   const std::vector<float>& z = plan.z;
-  auto layer_of = [&](double x) { return plan.layer_of(x); };
-  auto loaded = [&](std::int64_t k0, std::int64_t k1) { return plan.loaded(k0, k1); };
-  auto need = [&](std::int64_t k0, std::int64_t k1) { return plan.need(k0, k1); };
-  std::vector<std::pair<std::int64_t, std::int64_t>> slabs;
-  const std::int64_t cell_layers = nz - 1;
-  if (forced_slab_layers() > 0) {
-    for (std::int64_t k = 0; k < cell_layers; k += forced_slab_layers())
-      slabs.emplace_back(k, std::min(cell_layers, k + forced_slab_layers()));
-  } else {
-    const std::uint64_t minimum = plan.minimum();
-    if (minimum > limit)
-      throw Error(ErrorCode::too_large, "verify",
-                  fmt::format("checking {} triangles against a {} x {} x {} volume needs about {} of working memory, "
-                              "over the limit of {}",
-                              nt, d[0], d[1], d[2], byte_size_text(minimum), byte_size_text(limit)),
-                  fmt::format("a limit of at least {} would do", byte_size_text(minimum)));
-    for (std::int64_t k = 0; k < cell_layers;) {
-      std::int64_t k1 = k + 1;
-      while (k1 < cell_layers && need(k, k1 + 1) <= limit) ++k1;
-      slabs.emplace_back(k, k1);
-      k = k1;
+  const Slabs slabs = plan_slabs(plan, limit, [&](std::uint64_t minimum) {
+    throw Error(ErrorCode::too_large, "verify",
+                fmt::format("checking {} triangles against a {} x {} x {} volume needs about {} of working memory, "
+                            "over the limit of {}",
+                            nt, d[0], d[1], d[2], byte_size_text(minimum), byte_size_text(limit)),
+                fmt::format("a limit of at least {} would do", byte_size_text(minimum)));
+  });
+  std::vector<std::uint32_t> local(nv);  // vertex -> its index in the slab's mesh
+  auto select = [&](std::size_t, std::int64_t k0, std::int64_t k1, double lo, double hi, SlabMesh& out) {
+    constexpr std::uint32_t kOut = ~0u;
+    std::fill(local.begin(), local.end(), kOut);
+    for (std::size_t t = 0; t < nt; ++t) {
+      poll_progress(t);
+      const Triangle& tri = mesh.triangles[t];
+      const float tlo = std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), thi = std::max({z[tri[0]], z[tri[1]], z[tri[2]]});
+      if (static_cast<double>(thi) < lo || static_cast<double>(tlo) > hi) continue;
+      out.triangles.push_back(static_cast<std::uint32_t>(t));
+      for (std::uint32_t v : tri) local[v] = 0;
     }
-  }
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (local[v] == kOut && !(static_cast<double>(z[v]) >= lo && static_cast<double>(z[v]) <= hi)) continue;
+      local[v] = static_cast<std::uint32_t>(out.vertices.size());
+      out.vertices.push_back(static_cast<std::uint32_t>(v));
+      out.sub.positions.push_back(mesh.positions[v]);
+    }
+    out.owned.resize(out.triangles.size());
+    out.sub.triangles.reserve(out.triangles.size());
+    for (std::size_t i = 0; i < out.triangles.size(); ++i) {
+      const Triangle& tri = mesh.triangles[out.triangles[i]];
+      out.sub.triangles.push_back({local[tri[0]], local[tri[1]], local[tri[2]]});
+      const std::int64_t layer = plan.layer_of(std::min({z[tri[0]], z[tri[1]], z[tri[2]]}));
+      out.owned[i] = layer >= k0 && layer < k1 ? 1 : 0;
+    }
+  };
+  return check_slabs(geometry, load, iso, nv, nt, plan, slabs, options, threads, poll, whole_mesh, select);
+}
 
+namespace {
+
+VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, double iso, std::size_t nv,
+                         std::size_t nt, const Plan& plan, const Slabs& slabs, const VerifyOptions& options,
+                         int threads, ProgressPoll& poll, const std::function<VerifyReport(const char*)>& whole_mesh,
+                         const SelectSlab& select) {
+  auto fallback = [&](const char* why) {
+    streamed_slabs() = 0;
+    fallback_reason() = why;
+    return whole_mesh(why);
+  };
+  const Index3& d = geometry.dims;
+  const std::int64_t nz = d[2];
+  const std::size_t sample_size = scalar_size(geometry.type);
+  auto loaded = [&](std::int64_t k0, std::int64_t k1) { return plan.loaded(k0, k1); };
+  const std::int64_t cell_layers = nz - 1;
   HygieneTally hygiene;
   CrossingTally crossings;
   CellTally cell_tally;
@@ -212,7 +305,6 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
   std::optional<LayerRegions> regions;
   if (!options.subset && global_partition) regions.emplace(d);
 
-  std::vector<std::uint32_t> local(nv);  // vertex -> its index in the slab's mesh
   std::vector<std::byte> buffer;
   for (std::size_t s = 0; s < slabs.size(); ++s) {
     if (s == 0 && box_pairs) {
@@ -232,33 +324,12 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
     // The slab's mesh: the triangles within kGhost layers, in input order, and their vertices
     // with those lying there, in input order.
     const double lo = static_cast<double>(k0 - kGhost), hi = static_cast<double>(k1 + kGhost);
-    constexpr std::uint32_t kOut = ~0u;
-    std::fill(local.begin(), local.end(), kOut);
-    std::vector<std::uint32_t> sub_triangles;
-    for (std::size_t t = 0; t < nt; ++t) {
-      poll_progress(t);
-      const Triangle& tri = mesh.triangles[t];
-      const float tlo = std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), thi = std::max({z[tri[0]], z[tri[1]], z[tri[2]]});
-      if (static_cast<double>(thi) < lo || static_cast<double>(tlo) > hi) continue;
-      sub_triangles.push_back(static_cast<std::uint32_t>(t));
-      for (std::uint32_t v : tri) local[v] = 0;
-    }
-    Mesh sub;
-    std::vector<std::uint32_t> sub_vertices;
-    for (std::size_t v = 0; v < nv; ++v) {
-      if (local[v] == kOut && !(static_cast<double>(z[v]) >= lo && static_cast<double>(z[v]) <= hi)) continue;
-      local[v] = static_cast<std::uint32_t>(sub_vertices.size());
-      sub_vertices.push_back(static_cast<std::uint32_t>(v));
-      sub.positions.push_back(mesh.positions[v]);
-    }
-    std::vector<std::uint8_t> owned_input(sub_triangles.size());
-    sub.triangles.reserve(sub_triangles.size());
-    for (std::size_t i = 0; i < sub_triangles.size(); ++i) {
-      const Triangle& tri = mesh.triangles[sub_triangles[i]];
-      sub.triangles.push_back({local[tri[0]], local[tri[1]], local[tri[2]]});
-      const std::int64_t layer = layer_of(std::min({z[tri[0]], z[tri[1]], z[tri[2]]}));
-      owned_input[i] = layer >= k0 && layer < k1 ? 1 : 0;
-    }
+    SlabMesh slab_mesh;
+    select(s, k0, k1, lo, hi, slab_mesh);
+    const Mesh& sub = slab_mesh.sub;
+    const std::vector<std::uint32_t>& sub_triangles = slab_mesh.triangles;
+    const std::vector<std::uint32_t>& sub_vertices = slab_mesh.vertices;
+    const std::vector<std::uint8_t>& owned_input = slab_mesh.owned;
 
     const auto [p0, p1] = loaded(k0, k1);
     const VolumeView slab = load(p0, p1, buffer);
@@ -351,6 +422,8 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
   return report;
 }
 
+}  // namespace
+
 void require_finite_layers(const VolumeView& layers, std::int64_t first_layer, const Index3& dims) {
   try {
     require_finite(layers, "volume");
@@ -371,6 +444,417 @@ void require_finite_layers(const VolumeView& layers, std::int64_t first_layer, c
     }
     throw;
   }
+}
+
+std::uint64_t& spilled_bytes() noexcept {
+  static std::uint64_t bytes = 0;
+  return bytes;
+}
+
+std::uint64_t& spill_capacity() noexcept {
+  static std::uint64_t bytes = 0;
+  return bytes;
+}
+
+namespace {
+
+// byte_size_text, with whole KiB below 1 MiB (as --memory-limit 64K is written).
+std::string size_text(std::uint64_t bytes) {
+  if (bytes >= (std::uint64_t{1} << 20)) return byte_size_text(bytes);
+  return fmt::format("{}K", (bytes + 1023) >> 10);
+}
+
+// The spill file: unnamed (unlinked as soon as it is made), so that no exit leaves it behind,
+// and written and read at offsets.
+class SpillFile {
+ public:
+  SpillFile(std::string directory, std::uint64_t bytes) : directory_(std::move(directory)), bytes_(bytes) {
+    std::string pattern = (std::filesystem::path(directory_) / "saddle-verify-spill-XXXXXX").string();
+    fd_ = ::mkstemp(pattern.data());
+    if (fd_ < 0)
+      throw Error(ErrorCode::output, directory_,
+                  fmt::format("cannot create the spill file for the mesh: {}",
+                              std::system_category().message(errno)),
+                  fmt::format("set TMPDIR to a writable directory with {} free", size_text(bytes_)));
+    ::unlink(pattern.c_str());
+    struct statvfs fs{};
+    if (::fstatvfs(fd_, &fs) == 0 && fs.f_blocks > 0 &&
+        static_cast<std::uint64_t>(fs.f_bavail) * static_cast<std::uint64_t>(fs.f_frsize) < bytes_)
+      full();
+  }
+  ~SpillFile() { ::close(fd_); }
+  SpillFile(const SpillFile&) = delete;
+  SpillFile& operator=(const SpillFile&) = delete;
+
+  void write_at(std::uint64_t offset, const void* data, std::size_t n) {
+    const char* p = static_cast<const char*>(data);
+    while (n > 0) {
+      if (spill_capacity() != 0 && offset + n > spill_capacity()) full();
+      const ssize_t wrote = ::pwrite(fd_, p, n, static_cast<off_t>(offset));
+      if (wrote < 0 && errno == EINTR) continue;
+      if (wrote < 0 && (errno == ENOSPC || errno == EDQUOT)) full();
+      if (wrote <= 0)
+        throw Error(ErrorCode::output, directory_,
+                    fmt::format("writing the mesh's spill file failed: {}", std::system_category().message(errno)));
+      p += wrote;
+      offset += static_cast<std::uint64_t>(wrote);
+      n -= static_cast<std::size_t>(wrote);
+    }
+  }
+  void read_at(std::uint64_t offset, void* data, std::size_t n) const {
+    char* p = static_cast<char*>(data);
+    while (n > 0) {
+      const ssize_t got = ::pread(fd_, p, n, static_cast<off_t>(offset));
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0)
+        throw Error(ErrorCode::output, directory_,
+                    fmt::format("reading the mesh's spill file back failed: {}",
+                                got == 0 ? std::string("it is shorter than written")
+                                         : std::system_category().message(errno)));
+      p += got;
+      offset += static_cast<std::uint64_t>(got);
+      n -= static_cast<std::size_t>(got);
+    }
+  }
+
+ private:
+  [[noreturn]] void full() const {
+    throw Error(ErrorCode::output, directory_,
+                fmt::format("the disk is full: spilling the mesh needs {} of temporary file here",
+                            size_text(bytes_)),
+                "set TMPDIR to a directory with that much free space");
+  }
+  std::string directory_;
+  std::uint64_t bytes_;
+  int fd_ = -1;
+};
+
+// A bucket's records (16 bytes each): a vertex with its input index, a triangle with its
+// input index and vertices.
+struct VertexRecord {
+  std::uint32_t index;
+  Vec3f position;
+};
+struct TriangleRecord {
+  std::uint32_t index;
+  Triangle vertices;
+};
+static_assert(sizeof(VertexRecord) == 16 && sizeof(TriangleRecord) == 16);
+
+// One slab's bucket of one kind: its place in the file and a buffer before it.
+template <class Record>
+struct Bucket {
+  std::uint64_t at = 0, end = 0;  // the next record's offset, the region's end
+  std::vector<Record> buffer;
+};
+
+std::string spill_directory(const VerifyMeshPasses& mesh) {
+  if (!mesh.spill_directory.empty()) return mesh.spill_directory;
+  if (const char* tmp = std::getenv("TMPDIR"); tmp != nullptr && *tmp != '\0') return tmp;
+  return "/tmp";
+}
+
+}  // namespace
+
+VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, double iso,
+                            const VerifyMeshPasses& passes, const VerifyOptions& options, int threads,
+                            ProgressPoll& poll,
+                            const std::function<VerifyReport(const char* why, const Mesh& mesh)>& whole_mesh) {
+  fallback_reason() = nullptr;
+  spilled_bytes() = 0;
+  const Index3& d = geometry.dims;
+  const std::int64_t nz = d[2];
+  const std::uint64_t nv = passes.vertices, held = passes.held_elsewhere;
+  // The limit counts what the caller holds besides; the rest is this run's.
+  const bool limited = options.memory_limit != 0;
+  const std::uint64_t limit =
+      !limited ? ~std::uint64_t{0} : options.memory_limit > held ? options.memory_limit - held : 0;
+  const std::string limit_text = size_text(options.memory_limit);
+  auto refuse = [&](std::uint64_t needed, std::uint64_t slab, const char* hint) {
+    throw Error(ErrorCode::too_large, passes.name,
+                fmt::format("verifying the mesh spilled to disk needs about {} of memory ({} for the z of its {} "
+                            "vertices, 4 bytes each; {} for the checks of one slab; {} held besides), over the "
+                            "limit of {}",
+                            size_text(needed + held), size_text(4 * nv), nv, size_text(slab),
+                            size_text(held), limit_text),
+                fmt::format(fmt::runtime(hint), size_text(needed + held)));
+  };
+  if (limited && 4 * nv + (std::uint64_t{64} << 20) > limit)
+    refuse(4 * nv + (std::uint64_t{64} << 20), std::uint64_t{64} << 20,
+           "a limit of {} is the least that could do; the mesh's slabs come on top");
+
+  // Pass 1: each vertex's z, and each triangle's layer range, counted per layer.
+  Plan plan(geometry, load.copies);
+  plan.spilled = true;
+  plan.persistent = 4 * nv + 16 * static_cast<std::uint64_t>(nz);
+  std::vector<float>& z = plan.z;
+  z.resize(static_cast<std::size_t>(nv));
+  const FrameTransform frame = frame_transform(geometry, mesh_frame(options));
+  const double top = static_cast<double>(nz - 1);
+  std::vector<std::uint64_t> lowest_at(static_cast<std::size_t>(nz)), highest_at(static_cast<std::size_t>(nz));
+  std::uint64_t seen_vertices = 0, nt = 0;
+  std::optional<std::uint64_t> non_finite;
+  std::optional<Error> bad_triangle;
+  bool counted = true;  // every triangle came after every vertex
+  auto out_of_order = [&](const char* what, std::uint64_t first, std::uint64_t expected) {
+    throw Error(ErrorCode::internal, passes.name,
+                fmt::format("a pass over the mesh gave {} from {} on where {} came next", what, first, expected));
+  };
+  auto on_vertices = [&](std::uint64_t first, const Vec3f* p, std::size_t n) {
+    if (first != seen_vertices || n > nv - first) out_of_order("vertices", first, seen_vertices);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint64_t v = first + i;
+      poll_progress(static_cast<std::size_t>(v));
+      if (!(std::isfinite(p[i][0]) && std::isfinite(p[i][1]) && std::isfinite(p[i][2]))) {
+        if (!non_finite) non_finite = v;
+        continue;
+      }
+      const Vec3d position{p[i][0], p[i][1], p[i][2]};
+      z[v] = static_cast<float>(std::clamp(frame.to_index(position)[2], 0.0, top));
+      ++plan.vertices_at[static_cast<std::size_t>(plan.layer_of(z[v]))];
+    }
+    seen_vertices = first + n;
+  };
+  auto count_triangle = [&](const Triangle& tri) {
+    const float tlo = std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), thi = std::max({z[tri[0]], z[tri[1]], z[tri[2]]});
+    if (static_cast<double>(thi) - static_cast<double>(tlo) > kMaxExtent) plan.too_long = true;
+    ++plan.triangles_at[static_cast<std::size_t>(plan.layer_of(tlo))];
+    ++lowest_at[static_cast<std::size_t>(std::ceil(tlo))];
+    ++highest_at[static_cast<std::size_t>(std::floor(thi))];
+  };
+  auto on_triangles = [&](std::uint64_t first, const Triangle* t, std::size_t n) {
+    if (first != nt) out_of_order("triangles", first, nt);
+    for (std::size_t i = 0; i < n && !bad_triangle; ++i)
+      for (std::uint32_t v : t[i])
+        if (v >= nv && !bad_triangle)
+          bad_triangle = Error(ErrorCode::bad_input, "mesh",
+                               fmt::format("triangle {} uses vertex {} but the mesh has {} vertices", first + i, v, nv),
+                               "the mesh file is corrupt or was truncated");
+    nt = first + n;
+    if (seen_vertices < nv) counted = false;
+    if (!counted || bad_triangle || non_finite) return;
+    for (std::size_t i = 0; i < n; ++i) {
+      poll_progress(static_cast<std::size_t>(first + i));
+      count_triangle(t[i]);
+    }
+  };
+  passes.read(on_vertices, on_triangles);
+  if (seen_vertices != nv) out_of_order("no more vertices", seen_vertices, nv);
+  // The mesh's own errors, after the volume's (as verify_streamed orders them).
+  if (bad_triangle || non_finite) {
+    std::vector<std::byte> buffer;
+    for (std::int64_t k = 0; k < nz; k += 64) {
+      const VolumeView slab = load(k, std::min(nz, k + 64), buffer);
+      require_finite_layers(slab, k, d);
+    }
+    if (bad_triangle) throw *bad_triangle;
+    throw Error(ErrorCode::bad_input, "mesh", fmt::format("vertex {} has a non-finite coordinate", *non_finite),
+                "remove NaN/Inf vertices before verifying");
+  }
+  if (nt > std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorCode::too_large, passes.name, fmt::format("{} triangles exceed 32-bit indices", nt));
+  if (!counted) {
+    // The triangles came before the vertices (a PLY whose face element comes first): again.
+    std::uint64_t next = 0;
+    passes.read([](std::uint64_t, const Vec3f*, std::size_t) {},
+                [&](std::uint64_t first, const Triangle* t, std::size_t n) {
+                  if (first != next || first + n > nt) out_of_order("triangles", first, next);
+                  for (std::size_t i = 0; i < n; ++i) {
+                    poll_progress(static_cast<std::size_t>(first + i));
+                    count_triangle(t[i]);
+                  }
+                  next = first + n;
+                });
+  }
+
+  // The in-memory checks, when they fit: the whole volume, the whole mesh as read and their
+  // checks, with the z still held.
+  const std::uint64_t whole_need = 4 * nv + geometry.sample_count() * scalar_size(geometry.type) +
+                                   passes.whole_vertex_bytes * nv + 12 * nt +
+                                   verify_memory_estimate(d, nv, nt, false);
+  auto fallback = [&](const char* why) {
+    streamed_slabs() = 0;
+    fallback_reason() = why;
+    if (limited && whole_need > limit)
+      throw Error(ErrorCode::too_large, passes.name,
+                  fmt::format("{}: the checks need the whole mesh and volume in memory, about {}, over the limit of {}",
+                              why, size_text(whole_need + held), limit_text),
+                  fmt::format("a limit of at least {} would do", size_text(whole_need + held)));
+    const Mesh mesh = passes.read_whole();
+    return whole_mesh(why, mesh);
+  };
+  if (plan.too_long) return fallback("a triangle spans more than two cell layers");
+
+  const Slabs slabs = plan_slabs(plan, limit, [&](std::uint64_t minimum) {
+    refuse(minimum, minimum - plan.persistent, "a limit of at least {} would do");
+  });
+  const std::size_t slab_count = slabs.size();
+  // The range of slabs whose z range, widened by `margin` layers, meets [a, b]: a slab's
+  // triangles are those with max z >= k0 - kGhost and min z <= k1 + kGhost (as selected from
+  // a held mesh), its candidate vertices those within two layers more (a triangle spans at
+  // most kMaxExtent layers, so its vertices are candidates of every slab it is in).
+  std::vector<double> slab_lo(slab_count), slab_hi(slab_count);
+  for (std::size_t s = 0; s < slab_count; ++s) {
+    slab_lo[s] = static_cast<double>(slabs[s].first - kGhost);
+    slab_hi[s] = static_cast<double>(slabs[s].second + kGhost);
+  }
+  auto slab_range = [&](double a, double b, double margin) {
+    const auto first = std::partition_point(slab_hi.begin(), slab_hi.end(), [&](double hi) { return hi + margin < a; });
+    const auto end = std::partition_point(slab_lo.begin(), slab_lo.end(), [&](double lo) { return lo - margin <= b; });
+    const auto first_index = static_cast<std::size_t>(first - slab_hi.begin());
+    return std::pair<std::size_t, std::size_t>(first_index,
+                                               std::max(first_index, static_cast<std::size_t>(end - slab_lo.begin())));
+  };
+  constexpr double kCandidateMargin = kMaxExtent;
+
+  // Each slab's bucket sizes: its candidate vertices from the z, its triangles from the counts
+  // per layer (max z >= lo exactly when floor(max z) >= lo, lo being whole; min z <= hi when
+  // ceil(min z) <= hi).
+  std::vector<std::uint64_t> vertex_count(slab_count), triangle_count(slab_count);
+  for (std::uint64_t v = 0; v < nv; ++v) {
+    poll_progress(static_cast<std::size_t>(v));
+    const double zv = static_cast<double>(z[v]);
+    const auto [s0, s1] = slab_range(zv, zv, kCandidateMargin);
+    for (std::size_t s = s0; s < s1; ++s) ++vertex_count[s];
+  }
+  std::vector<std::uint64_t> below(static_cast<std::size_t>(nz) + 1), above(static_cast<std::size_t>(nz) + 1);
+  for (std::int64_t k = 0; k < nz; ++k) below[static_cast<std::size_t>(k) + 1] = below[static_cast<std::size_t>(k)] + highest_at[static_cast<std::size_t>(k)];
+  for (std::int64_t k = nz - 1; k >= 0; --k) above[static_cast<std::size_t>(k)] = above[static_cast<std::size_t>(k) + 1] + lowest_at[static_cast<std::size_t>(k)];
+  auto clamp_layer = [&](std::int64_t k) { return static_cast<std::size_t>(std::clamp<std::int64_t>(k, 0, nz)); };
+  std::uint64_t total = 0;
+  std::vector<Bucket<VertexRecord>> vertex_buckets(slab_count);
+  std::vector<Bucket<TriangleRecord>> triangle_buckets(slab_count);
+  for (std::size_t s = 0; s < slab_count; ++s) {
+    const std::int64_t lo = slabs[s].first - kGhost, hi = slabs[s].second + kGhost;
+    // Triangles with floor(max z) < lo, and with ceil(min z) > hi (never both: min <= max).
+    triangle_count[s] = nt - below[clamp_layer(lo)] - above[clamp_layer(hi + 1)];
+    vertex_buckets[s].at = total;
+    total += 16 * vertex_count[s];
+    vertex_buckets[s].end = total;
+    triangle_buckets[s].at = total;
+    total += 16 * triangle_count[s];
+    triangle_buckets[s].end = total;
+  }
+  // The buffers: what the limit leaves beside the z, up to 64 MiB, at least 4 KiB a bucket.
+  const std::uint64_t room = limited ? limit - std::min(limit, plan.persistent) : std::uint64_t{128} << 20;
+  const std::uint64_t buffer_records =
+      std::max<std::uint64_t>(256, std::min<std::uint64_t>(std::uint64_t{64} << 20, room / 2) / (32 * slab_count));
+  if (limited && plan.persistent + 32 * buffer_records * slab_count > limit)
+    refuse(plan.persistent + 32 * buffer_records * slab_count, 32 * buffer_records * slab_count,
+           "a limit of at least {} would do");
+
+  // Pass 2: the buckets.
+  SpillFile spill(spill_directory(passes), total);
+  auto changed = [&] {
+    throw Error(ErrorCode::bad_input, passes.name, "the mesh changed while it was read",
+                "verify a mesh that is not being written");
+  };
+  auto put = [&](auto& bucket, const auto& record) {
+    if (bucket.buffer.capacity() == 0) bucket.buffer.reserve(static_cast<std::size_t>(buffer_records));
+    bucket.buffer.push_back(record);
+    if (bucket.buffer.size() == buffer_records) {
+      const std::uint64_t bytes = 16 * bucket.buffer.size();
+      if (bucket.at + bytes > bucket.end) changed();
+      spill.write_at(bucket.at, bucket.buffer.data(), static_cast<std::size_t>(bytes));
+      bucket.at += bytes;
+      bucket.buffer.clear();
+    }
+  };
+  std::uint64_t next_vertex = 0, next_triangle = 0;
+  passes.read(
+      [&](std::uint64_t first, const Vec3f* p, std::size_t n) {
+        if (first != next_vertex || n > nv - first) out_of_order("vertices", first, next_vertex);
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::uint64_t v = first + i;
+          poll_progress(static_cast<std::size_t>(v));
+          const double zv = static_cast<double>(z[v]);
+          const auto [s0, s1] = slab_range(zv, zv, kCandidateMargin);
+          for (std::size_t s = s0; s < s1; ++s) put(vertex_buckets[s], VertexRecord{static_cast<std::uint32_t>(v), p[i]});
+        }
+        next_vertex = first + n;
+      },
+      [&](std::uint64_t first, const Triangle* t, std::size_t n) {
+        if (first != next_triangle || n > nt - first) changed();
+        for (std::size_t i = 0; i < n; ++i) {
+          poll_progress(static_cast<std::size_t>(first + i));
+          const Triangle& tri = t[i];
+          if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv) changed();
+          const float tlo = std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), thi = std::max({z[tri[0]], z[tri[1]], z[tri[2]]});
+          const auto [s0, s1] = slab_range(static_cast<double>(tlo), static_cast<double>(thi), 0.0);
+          for (std::size_t s = s0; s < s1; ++s)
+            put(triangle_buckets[s], TriangleRecord{static_cast<std::uint32_t>(first + i), tri});
+        }
+        next_triangle = first + n;
+      });
+  if (next_vertex != nv || next_triangle != nt) changed();
+  auto finish = [&](auto& buckets) {
+    for (auto& bucket : buckets) {
+      const std::uint64_t bytes = 16 * bucket.buffer.size();
+      if (bucket.at + bytes != bucket.end) changed();
+      if (bytes > 0) spill.write_at(bucket.at, bucket.buffer.data(), static_cast<std::size_t>(bytes));
+      bucket.buffer = {};
+    }
+  };
+  finish(vertex_buckets);
+  finish(triangle_buckets);
+  spilled_bytes() = total;
+
+  // Each slab's mesh from its bucket: the same triangles and vertices a held mesh's slab
+  // selects (candidates and triangles are in input order).
+  auto select = [&](std::size_t s, std::int64_t k0, std::int64_t k1, double lo, double hi, SlabMesh& out) {
+    std::vector<VertexRecord> candidates(static_cast<std::size_t>(vertex_count[s]));
+    std::vector<TriangleRecord> triangles(static_cast<std::size_t>(triangle_count[s]));
+    spill.read_at(triangle_buckets[s].end - 16 * triangle_count[s], triangles.data(), triangles.size() * 16);
+    spill.read_at(vertex_buckets[s].end - 16 * vertex_count[s], candidates.data(), candidates.size() * 16);
+    poll_progress();
+    // Input index -> candidate: a table over the indices' span when it is dense (saddle
+    // numbers vertices by z-layer), a binary search otherwise.
+    const std::uint32_t base = candidates.empty() ? 0 : candidates.front().index;
+    const std::uint64_t span = candidates.empty() ? 0 : std::uint64_t{candidates.back().index} - base + 1;
+    std::vector<std::uint32_t> table;
+    if (span <= 2 * candidates.size()) {
+      table.assign(static_cast<std::size_t>(span), ~0u);
+      for (std::size_t i = 0; i < candidates.size(); ++i) table[candidates[i].index - base] = static_cast<std::uint32_t>(i);
+    }
+    auto candidate = [&](std::uint32_t v) -> std::uint32_t {
+      if (!table.empty()) {
+        if (v >= base && v - base < table.size() && table[v - base] != ~0u) return table[v - base];
+      } else {
+        const auto it = std::lower_bound(candidates.begin(), candidates.end(), v,
+                                         [](const VertexRecord& r, std::uint32_t x) { return r.index < x; });
+        if (it != candidates.end() && it->index == v) return static_cast<std::uint32_t>(it - candidates.begin());
+      }
+      throw Error(ErrorCode::internal, passes.name, fmt::format("vertex {} is missing from slab {}'s bucket", v, s));
+    };
+    constexpr std::uint32_t kOut = ~0u;
+    std::vector<std::uint32_t> local(candidates.size(), kOut);
+    out.owned.resize(triangles.size());
+    out.triangles.resize(triangles.size());
+    for (std::size_t i = 0; i < triangles.size(); ++i) {
+      poll_progress(i);
+      TriangleRecord& r = triangles[i];
+      const std::int64_t layer =
+          plan.layer_of(std::min({z[r.vertices[0]], z[r.vertices[1]], z[r.vertices[2]]}));
+      out.owned[i] = layer >= k0 && layer < k1 ? 1 : 0;
+      out.triangles[i] = r.index;
+      for (std::uint32_t& v : r.vertices) {
+        v = candidate(v);
+        local[v] = 0;
+      }
+    }
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      const double zv = static_cast<double>(z[candidates[i].index]);
+      if (local[i] == kOut && !(zv >= lo && zv <= hi)) continue;
+      local[i] = static_cast<std::uint32_t>(out.vertices.size());
+      out.vertices.push_back(candidates[i].index);
+      out.sub.positions.push_back(candidates[i].position);
+    }
+    out.sub.triangles.reserve(triangles.size());
+    for (const TriangleRecord& r : triangles)
+      out.sub.triangles.push_back({local[r.vertices[0]], local[r.vertices[1]], local[r.vertices[2]]});
+  };
+  return check_slabs(geometry, load, iso, static_cast<std::size_t>(nv), static_cast<std::size_t>(nt), plan, slabs,
+                     options, threads, poll, fallback, select);
 }
 
 }  // namespace saddle::verify_detail

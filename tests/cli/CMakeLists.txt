@@ -62,3 +62,5 @@ add_dependencies(cli_verify_stream_test saddle_cli)
 # chunked mesh readers under a limit.
 saddle_add_test(cli_verify_mesh_limit_test cli_runner.cpp cli_verify_mesh_limit_test.cpp)
 add_dependencies(cli_verify_mesh_limit_test saddle_cli)
+saddle_add_test(cli_verify_spill_test cli_runner.cpp cli_verify_spill_test.cpp)
+add_dependencies(cli_verify_spill_test saddle_cli)

@@ -21,6 +21,7 @@ saddle_add_test(verify_global_partition_test global_partition_test.cpp test_mesh
 saddle_add_test(verify_memory_limit_test verify_memory_limit_test.cpp test_mesher.cpp)
 # The streamed checks (VerifyOptions::memory_limit) against the in-memory report.
 saddle_add_test(verify_streaming_test streaming_test.cpp test_mesher.cpp)
+saddle_add_test(verify_spill_test spill_test.cpp test_mesher.cpp)
 # How often build_work_mesh polls for a stop request (counted, not timed).
 saddle_add_test(verify_work_mesh_polls_test work_mesh_polls_test.cpp)
 # Streamed self-intersections on boxes: saddle's demo mesh (world frame), good and broken.
