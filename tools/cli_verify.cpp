@@ -107,11 +107,15 @@ std::uint64_t streamed_held_bytes(const Mesh& mesh, const SlabSource& source) {
 
 int print_report(const VerifyReport& report, const VerifyArgs& args);
 
-// A PLY mesh whose arrays would take more than half the limit is not held but spilled to disk
-// (verify_mesh with VerifyMeshPasses); SADDLE_VERIFY_SPILL=1 spills every PLY mesh (tests).
-bool spills(const std::string& mesh_path, const MeshCounts& counts, std::uint64_t limit) {
+// A PLY mesh (by its extension, or by its header where the extension names no format) can be
+// spilled to disk instead of held (verify_mesh with VerifyMeshPasses).
+bool spillable(const std::string& mesh_path) {
   const std::optional<MeshFormat> format = mesh_format_from_path(mesh_path);
-  if (format && *format != MeshFormat::ply) return false;  // read as its extension says
+  return !format || *format == MeshFormat::ply;
+}
+// It is spilled without being read whole first when its arrays would take more than half the
+// limit; SADDLE_VERIFY_SPILL=1 spills every PLY mesh (tests).
+bool spill_first(const MeshCounts& counts, std::uint64_t limit) {
   if (const char* forced = std::getenv("SADDLE_VERIFY_SPILL"); forced && std::string(forced) == "1") return true;
   return 12 * counts.vertices + 12 * counts.triangles > limit / 2;
 }
@@ -284,31 +288,41 @@ int run_verify(const VerifyArgs& args) {
     // A PLY header tells the mesh's size: a mesh that would take much of the limit is spilled
     // to disk instead of held; one in another format that alone exceeds the limit is refused
     // before it is read.
-    if (const std::optional<MeshCounts> counts = ply_header_counts(args.mesh)) {
-      if (spills(args.mesh, *counts, limit)) return verify_spilling(args, *source, options, limit);
+    const std::optional<MeshCounts> counts = ply_header_counts(args.mesh);
+    const bool ply = counts && spillable(args.mesh);
+    if (ply && spill_first(*counts, limit)) return verify_spilling(args, *source, options, limit);
+    if (counts) {
       const std::uint64_t mesh_size = 12 * counts->vertices + 12 * counts->triangles;
       if (mesh_size > limit) refuse_mesh(args.mesh, *counts, mesh_size, std::nullopt, limit);
     }
-    // The minimum depends on where the triangles lie: judged once the mesh is read.
-    const Mesh mesh = read_mesh(args.mesh);
-    const std::uint64_t held = streamed_held_bytes(mesh, *source);
-    std::error_code size_error;
-    const std::uint64_t file = std::filesystem::file_size(args.mesh, size_error);
-    const std::uint64_t reading = held + reading_extra_bytes(args.mesh, mesh, size_error ? 0 : file);
-    const std::uint64_t needed = std::max(reading, held + verify_streaming_minimum(source->geometry(), mesh, options));
-    if (needed > limit) {
-      const MeshCounts counts{mesh.positions.size(), mesh.triangles.size()};
-      if (mesh_bytes(mesh) > limit) refuse_mesh(args.mesh, counts, mesh_bytes(mesh), needed, limit);
-      refuse_limit(args.mesh, needed, limit);
+    {
+      // The minimum depends on where the triangles lie: judged once the mesh is read. A PLY
+      // mesh that does not fit held is spilled (once this copy is gone).
+      const Mesh mesh = read_mesh(args.mesh);
+      const std::uint64_t held = streamed_held_bytes(mesh, *source);
+      std::error_code size_error;
+      const std::uint64_t file = std::filesystem::file_size(args.mesh, size_error);
+      const std::uint64_t reading = held + reading_extra_bytes(args.mesh, mesh, size_error ? 0 : file);
+      const std::uint64_t needed =
+          std::max(reading, held + verify_streaming_minimum(source->geometry(), mesh, options));
+      if (needed > limit && !ply) {
+        const MeshCounts read_counts{mesh.positions.size(), mesh.triangles.size()};
+        if (mesh_bytes(mesh) > limit) refuse_mesh(args.mesh, read_counts, mesh_bytes(mesh), needed, limit);
+        refuse_limit(args.mesh, needed, limit);
+      }
+      if (needed <= limit) {
+        options.memory_limit = limit - held;
+        ProgressBar verify_bar("saddle: verifying", true);
+        options.progress = verify_bar.callback();
+        const VerifyReport report = verify_mesh(
+            source->geometry(),
+            [&](std::int64_t k0, std::int64_t k1, void* out) { source->read(k0, k1, static_cast<std::byte*>(out)); },
+            args.iso, mesh, options);
+        verify_bar.finish();
+        return print_report(report, args);
+      }
     }
-    options.memory_limit = limit - held;
-    ProgressBar verify_bar("saddle: verifying", true);
-    options.progress = verify_bar.callback();
-    const VerifyReport report = verify_mesh(
-        source->geometry(), [&](std::int64_t k0, std::int64_t k1, void* out) { source->read(k0, k1, static_cast<std::byte*>(out)); },
-        args.iso, mesh, options);
-    verify_bar.finish();
-    return print_report(report, args);
+    return verify_spilling(args, *source, options, limit);
   }
 
   // Otherwise the need is judged from the headers before anything large is read where the

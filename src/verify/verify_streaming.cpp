@@ -579,7 +579,8 @@ VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, 
                             size_text(held), limit_text),
                 fmt::format(fmt::runtime(hint), size_text(needed + held)));
   };
-  if (limited && 4 * nv + (std::uint64_t{64} << 20) > limit)
+  // The z must fit before the first pass (the slabs' fixed 64 MiB come on top of any slab).
+  if (limited && 4 * nv > limit)
     refuse(4 * nv + (std::uint64_t{64} << 20), std::uint64_t{64} << 20,
            "a limit of {} is the least that could do; the mesh's slabs come on top");
 

@@ -51,25 +51,28 @@ TEST_F(CliVerifyMemory, AFailingMeshFailsAlikeUnderALimit) {
 }
 
 TEST_F(CliVerifyMemory, ATooSmallLimitIsExit4NamingAMinimumThatWorks) {
-  const CliResult r = verify("good.ply", {"--memory-limit", "1M", "--json", "report.json"});
+  // A mesh held whole (a PLY that does not fit held is spilled instead: cli_verify_spill_test).
+  const CliResult r = verify("good.obj", {"--memory-limit", "1M", "--json", "report.json"});
   EXPECT_EQ(r.status, 4) << r.out << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
   ASSERT_EQ(lines(r.err).size(), 1u) << r.err;
   const std::regex message(
-      "saddle: error: good\\.ply: verifying needs about ([0-9]+M) of memory \\(volume, mesh and checks\\), over "
+      "saddle: error: good\\.obj: verifying needs about ([0-9]+M) of memory \\(volume, mesh and checks\\), over "
       "--memory-limit 1M \\(hint: use --memory-limit ([0-9]+M) or more\\)\n");
   std::smatch m;
   ASSERT_TRUE(std::regex_match(r.err, m, message)) << r.err;
   EXPECT_EQ(m[1].str(), m[2].str());
   EXPECT_FALSE(std::filesystem::exists(path("report.json"))) << "nothing is written";
 
-  const CliResult again = verify("good.ply", {"--memory-limit", m[2].str()});
+  const CliResult again = verify("good.obj", {"--memory-limit", m[2].str()});
   EXPECT_EQ(again.status, 0) << again.err;
 }
 
 TEST_F(CliVerifyMemory, AMeshWithoutCountsInItsHeaderIsJudgedOnceRead) {
-  // OBJ has no counts up front: it is read whole, then judged by the same rule as the PLY.
-  const CliResult ply = verify("good.ply", {"--memory-limit", "1M"});
+  // OBJ has no counts up front: it is read whole, then judged by the same rule as OFF (whose
+  // header counts the CLI does not read).
+  ASSERT_EQ(run(concat({"extract", kBucky, "--iso", kIso, "-o", "good.off", "--quiet"}, kBuckyLayout)).status, 0);
+  const CliResult ply = verify("good.off", {"--memory-limit", "1M"});
   const CliResult obj = verify("good.obj", {"--memory-limit", "1M"});
   EXPECT_EQ(obj.status, 4) << obj.err;
   ASSERT_EQ(lines(obj.err).size(), 1u) << obj.err;

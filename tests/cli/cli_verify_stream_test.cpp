@@ -79,12 +79,17 @@ TEST_F(CliVerifyStream, UnderALimitBelowTheInMemoryNeedTheSameReportWithinTheLim
     EXPECT_LT(children_peak_rss(), std::uint64_t{192} << 20) << "ru_maxrss of the children";
   }
 
-  // The in-memory checks need more than the limit: a limit that covers them is over 192M.
+  // The in-memory checks need more than the limit: a limit that covers them is over 192M. Under
+  // 64M the mesh's arrays (45M) take more than half the limit: it is spilled to disk, and the
+  // spilled checks' minimum is named.
   const CliResult refused = verify({"--memory-limit", "64M"});
   EXPECT_EQ(refused.status, 4) << refused.err;
   const std::regex message(
-      "saddle: error: g\\.ply: verifying needs about ([0-9]+M) of memory \\(volume, mesh and checks\\), over "
-      "--memory-limit 64M \\(hint: use --memory-limit ([0-9]+M) or more\\)\n");
+      "saddle: note: g\\.ply: the mesh \\(1266069 vertices, 2518383 faces\\) is spilled to a temporary file in "
+      "[^\n]* while it is checked, not held in memory\n"
+      "saddle: error: g\\.ply: verifying the mesh spilled to disk needs about ([0-9]+M) of memory \\([0-9]+M for the "
+      "z of its 1266069 vertices, 4 bytes each; [0-9]+M for the checks of one slab; [0-9]+M held besides\\), over "
+      "the limit of 64M \\(hint: a limit of at least ([0-9]+M) would do\\)\n");
   std::smatch m;
   ASSERT_TRUE(std::regex_match(refused.err, m, message)) << refused.err;
   EXPECT_EQ(m[1].str(), m[2].str());

@@ -35,3 +35,6 @@ saddle_add_test(test_mesh_encode ${CMAKE_CURRENT_LIST_DIR}/test_mesh_encode.cpp)
 
 # The readers through chunks of every size give what one chunk of the whole file gives.
 saddle_add_test(test_mesh_chunked_read ${CMAKE_CURRENT_LIST_DIR}/test_mesh_chunked_read.cpp)
+
+# PlyPassReader (a PLY read in passes, never held) hands out what read_mesh reads.
+saddle_add_test(test_ply_passes ${CMAKE_CURRENT_LIST_DIR}/test_ply_passes.cpp)
