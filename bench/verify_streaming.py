@@ -9,7 +9,10 @@ runs), then times, each in its own process: `saddle verify` in memory and `saddl
 --memory-limit L` for every L. Prints one Markdown table row per run with the wall time, the
 peak resident memory (the child's ru_maxrss), the ratio to the in-memory time and the load
 average before the run, and checks that every report (text and JSON, seconds aside) is the
-in-memory one. Results go in bench/streaming.md.
+in-memory one (with --skip-in-memory, the first limit's). A limit under which the mesh's
+arrays take more than half of it spills the mesh to $TMPDIR (docs/cli.md): set TMPDIR to a disk
+with room for about 16 bytes per vertex and per triangle and a quarter more. Results go in
+bench/streaming.md and bench/verify_streaming.md.
 """
 import argparse
 import json
@@ -58,7 +61,8 @@ def main():
     ap.add_argument("--limits", nargs="*", default=["2G"])
     ap.add_argument("--threads", default="0")
     ap.add_argument("--iso", default="128")
-    ap.add_argument("--skip-in-memory", action="store_true", help="only the streamed runs (no reference report)")
+    ap.add_argument("--skip-in-memory", action="store_true",
+                    help="only the runs under a limit (the first one's report is the reference)")
     args = ap.parse_args()
     saddle = os.path.join(args.build, "tools", "saddle")
     os.makedirs(args.work, exist_ok=True)
@@ -89,9 +93,9 @@ def main():
             sys.exit(f"verify {name} failed ({status}): {err}")
         verdict = "PASS" if status == 0 else "FAIL"
         same = ""
-        if reference is None and not extra:
+        if reference is None:
             reference = without_seconds(out, report)
-            in_memory_wall = wall
+            in_memory_wall = wall if not extra else None
         elif reference is not None:
             same = " (report identical)" if without_seconds(out, report) == reference else " (REPORT DIFFERS)"
         ratio = f"{wall / in_memory_wall:.2f}x" if in_memory_wall else "-"

@@ -171,7 +171,7 @@ Mesh read_mesh(const std::filesystem::path& path);
 // than memory (verify_mesh with VerifyMeshPasses, saddle/verify.hpp). Each read() hands out
 // the positions and the triangles read_mesh would give (any encoding and element layout,
 // polygons fanned, strips unrolled), in input order and in the file's element order, in
-// chunks of at most 65536; normals, values and other properties are read past. It throws the
+// chunks of 65536 (the triangles of one more polygon at most); normals, values and other properties are read past. It throws the
 // Error(bad_input) read_mesh throws for the same file, at the same place (the header's
 // errors from the constructor). A read holds the ChunkReader's window (about 1 MiB) and two
 // chunks (1.5 MiB).
