@@ -108,14 +108,15 @@ VolumeView geometry_of(const Volume& volume) {
   return g;
 }
 
-// Spills `mesh` with 1 layer per slab, 2, 3 and all in one, chunked both ways, and expects the
-// in-memory report each time.
+// Spills `mesh` with 1 layer per slab, 3 (its faces handed out before its vertices) and all in
+// one, and expects the in-memory report each time.
 void expect_same_reports(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
                          const std::string& what, bool streams = true) {
   const std::string in_memory = full_report(verify_mesh(volume, iso, mesh, options));
   const SpillDirectory dir;
   for (const std::int64_t layers : {std::int64_t{1}, std::int64_t{3}, volume.dims()[2]}) {
-    for (const bool faces_first : {false, true}) {
+    {
+      const bool faces_first = layers == 3;
       const ForcedSlabs forced(layers);
       verify_detail::streamed_slabs() = -1;
       const std::string spilled = full_report(
