@@ -148,26 +148,29 @@ TEST_F(WorkingMemory, ConcurrentExtractionsFromSeveralThreadsEqualLoneCalls) {
 TEST_F(WorkingMemory, IdleMemoryIsCountedAndReleasedOnRequest) {
   EXPECT_EQ(retained_working_memory(), 0u);
   const Volume volume = testing::gyroid(32);
-  (void)extract(volume, 0.0);
+  // One thread: with more, a workspace's scratch depends on how many workers joined the call.
+  ExtractOptions one_thread;
+  one_thread.threads = 1;
+  (void)extract(volume, 0.0, one_thread);
   const std::uint64_t shared = retained_working_memory();
   // At least the records: 8 bytes per crossed cell.
   ExtractStats stats;
-  (void)extract(volume, 0.0, {}, &stats);
+  (void)extract(volume, 0.0, one_thread, &stats);
   EXPECT_GE(shared, 8 * stats.crossed_cells);
   // A repeated call reuses the workspace (its records may grow by the reserve's slack).
   EXPECT_GE(retained_working_memory(), shared);
   EXPECT_LE(retained_working_memory(), shared + shared / 4);
   const std::uint64_t before = retained_working_memory();
   {
-    const Extractor extractor(volume);
+    const Extractor extractor(volume, 1);
     EXPECT_EQ(extractor.working_memory_bytes(), 0u);
-    (void)extractor.extract(0.0);
+    (void)extractor.extract(0.0, one_thread);
     EXPECT_GT(extractor.working_memory_bytes(), 0u);
     EXPECT_EQ(retained_working_memory(), before + extractor.working_memory_bytes());
   }
   EXPECT_EQ(retained_working_memory(), before) << "a destroyed Extractor frees its workspaces";
-  const Extractor extractor(volume);
-  (void)extractor.extract(0.0);
+  const Extractor extractor(volume, 1);
+  (void)extractor.extract(0.0, one_thread);
   const std::uint64_t total = retained_working_memory();
   EXPECT_EQ(release_working_memory(), total);
   EXPECT_EQ(retained_working_memory(), 0u);
@@ -177,29 +180,33 @@ TEST_F(WorkingMemory, IdleMemoryIsCountedAndReleasedOnRequest) {
 
 TEST_F(WorkingMemory, NothingIsKeptOverTheLimit) {
   const Volume volume = testing::gyroid(32);
-  (void)extract(volume, 0.0);
+  // One thread: a workspace holds scratch for the workers that joined the call, so with more
+  // threads its size depends on how many did.
+  ExtractOptions one_thread;
+  one_thread.threads = 1;
+  (void)extract(volume, 0.0, one_thread);
   const std::uint64_t one = retained_working_memory();
   ASSERT_GT(one, 0u);
   // Lowering the limit under what is kept frees it at once; a call then keeps nothing.
   set_working_memory_limit(one - 1);
   EXPECT_EQ(retained_working_memory(), 0u);
-  (void)extract(volume, 0.0);
+  (void)extract(volume, 0.0, one_thread);
   EXPECT_EQ(retained_working_memory(), 0u);
   set_working_memory_limit(0);
-  const Extractor extractor(volume);
-  (void)extractor.extract(0.0);
+  const Extractor extractor(volume, 1);
+  (void)extractor.extract(0.0, one_thread);
   EXPECT_EQ(extractor.working_memory_bytes(), 0u);
   // Room for one workspace: the Extractor's call cannot keep a second one beside the shared
   // pool's, and the shared pool's next call replaces its own.
   set_working_memory_limit(one + one / 2);
-  (void)extract(volume, 0.0);
+  (void)extract(volume, 0.0, one_thread);
   const std::uint64_t kept = retained_working_memory();
   EXPECT_GE(kept, one);
   EXPECT_LE(kept, one + one / 2);
-  (void)extractor.extract(0.0);
+  (void)extractor.extract(0.0, one_thread);
   EXPECT_EQ(extractor.working_memory_bytes(), 0u);
   EXPECT_EQ(retained_working_memory(), kept);
-  (void)extract(volume, 0.0);
+  (void)extract(volume, 0.0, one_thread);
   EXPECT_GE(retained_working_memory(), one);
   EXPECT_LE(retained_working_memory(), one + one / 2);
 }
