@@ -26,6 +26,23 @@ void progress_done(const VerifyOptions& options) {
 // self-intersection check. Averages of the stage times on the demo volume (160^3), avg152T1
 // and carotid, with the self-intersection check taking about a quarter of a run (white noise).
 constexpr double kVerifyStageEnd[5] = {0.13, 0.31, 0.36, 0.63, 0.73};
+// Slabs read by the caller's reader into a buffer of whole layers (the loader copies).
+verify_detail::SlabLoader copying_loader(const VolumeView& geometry, const VerifySlabReader& read) {
+  verify_detail::SlabLoader load;
+  load.copies = true;
+  load.read = [&geometry, &read](std::int64_t k0, std::int64_t k1, std::vector<std::byte>& buffer) {
+    const auto layer = static_cast<std::size_t>(geometry.dims[0] * geometry.dims[1]) * scalar_size(geometry.type);
+    buffer.resize(static_cast<std::size_t>(k1 - k0) * layer);
+    read(k0, k1, buffer.data());
+    VolumeView slab = geometry;
+    slab.data = buffer.data();
+    slab.dims[2] = k1 - k0;
+    slab.strides = {1, geometry.dims[0], geometry.dims[0] * geometry.dims[1]};
+    return slab;
+  };
+  return load;
+}
+
 }  // namespace
 
 std::uint64_t verify_memory_estimate(const Index3& dims, std::uint64_t vertices, std::uint64_t triangles,
@@ -282,18 +299,7 @@ VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& rea
   Active active(&poll);
   if (!poll.report(0.0)) poll.throw_if_stopped("verify");
   const int threads = verify_detail::resolve_threads(options.threads);
-  verify_detail::SlabLoader load;
-  load.copies = true;
-  load.read = [&](std::int64_t k0, std::int64_t k1, std::vector<std::byte>& buffer) {
-    const auto layer = static_cast<std::size_t>(geometry.dims[0] * geometry.dims[1]) * sample_size;
-    buffer.resize(static_cast<std::size_t>(k1 - k0) * layer);
-    read(k0, k1, buffer.data());
-    VolumeView slab = geometry;
-    slab.data = buffer.data();
-    slab.dims[2] = k1 - k0;
-    slab.strides = {1, geometry.dims[0], geometry.dims[0] * geometry.dims[1]};
-    return slab;
-  };
+  const verify_detail::SlabLoader load = copying_loader(geometry, read);
   auto fallback = [&](const char*) { return in_memory(poll.last()); };
   VerifyReport report = verify_detail::verify_streamed(geometry, load, iso, mesh, options, threads,
                                                        options.memory_limit == 0 ? ~std::uint64_t{0} : options.memory_limit,
@@ -318,19 +324,7 @@ VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& rea
   Active active(&poll);
   if (!poll.report(0.0)) poll.throw_if_stopped("verify");
   const int threads = verify_detail::resolve_threads(options.threads);
-  const std::size_t sample_size = scalar_size(geometry.type);
-  verify_detail::SlabLoader load;
-  load.copies = true;
-  load.read = [&](std::int64_t k0, std::int64_t k1, std::vector<std::byte>& buffer) {
-    const auto layer = static_cast<std::size_t>(geometry.dims[0] * geometry.dims[1]) * sample_size;
-    buffer.resize(static_cast<std::size_t>(k1 - k0) * layer);
-    read(k0, k1, buffer.data());
-    VolumeView slab = geometry;
-    slab.data = buffer.data();
-    slab.dims[2] = k1 - k0;
-    slab.strides = {1, geometry.dims[0], geometry.dims[0] * geometry.dims[1]};
-    return slab;
-  };
+  const verify_detail::SlabLoader load = copying_loader(geometry, read);
   // The in-memory checks of the whole mesh (verify_spilled has checked that they fit).
   auto whole_mesh = [&](const char*, const Mesh& whole) {
     VerifyOptions rest = options;
