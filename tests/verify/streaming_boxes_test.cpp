@@ -12,14 +12,10 @@
 #include "saddle/extract.hpp"
 #include "saddle/verify.hpp"
 #include "verify/internal.hpp"
+#include "verify/streamed_fixtures.hpp"
 
 namespace saddle::test {
 namespace {
-
-std::string full_report(VerifyReport r) {
-  r.seconds = 0.0;
-  return r.text() + r.json();
-}
 
 // The in-memory report, and the streamed one with 1, 2, 3, 5 and 13 cell layers per slab, each
 // streamed to the end (no fallback to the in-memory checks).
