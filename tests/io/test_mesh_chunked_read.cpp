@@ -15,18 +15,6 @@
 namespace saddle::test {
 namespace {
 
-// The chunk size for the scope of one read.
-class ChunkSize {
- public:
-  explicit ChunkSize(std::size_t bytes) : previous_(io::mesh_read_chunk_bytes()) { io::mesh_read_chunk_bytes() = bytes; }
-  ~ChunkSize() { io::mesh_read_chunk_bytes() = previous_; }
-  ChunkSize(const ChunkSize&) = delete;
-  ChunkSize& operator=(const ChunkSize&) = delete;
-
- private:
-  std::size_t previous_;
-};
-
 template <class T>
 void append(std::string& out, const std::vector<T, UninitializedAllocator<T>>& items) {
   out += std::to_string(items.size()) + ":";

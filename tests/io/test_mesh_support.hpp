@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "saddle/error.hpp"
+#include "io/mesh_formats.hpp"
 #include "saddle/mesh.hpp"
 
 namespace saddle::test {
@@ -111,5 +112,17 @@ inline Mesh cube_mesh() {
   m.triangles.assign(t.begin(), t.end());
   return m;
 }
+
+// The chunk size of the mesh readers' file window for the scope of one read.
+class ChunkSize {
+ public:
+  explicit ChunkSize(std::size_t bytes) : previous_(io::mesh_read_chunk_bytes()) { io::mesh_read_chunk_bytes() = bytes; }
+  ~ChunkSize() { io::mesh_read_chunk_bytes() = previous_; }
+  ChunkSize(const ChunkSize&) = delete;
+  ChunkSize& operator=(const ChunkSize&) = delete;
+
+ private:
+  std::size_t previous_;
+};
 
 }  // namespace saddle::test

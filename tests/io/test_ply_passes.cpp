@@ -15,17 +15,6 @@
 namespace saddle::test {
 namespace {
 
-class ChunkSize {
- public:
-  explicit ChunkSize(std::size_t bytes) : previous_(io::mesh_read_chunk_bytes()) { io::mesh_read_chunk_bytes() = bytes; }
-  ~ChunkSize() { io::mesh_read_chunk_bytes() = previous_; }
-  ChunkSize(const ChunkSize&) = delete;
-  ChunkSize& operator=(const ChunkSize&) = delete;
-
- private:
-  std::size_t previous_;
-};
-
 template <class T>
 std::string bytes_of(const T* items, std::size_t n) {
   return std::to_string(n) + ":" + std::string(reinterpret_cast<const char*>(items), n * sizeof(T));
