@@ -259,7 +259,10 @@ struct StreamPlan {
   std::uint64_t slab_bytes = 0;     // the sample buffer: a slab and its ghost layers
   std::uint64_t output_bytes = 0;   // the most bytes of mesh arrays held at once (0: unbounded)
   std::uint64_t estimated_peak = 0; // the peak resident memory the plan allows for
-  std::uint64_t minimum_limit = 0;  // the smallest memory limit that holds one slab
+  std::uint64_t minimum_limit = 0;  // the smallest memory limit that holds one slab now
+  // The limit a refusal suggests: the minimum in whole MiB and 4 MiB more for what the
+  // process holds when it plans, which varies between launches (libraries' pages, the heap).
+  std::uint64_t suggested_limit = 0;
 };
 
 struct StreamStats {

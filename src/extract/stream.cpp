@@ -25,6 +25,10 @@ using Clock = std::chrono::steady_clock;
 constexpr std::int64_t kDefaultSlabLayers = 64;
 // Thread stacks, allocator slack and the small arrays of the pass (per-layer counts).
 constexpr std::uint64_t kMargin = std::uint64_t{8} << 20;
+// Above the minimum, a suggested limit leaves room for the resident memory of another launch,
+// which differs by a MiB or two with what the page cache holds of the libraries.
+constexpr std::uint64_t kLimitHeadroom = std::uint64_t{4} << 20;
+constexpr std::uint64_t kMiB = std::uint64_t{1} << 20;
 
 std::uint64_t status_field(const char* file, const char* key) noexcept {
   std::FILE* f = std::fopen(file, "r");
@@ -172,14 +176,14 @@ StreamPlan plan_stream(const VolumeView& geometry, std::size_t targets, const Ex
   // Three quarters of what is left for samples and records, a quarter for mesh arrays.
   const std::uint64_t one_slab = layer_bytes * static_cast<std::uint64_t>(1 + ghosts) + 2 * records;
   plan.minimum_limit = fixed + (one_slab * 4 + 2) / 3;
-  plan.minimum_limit = (plan.minimum_limit + (std::uint64_t{1} << 20) - 1) & ~((std::uint64_t{1} << 20) - 1);
+  plan.suggested_limit = ((plan.minimum_limit + kMiB - 1) & ~(kMiB - 1)) + kLimitHeadroom;
   if (stream.memory_limit < plan.minimum_limit)
     throw Error(ErrorCode::too_large, "extract",
                 fmt::format("a memory limit of {} cannot hold one slab of this {} x {} x {} {} volume: at least {} "
                             "({} bytes) is needed",
                             mib(stream.memory_limit), geometry.dims[0], geometry.dims[1], geometry.dims[2],
                             scalar_name(geometry.type), mib(plan.minimum_limit), plan.minimum_limit),
-                fmt::format("give --memory-limit {}M or more", plan.minimum_limit >> 20));
+                fmt::format("give --memory-limit {}M or more", plan.suggested_limit >> 20));
   const std::uint64_t room = stream.memory_limit - fixed;
   plan.output_bytes = room / 4;
   const std::uint64_t for_slab = room - plan.output_bytes;

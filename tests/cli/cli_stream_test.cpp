@@ -49,11 +49,11 @@ class CliStream : public CliTest {
   const std::vector<std::string> layout{"vol.raw", "--dims", "120", "100", "60", "--type", "uint8"};
 };
 
-// The smallest limit saddle accepts for this volume, from its own exit-4 message.
-std::uint64_t minimum_limit(const CliResult& r) {
+// The limit saddle's own exit-4 message suggests for this volume, in bytes.
+std::uint64_t suggested_limit(const CliResult& r) {
   std::smatch m;
-  if (!std::regex_search(r.err, m, std::regex(R"(at least [0-9.]+ MiB \(([0-9]+) bytes\) is needed)"))) return 0;
-  return std::stoull(m[1].str());
+  if (!std::regex_search(r.err, m, std::regex(R"(give --memory-limit ([0-9]+)M or more)"))) return 0;
+  return std::stoull(m[1].str()) << 20;
 }
 
 TEST_F(CliStream, EveryFormatHasTheInMemoryBytesUnderATightLimit) {
@@ -70,14 +70,15 @@ TEST_F(CliStream, EveryFormatHasTheInMemoryBytesUnderATightLimit) {
     const auto streamed = concat(args, {"-o", "slab-" + c.file, "--stats", "s.json", "--memory-limit"});
     const CliResult probe = run(concat(streamed, {"1M"}));
     ASSERT_EQ(probe.status, 4) << probe.err;
-    ASSERT_GT(minimum_limit(probe), 0u) << probe.err;
-    // A MiB above the minimum: slabs of a few of the 59 cell layers (about 100 KiB each).
-    const std::string limit = std::to_string(minimum_limit(probe) + (std::uint64_t{1} << 20));
+    ASSERT_GT(suggested_limit(probe), 0u) << probe.err;
+    // The suggested limit, 4 to 5 MiB above this launch's minimum: slabs of some of the 59 cell
+    // layers (about 100 KiB each).
+    const std::string limit = std::to_string(suggested_limit(probe));
     const CliResult b = run(concat(streamed, {limit}));
     ASSERT_EQ(b.status, 0) << b.err;
     EXPECT_TRUE(read_file(path("mem-" + c.file)) == read_file(path("slab-" + c.file))) << c.file << " differs";
     const auto stats = nlohmann::json::parse(read_file(path("s.json")));
-    EXPECT_GT(stats["streaming"]["slabs"].get<int>(), 2) << c.file;
+    EXPECT_GT(stats["streaming"]["slabs"].get<int>(), 1) << c.file;
     EXPECT_EQ(stats["streaming"]["bytes_read"].get<std::uint64_t>(), 120u * 100u * 60u);
     // The final copy and the waits for the writing thread are parts of the write time.
     const double write = stats["write_seconds"].get<double>();
@@ -127,9 +128,9 @@ TEST_F(CliStream, ALimitTooSmallForOneSlabIsExit4WithTheMinimum) {
       r.err, std::regex(R"(^saddle: error: vol\.raw: a memory limit of 2\.0 MiB cannot hold one slab of this 120 x 100 x 60 uint8 volume: at least [0-9.]+ MiB \([0-9]+ bytes\) is needed \(hint: give --memory-limit [0-9]+M or more\)\n$)")))
       << r.err;
   EXPECT_EQ(files(), std::vector<std::string>{"vol.raw"});
-  // The minimum it names works.
-  const std::string minimum = std::to_string(minimum_limit(r) + (std::uint64_t{1} << 20));
-  EXPECT_EQ(run(concat(concat({"extract"}, layout), {"--iso", "128", "-o", "x.ply", "--memory-limit", minimum})).status, 0);
+  // The limit it suggests works in another launch.
+  const std::string suggested = std::to_string(suggested_limit(r));
+  EXPECT_EQ(run(concat(concat({"extract"}, layout), {"--iso", "128", "-o", "x.ply", "--memory-limit", suggested})).status, 0);
 }
 
 TEST_F(CliStream, WholeMeshOptionsAreRefusedBeforeReading) {

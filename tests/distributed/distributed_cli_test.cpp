@@ -134,40 +134,34 @@ TEST_F(DistributedCli, MoreRanksThanLayersLeaveRanksEmptyAndTheFileTheSame) {
 }
 
 TEST_F(DistributedCli, AMemoryLimitPerRankReadsTheSlabInPartsAndGivesTheSameFile) {
-  const std::vector<std::string> args{"extract", kHead, "--iso", "1150", "--normals", "-q"};
+  // A 320 x 320 x 60 uint8 field (about 0.9 MiB a layer with the records of its cells), so that
+  // the limit a refusal suggests, a few MiB above the minimum, still holds only a few of each
+  // rank's 20 layers.
+  const int n = 320, nz = 60;
+  std::string samples(static_cast<std::size_t>(n) * n * nz, '\0');
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x)
+        samples[(static_cast<std::size_t>(z) * n + y) * n + x] = static_cast<char>(static_cast<unsigned char>(
+            128.0 + 100.0 * (std::sin(0.21 * x) * std::cos(0.17 * y) + std::sin(0.17 * y) * std::cos(0.23 * z) +
+                             std::sin(0.23 * z) * std::cos(0.21 * x)) / 3.0));
+  write_file(path("field.raw"), samples);
+  const std::vector<std::string> args{"extract", "field.raw", "--dims", "320", "320", "60", "--type", "uint8",
+                                      "--iso", "128", "--normals", "-q"};
   ASSERT_EQ(serial(concat(args, {"-o", "serial.ply"})).status, 0);
-  // The smallest limit that works (from the refusal of one that does not): a few layers a read.
+  ASSERT_GT(read_ply_header(path("serial.ply")).faces, 100000u);
   const CliResult refused = mpi(3, concat(args, {"-o", "mpi.ply", "--memory-limit", "1M"}));
   expect_every_rank_exits(refused, 3, 4);
   const std::string text = saddle_lines(refused.err).at(0);
   const std::size_t at = text.find("give --memory-limit ");
   ASSERT_NE(at, std::string::npos) << text;
-  // The minimum counts each rank's resident memory when it plans, which differs between two
-  // launches by up to a mebibyte (MPI's own buffers): a launch refused again names its own
-  // minimum, which is taken (at most twice).
-  auto named_minimum = [](const CliResult& refusal) {
-    const auto lines = saddle_lines(refusal.err);
-    const std::size_t hint = lines.empty() ? std::string::npos : lines[0].find("give --memory-limit ");
-    return hint == std::string::npos ? -1 : std::stoi(lines[0].substr(hint + 20));
-  };
-  int minimum = std::stoi(text.substr(at + 20));
-  CliResult r;
-  for (int attempt = 0; attempt < 3; ++attempt) {
-    r = mpi(3, concat(args, {"-o", "mpi.ply", "--memory-limit", std::to_string(minimum) + "M", "--stats", "stats.json"}));
-    if (named_minimum(r) <= minimum) break;
-    minimum = named_minimum(r);
-  }
+  const std::string suggested = std::to_string(std::stoi(text.substr(at + 20))) + "M";
+  const CliResult r = mpi(3, concat(args, {"-o", "mpi.ply", "--memory-limit", suggested, "--stats", "stats.json"}));
   expect_every_rank_exits(r, 3, 0);
   EXPECT_TRUE(read_file(path("mpi.ply")) == read_file(path("serial.ply")));
   const auto stats = nlohmann::json::parse(read_file(path("stats.json")));
-  // A rank whose resident memory was lowest when it planned may have room for its whole slab
-  // (this volume's slabs are about a mebibyte): the others read theirs in parts.
-  int in_parts = 0;
-  for (const auto& rank : stats["mpi"]["per_rank"]) {
-    EXPECT_GE(rank["slab_reads"].get<int>(), 1) << "rank " << rank["rank"];
-    if (rank["slab_reads"].get<int>() > 2) ++in_parts;
-  }
-  EXPECT_GE(in_parts, 2) << "at most one rank read its slab in parts";
+  for (const auto& rank : stats["mpi"]["per_rank"])
+    EXPECT_GT(rank["slab_reads"].get<int>(), 2) << "rank " << rank["rank"] << " read its slab in fewer parts";
 }
 
 TEST_F(DistributedCli, StatsGiveEveryRanksSlabTimesBytesAndTheImbalance) {
