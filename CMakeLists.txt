@@ -82,6 +82,8 @@ install(TARGETS saddle EXPORT saddleTargets
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS saddle_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The reader modules, where the library looks for them (src/io/reader_modules.cpp).
+install(TARGETS ${SADDLE_READER_MODULES} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/saddle)
 # distributed.hpp belongs to the program's saddle_distributed library, not to the package.
 install(DIRECTORY include/saddle DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN distributed.hpp EXCLUDE)
 install(EXPORT saddleTargets NAMESPACE saddle:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/saddle)

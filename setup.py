@@ -43,6 +43,9 @@ class CMakeBuildExt(build_ext):
         target = pathlib.Path(self.get_ext_fullpath(ext.name))
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(built[0], target)
+        # The TIFF, HDF5 and DICOM reader modules, which the extension loads from its own folder.
+        for module in sorted((build_dir / "python" / "saddle").glob("saddle_io_*.so")):
+            shutil.copyfile(module, target.parent / module.name)
 
 
 class Build(build):

@@ -11,6 +11,9 @@ endif()
 # The library is what is being fuzzed: give it coverage instrumentation and AddressSanitizer.
 set(saddle_fuzz_flags -fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer)
 target_compile_options(saddle PRIVATE ${saddle_fuzz_flags})
+foreach(module IN LISTS SADDLE_READER_MODULES)
+  target_compile_options(${module} PRIVATE ${saddle_fuzz_flags})
+endforeach()
 
 function(saddle_add_fuzzer name source)
   add_executable(${name} ${source})
@@ -18,6 +21,7 @@ function(saddle_add_fuzzer name source)
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address -fno-omit-frame-pointer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer,address)
   target_link_libraries(${name} PRIVATE saddle::saddle)
+  add_dependencies(${name} saddle_reader_modules)
 endfunction()
 
 foreach(family raw nrrd metaimage vtk_legacy vti nifti tiff hdf5 analyze dicom)

@@ -82,6 +82,14 @@ foreach(f IN LISTS python_files)
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/saddle/${f})
   list(APPEND copied ${package_dir}/${f})
 endforeach()
+# The reader modules (TIFF, HDF5, DICOM) ship beside the extension, where the library looks
+# first (src/io/reader_modules.cpp); setup.py copies them into the wheel with it.
+foreach(module IN LISTS SADDLE_READER_MODULES)
+  add_custom_command(OUTPUT ${package_dir}/${module}.so
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different $<TARGET_FILE:${module}> ${package_dir}/${module}.so
+    DEPENDS ${module})
+  list(APPEND copied ${package_dir}/${module}.so)
+endforeach()
 add_custom_target(saddle_python_files ALL DEPENDS ${copied})
 add_dependencies(saddle_python saddle_python_files)
 

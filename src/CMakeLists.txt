@@ -43,8 +43,44 @@ target_compile_definitions(saddle PUBLIC SADDLE_VERSION_STRING="${PROJECT_VERSIO
 target_link_libraries(saddle
   PUBLIC Threads::Threads
   PRIVATE fmt::fmt TBB::tbb ZLIB::ZLIB pugixml::pugixml nlohmann_json::nlohmann_json $<LINK_ONLY:CGAL::CGAL>
-          TIFF::TIFF HDF5::HDF5 gdcmMSFF)
+          ${CMAKE_DL_LIBS})
 set_target_properties(saddle PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The reader modules (io/reader_module.hpp): TIFF, HDF5 and DICOM are read by shared modules
+# that the library loads on first use, so that a process reading none of them loads none of
+# their libraries (bench/README.md, "Process start"). Each links the library statically
+# (--exclude-libs keeps its copy private: it exports only its entry point) and is written to
+# <build>/<libdir>/saddle, which is to the program in <build>/tools what <prefix>/<libdir>/saddle
+# is to <prefix>/bin after `cmake --install`.
+set(SADDLE_MODULE_BUILD_DIR ${PROJECT_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/saddle)
+set(SADDLE_MODULE_BUILD_DIR ${SADDLE_MODULE_BUILD_DIR} PARENT_SCOPE)
+file(RELATIVE_PATH module_relative_dir ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/saddle)
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/io/reader_modules.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  SADDLE_MODULE_RELATIVE_DIR="${module_relative_dir}"
+  SADDLE_MODULE_BUILD_DIR="${SADDLE_MODULE_BUILD_DIR}"
+  SADDLE_MODULE_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/saddle")
+set(SADDLE_READER_MODULES)
+foreach(format tiff hdf5 dicom)
+  set(target saddle_io_${format})
+  list(TRANSFORM io_module_${format}_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/io/ OUTPUT_VARIABLE sources)
+  add_library(${target} MODULE ${sources})
+  saddle_warnings(${target})
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  set_target_properties(${target} PROPERTIES
+    PREFIX ""
+    LIBRARY_OUTPUT_DIRECTORY ${SADDLE_MODULE_BUILD_DIR}
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+  target_link_options(${target} PRIVATE -Wl,--exclude-libs,ALL -Wl,--as-needed)
+  target_link_libraries(${target} PRIVATE saddle fmt::fmt)
+  list(APPEND SADDLE_READER_MODULES ${target})
+endforeach()
+target_link_libraries(saddle_io_tiff PRIVATE TIFF::TIFF)
+target_link_libraries(saddle_io_hdf5 PRIVATE HDF5::HDF5)
+target_link_libraries(saddle_io_dicom PRIVATE gdcmMSFF)
+# Whatever links the library needs the modules built: `cmake --build build --target X`.
+add_custom_target(saddle_reader_modules DEPENDS ${SADDLE_READER_MODULES})
+set(SADDLE_READER_MODULES ${SADDLE_READER_MODULES} PARENT_SCOPE)
 
 # The distributed run (saddle/distributed.hpp), only with -DSADDLE_MPI=ON: a library of its
 # own, which the program links, so that the package and every other user of libsaddle need

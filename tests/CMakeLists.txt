@@ -11,6 +11,8 @@ function(saddle_add_test name)
   target_compile_definitions(${name} PRIVATE
     SADDLE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data"
     SADDLE_CLI_PATH="$<TARGET_FILE:saddle_cli>")
+  # The library loads its TIFF, HDF5 and DICOM readers from the modules at run time.
+  add_dependencies(${name} saddle_reader_modules)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 

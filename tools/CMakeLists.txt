@@ -13,6 +13,7 @@ add_executable(saddle_cli
 set_target_properties(saddle_cli PROPERTIES OUTPUT_NAME saddle)
 saddle_warnings(saddle_cli)
 target_link_libraries(saddle_cli PRIVATE saddle::saddle fmt::fmt CLI11::CLI11 nlohmann_json::nlohmann_json)
+add_dependencies(saddle_cli saddle_reader_modules)
 # Under mpirun (or srun), `saddle extract` runs distributed (tools/cli_distributed.cpp).
 if(SADDLE_MPI)
   target_sources(saddle_cli PRIVATE cli_distributed.cpp)

@@ -40,6 +40,7 @@
 
 #include "io/dicom_stack.hpp"
 #include "io/read_progress.hpp"
+#include "io/reader_module.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 #include "saddle/printable.hpp"
@@ -842,46 +843,9 @@ Volume read_inputs(const std::vector<Input>& inputs, const VolumeLayout& layout,
   return volume;
 }
 
-bool has_dcm_extension(const fs::path& path) { return lowercase(path.extension().string()) == ".dcm"; }
-
-bool file_has_magic(const fs::path& path) {
-  std::ifstream file(path, std::ios::binary);
-  char head[132];
-  if (!file.read(head, sizeof head)) return false;
-  return has_dicom_magic(std::string_view(head, sizeof head));
-}
-
-std::vector<fs::path> candidate_files(const fs::path& directory) {
-  std::vector<fs::path> out;
-  std::error_code ec;
-  fs::recursive_directory_iterator it(directory, fs::directory_options::skip_permission_denied, ec);
-  for (; !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    std::error_code status_ec;
-    if (!it->is_regular_file(status_ec)) continue;
-    if (has_dcm_extension(it->path()) || file_has_magic(it->path())) out.push_back(it->path());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
 }  // namespace
 
-bool has_dicom_magic(std::string_view head) noexcept {
-  return head.size() >= 132 && head.substr(128, 4) == "DICM";
-}
-
-bool is_dicom_directory(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_directory(path, ec)) return false;
-  fs::recursive_directory_iterator it(path, fs::directory_options::skip_permission_denied, ec);
-  for (; !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    std::error_code status_ec;
-    if (it->is_regular_file(status_ec) && (has_dcm_extension(it->path()) || file_has_magic(it->path()))) return true;
-  }
-  return false;
-}
-
-Volume read_dicom(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
+Volume module::read_dicom(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
   auto bytes = std::make_shared<std::string>(static_cast<std::size_t>(source.size()), '\0');
   if (source.size() > 0) source.read_exact(0, bytes->data(), source.size(), "the DICOM file");
   Input input;
@@ -890,10 +854,10 @@ Volume read_dicom(const ByteSource& source, const VolumeLayout& layout, VolumeIn
   return read_inputs({input}, layout, info, source.context());
 }
 
-Volume read_dicom_directory(const fs::path& directory, const VolumeLayout& layout, VolumeInfo& info) {
+Volume module::read_dicom_directory(const fs::path& directory, const VolumeLayout& layout, VolumeInfo& info) {
   const std::string context = printable(directory.string());
   std::vector<Input> inputs;
-  for (const fs::path& path : candidate_files(directory)) {
+  for (const fs::path& path : dicom_candidate_files(directory)) {
     Input input;
     input.path = path;
     input.name = path.lexically_relative(directory).string();
@@ -906,3 +870,23 @@ Volume read_dicom_directory(const fs::path& directory, const VolumeLayout& layou
 }
 
 }  // namespace saddle::io_detail
+
+// The DICOM reader module's entry point (reader_module.hpp).
+extern "C" const saddle::io_detail::ReaderModule* saddle_reader_module_v1(
+    const saddle::io_detail::ReaderModuleHost* host) {
+  using namespace saddle::io_detail;
+  module::host = host;
+  static const ReaderModule table = [] {
+    ReaderModule t;
+    t.read_dicom = [](const ByteSource& source, const saddle::VolumeLayout& layout, saddle::VolumeInfo& info,
+                      saddle::Volume& out) noexcept {
+      return module::catching([&] { out = module::read_dicom(source, layout, info); });
+    };
+    t.read_dicom_directory = [](const std::filesystem::path& directory, const saddle::VolumeLayout& layout,
+                                saddle::VolumeInfo& info, saddle::Volume& out) noexcept {
+      return module::catching([&] { out = module::read_dicom_directory(directory, layout, info); });
+    };
+    return t;
+  }();
+  return &table;
+}

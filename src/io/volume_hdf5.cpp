@@ -25,6 +25,7 @@
 #include <mutex>
 
 #include "io/read_progress.hpp"
+#include "io/reader_module.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 #include "saddle/printable.hpp"
@@ -82,7 +83,6 @@ class Handle {
   herr_t (*close_)(hid_t);
 };
 
-constexpr unsigned char hdf5_signature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
 
 // The sample type of an HDF5 datatype, or nullopt, with a name for listings and messages.
 std::optional<ScalarType> sample_type(hid_t type, std::string& name) {
@@ -314,17 +314,8 @@ Volume read_dataset(hid_t file, std::string dataset, const std::string& context,
 
 }  // namespace
 
-bool has_hdf5_signature(const ByteSource& source) {
-  // The superblock is at 0, 512, 1024, 2048, ... (after a user block).
-  for (std::uint64_t at = 0; at + 8 <= source.size() && at <= (std::uint64_t{1} << 20); at = at ? at * 2 : 512) {
-    unsigned char b[8];
-    if (source.read_some(at, b, 8) == 8 && std::memcmp(b, hdf5_signature, 8) == 0) return true;
-  }
-  return false;
-}
-
-Volume read_hdf5(const ByteSource& source, const std::string& dataset, const VolumeLayout& layout,
-                 VolumeInfo& info) {
+Volume module::read_hdf5(const ByteSource& source, const std::string& dataset, const VolumeLayout& layout,
+                         VolumeInfo& info) {
   const std::string& context = source.context();
   silence_hdf5();
   if (!has_hdf5_signature(source)) fail(context, "not an HDF5 file: no HDF5 signature at byte 0, 512, 1024, ...");
@@ -344,49 +335,36 @@ Volume read_hdf5(const ByteSource& source, const std::string& dataset, const Vol
   return read_dataset(file->get(), dataset, context, layout, info);
 }
 
-std::optional<std::pair<std::filesystem::path, std::string>> split_hdf5_input(const std::filesystem::path& path) {
-  const std::string s = path.string();
-  std::error_code ec;
-  for (std::size_t colon = s.find(':'); colon != std::string::npos; colon = s.find(':', colon + 1)) {
-    const std::filesystem::path file = s.substr(0, colon);
-    if (colon + 1 < s.size() && s[colon + 1] == '/' && std::filesystem::is_regular_file(file, ec)) {
-      return std::pair{file, s.substr(colon + 1)};
-    }
+std::vector<VolumeDataset> module::list_hdf5_datasets(const ByteSource& source) {
+  silence_hdf5();
+  if (!has_hdf5_signature(source)) {
+    throw Error(ErrorCode::bad_input, source.context(), "not an HDF5 file: no HDF5 signature at byte 0, 512, 1024, ...");
   }
-  return std::nullopt;
+  Handle file(H5Fopen(source.path().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid()) {
+    throw Error(ErrorCode::bad_input, source.context(),
+                fmt::format("HDF5 cannot open the file: {}", hdf5_reason("unknown reason")));
+  }
+  return list_datasets(file.get());
 }
 
 }  // namespace saddle::io_detail
 
-namespace saddle {
-
-bool is_hdf5_input(const std::filesystem::path& path) {
-  std::error_code ec;
-  std::filesystem::path file = path;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    const auto split = io_detail::split_hdf5_input(path);
-    if (!split) return false;
-    file = split->first;
-  }
-  try {
-    return io_detail::has_hdf5_signature(io_detail::ByteSource::open_file(file));
-  } catch (const Error&) {
-    return false;
-  }
+// The HDF5 reader module's entry point (reader_module.hpp).
+extern "C" const saddle::io_detail::ReaderModule* saddle_reader_module_v1(
+    const saddle::io_detail::ReaderModuleHost* host) {
+  using namespace saddle::io_detail;
+  module::host = host;
+  static const ReaderModule table = [] {
+    ReaderModule t;
+    t.read_hdf5 = [](const ByteSource& source, const std::string& dataset, const saddle::VolumeLayout& layout,
+                     saddle::VolumeInfo& info, saddle::Volume& out) noexcept {
+      return module::catching([&] { out = module::read_hdf5(source, dataset, layout, info); });
+    };
+    t.list_hdf5_datasets = [](const ByteSource& source, std::vector<saddle::VolumeDataset>& out) noexcept {
+      return module::catching([&] { out = module::list_hdf5_datasets(source); });
+    };
+    return t;
+  }();
+  return &table;
 }
-
-std::vector<VolumeDataset> list_volume_datasets(const std::filesystem::path& path) {
-  const io_detail::ByteSource source = io_detail::ByteSource::open_file(path, "HDF5 file");
-  io_detail::silence_hdf5();
-  if (!io_detail::has_hdf5_signature(source)) {
-    throw Error(ErrorCode::bad_input, source.context(), "not an HDF5 file: no HDF5 signature at byte 0, 512, 1024, ...");
-  }
-  io_detail::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.valid()) {
-    throw Error(ErrorCode::bad_input, source.context(),
-                fmt::format("HDF5 cannot open the file: {}", io_detail::hdf5_reason("unknown reason")));
-  }
-  return io_detail::list_datasets(file.get());
-}
-
-}  // namespace saddle

@@ -75,12 +75,15 @@ Volume read_vti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo
                 SamplePlan* plan = nullptr);
 Volume read_nifti(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info,
                   SamplePlan* plan = nullptr);
-// volume_tiff.cpp: a single- or multi-page TIFF file; a directory or printf-style pattern of
-// 2D TIFF files (is_tiff_stack_input says whether a path is one).
+// TIFF and HDF5 are read by reader modules loaded on first use (reader_module.hpp,
+// reader_modules.cpp); telling their inputs apart needs no module (volume_detect.cpp).
+// TIFF: a single- or multi-page TIFF file; a directory or printf-style pattern of 2D TIFF
+// files (is_tiff_stack_input says whether a path is one; is_tiff_name: a .tif/.tiff name).
 Volume read_tiff(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info);
 bool is_tiff_stack_input(const std::filesystem::path& path);
+bool is_tiff_name(const std::filesystem::path& path);
 Volume read_tiff_stack(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo& info);
-// volume_hdf5.cpp: one dataset of an HDF5 file (`dataset` empty: the only 3D one).
+// HDF5: one dataset of an HDF5 file (`dataset` empty: the only 3D one).
 Volume read_hdf5(const ByteSource& source, const std::string& dataset, const VolumeLayout& layout, VolumeInfo& info);
 bool has_hdf5_signature(const ByteSource& source);
 // "FILE.h5:/path" -> (FILE.h5, "/path") when FILE.h5 is an existing regular file.

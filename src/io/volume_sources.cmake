@@ -11,10 +11,14 @@ set(io_volume_SOURCES
   volume_vti.cpp
   volume_nifti.cpp
   volume_rescale.cpp
-  volume_tiff.cpp
-  volume_hdf5.cpp
   volume_stdin.cpp
   slab_source.cpp
-
-  volume_dicom.cpp
+  volume_detect.cpp
+  reader_modules.cpp
   dicom_stack.cpp)
+
+# The readers whose libraries are large (libtiff, libhdf5, GDCM): one shared module each,
+# loaded on first use (reader_module.hpp); read_progress_bridge.cpp is in every one.
+set(io_module_tiff_SOURCES volume_tiff.cpp read_progress_bridge.cpp)
+set(io_module_hdf5_SOURCES volume_hdf5.cpp read_progress_bridge.cpp)
+set(io_module_dicom_SOURCES volume_dicom.cpp read_progress_bridge.cpp)

@@ -25,6 +25,7 @@
 #include <memory>
 
 #include "io/read_progress.hpp"
+#include "io/reader_module.hpp"
 #include "io/volume_readers.hpp"
 #include "saddle/error.hpp"
 #include "saddle/printable.hpp"
@@ -336,14 +337,9 @@ bool natural_less(const std::string& a, const std::string& b) {
   return a.size() - i < b.size() - j || (a.size() - i == b.size() - j && a < b);
 }
 
-bool is_tiff_name(const std::filesystem::path& p) {
-  const std::string ext = lowercase(p.extension().string());
-  return ext == ".tif" || ext == ".tiff";
-}
-
 }  // namespace
 
-Volume read_tiff(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
+Volume module::read_tiff(const ByteSource& source, const VolumeLayout& layout, VolumeInfo& info) {
   const std::string& context = source.context();
   info.format = VolumeFormat::tiff;
   refuse_layout_overrides(layout, context);
@@ -393,19 +389,7 @@ Volume read_tiff(const ByteSource& source, const VolumeLayout& layout, VolumeInf
   return volume;
 }
 
-bool is_tiff_stack_input(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    for (const auto& entry : std::filesystem::directory_iterator(path, ec)) {
-      if (is_tiff_name(entry.path()) && entry.is_regular_file(ec)) return true;
-    }
-    return false;
-  }
-  return path.filename().string().find('%') != std::string::npos && is_tiff_name(path) &&
-         !std::filesystem::exists(path, ec);
-}
-
-Volume read_tiff_stack(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo& info) {
+Volume module::read_tiff_stack(const std::filesystem::path& path, const VolumeLayout& layout, VolumeInfo& info) {
   const std::string context = path.string();
   info.format = VolumeFormat::tiff;
   refuse_layout_overrides(layout, context);
@@ -470,3 +454,23 @@ Volume read_tiff_stack(const std::filesystem::path& path, const VolumeLayout& la
 }
 
 }  // namespace saddle::io_detail
+
+// The TIFF reader module's entry point (reader_module.hpp).
+extern "C" const saddle::io_detail::ReaderModule* saddle_reader_module_v1(
+    const saddle::io_detail::ReaderModuleHost* host) {
+  using namespace saddle::io_detail;
+  module::host = host;
+  static const ReaderModule table = [] {
+    ReaderModule t;
+    t.read_tiff = [](const ByteSource& source, const saddle::VolumeLayout& layout, saddle::VolumeInfo& info,
+                     saddle::Volume& out) noexcept {
+      return module::catching([&] { out = module::read_tiff(source, layout, info); });
+    };
+    t.read_tiff_stack = [](const std::filesystem::path& path, const saddle::VolumeLayout& layout,
+                           saddle::VolumeInfo& info, saddle::Volume& out) noexcept {
+      return module::catching([&] { out = module::read_tiff_stack(path, layout, info); });
+    };
+    return t;
+  }();
+  return &table;
+}

@@ -64,3 +64,9 @@ saddle_add_test(cli_verify_mesh_limit_test cli_runner.cpp cli_verify_mesh_limit_
 add_dependencies(cli_verify_mesh_limit_test saddle_cli)
 saddle_add_test(cli_verify_spill_test cli_runner.cpp cli_verify_spill_test.cpp)
 add_dependencies(cli_verify_spill_test saddle_cli)
+
+# The TIFF, HDF5 and DICOM reader modules, loaded on first use (src/io/reader_modules.cpp).
+saddle_add_test(cli_reader_modules_test cli_runner.cpp cli_reader_modules_test.cpp)
+add_dependencies(cli_reader_modules_test saddle_cli)
+file(RELATIVE_PATH module_relative_dir ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/saddle)
+target_compile_definitions(cli_reader_modules_test PRIVATE SADDLE_TEST_MODULE_RELATIVE_DIR="${module_relative_dir}")
