@@ -1,7 +1,7 @@
 // Loads the reader modules (reader_module.hpp) on first use and forwards the TIFF, HDF5 and
 // DICOM entry points to them.
 //
-// Where a module is looked for, in order (docs/formats.md, "Reader modules"):
+// Where a module is looked for, in order (docs/architecture.md, "Reader modules"):
 //   1. $SADDLE_MODULE_DIR, when set: there only (tests point it at a folder without modules);
 //   2. the folder of the binary that holds this code (the program, a program linking the
 //      static library, or the Python extension, whose package ships the modules beside it),
