@@ -56,3 +56,9 @@ def test_pip_install_into_a_venv_works_offline_and_the_package_runs(tmp_path):
     r = subprocess.run([str(venv / "bin" / "python"), "-c", "import saddle; print(saddle.__file__)"], cwd=tmp_path,
                        env=env, capture_output=True, text=True, check=True)
     assert r.stdout.startswith(str(venv)), r.stdout
+    # The reader modules come with the package: the installed one reads DICOM through its own.
+    code = "import saddle, pathlib; print(saddle.read_volume('tests/data/dicom/rtdose.dcm').samples.shape)"
+    r = subprocess.run([str(venv / "bin" / "python"), "-c", code], cwd=REPO, env=dict(env, LD_DEBUG="files"),
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout == "(15, 10, 10)\n", r.stderr[-2000:]
+    assert f"file={venv}" in r.stderr and "/saddle/saddle_io_dicom.so" in r.stderr, r.stderr[-2000:]

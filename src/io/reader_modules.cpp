@@ -16,6 +16,7 @@
 // static destructors while their atexit handlers are still registered, and sanitizers report
 // the code of an unloaded library as unknown.
 #include <dlfcn.h>
+#include <link.h>
 
 #include <fmt/format.h>
 
@@ -60,6 +61,27 @@ std::exception_ptr host_progress_add(std::uint64_t bytes) noexcept {
 
 const ReaderModuleHost kHost{&read_progress_total, &host_progress_add};
 
+// Whether `address` lies in the program itself rather than in a shared object (the Python
+// extension): the first object dl_iterate_phdr reports is the program.
+bool in_main_program(std::uintptr_t address) {
+  struct Query {
+    std::uintptr_t address;
+    bool inside = false;
+  } query{address};
+  ::dl_iterate_phdr(
+      [](dl_phdr_info* info, std::size_t, void* data) {
+        auto* q = static_cast<Query*>(data);
+        for (int i = 0; i < info->dlpi_phnum; ++i) {
+          const auto& segment = info->dlpi_phdr[i];
+          const std::uintptr_t start = info->dlpi_addr + segment.p_vaddr;
+          if (segment.p_type == PT_LOAD && q->address >= start && q->address - start < segment.p_memsz) q->inside = true;
+        }
+        return 1;
+      },
+      &query);
+  return query.inside;
+}
+
 // The folders of step 2 and 3, without duplicates.
 std::vector<fs::path> search_dirs() {
   std::vector<fs::path> dirs;
@@ -71,14 +93,17 @@ std::vector<fs::path> search_dirs() {
     }
     dirs.push_back(normal);
   };
-  Dl_info self{};
-  if (::dladdr(reinterpret_cast<const void*>(&search_dirs), &self) != 0 && self.dli_fname && *self.dli_fname) {
-    std::error_code ec;
-    const fs::path binary = fs::canonical(fs::path(self.dli_fname), ec);
-    if (!ec) {
-      add(binary.parent_path());
-      add(binary.parent_path() / SADDLE_MODULE_RELATIVE_DIR);
-    }
+  std::error_code ec;
+  fs::path binary;
+  if (in_main_program(reinterpret_cast<std::uintptr_t>(&search_dirs))) {
+    // dladdr names the program by its argv[0], which may be a bare name found on PATH.
+    binary = fs::canonical("/proc/self/exe", ec);
+  } else if (Dl_info self{}; ::dladdr(reinterpret_cast<const void*>(&search_dirs), &self) != 0 && self.dli_fname) {
+    binary = fs::canonical(fs::path(self.dli_fname), ec);  // a shared object: the path it was loaded by
+  }
+  if (!ec && !binary.empty()) {
+    add(binary.parent_path());
+    add(binary.parent_path() / SADDLE_MODULE_RELATIVE_DIR);
   }
   add(SADDLE_MODULE_BUILD_DIR);
   add(SADDLE_MODULE_INSTALL_DIR);

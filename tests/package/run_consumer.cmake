@@ -66,14 +66,15 @@ run_step("run consumer" "${consumer}")
 run_step("run installed saddle --version" "${PREFIX}/bin/saddle" --version)
 
 # The installed program reads DICOM through the reader module installed in <libdir>/saddle
-# (src/io/reader_modules.cpp: the folder relative to its own), not through the build tree's.
+# (src/io/reader_modules.cpp: the folder relative to its own), not through the build tree's,
+# also when started by a bare name found on PATH.
 foreach(module saddle_io_tiff saddle_io_hdf5 saddle_io_dicom)
   if(NOT EXISTS "${PREFIX}/${LIBDIR}/saddle/${module}.so")
     message(FATAL_ERROR "the install did not write ${LIBDIR}/saddle/${module}.so under ${PREFIX}")
   endif()
 endforeach()
-execute_process(COMMAND ${CMAKE_COMMAND} -E env LD_DEBUG=files
-                        "${PREFIX}/bin/saddle" info "${SRC}/../../data/dicom/rtdose.dcm"
+execute_process(COMMAND ${CMAKE_COMMAND} -E env LD_DEBUG=files "PATH=${PREFIX}/bin:$ENV{PATH}"
+                        saddle info "${SRC}/../../data/dicom/rtdose.dcm"
                 RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE err)
 file(REAL_PATH "${PREFIX}/${LIBDIR}/saddle/saddle_io_dicom.so" installed_module)
 string(FIND "${err}" "file=${installed_module} " at)
