@@ -82,3 +82,16 @@ if(NOT status EQUAL 0 OR at EQUAL -1)
   message(FATAL_ERROR "the installed saddle did not read a DICOM file through ${installed_module} "
                       "(exit ${status}):\n${out}")
 endif()
+
+# A moved prefix keeps working: the modules are found from the program's folder.
+set(moved "${PREFIX}-moved")
+file(REMOVE_RECURSE "${moved}")
+file(RENAME "${PREFIX}" "${moved}")
+execute_process(COMMAND ${CMAKE_COMMAND} -E env LD_DEBUG=files
+                        "${moved}/bin/saddle" info "${SRC}/../../data/volumes/tiff/bucky_i8.tif"
+                RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE err)
+file(RENAME "${moved}" "${PREFIX}")
+string(FIND "${err}" "file=${moved}/${LIBDIR}/saddle/saddle_io_tiff.so " at)
+if(NOT status EQUAL 0 OR at EQUAL -1)
+  message(FATAL_ERROR "the saddle of a moved prefix did not read TIFF through its own module (exit ${status}):\n${out}")
+endif()
