@@ -82,6 +82,14 @@ foreach(f IN LISTS python_files)
     DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/saddle/${f})
   list(APPEND copied ${package_dir}/${f})
 endforeach()
+# The reader modules (TIFF, HDF5, DICOM) ship beside the extension, where the library looks
+# first (src/io/reader_modules.cpp); setup.py copies them into the wheel with it.
+foreach(module IN LISTS SADDLE_READER_MODULES)
+  add_custom_command(OUTPUT ${package_dir}/${module}.so
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different $<TARGET_FILE:${module}> ${package_dir}/${module}.so
+    DEPENDS ${module})
+  list(APPEND copied ${package_dir}/${module}.so)
+endforeach()
 add_custom_target(saddle_python_files ALL DEPENDS ${copied})
 add_dependencies(saddle_python saddle_python_files)
 
@@ -95,7 +103,8 @@ if(SADDLE_BUILD_TESTS)
   endif()
   set(python_tests
     test_api test_cli_equal test_skimage test_nocopy test_inputs test_errors test_resources test_threads
-    test_interrupt test_solids test_concurrent_arenas test_read_interrupt test_levels test_empty_mesh test_normal_frames)
+    test_interrupt test_solids test_concurrent_arenas test_read_interrupt test_levels test_empty_mesh test_normal_frames
+    test_reader_modules)
   set(test_environment
     "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}" "SADDLE_CLI=$<TARGET_FILE:saddle_cli>"
     "SADDLE_BUILD_DIR=${PROJECT_BINARY_DIR}" "PYTHONDONTWRITEBYTECODE=1")

@@ -64,3 +64,34 @@ if(NOT consumer)
 endif()
 run_step("run consumer" "${consumer}")
 run_step("run installed saddle --version" "${PREFIX}/bin/saddle" --version)
+
+# The installed program reads DICOM through the reader module installed in <libdir>/saddle
+# (src/io/reader_modules.cpp: the folder relative to its own), not through the build tree's,
+# also when started by a bare name found on PATH.
+foreach(module saddle_io_tiff saddle_io_hdf5 saddle_io_dicom)
+  if(NOT EXISTS "${PREFIX}/${LIBDIR}/saddle/${module}.so")
+    message(FATAL_ERROR "the install did not write ${LIBDIR}/saddle/${module}.so under ${PREFIX}")
+  endif()
+endforeach()
+execute_process(COMMAND ${CMAKE_COMMAND} -E env LD_DEBUG=files "PATH=${PREFIX}/bin:$ENV{PATH}"
+                        saddle info "${SRC}/../../data/dicom/rtdose.dcm"
+                RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE err)
+file(REAL_PATH "${PREFIX}/${LIBDIR}/saddle/saddle_io_dicom.so" installed_module)
+string(FIND "${err}" "file=${installed_module} " at)
+if(NOT status EQUAL 0 OR at EQUAL -1)
+  message(FATAL_ERROR "the installed saddle did not read a DICOM file through ${installed_module} "
+                      "(exit ${status}):\n${out}")
+endif()
+
+# A moved prefix keeps working: the modules are found from the program's folder.
+set(moved "${PREFIX}-moved")
+file(REMOVE_RECURSE "${moved}")
+file(RENAME "${PREFIX}" "${moved}")
+execute_process(COMMAND ${CMAKE_COMMAND} -E env LD_DEBUG=files
+                        "${moved}/bin/saddle" info "${SRC}/../../data/volumes/tiff/bucky_i8.tif"
+                RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE err)
+file(RENAME "${moved}" "${PREFIX}")
+string(FIND "${err}" "file=${moved}/${LIBDIR}/saddle/saddle_io_tiff.so " at)
+if(NOT status EQUAL 0 OR at EQUAL -1)
+  message(FATAL_ERROR "the saddle of a moved prefix did not read TIFF through its own module (exit ${status}):\n${out}")
+endif()
