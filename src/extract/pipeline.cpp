@@ -50,6 +50,7 @@
 #include "core/arenas.hpp"
 #include "saddle/progress.hpp"
 #include "core/dispatch.hpp"
+#include "extract/array_values.hpp"
 #include "extract/pipeline.hpp"
 #include "saddle/error.hpp"
 #include "topology/decide.hpp"
@@ -285,6 +286,13 @@ class Kernel {
   // Out-of-core runs (run_slabs): the samples are those of point layers from z0 on, stored at
   // `data` with the view's strides, and the mesh arrays hold vertices from `first_vertex` and
   // triangles from `first_triangle`. Not called while a pass runs.
+  // extract_array_order's layout (pipeline::run's `layout`), which the vertex writers then
+  // write in place of the index-frame positions, normals and values. Not called while a pass runs.
+  void set_layout(const array_values::Layout* layout, const VolumeView& v) {
+    layout_ = layout;
+    if (layout) spreads_.emplace(v, layout->iso, nullptr);
+  }
+
   void set_window(const std::byte* data, std::int64_t z0) {
     data_ = reinterpret_cast<const T*>(data);
     z0_ = z0;
@@ -799,14 +807,19 @@ class Kernel {
     double q[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
     q[a] += s;
     const std::size_t at = id - vout0_;
-    mesh.positions[at] = world(q[0], q[1], q[2]);
+    const Vec3f position = world(q[0], q[1], q[2]);
+    mesh.positions[at] = layout_ ? layout_->position(position) : position;
     if (carriers_) carriers_->vertex[id] = static_cast<std::uint64_t>(3 * linear(i, j, k) + a);
     if (opt_.normals) {
       const auto h0 = g0 ? *g0 : gradient(i, j, k);
       const auto h1 = far_inner ? inner_gradient(p + step) : gradient(i + (a == 0), j + (a == 1), k + (a == 2));
-      mesh.normals[at] = normal_from({h0[0] + s * (h1[0] - h0[0]), h0[1] + s * (h1[1] - h0[1]), h0[2] + s * (h1[2] - h0[2])});
+      const Vec3f n = normal_from({h0[0] + s * (h1[0] - h0[0]), h0[1] + s * (h1[1] - h0[1]), h0[2] + s * (h1[2] - h0[2])});
+      mesh.normals[at] = layout_ ? layout_->normal(n) : n;
     }
-    if (opt_.values) mesh.values[at] = static_cast<float>(f0 + s * (f1 - f0));
+    if (layout_)
+      mesh.values[at] = layout_->edge_value(*spreads_, p, array_values::Place{{i, j, k}, a});
+    else if (opt_.values)
+      mesh.values[at] = static_cast<float>(f0 + s * (f1 - f0));
   }
 
   // An interior vertex (the centre of a large disc, or a ring vertex of a tube): the centroid
@@ -841,14 +854,21 @@ class Kernel {
   void write_interior_at(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, const double* p,
                          std::uint32_t id, Mesh& mesh) const {
     const std::size_t at = id - vout0_;
-    mesh.positions[at] = world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
+    const Vec3f position =
+        world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
+    mesh.positions[at] = layout_ ? layout_->position(position) : position;
     if (carriers_) carriers_->vertex[id] = Carriers::kInteriorBit | static_cast<std::uint64_t>(linear(i, j, k));
     if (opt_.normals || opt_.values) {
       double g[3];
       const double f = topology::Trilinear(s).value_and_gradient(p, g);
-      if (opt_.normals) mesh.normals[at] = normal_from({g[0], g[1], g[2]});
-      if (opt_.values) mesh.values[at] = static_cast<float>(f + t_);
+      if (opt_.normals) {
+        const Vec3f n = normal_from({g[0], g[1], g[2]});
+        mesh.normals[at] = layout_ ? layout_->normal(n) : n;
+      }
+      if (opt_.values && !layout_) mesh.values[at] = static_cast<float>(f + t_);
     }
+    // scikit-image's value: the spread of the one cell that holds the vertex.
+    if (layout_) mesh.values[at] = spreads_->value(array_values::Place{{i, j, k}, -1});
   }
 
   void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, const std::vector<CellRecord>& records,
@@ -933,6 +953,8 @@ class Kernel {
   // one task that counts the layer, read by the fill pass).
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
   Carriers* carriers_;  // nullptr unless a later pass moves vertices
+  const array_values::Layout* layout_ = nullptr;  // set_layout
+  std::optional<array_values::Spreads<T>> spreads_;  // with layout_: scikit-image's values
   std::int64_t z0_ = 0;           // point layer at data_ (run_slabs; 0 in memory)
   std::uint64_t vout0_ = 0, tout0_ = 0;  // first vertex and triangle the mesh arrays hold
 };
@@ -1211,14 +1233,16 @@ void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
 // task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
-         ExtractStats* stats, const Partition& partition, Carriers* carriers, WorkspacePool* workspaces) {
+         ExtractStats* stats, const Partition& partition, Carriers* carriers, WorkspacePool* workspaces,
+         const array_values::Layout* layout) {
   return run(volume, iso, options,
              active ? accel::CellRows::bricks(volume.dims, *active) : accel::CellRows::all(volume.dims), stats, partition,
-             carriers, workspaces);
+             carriers, workspaces, layout);
 }
 
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const accel::CellRows& rows,
-         ExtractStats* stats, const Partition& partition, Carriers* carriers, WorkspacePool* workspaces) try {
+         ExtractStats* stats, const Partition& partition, Carriers* carriers, WorkspacePool* workspaces,
+         const array_values::Layout* layout) try {
   const auto start = std::chrono::steady_clock::now();
   if (!std::isfinite(iso))
     throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
@@ -1245,6 +1269,7 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
   dispatch_scalar(volume.type, [&](auto tag) {
     using T = typename decltype(tag)::type;
     Kernel<T> kernel(volume, iso, options, rows, carriers);
+    kernel.set_layout(layout, volume);
     const std::int64_t layers = kernel.cell_layers();
     ws.prepare(layers, arena.workers(), volume.dims[0], volume.dims[1]);
     std::vector<LayerCounts>& counts = ws.counts;
@@ -1286,7 +1311,7 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
     try {
       mesh.positions.resize(nv);
       if (options.normals) mesh.normals.resize(nv);
-      if (options.values) mesh.values.resize(nv);
+      if (options.values || layout) mesh.values.resize(nv);
       mesh.triangles.resize(nt);
       if (carriers) {
         carriers->vertex.resize(nv);
@@ -1294,7 +1319,7 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
       }
     } catch (const std::bad_alloc&) {
       const std::uint64_t wanted = nv * (sizeof(Vec3f) * (1 + (options.normals ? 1 : 0)) +
-                                         (options.values ? sizeof(float) : 0)) +
+                                         (options.values || layout ? sizeof(float) : 0)) +
                                    nt * sizeof(Triangle);
       throw Error(ErrorCode::too_large, "extract",
                   fmt::format("out of memory: a mesh of {} vertices and {} triangles needs {} bytes", nv, nt, wanted),

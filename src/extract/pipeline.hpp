@@ -8,6 +8,10 @@
 #include "accel/cell_rows.hpp"
 #include "saddle/extract.hpp"
 
+namespace saddle::array_values {
+struct Layout;
+}
+
 namespace saddle::pipeline {
 
 // Workers for a requested thread count (0: all hardware threads).
@@ -77,14 +81,17 @@ WorkspacePool& shared_workspaces();
 // Error(cancelled) when options.progress asks to stop. `carriers`, when given, is filled for
 // every vertex and triangle. The working storage comes from `workspaces` (nullptr: the
 // shared pool) and goes back to it when the run returns; a run that throws frees it.
+// `layout`, when given (extract_array_order without a mask: index frame, normals on, values
+// off), has the vertex writer write positions and normals in its array-axis layout and fill
+// `values` with scikit-image's measure (extract/array_values.hpp).
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
          ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr,
-         WorkspacePool* workspaces = nullptr);
+         WorkspacePool* workspaces = nullptr, const array_values::Layout* layout = nullptr);
 // The same over the cell rows and spans of `rows` (accel/cell_rows.hpp), which must cover
 // every crossed cell.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const accel::CellRows& rows,
          ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr,
-         WorkspacePool* workspaces = nullptr);
+         WorkspacePool* workspaces = nullptr, const array_values::Layout* layout = nullptr);
 inline Mesh run(const Volume& volume, double iso, const ExtractOptions& options,
                 const std::vector<std::uint8_t>* active, ExtractStats* stats, const Partition& partition = {},
                 Carriers* carriers = nullptr, WorkspacePool* workspaces = nullptr) {
