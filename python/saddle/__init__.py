@@ -35,6 +35,8 @@ __all__ = [
     "write_mesh",
     "verify",
     "Cancelled",
+    "retained_working_memory",
+    "release_working_memory",
 ]
 
 Mesh = _saddle.Mesh
@@ -512,3 +514,46 @@ def verify(volume, iso, verts, faces=None, *, spacing=None, origin=None, directi
         a, iso, mesh, _triple(spacing if spacing is not None else (1, 1, 1), "spacing"),
         _triple(origin if origin is not None else (0, 0, 0), "origin"), _direction(direction), frame, normals,
         bool(geometry), bool(self_intersections), int(threads), progress)
+
+
+def retained_working_memory():
+    """Bytes of working memory saddle keeps between calls.
+
+    An extraction keeps its working storage besides the mesh (per crossed cell and per
+    worker thread) when it returns, and the memory of meshes that were freed, so that the
+    next call neither allocates it again nor pays the page faults of fresh memory. What is
+    kept is bounded (256 MiB of workspaces, 64 MiB of mesh blocks); a smaller volume after a
+    larger one gives most of the larger one's back by itself.
+
+    Returns
+    -------
+    bytes : int
+        The idle working memory held now by every pool of the process (the one-shot calls'
+        and each `Extractor`'s) and the store of freed mesh blocks. Memory of calls running
+        meanwhile and of meshes still alive is not counted.
+
+    See Also
+    --------
+    release_working_memory
+    """
+    return _saddle._retained_working_memory()
+
+
+def release_working_memory():
+    """Return the working memory saddle keeps between calls to the system.
+
+    For a long-running process that is done meshing, or before a memory-hungry step: the
+    next call allocates its working memory afresh (a little slower; the meshes are the same
+    bit for bit). Calls running meanwhile keep theirs and give it back as usual.
+
+    Returns
+    -------
+    bytes : int
+        The bytes freed: what `retained_working_memory` counted, as far as calls returning
+        meanwhile leave it unchanged.
+
+    See Also
+    --------
+    retained_working_memory
+    """
+    return _saddle._release_working_memory()

@@ -708,6 +708,15 @@ PYBIND11_MODULE(_saddle, m) {
                         SolidOptions{closed, smooth, interpolant});
   });
   m.def("_marching_cubes", &marching_cubes_array);
+  // Working memory kept between calls (saddle/extract.hpp): the extraction workspaces and the
+  // store of freed mesh blocks (saddle/mesh.hpp), together. The blocks' bytes are read before
+  // they are freed: a call finishing meanwhile may give back a block that is then counted or not.
+  m.def("_retained_working_memory", [] { return retained_working_memory() + detail::stored_bytes(); });
+  m.def("_release_working_memory", [] {
+    const std::uint64_t blocks = detail::stored_bytes();
+    detail::release_stored_blocks();
+    return release_working_memory() + blocks;
+  });
 
   py::class_<PyExtractor>(m, "_Extractor", py::module_local())
       .def(py::init([](py::object source, const Vec3d& spacing, const Vec3d& origin,

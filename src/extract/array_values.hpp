@@ -175,7 +175,7 @@ inline double max2(double x, double y) { return upper(x, y); }
 #endif
 
 template <class T>
-float inner_edge_value(const T* o, const EdgeStencil& e, double iso) {
+[[gnu::always_inline]] inline float inner_edge_value(const T* o, const EdgeStencil& e, double iso) {
   float lo[9], hi[9];
   for (int n = 0; n < 9; ++n) {
     const float a = static_cast<float>(o[e.column[n]]), b = static_cast<float>(o[e.column[n] + e.step]);
@@ -208,7 +208,7 @@ constexpr bool kPackedSpread = std::is_same_v<T, float> || (std::is_integral_v<T
                                std::is_same_v<T, std::int32_t>;
 
 template <class T>
-__m128 row_of(const T* o, const std::int64_t* column) {
+[[gnu::always_inline]] inline __m128 row_of(const T* o, const std::int64_t* column) {
   if constexpr (std::is_same_v<T, float>) {
     const __m128 x = _mm_set_ss(o[column[0]]), y = _mm_set_ss(o[column[1]]), z = _mm_set_ss(o[column[2]]);
     return _mm_movelh_ps(_mm_unpacklo_ps(x, y), _mm_unpacklo_ps(z, z));
@@ -218,14 +218,9 @@ __m128 row_of(const T* o, const std::int64_t* column) {
   }
 }
 
-template <class T>
-float packed_edge_value(const T* o, const EdgeStencil& e, double iso) {
-  __m128 lo[3], hi[3];
-  for (int ub = 0; ub < 3; ++ub) {
-    const __m128 a = row_of(o, e.column + 3 * ub), b = row_of(o + e.step, e.column + 3 * ub);
-    lo[ub] = _mm_min_ps(a, b);
-    hi[ub] = _mm_max_ps(a, b);
-  }
+// The four cells' spread from the extremes of the two samples of each column, a row ub of
+// three columns (uc, lane 3 unused) per register.
+[[gnu::always_inline]] inline float packed_spreads(const __m128 (&lo)[3], const __m128 (&hi)[3], double iso) {
   // Rows db = 0, 1 (columns ub, ub + 1), then lanes dc = 0, 1 (columns uc, uc + 1).
   const __m128 r0lo = _mm_min_ps(lo[0], lo[1]), r1lo = _mm_min_ps(lo[1], lo[2]);
   const __m128 r0hi = _mm_max_ps(hi[0], hi[1]), r1hi = _mm_max_ps(hi[1], hi[2]);
@@ -245,11 +240,55 @@ float packed_edge_value(const T* o, const EdgeStencil& e, double iso) {
   const __m128d best2 = _mm_max_pd(s01, s23);
   return static_cast<float>(_mm_cvtsd_f64(_mm_max_sd(best2, _mm_unpackhi_pd(best2, best2))));
 }
+
+template <class T>
+[[gnu::always_inline]] inline float packed_edge_value(const T* o, const EdgeStencil& e, double iso) {
+  __m128 lo[3], hi[3];
+  for (int ub = 0; ub < 3; ++ub) {
+    const __m128 a = row_of(o, e.column + 3 * ub), b = row_of(o + e.step, e.column + 3 * ub);
+    lo[ub] = _mm_min_ps(a, b);
+    hi[ub] = _mm_max_ps(a, b);
+  }
+  return packed_spreads(lo, hi, iso);
+}
+
+// The same for float samples whose x stride is 1, with fewer loads (the minima and maxima are
+// exact whatever the order they are taken in, so the values are the same bits).
+// Across x (edges along y and z, whose stencils have C = x): a row's three columns are three
+// consecutive floats, two loads.
+[[gnu::always_inline]] inline __m128 three_floats(const float* q) {
+  return _mm_movelh_ps(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(q)), _mm_load_ss(q + 2));
+}
+[[gnu::always_inline]] inline float across_x_edge_value(const float* o, const EdgeStencil& e, double iso) {
+  __m128 lo[3], hi[3];
+  for (int ub = 0; ub < 3; ++ub) {
+    const __m128 a = three_floats(o + e.column[3 * ub]), b = three_floats(o + e.step + e.column[3 * ub]);
+    lo[ub] = _mm_min_ps(a, b);
+    hi[ub] = _mm_max_ps(a, b);
+  }
+  return packed_spreads(lo, hi, iso);
+}
+// Along x: a column's two samples are two consecutive floats, one load.
+[[gnu::always_inline]] inline float along_x_edge_value(const float* o, const EdgeStencil& e, double iso) {
+  __m128 lo[3], hi[3];
+  for (int ub = 0; ub < 3; ++ub) {
+    const std::int64_t* c = e.column + 3 * ub;
+    const __m128 pairs = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(o + c[0])),
+                                      reinterpret_cast<const __m64*>(o + c[1]));
+    const __m128 last = _mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(o + c[2]));
+    const __m128 a = _mm_shuffle_ps(pairs, last, _MM_SHUFFLE(0, 0, 2, 0));
+    const __m128 b = _mm_shuffle_ps(pairs, last, _MM_SHUFFLE(1, 1, 3, 1));
+    lo[ub] = _mm_min_ps(a, b);
+    hi[ub] = _mm_max_ps(a, b);
+  }
+  return packed_spreads(lo, hi, iso);
+}
 #endif
 
-// The common path's value, by the fastest form the sample type allows.
+// The common path's value, by the fastest form the sample type allows. Inlined (with its
+// parts) into the vertex writer: a call per vertex cost a tenth of the arithmetic.
 template <class T>
-float common_edge_value(const T* o, const EdgeStencil& e, double iso) {
+[[gnu::always_inline]] inline float common_edge_value(const T* o, const EdgeStencil& e, double iso) {
 #if defined(__SSE2__)
   if constexpr (kPackedSpread<T>) return packed_edge_value(o, e, iso);
 #endif
@@ -262,11 +301,17 @@ float common_edge_value(const T* o, const EdgeStencil& e, double iso) {
 // values the pass after the compaction computes).
 struct Layout {
   Layout(const VolumeView& v, double threshold, double step, bool descent)
-      : iso(threshold), scale(static_cast<float>(step)), scaled(step != 1.0), negate(!descent) {
+      : iso(threshold),
+        scale(static_cast<float>(step)),
+        scaled(step != 1.0),
+        negate(!descent),
+        x_contiguous(v.strides[0] == 1) {
     for (int a = 0; a < 3; ++a) {
       EdgeStencil& e = stencils[a];
-      e.b = (a + 1) % 3;
-      e.c = (a + 2) % 3;
+      // The four cells around an edge are the same whichever of the other two axes is B: C is
+      // x for the edges along y and z, whose rows of columns are then consecutive samples.
+      e.b = a == 1 ? 2 : 1;
+      e.c = a == 0 ? 2 : 0;
       e.step = v.strides[static_cast<std::size_t>(a)];
       for (int ub = 0; ub < 3; ++ub)
         for (int uc = 0; uc < 3; ++uc)
@@ -285,6 +330,19 @@ struct Layout {
   // flipped 'ascent' run) in (k, j, i) columns, toward decreasing values either way.
   Vec3f normal(const Vec3f& g) const { return negate ? Vec3f{-g[2], -g[1], -g[0]} : Vec3f{g[2], g[1], g[0]}; }
 
+  // The common path's value of the vertex on the edge from sample p along `axis`, whose
+  // samples start at `o`, when the nine columns around the edge lie inside the grid.
+  template <class T>
+  [[gnu::always_inline]] float inner_value(const T* o, int axis) const {
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) {
+      if (x_contiguous)
+        return axis == 0 ? along_x_edge_value(o, stencils[0], iso) : across_x_edge_value(o, stencils[axis], iso);
+    }
+#endif
+    return common_edge_value(o, stencils[axis], iso);
+  }
+
   // The value of the vertex on the edge from sample p = (i, j, k) along `axis`, whose samples
   // start at `o`: the common path when the nine columns around the edge lie inside the grid
   // (1 <= p[x] <= n[x] - 2 along the other two axes, one unsigned compare each).
@@ -293,13 +351,14 @@ struct Layout {
     const EdgeStencil& e = stencils[place.axis];
     if (static_cast<std::uint64_t>(place.p[e.b] - 1) < inner_width[e.b] &&
         static_cast<std::uint64_t>(place.p[e.c] - 1) < inner_width[e.c])
-      return common_edge_value(o, e, iso);
+      return inner_value(o, place.axis);
     return spreads.value(place);
   }
 
   double iso;
   float scale;
   bool scaled, negate;
+  bool x_contiguous;  // the samples' x stride is 1
   EdgeStencil stencils[3];
   std::uint64_t inner_width[3];
 };

@@ -717,9 +717,18 @@ class Kernel {
 
   // Numbers the crossed edges owned by the crossed cells of layer k, from `base`, into point
   // layers k (`ids`) and k+1 (`ids_above`, used by the last cell layer only); writes the
-  // vertices into `mesh` when given (the layer's owner).
+  // vertices into `mesh` when given (the layer's owner), in extract_array_order's layout when
+  // set_layout gave one (a separate instance, so extract()'s writer pays nothing for it).
   void number_layer(std::int64_t k, std::uint64_t base, LayerIds& ids, LayerIds& ids_above,
                     const std::vector<CellRecord>& records, Mesh* mesh) const {
+    if (layout_)
+      number_layer_as<true>(k, base, ids, ids_above, records, mesh);
+    else
+      number_layer_as<false>(k, base, ids, ids_above, records, mesh);
+  }
+  template <bool kArray>
+  void number_layer_as(std::int64_t k, std::uint64_t base, LayerIds& ids, LayerIds& ids_above,
+                       const std::vector<CellRecord>& records, Mesh* mesh) const {
     std::uint64_t next = base;
     const bool last_layer = k + 2 == nz_;
     std::uint32_t* const layer[2] = {ids.data(), ids_above.data()};
@@ -743,7 +752,7 @@ class Kernel {
           if (!(bits & edge_bit(4 * a))) continue;
           const auto id = static_cast<std::uint32_t>(next++);
           out[a] = id;
-          write_edge_vertex(i, j, k, a, p, &g0, inner, id, *mesh);
+          write_edge_vertex<kArray>(i, j, k, a, p, &g0, inner, id, *mesh);
         }
         continue;
       }
@@ -753,7 +762,7 @@ class Kernel {
         const EdgeSlot& slot = kSlots[e];
         const auto id = static_cast<std::uint32_t>(next++);
         layer[slot.dz][slot0 + id_offset_[e]] = id;
-        if (mesh) write_edge_vertex(i + slot.dx, j + slot.dy, k + slot.dz, slot.axis, id, *mesh);
+        if (mesh) write_edge_vertex<kArray>(i + slot.dx, j + slot.dy, k + slot.dz, slot.axis, id, *mesh);
       }
     }
   }
@@ -790,14 +799,18 @@ class Kernel {
     return std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
   }
 
+  template <bool kArray>
   void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, std::uint32_t id, Mesh& mesh) const {
-    write_edge_vertex(i, j, k, a, data_ + index(i, j, k), nullptr, false, id, mesh);
+    write_edge_vertex<kArray>(i, j, k, a, data_ + index(i, j, k), nullptr, false, id, mesh);
   }
   // The same with the samples of (i, j, k) at p, and, for normals, the gradient there when the
   // caller has it (g0) and whether the edge's far end is an interior point (far_inner). The
   // arithmetic of the parameter is edge_parameter's, so reembed sees these positions.
   // Inlined: nine arguments, four on the stack, and the saved registers cost a fifth of its
-  // arithmetic per vertex.
+  // arithmetic per vertex. kArray: extract_array_order's layout (layout_), whose values take
+  // the unchecked common path when far_inner (the cell is away from the upper faces and p from
+  // the lower ones, so the nine columns around any of p's edges lie inside the grid).
+  template <bool kArray>
   [[gnu::always_inline]] void write_edge_vertex(std::int64_t i, std::int64_t j, std::int64_t k, int a, const T* p,
                                                 const std::array<double, 3>* g0, bool far_inner, std::uint32_t id,
                                                 Mesh& mesh) const {
@@ -808,18 +821,26 @@ class Kernel {
     q[a] += s;
     const std::size_t at = id - vout0_;
     const Vec3f position = world(q[0], q[1], q[2]);
-    mesh.positions[at] = layout_ ? layout_->position(position) : position;
     if (carriers_) carriers_->vertex[id] = static_cast<std::uint64_t>(3 * linear(i, j, k) + a);
-    if (opt_.normals) {
+    if constexpr (kArray) {
+      // Normals are on (extract_array_order asks for them).
+      mesh.positions[at] = layout_->position(position);
       const auto h0 = g0 ? *g0 : gradient(i, j, k);
       const auto h1 = far_inner ? inner_gradient(p + step) : gradient(i + (a == 0), j + (a == 1), k + (a == 2));
-      const Vec3f n = normal_from({h0[0] + s * (h1[0] - h0[0]), h0[1] + s * (h1[1] - h0[1]), h0[2] + s * (h1[2] - h0[2])});
-      mesh.normals[at] = layout_ ? layout_->normal(n) : n;
+      mesh.normals[at] = layout_->normal(
+          normal_from({h0[0] + s * (h1[0] - h0[0]), h0[1] + s * (h1[1] - h0[1]), h0[2] + s * (h1[2] - h0[2])}));
+      mesh.values[at] = far_inner ? layout_->inner_value(p, a)
+                                  : layout_->edge_value(*spreads_, p, array_values::Place{{i, j, k}, a});
+    } else {
+      mesh.positions[at] = position;
+      if (opt_.normals) {
+        const auto h0 = g0 ? *g0 : gradient(i, j, k);
+        const auto h1 = far_inner ? inner_gradient(p + step) : gradient(i + (a == 0), j + (a == 1), k + (a == 2));
+        mesh.normals[at] =
+            normal_from({h0[0] + s * (h1[0] - h0[0]), h0[1] + s * (h1[1] - h0[1]), h0[2] + s * (h1[2] - h0[2])});
+      }
+      if (opt_.values) mesh.values[at] = static_cast<float>(f0 + s * (f1 - f0));
     }
-    if (layout_)
-      mesh.values[at] = layout_->edge_value(*spreads_, p, array_values::Place{{i, j, k}, a});
-    else if (opt_.values)
-      mesh.values[at] = static_cast<float>(f0 + s * (f1 - f0));
   }
 
   // An interior vertex (the centre of a large disc, or a ring vertex of a tube): the centroid
