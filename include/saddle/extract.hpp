@@ -133,9 +133,9 @@ Mesh extract(const Volume& volume, double iso, const ExtractOptions& options = {
 //   values     always: scikit-image's measure — for each vertex the largest spread
 //              max(0, max(v - iso)) - min(0, min(v - iso)) of the corner samples v (as float32)
 //              of the cells whose triangles use it,
-// written by the extraction and finished in place by one parallel pass over the vertices
-// (values, column order, normals' sign), with no further pass or copy, so a binding hands them
-// over as they are.
+// written in that layout by the extraction's vertex writer (with a mask: finished in place by
+// one parallel pass over the kept vertices), with no further pass or copy, so a binding hands
+// them over as they are.
 // The vertices and triangles are those of extract() in the same order (less those a mask
 // drops), the same for any thread count.
 struct ArrayOrderOptions {

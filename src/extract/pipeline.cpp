@@ -283,9 +283,6 @@ class Kernel {
 
   std::int64_t cell_layers() const { return nz_ - 1; }
 
-  // Out-of-core runs (run_slabs): the samples are those of point layers from z0 on, stored at
-  // `data` with the view's strides, and the mesh arrays hold vertices from `first_vertex` and
-  // triangles from `first_triangle`. Not called while a pass runs.
   // extract_array_order's layout (pipeline::run's `layout`), which the vertex writers then
   // write in place of the index-frame positions, normals and values. Not called while a pass runs.
   void set_layout(const array_values::Layout* layout, const VolumeView& v) {
@@ -293,6 +290,9 @@ class Kernel {
     if (layout) spreads_.emplace(v, layout->iso, nullptr);
   }
 
+  // Out-of-core runs (run_slabs): the samples are those of point layers from z0 on, stored at
+  // `data` with the view's strides, and the mesh arrays hold vertices from `first_vertex` and
+  // triangles from `first_triangle`. Not called while a pass runs.
   void set_window(const std::byte* data, std::int64_t z0) {
     data_ = reinterpret_cast<const T*>(data);
     z0_ = z0;

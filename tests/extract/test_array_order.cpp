@@ -203,9 +203,9 @@ TEST(ArrayOrder, AMaskKeepsTheCellsWhoseHighestCornerIsSetAndTheVerticesTheyUse)
               plain.values == masked.values && plain.normals == masked.normals);
 }
 
-TEST(ArrayOrder, AnAxisLongerThanFloat32PlacesAreExactUsesTheCarriers) {
+TEST(ArrayOrder, AnAxisLongerThanFloat32PlacesAreExactStillGetsEveryValueFromItsPlace) {
   // 2^15 + 3 samples along x: positions there are no longer exact enough to tell a vertex's
-  // place, which then comes from the pipeline.
+  // place, which the vertex writer knows (the edge or cell it makes the vertex on).
   const Volume vol = testing::make_volume({(1 << 15) + 3, 3, 2}, ScalarType::f32, [](auto x, auto y, auto z) {
     return std::sin(0.37 * double(x)) + 0.3 * double(y) - 0.2 * double(z);
   });
