@@ -95,7 +95,8 @@ if(SADDLE_BUILD_TESTS)
   endif()
   set(python_tests
     test_api test_cli_equal test_skimage test_nocopy test_inputs test_errors test_resources test_threads
-    test_interrupt test_solids test_concurrent_arenas test_read_interrupt test_levels test_empty_mesh test_normal_frames)
+    test_interrupt test_solids test_concurrent_arenas test_read_interrupt test_levels test_empty_mesh test_normal_frames
+    test_working_memory)
   set(test_environment
     "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}" "SADDLE_CLI=$<TARGET_FILE:saddle_cli>"
     "SADDLE_BUILD_DIR=${PROJECT_BINARY_DIR}" "PYTHONDONTWRITEBYTECODE=1")
