@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <cctype>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <thread>
@@ -223,10 +224,74 @@ ExtractOptions extraction_options_of(const ExtractArgs& args, Method method) {
   return options;
 }
 
+// --split-vertices: 0 when absent, else the most vertices a part holds.
+std::uint64_t split_vertices_of(const ExtractArgs& args) {
+  if (args.split_vertices.empty()) return 0;
+  const std::uint64_t most = max_mesh_vertices();
+  if (args.split_vertices == "max") return most;
+  const std::string& text = args.split_vertices;
+  const bool digits = !text.empty() && std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; });
+  const std::uint64_t n = digits && text.size() <= 19 ? std::strtoull(text.c_str(), nullptr, 10) : 0;
+  if (n == 0 || n > most)
+    throw Error(ErrorCode::usage, "--split-vertices",
+                fmt::format("'{}' is not a vertex count from 1 to {}", text, group_digits(most)),
+                "give a count, or 'max' for the most 32-bit indices number");
+  return n;
+}
+
+// A split writes NAME-partK.EXT for K = 0, 1, ...: none of them may be an input or another
+// output. The number of parts is known only once written, so every file of the form is
+// compared (the names that exist now).
+void require_parts_spare(const std::vector<fs::path>& outputs, const std::vector<NamedFile>& files) {
+  for (const fs::path& out : outputs) {
+    const std::string prefix = out.stem().string() + "-part", ext = out.extension().string();
+    for (const NamedFile& f : files) {
+      const std::string name = f.path.filename().string();
+      if (name.size() <= prefix.size() + ext.size() || name.compare(0, prefix.size(), prefix) != 0 ||
+          name.compare(name.size() - ext.size(), ext.size(), ext) != 0)
+        continue;
+      const std::string number = name.substr(prefix.size(), name.size() - prefix.size() - ext.size());
+      if (!std::all_of(number.begin(), number.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
+      std::error_code ec;
+      if (!fs::equivalent(f.path.parent_path().empty() ? "." : f.path.parent_path(),
+                          out.parent_path().empty() ? "." : out.parent_path(), ec))
+        continue;
+      throw Error(ErrorCode::usage, f.path.string(),
+                  fmt::format("{} would be overwritten by a part of -o {} (--split-vertices writes {}-partK{})", f.role,
+                              out.string(), out.stem().string(), ext),
+                  "choose another -o");
+    }
+  }
+}
+
+// The samples of a volume held in memory, served a slab at a time: a split of a volume that
+// was read whole (standard input, the demo volume, the formats that cannot stream) goes
+// through the same pass as a streamed one, hence the same parts.
+class ViewSlabSource final : public SlabSource {
+ public:
+  ViewSlabSource(const Volume& volume, VolumeInfo info) : view_(volume.view()), info_(std::move(info)) {
+    geometry_ = view_;
+    geometry_.data = nullptr;
+  }
+  const VolumeView& geometry() const noexcept override { return geometry_; }
+  const VolumeInfo& info() const noexcept override { return info_; }
+  void read(std::int64_t k0, std::int64_t k1, std::byte* out) override {
+    const std::uint64_t layer = static_cast<std::uint64_t>(view_.dims[0] * view_.dims[1]) * scalar_size(view_.type);
+    std::memcpy(out, view_.data + static_cast<std::uint64_t>(k0) * layer, static_cast<std::uint64_t>(k1 - k0) * layer);
+  }
+  std::uint64_t working_bytes() const noexcept override { return 0; }
+
+ private:
+  VolumeView view_, geometry_;
+  VolumeInfo info_;
+};
+
 int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos, const std::vector<fs::path>& outputs,
                        const std::vector<NamedFile>& named_outputs, SlabSource& source, std::uint64_t memory_limit,
                        const MeshWriteOptions& mesh_options, Method method) {
   require_outputs_spare_inputs(named_outputs, volume_inputs(args.input, source.info().files));
+  const std::uint64_t split = split_vertices_of(args);
+  if (split) require_parts_spare(outputs, volume_inputs(args.input, source.info().files));
   std::vector<StreamTarget> targets;
   for (std::size_t i = 0; i < isos.size(); ++i) {
     StreamTarget t;
@@ -244,6 +309,7 @@ int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos,
   ExtractOptions options = extraction_options_of(args, method);
   StreamOptions stream;
   stream.memory_limit = memory_limit;
+  stream.split_vertices = split;
   ProgressBar bar(isos.size() > 1 ? fmt::format("saddle: {} surfaces: extracting in slabs", isos.size())
                                   : fmt::format("saddle: iso {}: extracting in slabs", format_number(isos.front())),
                   !args.quiet);
@@ -255,10 +321,19 @@ int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos,
   nlohmann::ordered_json stats_list = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < isos.size(); ++i) {
     const ExtractStats& s = st.surfaces[i];
+    const std::vector<StreamPart>* parts = split ? &st.parts[i] : nullptr;
     if (!args.quiet) {
+      const std::string where =
+          !parts ? outputs[i].string()
+          : parts->size() == 1
+              ? fmt::format("{} (1 part)", parts->front().path.string())
+              : fmt::format("{} ... {} ({} parts)", parts->front().path.string(), parts->back().path.string(), parts->size());
       eprint("saddle: {} vertices, {} triangles in {:.3f} s ({}, iso {}) -> {}\n", group_digits(st.vertices[i]),
-             group_digits(st.triangles[i]), st.seconds, method_name(method), format_number(isos[i]),
-             outputs[i].string());
+             group_digits(st.triangles[i]), st.seconds, method_name(method), format_number(isos[i]), where);
+      // A part of an earlier run with more parts is left alone, but named: it is not of this mesh.
+      if (parts && fs::exists(part_path(outputs[i], parts->size())))
+        eprint("saddle: warning: {} is not part of this mesh ({} part{}); it was left as it was\n",
+               part_path(outputs[i], parts->size()).string(), parts->size(), parts->size() == 1 ? "" : "s");
       if (st.triangles[i] == 0)
         eprint("saddle: warning: no surface at iso {}; the threshold may lie outside the value range (see 'saddle info')\n",
                format_number(isos[i]));
@@ -291,6 +366,17 @@ int run_extract_stream(const ExtractArgs& args, const std::vector<double>& isos,
           {"write_wait_seconds", st.write_wait_seconds}}},
         {"peak_rss_bytes", peak},
     });
+    if (parts) {
+      nlohmann::ordered_json list = nlohmann::ordered_json::array();
+      for (const StreamPart& p : *parts)
+        list.push_back({{"output", p.path.string()},
+                        {"vertices", p.vertices},
+                        {"triangles", p.triangles},
+                        {"cell_layers", {p.first_layer, p.end_layer}},
+                        {"bytes_written", p.bytes_written}});
+      stats_list.back()["split_vertices"] = split;
+      stats_list.back()["parts"] = std::move(list);
+    }
   }
   if (!args.quiet)
     eprint("saddle: streamed {} slab{} of up to {} layers{}; peak resident memory {}\n", st.slabs, st.slabs == 1 ? "" : "s",
@@ -402,6 +488,12 @@ CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args) {
                    "meshes stream to their files (.ply .stl .obj .off). Without it, saddle streams by "
                    "itself when the volume would not fit in available memory")
       ->type_name("SIZE");
+  command
+      ->add_option("--split-vertices", args.split_vertices,
+                   "Write each surface as parts by z-range of at most N vertices each (or 'max': "
+                   "4,294,967,294, what 32-bit indices number), OUT-part0.EXT, OUT-part1.EXT, ...; the "
+                   "vertices on a cut are in both parts")
+      ->type_name("N|max");
   command->footer(exit_code_footer());
   return command;
 }
@@ -456,8 +548,30 @@ int run_extract(const ExtractArgs& args) {
     require_outputs_spare_inputs(named_outputs, {{"the input volume", args.input}});
   }
 
+  const std::uint64_t split = split_vertices_of(args);
+  if (split) {
+    if (is_stdout(args.output))
+      throw Error(ErrorCode::usage, "--split-vertices", "a mesh split into parts needs a file name for each part",
+                  "give -o a file name");
+    std::string fixed = unstreamable_option(args, mesh_options);
+    if (fixed == "the demo volume" || fixed == "standard input") fixed.clear();
+    if (!fixed.empty())
+      throw Error(ErrorCode::usage, "--split-vertices",
+                  fmt::format("{} cannot be combined with a split into parts (it needs the whole mesh)", fixed),
+                  "drop --split-vertices, or " + fixed);
+    std::vector<NamedFile> others;
+    for (const NamedFile& f : named_outputs)
+      if (f.role == "--stats") others.push_back(f);
+    if (!args.input.empty()) others.push_back({"the input volume", args.input});
+    require_parts_spare(outputs, others);
+  }
+
 #ifdef SADDLE_MPI
   // Started by mpirun or srun: every rank meshes its slab into the same files.
+  if (split && distributed::launched())
+    throw Error(ErrorCode::usage, "--split-vertices",
+                "a mesh split into parts is written by a single process, not under mpirun",
+                "run saddle extract --split-vertices without mpirun (with --memory-limit for a large volume)");
   if (distributed::launched())
     return run_extract_distributed(args, isos, outputs, mesh_options, extraction_options_of(args, method));
 #endif
@@ -500,6 +614,10 @@ int run_extract(const ExtractArgs& args) {
   const double read_seconds = read_clock.seconds();
   if (!args.input.empty()) {
     require_outputs_spare_inputs(named_outputs, volume_inputs(args.input, volume_info.files));
+  }
+  if (split) {
+    ViewSlabSource held(volume, volume_info);
+    return run_extract_stream(args, isos, outputs, named_outputs, held, 0, mesh_options, method);
   }
 
   // The library only knows the volume, the user knows the file: a problem with the samples

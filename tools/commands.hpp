@@ -37,6 +37,7 @@ struct ExtractArgs {
   double min_volume = 0.0;
   bool components = false;          // write per-vertex and per-face component ids
   std::string memory_limit;         // empty: in memory unless the volume would not fit
+  std::string split_vertices;       // empty: one file per surface; N or "max": parts of <= N vertices
 };
 CLI::App* add_extract_command(CLI::App& app, ExtractArgs& args);
 int run_extract(const ExtractArgs& args);

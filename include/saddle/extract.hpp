@@ -251,6 +251,25 @@ struct StreamOptions {
   // keeps under: the slab size is chosen from it. 0: no limit, slabs of `slab_layers`.
   std::uint64_t memory_limit = 0;
   std::int64_t slab_layers = 0;  // cell layers per slab without a limit (0: 64)
+  // > 0: every surface is written as parts by z-range, each a mesh of at most this many
+  // vertices (<= 4,294,967,294), in the files part_path(target, 0), part_path(target, 1), ...
+  // (docs/scaling.md, "Past 2^32 - 2 vertices"). The cut depends on the surface alone, never on
+  // the limit or the threads. Not for a target written to a descriptor (fd >= 0).
+  std::uint64_t split_vertices = 0;
+};
+
+// The most vertices one mesh file (or one part of a split) may number: 4,294,967,294 (2^32 - 2),
+// or less under the tests' SADDLE_TEST_INDEX_LIMIT (docs/scaling.md).
+std::uint64_t max_mesh_vertices();
+
+// Part `part` of a split target: "mesh.ply" -> "mesh-part0.ply", "mesh-part1.ply", ...
+std::filesystem::path part_path(const std::filesystem::path& target, std::size_t part);
+
+// One part of a split surface, as written.
+struct StreamPart {
+  std::filesystem::path path;
+  std::uint64_t vertices = 0, triangles = 0, bytes_written = 0;
+  std::int64_t first_layer = 0, end_layer = 0;  // its cell layers [first_layer, end_layer)
 };
 
 // How a pass will run (plan_stream): its slabs and its memory.
@@ -268,7 +287,10 @@ struct StreamPlan {
 struct StreamStats {
   StreamPlan plan;
   std::vector<ExtractStats> surfaces;  // per target, in order
+  // Per target: over all its parts when split (vertices then count the shared ones once per
+  // part holding them).
   std::vector<std::uint64_t> vertices, triangles, bytes_written;
+  std::vector<std::vector<StreamPart>> parts;  // per target, with StreamOptions::split_vertices
   std::int64_t slabs = 0;
   std::uint64_t bytes_read = 0;  // sample bytes, ghost layers read once
   double read_seconds = 0.0, write_seconds = 0.0, seconds = 0.0;
@@ -292,7 +314,8 @@ StreamPlan plan_stream(const VolumeView& geometry, std::size_t targets, const Ex
 // smooth, a non-trilinear interpolant) and for VTP or GLB targets; what extract() and
 // write_mesh throw otherwise (NaN/Inf samples are found as the slabs arrive); Error(too_large)
 // as plan_stream, or when one cell layer's mesh alone outgrows the room the limit leaves.
-// No output file is left behind on any failure.
+// No output file is left behind on any failure; split targets' parts are renamed into place
+// only once every part of every target is complete.
 StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& targets,
                            const ExtractOptions& options = {}, const StreamOptions& stream = {});
 

@@ -11,6 +11,8 @@
 // size. The order of vertices and triangles is a function of the volume and threshold only,
 // so any thread count gives the same mesh. Memory beyond input and output: 8 bytes per
 // crossed cell, and a few slices per worker.
+#include <cstdlib>
+#include <string>
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <tbb/blocked_range.h>
@@ -1279,10 +1281,12 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
       st.max_triangles_per_cell = std::max(st.max_triangles_per_cell, counts[k].max_triangles);
     }
     const std::uint64_t nv = vbase.back(), nt = tbase.back();
-    if (nv > 0xFFFFFFFEull)
+    if (nv > vertex_index_limit())
       throw Error(ErrorCode::too_large, "extract",
-                  fmt::format("the mesh would have {} vertices; 32-bit indices allow at most 4,294,967,294", nv),
-                  "extract a sub-volume or a coarser sampling");
+                  fmt::format("the mesh would have {} vertices; 32-bit indices allow at most {}", nv,
+                              grouped(vertex_index_limit())),
+                  "extract a sub-volume or a coarser sampling, or split the mesh into parts (saddle extract "
+                  "--split-vertices)");
     try {
       mesh.positions.resize(nv);
       if (options.normals) mesh.normals.resize(nv);
@@ -1324,9 +1328,56 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
               "use a machine with more memory, or crop or downsample the volume");
 }
 
+std::uint64_t vertex_index_limit() {
+  static const std::uint64_t limit = [] {
+    constexpr std::uint64_t kLimit = 0xFFFFFFFEull;
+    const char* text = std::getenv("SADDLE_TEST_INDEX_LIMIT");
+    if (!text || !*text) return kLimit;
+    const std::uint64_t n = std::strtoull(text, nullptr, 10);
+    return n > 0 && n < kLimit ? n : kLimit;
+  }();
+  return limit;
+}
+
+std::uint64_t stl_triangle_limit() { return vertex_index_limit() + 1; }
+
+std::string grouped(std::uint64_t n) {
+  std::string digits = std::to_string(n);
+  for (auto at = static_cast<std::ptrdiff_t>(digits.size()) - 3; at > 0; at -= 3)
+    digits.insert(static_cast<std::size_t>(at), ",");
+  return digits;
+}
+
 std::int64_t SlabPlan::ghost_below(const ExtractOptions& options) { return options.normals ? 1 : 0; }
 std::int64_t SlabPlan::ghost_above(const ExtractOptions& options, bool write_top) {
   return 1 + (write_top && options.normals ? 1 : 0);
+}
+
+// A part's last group (SlabPlan::part_vertices): of the next layer's edge vertices that follow
+// the group's own `own` vertices in `chunk` (numbered from `top_first`), keeps those its
+// triangles use, in their order, renumbering the triangles; returns how many it kept. The
+// others belong to the next layer's cells alone, and a part holds no unused vertex.
+static std::uint64_t keep_used_top(Mesh& chunk, std::uint64_t top_first, std::uint64_t own) {
+  const std::size_t top = chunk.positions.size() - static_cast<std::size_t>(own);
+  if (top == 0) return 0;
+  constexpr std::uint32_t kUnused = 0xFFFFFFFFu;
+  std::vector<std::uint32_t> renumber(top, kUnused);
+  for (const Triangle& t : chunk.triangles)
+    for (std::uint32_t id : t)
+      if (id >= top_first) renumber[id - top_first] = 0;
+  std::uint32_t next = 0;
+  for (std::size_t i = 0; i < top; ++i) {
+    if (renumber[i] == kUnused) continue;
+    const std::size_t from = static_cast<std::size_t>(own) + i, to = static_cast<std::size_t>(own) + next;
+    chunk.positions[to] = chunk.positions[from];
+    if (!chunk.normals.empty()) chunk.normals[to] = chunk.normals[from];
+    if (!chunk.values.empty()) chunk.values[to] = chunk.values[from];
+    renumber[i] = next++;
+  }
+  for (Triangle& t : chunk.triangles)
+    for (std::uint32_t& id : t)
+      if (id >= top_first) id = static_cast<std::uint32_t>(top_first) + renumber[id - top_first];
+  return next;
 }
 
 // The out-of-core pipeline (docs/algorithms.md, "Streaming slabs"): per slab of cell layers
@@ -1354,7 +1405,16 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
   const std::int64_t first = std::clamp<std::int64_t>(plan.first_layer, 0, layers);
   const std::int64_t end = plan.end_layer < 0 ? layers : std::clamp<std::int64_t>(plan.end_layer, first, layers);
   const std::int64_t slab = std::max<std::int64_t>(plan.slab_layers, 1);
-  const std::int64_t below = SlabPlan::ghost_below(options), above = SlabPlan::ghost_above(options, plan.write_top);
+  const bool splitting = plan.part_vertices > 0;
+  if (splitting && (first != 0 || plan.end_layer >= 0 || plan.first_vertex != 0 || plan.first_triangle != 0))
+    throw Error(ErrorCode::internal, "extract", "a split into parts runs over every cell layer");
+  // A part's last group carries the next layer's edge vertices, as write_top does.
+  const bool write_top = plan.write_top || splitting;
+  // A split decides whether the layer after a slab starts a part from the counts of the layer
+  // after that (its edge vertices are what the part would share): one more layer is counted
+  // ahead, and read.
+  const std::int64_t below = SlabPlan::ghost_below(options),
+                     above = SlabPlan::ghost_above(options, write_top) + (splitting ? 1 : 0);
   const std::uint64_t vertex_bytes =
       sizeof(Vec3f) * (options.normals ? 2 : 1) + (options.values ? sizeof(float) : 0);
   ProgressPoll poll(options.progress);
@@ -1374,6 +1434,11 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
       std::vector<std::vector<CellRecord>> records;
       std::vector<std::uint64_t> vbase, tbase;
       ExtractStats stats;
+      // Splitting: the current part's first cell layer and number, and the bases of the layers
+      // counted from the part's first vertex and triangle (what fill_slab numbers with).
+      std::int64_t part_first = 0;
+      std::size_t part = 0;
+      std::vector<std::uint64_t> part_vbase, part_tbase;
     };
     std::vector<std::unique_ptr<Surface>> surfaces;
     for (double iso : isos) {
@@ -1392,7 +1457,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
     };
     for (std::int64_t a = first; a < end; a += slab) {
       const std::int64_t b = std::min(end, a + slab);
-      const std::int64_t count_end = std::min(layers, b + 1);
+      const std::int64_t count_end = std::min(layers, b + (splitting ? 2 : 1));
       const std::int64_t z0 = std::max<std::int64_t>(0, a - below), z1 = std::min(nz, b + 1 + above);
       const std::byte* samples = feed.layers(z0, z1);
       for (std::size_t s = 0; s < surfaces.size(); ++s) {
@@ -1418,19 +1483,53 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
           sf.stats.interior_vertices += c.interior_vertices;
           sf.stats.max_triangles_per_cell = std::max(sf.stats.max_triangles_per_cell, c.max_triangles);
         }
-        if (sf.vbase[static_cast<std::size_t>(count_end)] > 0xFFFFFFFEull)
+        if (!splitting && sf.vbase[static_cast<std::size_t>(count_end)] > vertex_index_limit())
           throw Error(ErrorCode::too_large, "extract",
-                      fmt::format("the mesh would have more than 4,294,967,294 vertices (32-bit indices) by cell layer {}",
-                                  count_end - 1),
-                      "extract a sub-volume or a coarser sampling");
+                      fmt::format("the mesh would have more than {} vertices (32-bit indices) by cell layer {}",
+                                  grouped(vertex_index_limit()), count_end - 1),
+                      "extract a sub-volume or a coarser sampling, or split the mesh into parts (saddle extract "
+                      "--split-vertices)");
+        // Whether the current part can take cell layers up to k (k + 1 < count_end), with the
+        // edge vertices of layer k + 1 that it would share.
+        auto shared_above = [&](std::int64_t k) {
+          return k + 1 < layers ? sf.counts[static_cast<std::size_t>(k) + 1].edge_vertices : 0;
+        };
+        auto part_holds = [&](std::int64_t k) {
+          const auto p = static_cast<std::size_t>(sf.part_first), e = static_cast<std::size_t>(k) + 1;
+          const std::uint64_t v = sf.vbase[e] - sf.vbase[p] + shared_above(k);
+          const std::uint64_t t = sf.tbase[e] - sf.tbase[p];
+          return v <= plan.part_vertices && (plan.part_triangles == 0 || t <= plan.part_triangles);
+        };
+        // Whether cell layer k (< layers) starts a new part.
+        auto starts_part = [&](std::int64_t k) { return splitting && k > sf.part_first && !part_holds(k); };
+        if (splitting && a == 0) {
+          sf.part_first = 0;
+          sf.part = 0;
+          sf.part_vbase.assign(static_cast<std::size_t>(layers) + 1, 0);
+          sf.part_tbase.assign(static_cast<std::size_t>(layers) + 1, 0);
+          if (!plan.count_only) feed.begin_part(s, 0, 0);
+        }
         // Groups of layers [g0, g1) whose arrays fit the output budget; the top layer's edge
         // vertices ride along (write_top) for the facets of g1 - 1.
         auto group_bytes = [&](std::int64_t g0, std::int64_t g1) {
-          const std::uint64_t top = plan.write_top && g1 < layers ? sf.counts[static_cast<std::size_t>(g1)].edge_vertices : 0;
+          const std::uint64_t top = write_top && g1 < layers ? sf.counts[static_cast<std::size_t>(g1)].edge_vertices : 0;
           return (sf.vbase[static_cast<std::size_t>(g1)] - sf.vbase[static_cast<std::size_t>(g0)] + top) * vertex_bytes +
                  (sf.tbase[static_cast<std::size_t>(g1)] - sf.tbase[static_cast<std::size_t>(g0)]) * sizeof(Triangle);
         };
         for (std::int64_t g0 = a; g0 < b && !plan.count_only;) {
+          if (starts_part(g0)) {
+            sf.part_first = g0;
+            feed.begin_part(s, ++sf.part, g0);
+          }
+          if (splitting && g0 == sf.part_first && !part_holds(g0)) {
+            const auto k = static_cast<std::size_t>(g0);
+            throw Error(ErrorCode::too_large, "extract",
+                        fmt::format("the surface at iso {} has {} vertices in cell layer {} alone (with the {} it "
+                                    "shares with the next layer), more than the {} a part may hold",
+                                    isos[s], sf.vbase[k + 1] - sf.vbase[k] + shared_above(g0), g0, shared_above(g0),
+                                    grouped(plan.part_vertices)),
+                        "give --split-vertices a larger count");
+          }
           std::int64_t g1 = g0 + 1;
           if (plan.output_bytes > 0 && group_bytes(g0, g1) > plan.output_bytes)
             throw Error(ErrorCode::too_large, "extract",
@@ -1438,24 +1537,39 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
                                     "the memory limit leaves for the mesh being written",
                                     isos[s], group_bytes(g0, g1), g0, plan.output_bytes),
                         fmt::format("raise the memory limit by at least {} bytes", group_bytes(g0, g1) - plan.output_bytes));
-          while (g1 < b && (plan.output_bytes == 0 || group_bytes(g0, g1 + 1) <= plan.output_bytes)) ++g1;
-          const std::uint64_t v0 = sf.vbase[static_cast<std::size_t>(g0)], t0 = sf.tbase[static_cast<std::size_t>(g0)];
-          const std::uint64_t top = plan.write_top && g1 < layers ? sf.counts[static_cast<std::size_t>(g1)].edge_vertices : 0;
-          const std::uint64_t nv = sf.vbase[static_cast<std::size_t>(g1)] - v0;
+          while (g1 < b && !starts_part(g1) && (plan.output_bytes == 0 || group_bytes(g0, g1 + 1) <= plan.output_bytes))
+            ++g1;
+          // The part ends with this group: its triangles' shared vertices above are its last.
+          const bool part_end = splitting && (g1 == layers || starts_part(g1));
+          const std::vector<std::uint64_t>* vbase = &sf.vbase;
+          const std::vector<std::uint64_t>* tbase = &sf.tbase;
+          if (splitting) {
+            const auto p = static_cast<std::size_t>(sf.part_first);
+            for (auto k = static_cast<std::size_t>(g0); k <= static_cast<std::size_t>(g1); ++k) {
+              sf.part_vbase[k] = sf.vbase[k] - sf.vbase[p];
+              sf.part_tbase[k] = sf.tbase[k] - sf.tbase[p];
+            }
+            vbase = &sf.part_vbase;
+            tbase = &sf.part_tbase;
+          }
+          const std::uint64_t v0 = (*vbase)[static_cast<std::size_t>(g0)], t0 = (*tbase)[static_cast<std::size_t>(g0)];
+          const std::uint64_t top = write_top && g1 < layers ? sf.counts[static_cast<std::size_t>(g1)].edge_vertices : 0;
+          const std::uint64_t nv = (*vbase)[static_cast<std::size_t>(g1)] - v0;
           chunk.positions.resize(nv + top);
           chunk.normals.resize(options.normals ? nv + top : 0);
           chunk.values.resize(options.values ? nv + top : 0);
-          chunk.triangles.resize(sf.tbase[static_cast<std::size_t>(g1)] - t0);
+          chunk.triangles.resize((*tbase)[static_cast<std::size_t>(g1)] - t0);
           sf.kernel.set_output_base(v0, t0);
           arena.execute([&] {
             for_layer_ranges(g1 - g0, partition.slabs, [&](std::int64_t r0, std::int64_t r1) {
               if (poll.stopped()) return;
-              sf.kernel.fill_slab(g0 + r0, g0 + r1, sf.vbase, sf.tbase, sf.counts, sf.records, chunk, scratch.local(),
-                                  next_layer, plan.write_top && g0 + r1 == g1);
+              sf.kernel.fill_slab(g0 + r0, g0 + r1, *vbase, *tbase, sf.counts, sf.records, chunk, scratch.local(),
+                                  next_layer, write_top && g0 + r1 == g1);
             });
           });
           poll.throw_if_stopped("extract");
-          feed.emit(s, chunk, v0, static_cast<std::size_t>(nv));
+          const std::uint64_t kept = part_end ? keep_used_top(chunk, v0 + nv, nv) : 0;
+          feed.emit(s, chunk, v0, static_cast<std::size_t>(nv + kept));
           g0 = g1;
         }
         for (std::int64_t k = a; k < b; ++k) {

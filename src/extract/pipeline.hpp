@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "accel/cell_rows.hpp"
@@ -106,7 +107,24 @@ class SlabFeed {
   // vertices) of the mesh followed (SlabPlan::write_top) by the edge vertices of the next cell
   // layer, and the triangles that follow the previous part's; its indices are global.
   virtual void emit(std::size_t surface, const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) = 0;
+  // With SlabPlan::part_vertices: the parts of `surface` emitted from now on belong to its part
+  // number `part` (0, 1, ...), a mesh of its own, numbered from 0. Called before the part's
+  // first emit, part 0 included; the part begins with cell layer `first_layer`.
+  virtual void begin_part(std::size_t surface, std::size_t part, std::int64_t first_layer) {
+    (void)surface;
+    (void)part;
+    (void)first_layer;
+  }
 };
+
+// The most vertices one mesh (or one part of a split mesh) may number: 2^32 - 2, the last
+// 32-bit index kept free. SADDLE_TEST_INDEX_LIMIT=N (decimal, smaller) lowers it, so that the
+// tests can reach the limit and the split with small volumes (docs/scaling.md).
+std::uint64_t vertex_index_limit();
+// The most triangles a binary STL file counts: 2^32 - 1, or the lowered vertex limit + 1.
+std::uint64_t stl_triangle_limit();
+// 4294967294 as "4,294,967,294", for messages.
+std::string grouped(std::uint64_t n);
 
 struct SlabPlan {
   std::int64_t slab_layers = 64;   // cell layers per slab (>= 1)
@@ -121,6 +139,14 @@ struct SlabPlan {
   std::int64_t first_layer = 0, end_layer = -1;
   std::uint64_t first_vertex = 0, first_triangle = 0;
   bool count_only = false;
+  // Split every surface into parts of consecutive cell layers, each a mesh numbered from 0
+  // (docs/scaling.md, "Past 2^32 - 2 vertices"): a part takes the next cell layer while its
+  // vertices, with a reserve of 3 nx ny for the edge vertices it shares with the next layer,
+  // number at most part_vertices, and its triangles at most part_triangles (0: any number). A
+  // part ends with the shared edge vertices its triangles use, which the next part numbers
+  // again. The cut depends on the layers' counts alone, never on slabs or threads. 0: one mesh.
+  // Only for a run of every layer (first_layer 0, end_layer -1, bases 0).
+  std::uint64_t part_vertices = 0, part_triangles = 0;
   // Point layers read besides a slab's own [a, b]: below a for the central differences of
   // normals, above b for counting the next layer (and its normals with write_top).
   static std::int64_t ghost_below(const ExtractOptions& options);

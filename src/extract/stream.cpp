@@ -54,8 +54,11 @@ class SlabBuffer final : public pipeline::SlabFeed {
  public:
   // A part of a surface, and about the share of the volume's layers read so far.
   using Emit = std::function<void(std::size_t, const Mesh&, std::uint64_t, std::size_t, double)>;
-  SlabBuffer(SlabSource& source, std::uint64_t layer_bytes, std::int64_t capacity_layers, Emit emit, StreamStats& stats)
-      : source_(source), layer_bytes_(layer_bytes), emit_(std::move(emit)), stats_(stats) {
+  // The next part of a surface begins, with this cell layer.
+  using BeginPart = std::function<void(std::size_t, std::size_t, std::int64_t)>;
+  SlabBuffer(SlabSource& source, std::uint64_t layer_bytes, std::int64_t capacity_layers, Emit emit, BeginPart begin,
+             StreamStats& stats)
+      : source_(source), layer_bytes_(layer_bytes), emit_(std::move(emit)), begin_(std::move(begin)), stats_(stats) {
     const std::uint64_t bytes = layer_bytes * static_cast<std::uint64_t>(capacity_layers);
     buffer_.reset(new std::byte[bytes]);
     // The first slab's read touches every page of the buffer: one fault per 2 MiB, not 4 KiB.
@@ -94,6 +97,10 @@ class SlabBuffer final : public pipeline::SlabFeed {
     emit_(surface, chunk, first_vertex, vertices, static_cast<double>(z1_) / static_cast<double>(nz));
   }
 
+  void begin_part(std::size_t surface, std::size_t part, std::int64_t first_layer) override {
+    begin_(surface, part, first_layer);
+  }
+
  private:
   // The NaN/Inf scan of extract(), a slab at a time: the first bad sample in index order is
   // the one it names, since layers arrive in order and each once.
@@ -120,6 +127,7 @@ class SlabBuffer final : public pipeline::SlabFeed {
   SlabSource& source_;
   std::uint64_t layer_bytes_;
   Emit emit_;
+  BeginPart begin_;
   StreamStats& stats_;
   std::unique_ptr<std::byte[]> buffer_;
   std::int64_t z0_ = 0, z1_ = 0;  // layers in the buffer
@@ -147,6 +155,12 @@ bool wants_next_positions(const std::vector<StreamTarget>& targets) {
 
 }  // namespace
 
+std::uint64_t max_mesh_vertices() { return pipeline::vertex_index_limit(); }
+
+std::filesystem::path part_path(const std::filesystem::path& target, std::size_t part) {
+  return target.parent_path() / fmt::format("{}-part{}{}", target.stem().string(), part, target.extension().string());
+}
+
 std::uint64_t resident_bytes() noexcept { return status_field("/proc/self/status", "VmRSS"); }
 std::uint64_t peak_resident_bytes() noexcept { return status_field("/proc/self/status", "VmHWM"); }
 std::uint64_t available_memory_bytes() noexcept { return status_field("/proc/meminfo", "MemAvailable"); }
@@ -159,7 +173,9 @@ StreamPlan plan_stream(const VolumeView& geometry, std::size_t targets, const Ex
   const std::uint64_t layer_bytes = cells * scalar_size(geometry.type);
   // STL's positions of the next layer's vertices need one more layer with normals; planning
   // for it always keeps the plan independent of the formats.
-  const std::int64_t ghosts = pipeline::SlabPlan::ghost_below(options) + pipeline::SlabPlan::ghost_above(options, true) + 1;
+  // A split counts, hence reads, one layer more ahead (pipeline::SlabPlan::part_vertices).
+  const std::int64_t ghosts = pipeline::SlabPlan::ghost_below(options) + pipeline::SlabPlan::ghost_above(options, true) + 1 +
+                              (stream.split_vertices > 0 ? 1 : 0);
   StreamPlan plan;
   if (stream.memory_limit == 0) {
     plan.slab_layers = std::min<std::int64_t>(layers, stream.slab_layers > 0 ? stream.slab_layers : kDefaultSlabLayers);
@@ -205,45 +221,95 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
                             geometry.dims[0], geometry.dims[1], geometry.dims[2]));
   StreamStats stats;
   if (targets.empty()) return stats;
+  const bool split = stream.split_vertices > 0;
+  if (stream.split_vertices > pipeline::vertex_index_limit())
+    throw Error(ErrorCode::usage, "--split-vertices",
+                fmt::format("a part may hold at most {} vertices (32-bit indices), not {}",
+                            pipeline::grouped(pipeline::vertex_index_limit()), stream.split_vertices));
   // Before the writers: they hand their blocks to it, and wait for it when they go.
   io::WriteQueue queue;
-  std::vector<std::unique_ptr<io::MeshStreamWriter>> writers;
+  // Per target, its writer, or with a split, one per part so far (the last one being filled).
+  std::vector<std::vector<std::unique_ptr<io::MeshStreamWriter>>> writers(targets.size());
+  std::vector<MeshFormat> formats;
   std::vector<double> isos;
-  for (const StreamTarget& t : targets) {
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const StreamTarget& t = targets[i];
     const std::optional<MeshFormat> format = t.write.format ? t.write.format : mesh_format_from_path(t.path);
     if (!format)
       throw Error(ErrorCode::usage, t.path.string(),
                   fmt::format("cannot tell the mesh format from the extension '{}'", t.path.extension().string()),
                   "use one of .ply, .obj, .stl, .off");
-    writers.push_back(
-        std::make_unique<io::MeshStreamWriter>(queue, t.path, *format, t.write.ascii, options.normals, options.values, t.fd));
+    if (split && t.fd >= 0)
+      throw Error(ErrorCode::usage, t.path.string(), "a mesh split into parts needs a file name for each part",
+                  "give -o a file name");
+    // A split target's parts are opened as they begin (begin_part below).
+    if (!split)
+      writers[i].push_back(std::make_unique<io::MeshStreamWriter>(queue, t.path, *format, t.write.ascii, options.normals,
+                                                                  options.values, t.fd));
+    formats.push_back(*format);
     isos.push_back(t.iso);
   }
   stats.plan = plan_stream(geometry, targets.size(), options, stream, source.working_bytes());
   pipeline::SlabPlan plan;
   plan.slab_layers = stats.plan.slab_layers;
   plan.output_bytes = stats.plan.output_bytes;
-  plan.write_top = wants_next_positions(targets);
+  plan.write_top = wants_next_positions(targets) || split;
+  plan.part_vertices = stream.split_vertices;
+  // Every part is cut for STL's triangle count, so that the parts of one surface are the same
+  // in every format (a PLY part then holds at most as many triangles as STL can).
+  if (split) plan.part_triangles = pipeline::stl_triangle_limit();
+  if (split) stats.parts.resize(targets.size());
   const std::uint64_t layer_bytes =
       static_cast<std::uint64_t>(geometry.dims[0] * geometry.dims[1]) * scalar_size(geometry.type);
   const std::int64_t capacity = plan.slab_layers + pipeline::SlabPlan::ghost_below(options) +
-                                pipeline::SlabPlan::ghost_above(options, plan.write_top) + 1;
+                                pipeline::SlabPlan::ghost_above(options, plan.write_top) + 1 + (split ? 1 : 0);
   SlabBuffer buffer(
       source, layer_bytes, std::min(capacity, geometry.dims[2]),
       [&](std::size_t s, const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices, double done) {
         const auto t0 = Clock::now();
-        writers[s]->add(chunk, first_vertex, vertices, done);
+        writers[s].back()->add(chunk, first_vertex, vertices, done);
+        stats.write_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+      },
+      [&](std::size_t s, std::size_t part, std::int64_t layer) {
+        // The previous part is complete: its header and sections go into its temporary file
+        // now, while it is renamed into place only with all the others.
+        const auto t0 = Clock::now();
+        if (!writers[s].empty()) writers[s].back()->complete();
+        StreamPart p;
+        p.path = part_path(targets[s].path, part);
+        p.first_layer = layer;
+        if (!stats.parts[s].empty()) stats.parts[s].back().end_layer = layer;
+        stats.parts[s].push_back(p);
+        writers[s].push_back(std::make_unique<io::MeshStreamWriter>(queue, p.path, formats[s], targets[s].write.ascii,
+                                                                    options.normals, options.values));
         stats.write_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
       },
       stats);
   stats.surfaces = pipeline::run_slabs(geometry, isos, options, plan, buffer);
   const auto t0 = Clock::now();
-  for (auto& w : writers) {
-    w->commit();
-    stats.vertices.push_back(w->vertices());
-    stats.triangles.push_back(w->triangles());
-    stats.bytes_written.push_back(w->bytes_written());
+  for (auto& parts : writers)
+    for (auto& w : parts) w->complete();
+  for (std::size_t s = 0; s < writers.size(); ++s) {
+    std::uint64_t vertices = 0, triangles = 0, bytes = 0;
+    for (std::size_t p = 0; p < writers[s].size(); ++p) {
+      const io::MeshStreamWriter& w = *writers[s][p];
+      vertices += w.vertices();
+      triangles += w.triangles();
+      bytes += w.bytes_written();
+      if (split) {
+        StreamPart& part = stats.parts[s][p];
+        part.vertices = w.vertices();
+        part.triangles = w.triangles();
+        part.bytes_written = w.bytes_written();
+      }
+    }
+    if (split) stats.parts[s].back().end_layer = geometry.dims[2] - 1;
+    stats.vertices.push_back(vertices);
+    stats.triangles.push_back(triangles);
+    stats.bytes_written.push_back(bytes);
   }
+  for (auto& parts : writers)
+    for (auto& w : parts) w->commit();
   stats.finish_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   stats.write_seconds += stats.finish_seconds;
   stats.write_wait_seconds = queue.waited_seconds();

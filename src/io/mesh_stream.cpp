@@ -401,6 +401,13 @@ void MeshStreamWriter::add(const Mesh& chunk, std::uint64_t first_vertex, std::s
 }
 
 void MeshStreamWriter::commit() {
+  if (!completed_) complete();
+  out_->commit();
+  spools_.clear();
+}
+
+void MeshStreamWriter::complete() {
+  completed_ = true;
   for (Section& s : sections_) finish(s);
   queue_.drain();
   const std::string head = header(vertices_, triangles_);
@@ -427,8 +434,7 @@ void MeshStreamWriter::commit() {
     }
     bytes_ = at;
   }
-  out_->commit();
-  spools_.clear();
+  out_->flush();
 }
 
 }  // namespace saddle::io

@@ -110,7 +110,9 @@ class MeshStreamWriter {
   // extrapolates the counts from it to guess the header's length. A wrong guess costs one move
   // of the first section, never other bytes.
   void add(const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices, double done = 1.0);
-  // Writes the header and the sections into the output and renames it into place.
+  // Writes the header and the sections into the output's temporary file.
+  void complete();
+  // complete(), unless done, then renames the output into place.
   void commit();
 
   std::uint64_t vertices() const noexcept { return vertices_; }
@@ -152,6 +154,7 @@ class MeshStreamWriter {
   std::uint64_t base_ = 0;  // the first section's offset, once placed
   bool based_ = false;
   bool moved_ = false;
+  bool completed_ = false;
   std::unique_ptr<fmt::memory_buffer> text_;
   std::uint64_t vertices_ = 0, triangles_ = 0, bytes_ = 0;
 };
