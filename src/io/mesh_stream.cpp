@@ -401,12 +401,13 @@ void MeshStreamWriter::add(const Mesh& chunk, std::uint64_t first_vertex, std::s
 }
 
 void MeshStreamWriter::commit() {
-  if (!completed_) complete();
+  complete();
   out_->commit();
   spools_.clear();
 }
 
 void MeshStreamWriter::complete() {
+  if (completed_) return;
   completed_ = true;
   for (Section& s : sections_) finish(s);
   queue_.drain();

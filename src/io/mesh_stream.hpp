@@ -110,9 +110,10 @@ class MeshStreamWriter {
   // extrapolates the counts from it to guess the header's length. A wrong guess costs one move
   // of the first section, never other bytes.
   void add(const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices, double done = 1.0);
-  // Writes the header and the sections into the output's temporary file.
+  // Writes the header and the sections into the output's temporary file (once; later calls
+  // do nothing).
   void complete();
-  // complete(), unless done, then renames the output into place.
+  // complete(), then renames the output into place.
   void commit();
 
   std::uint64_t vertices() const noexcept { return vertices_; }
