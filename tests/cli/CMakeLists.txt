@@ -51,6 +51,8 @@ saddle_add_test(cli_stream_test cli_runner.cpp cli_stream_test.cpp)
 add_dependencies(cli_stream_test saddle_cli)
 saddle_add_test(cli_stream_memory_test cli_runner.cpp cli_stream_memory_test.cpp)
 add_dependencies(cli_stream_memory_test saddle_cli)
+saddle_add_test(cli_stream_split_test cli_runner.cpp cli_stream_split_test.cpp)
+add_dependencies(cli_stream_split_test saddle_cli)
 
 # verify --memory-limit: same report under a limit that covers the need, exit 4 with the minimum.
 saddle_add_test(cli_verify_memory_test cli_runner.cpp cli_verify_memory_test.cpp)
