@@ -507,12 +507,13 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
   std::string temporaries;
   session.agree([&] {
     for (std::size_t s = 0; s < surfaces; ++s) {
-      if (total[2 * s] > 0xFFFFFFFEull)
+      if (total[2 * s] > pipeline::vertex_index_limit())
         throw Error(ErrorCode::too_large, "extract",
-                    fmt::format("the mesh at iso {} would have {} vertices, more than the 4,294,967,294 that 32-bit "
+                    fmt::format("the mesh at iso {} would have {} vertices, more than the {} that 32-bit "
                                 "indices number",
-                                isos[s], total[2 * s]),
-                    "extract a sub-volume or a coarser sampling");
+                                isos[s], total[2 * s], pipeline::grouped(pipeline::vertex_index_limit())),
+                    "extract a sub-volume or a coarser sampling, or write it as parts with one process (saddle "
+                    "extract --split-vertices, without mpirun)");
       layouts[s] = file_layout(targets[s], options, total[2 * s], total[2 * s + 1]);
     }
     if (rank != 0) return;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -244,6 +245,37 @@ TEST_F(DistributedCli, FormatsWithoutOffsetsAreRefusedOnEveryRank) {
                      "it)");
   EXPECT_TRUE(files().empty());
   EXPECT_EQ(plain_mpi(2, {"extract", kHead, "--iso", "1150", "-o", "mesh.obj"}).status, 1);
+}
+
+// A split into parts (--split-vertices) is written by one process: under mpirun every rank
+// refuses it before reading, with the same line.
+TEST_F(DistributedCli, SplitVerticesIsRefusedOnEveryRank) {
+  const CliResult r = mpi(2, {"extract", kHead, "--iso", "1150", "-o", "mesh.ply", "--split-vertices", "max"});
+  expect_every_rank_exits(r, 2, 1);
+  expect_one_message(r, 2,
+                     "saddle: error: --split-vertices: a mesh split into parts is written by a single process, not "
+                     "under mpirun (hint: run saddle extract --split-vertices without mpirun (with --memory-limit for a "
+                     "large volume))");
+  EXPECT_TRUE(files().empty());
+}
+
+// Past the vertex limit (lowered by SADDLE_TEST_INDEX_LIMIT, which mpirun passes to its ranks)
+// every rank ends with exit 4 after counting, and no file is made; one process splits it.
+TEST_F(DistributedCli, PastTheIndexLimitEveryRankEndsWithExit4AndNoFile) {
+  ::setenv("SADDLE_TEST_INDEX_LIMIT", "20000", 1);
+  const CliResult r = mpi(3, {"extract", kHead, "--iso", "1150", "-o", "mesh.ply"});
+  const CliResult split = serial({"extract", kHead, "--iso", "1150", "-o", "mesh.ply", "--split-vertices", "max", "-q"});
+  ::unsetenv("SADDLE_TEST_INDEX_LIMIT");
+  expect_every_rank_exits(r, 3, 4);
+  const std::vector<std::string> got = saddle_lines(r.err);
+  ASSERT_EQ(got.size(), 3u) << r.err;
+  EXPECT_TRUE(std::regex_match(got[0], std::regex(R"(saddle: error: .*the mesh at iso 1150 would have [0-9]+ vertices, more than the 20,000 that 32-bit indices number \(hint: extract a sub-volume or a coarser sampling, or write it as parts with one process \(saddle extract --split-vertices, without mpirun\)\))")))
+      << got[0];
+  EXPECT_EQ(got[1], got[0]);
+  EXPECT_EQ(got[2], got[0]);
+  ASSERT_EQ(split.status, 0) << split.err;
+  EXPECT_TRUE(std::filesystem::exists(path("mesh-part1.ply")));
+  EXPECT_FALSE(std::filesystem::exists(path("mesh.ply")));
 }
 
 }  // namespace
