@@ -13,6 +13,7 @@
 // along a cell edge) is taken as separating nothing. The two global partitions are compared by
 // mapping each region of one to the region of the other that holds the same sample points.
 #include <algorithm>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -49,6 +50,7 @@ struct ChunkResult {
   std::vector<CellRecord> records;
   std::vector<OffendingCell> offending;
   std::uint64_t offending_total = 0;
+  std::uint64_t global_chunk = 0;  // the chunk's place among the whole volume's chunks
 };
 
 }  // namespace
@@ -122,6 +124,296 @@ std::string agreeing_regions_text(const LayerRegions& regions) {
                      group_digits(regions.regions - regions.black), group_digits(regions.regions));
 }
 
+// PartitionCompare (internal.hpp). Region ids index t_ / m_ and their union-finds for the
+// current layer; after each layer the regions still needed are renumbered from 0, so that what
+// is held follows what is open and unsettled, not the volume.
+namespace {
+
+constexpr std::uint32_t kNone = ~0u;
+constexpr std::uint8_t kClosed = 0, kOpen = 1, kPending = 2;
+
+std::uint32_t find_region(std::vector<std::uint32_t>& parent, std::uint32_t x) {
+  while (parent[x] != x) {
+    parent[x] = parent[parent[x]];
+    x = parent[x];
+  }
+  return x;
+}
+
+// Joins two regions; the joined region's first point is the earlier one, with its anchor.
+void join_regions(std::vector<std::uint32_t>& parent, std::vector<PartitionCompare::Region>& regions,
+                  std::uint32_t a, std::uint32_t b) {
+  a = find_region(parent, a);
+  b = find_region(parent, b);
+  if (a == b) return;
+  const PartitionCompare::Region joined = regions[a].first < regions[b].first ? regions[a] : regions[b];
+  const std::uint32_t root = std::min(a, b);
+  parent[std::max(a, b)] = root;
+  regions[root] = joined;
+}
+
+}  // namespace
+
+PartitionCompare::PartitionCompare(const Index3& dims)
+    : dims_(dims),
+      slots_t_(2 * static_cast<std::size_t>(dims[0] * dims[1])),
+      slots_m_(2 * static_cast<std::size_t>(dims[0] * dims[1])),
+      lower_t_(static_cast<std::size_t>(dims[0] * dims[1])),
+      lower_m_(static_cast<std::size_t>(dims[0] * dims[1])),
+      root_t_(2 * static_cast<std::size_t>(dims[0] * dims[1])),
+      root_m_(2 * static_cast<std::size_t>(dims[0] * dims[1])) {}
+
+void PartitionCompare::add(const SampleGrid& grid, const Codes& truth, const Codes& mesh, std::int64_t k0,
+                           std::int64_t k1) {
+  std::size_t rt = 0, rm = 0;
+  for (std::int64_t k = k0; k < k1; ++k) layer(grid, truth, rt, mesh, rm, k);
+}
+
+void PartitionCompare::layer(const SampleGrid& grid, const Codes& truth, std::size_t& rt, const Codes& mesh,
+                             std::size_t& rm, std::int64_t k) {
+  const Index3& d = dims_;
+  const auto layer_size = static_cast<std::size_t>(d[0] * d[1]);
+  const auto nx = static_cast<std::size_t>(d[0]);
+  const bool last = k + 2 == d[2];
+  auto point_of = [&](std::size_t slot, std::int64_t layer_k) {
+    return grid.point_index(static_cast<std::int64_t>(slot % nx), static_cast<std::int64_t>(slot / nx), layer_k);
+  };
+  if (!started_) {
+    // The first point layer: every point its own region in both, anchored to each other.
+    started_ = true;
+    t_.resize(layer_size);
+    m_.resize(layer_size);
+    parent_t_.resize(layer_size);
+    parent_m_.resize(layer_size);
+    pairs_.resize(layer_size);
+    for (std::size_t s = 0; s < layer_size; ++s) {
+      const std::uint64_t p = point_of(s, k);
+      const auto black = static_cast<std::uint8_t>(grid.black(p));
+      t_[s] = {p, static_cast<std::uint32_t>(s), kOpen, black};
+      m_[s] = {p, static_cast<std::uint32_t>(s), kOpen, black};
+      parent_t_[s] = parent_m_[s] = static_cast<std::uint32_t>(s);
+      lower_t_[s] = lower_m_[s] = static_cast<std::uint32_t>(s);
+      pairs_[s] = {static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(s), 0, 0, 1};
+    }
+    points_ += layer_size;
+  }
+
+  // The cell layer's corner partitions, joined among the two point layers' slots.
+  slots_t_.reset(2 * layer_size);
+  slots_m_.reset(2 * layer_size);
+  auto apply = [&](DisjointSets& sets, std::uint32_t code, std::size_t i, std::size_t j) {
+    std::array<std::uint32_t, 8> first{};
+    first.fill(kNone);
+    for (std::size_t n = 0; n < 8; ++n) {
+      const std::uint8_t label = unpack(code, n);
+      const auto slot = static_cast<std::uint32_t>(i + (n & 1) + nx * (j + ((n >> 1) & 1)) + layer_size * ((n >> 2) & 1));
+      if (first[label] == kNone) first[label] = slot;
+      else sets.join(first[label], slot);
+    }
+  };
+  std::uint64_t cell = grid.cell_index(0, 0, k);
+  for (std::int64_t j = 0; j + 1 < d[1]; ++j)
+    for (std::int64_t i = 0; i + 1 < d[0]; ++i, ++cell) {
+      poll_progress(cell);
+      std::uint32_t tc = 0, mc = 0;
+      if (rt < truth.size() && truth[rt].first == cell) tc = truth[rt++].second;
+      if (rm < mesh.size() && mesh[rm].first == cell) mc = mesh[rm++].second;
+      apply(slots_t_, tc, static_cast<std::size_t>(i), static_cast<std::size_t>(j));
+      apply(slots_m_, mc, static_cast<std::size_t>(i), static_cast<std::size_t>(j));
+    }
+
+  // The lower layer's regions that one slot set holds are one region now.
+  auto join_lower = [&](DisjointSets& sets, std::vector<std::uint32_t>& root, const std::vector<std::uint32_t>& lower,
+                        std::vector<std::uint32_t>& parent, std::vector<Region>& regions) {
+    std::fill(root.begin(), root.end(), kNone);
+    for (std::size_t s = 0; s < layer_size; ++s) {
+      const std::uint32_t r = sets.find(static_cast<std::uint32_t>(s));
+      if (root[r] == kNone) root[r] = lower[s];
+      else join_regions(parent, regions, root[r], lower[s]);
+    }
+    for (std::size_t s = 0; s < layer_size; ++s) regions[find_region(parent, lower[s])].state = kPending;
+  };
+  join_lower(slots_t_, root_t_, lower_t_, parent_t_, t_);
+  join_lower(slots_m_, root_m_, lower_m_, parent_m_, m_);
+
+  // The upper layer's points, in index order: each joins its slot set's region or starts one.
+  std::vector<Pair> counted;
+  counted.reserve(layer_size);
+  auto region_of = [&](DisjointSets& sets, std::vector<std::uint32_t>& root, std::vector<std::uint32_t>& parent,
+                       std::vector<Region>& regions, std::size_t s, std::uint64_t p, bool& started) {
+    const std::uint32_t r = sets.find(static_cast<std::uint32_t>(layer_size + s));
+    started = root[r] == kNone;
+    if (started) {
+      root[r] = static_cast<std::uint32_t>(regions.size());
+      regions.push_back({p, kNone, kOpen, static_cast<std::uint8_t>(grid.black(p))});
+      parent.push_back(root[r]);
+      return root[r];
+    }
+    const std::uint32_t id = find_region(parent, root[r]);
+    regions[id].state = kOpen;
+    return id;
+  };
+  for (std::size_t s = 0; s < layer_size; ++s) {
+    const std::uint64_t p = point_of(s, k + 1);
+    bool new_t = false, new_m = false;
+    const std::uint32_t t = region_of(slots_t_, root_t_, parent_t_, t_, s, p, new_t);
+    const std::uint32_t m = region_of(slots_m_, root_m_, parent_m_, m_, s, p, new_m);
+    if (new_t) t_[t].anchor = m;
+    if (new_m) m_[m].anchor = t;
+    lower_t_[s] = t;
+    lower_m_[s] = m;
+    if (!counted.empty() && counted.back().t == t && counted.back().m == m) ++counted.back().count;
+    else counted.push_back({t, m, 0, 0, 1});
+  }
+  points_ += layer_size;
+  pairs_.insert(pairs_.end(), counted.begin(), counted.end());
+
+  // The regions that met no upper point are complete (after the last layer, all are).
+  auto close = [&](std::vector<Region>& regions, std::uint64_t& count, std::uint64_t* black) {
+    for (Region& r : regions)
+      if (r.state == kPending || (last && r.state == kOpen)) {
+        r.state = kClosed;
+        ++count;
+        if (black) *black += r.black;
+      }
+  };
+  // Only roots carry a state that changes; a joined-away id keeps a stale one that is never read.
+  for (std::uint32_t id = 0; id < t_.size(); ++id)
+    if (parent_t_[id] != id) t_[id].state = kClosed;
+  for (std::uint32_t id = 0; id < m_.size(); ++id)
+    if (parent_m_[id] != id) m_[id].state = kClosed;
+  close(t_, true_regions_, &black_);
+  close(m_, mesh_regions_, nullptr);
+  settle(last);
+}
+
+void PartitionCompare::settle(bool last) {
+  // Each pair under its regions' roots; pairs of one key and one settlement are one.
+  for (Pair& p : pairs_) {
+    p.t = find_region(parent_t_, p.t);
+    p.m = find_region(parent_m_, p.m);
+  }
+  std::sort(pairs_.begin(), pairs_.end(), [](const Pair& a, const Pair& b) {
+    return std::tie(a.t, a.m, a.split_settled, a.merged_settled) < std::tie(b.t, b.m, b.split_settled, b.merged_settled);
+  });
+  // The anchors of the open regions: a closed region is the final anchor of nothing else.
+  std::vector<std::uint8_t> anchor_of_open_t(m_.size(), 0), anchor_of_open_m(t_.size(), 0);
+  for (std::uint32_t id = 0; id < t_.size(); ++id)
+    if (parent_t_[id] == id && t_[id].state == kOpen) anchor_of_open_t[find_region(parent_m_, t_[id].anchor)] = 1;
+  for (std::uint32_t id = 0; id < m_.size(); ++id)
+    if (parent_m_[id] == id && m_[id].state == kOpen) anchor_of_open_m[find_region(parent_t_, m_[id].anchor)] = 1;
+  // Whether a point of the pair (t, m) agrees on t's side: m is, for good, the region of t's
+  // first point (1), or for good is not (0); -1 while that can still change.
+  auto decide = [](std::uint32_t t, std::uint32_t m, std::vector<Region>& ts, std::vector<Region>& ms,
+                   std::vector<std::uint32_t>& parent_ms, const std::vector<std::uint8_t>& anchor_of_open) -> int {
+    if (ts[t].state == kClosed) {
+      const std::uint32_t a = find_region(parent_ms, ts[t].anchor);
+      if (a == m) return 1;
+      if (ms[a].state == kClosed || ms[m].state == kClosed) return 0;
+      return -1;
+    }
+    if (ms[m].state == kClosed && !anchor_of_open[m]) return 0;
+    return -1;
+  };
+  std::vector<Pair> kept;
+  for (std::size_t i = 0; i < pairs_.size();) {
+    Pair p = pairs_[i++];
+    while (i < pairs_.size() && pairs_[i].t == p.t && pairs_[i].m == p.m &&
+           pairs_[i].split_settled == p.split_settled && pairs_[i].merged_settled == p.merged_settled)
+      p.count += pairs_[i++].count;
+    if (!p.split_settled) {
+      const int agree = decide(p.t, p.m, t_, m_, parent_m_, anchor_of_open_t);
+      if (agree >= 0) {
+        p.split_settled = 1;
+        if (agree == 1) split_agree_ += p.count;
+      }
+    }
+    if (!p.merged_settled) {
+      const int agree = decide(p.m, p.t, m_, t_, parent_t_, anchor_of_open_m);
+      if (agree >= 0) {
+        p.merged_settled = 1;
+        if (agree == 1) merged_agree_ += p.count;
+      }
+    }
+    if (!(p.split_settled && p.merged_settled)) kept.push_back(p);
+  }
+  pairs_ = std::move(kept);
+  if (last) {
+    split_ = points_ - split_agree_;
+    merged_ = points_ - merged_agree_;
+    pairs_.clear();
+    t_.clear();
+    m_.clear();
+    parent_t_.clear();
+    parent_m_.clear();
+    return;
+  }
+
+  // Renumber what is still needed: the open regions, the pairs' regions and their anchors.
+  std::vector<std::uint32_t> new_t(t_.size(), kNone), new_m(m_.size(), kNone);
+  std::vector<Region> nt, nm;
+  auto keep = [](std::vector<std::uint32_t>& ids, std::vector<Region>& out, const std::vector<Region>& regions,
+                 std::uint32_t id) {
+    if (ids[id] == kNone) {
+      ids[id] = static_cast<std::uint32_t>(out.size());
+      out.push_back(regions[id]);
+    }
+  };
+  for (std::uint32_t id = 0; id < t_.size(); ++id)
+    if (parent_t_[id] == id && t_[id].state == kOpen) keep(new_t, nt, t_, id);
+  for (std::uint32_t id = 0; id < m_.size(); ++id)
+    if (parent_m_[id] == id && m_[id].state == kOpen) keep(new_m, nm, m_, id);
+  for (const Pair& p : pairs_) {
+    keep(new_t, nt, t_, p.t);
+    keep(new_m, nm, m_, p.m);
+  }
+  // The regions with a live anchor: those kept so far (a region kept only as an anchor needs none).
+  const std::size_t with_anchor_t = nt.size(), with_anchor_m = nm.size();
+  std::vector<std::uint32_t> old_t(with_anchor_t), old_m(with_anchor_m);
+  for (std::uint32_t id = 0; id < t_.size(); ++id)
+    if (new_t[id] != kNone) old_t[new_t[id]] = id;
+  for (std::uint32_t id = 0; id < m_.size(); ++id)
+    if (new_m[id] != kNone) old_m[new_m[id]] = id;
+  for (std::size_t i = 0; i < with_anchor_t; ++i) keep(new_m, nm, m_, find_region(parent_m_, t_[old_t[i]].anchor));
+  for (std::size_t i = 0; i < with_anchor_m; ++i) keep(new_t, nt, t_, find_region(parent_t_, m_[old_m[i]].anchor));
+  for (std::size_t i = 0; i < with_anchor_t; ++i) nt[i].anchor = new_m[find_region(parent_m_, t_[old_t[i]].anchor)];
+  for (std::size_t i = 0; i < with_anchor_m; ++i) nm[i].anchor = new_t[find_region(parent_t_, m_[old_m[i]].anchor)];
+  for (std::size_t i = with_anchor_t; i < nt.size(); ++i) nt[i].anchor = kNone;
+  for (std::size_t i = with_anchor_m; i < nm.size(); ++i) nm[i].anchor = kNone;
+  for (Pair& p : pairs_) {
+    p.t = new_t[p.t];
+    p.m = new_m[p.m];
+  }
+  for (std::uint32_t& id : lower_t_) id = new_t[find_region(parent_t_, id)];
+  for (std::uint32_t& id : lower_m_) id = new_m[find_region(parent_m_, id)];
+  t_ = std::move(nt);
+  m_ = std::move(nm);
+  parent_t_.resize(t_.size());
+  parent_m_.resize(m_.size());
+  for (std::uint32_t id = 0; id < t_.size(); ++id) parent_t_[id] = id;
+  for (std::uint32_t id = 0; id < m_.size(); ++id) parent_m_[id] = id;
+}
+
+std::uint64_t PartitionCompare::bytes() const noexcept {
+  return 4 * (slots_t_.size() + slots_m_.size() + lower_t_.size() + lower_m_.size() + root_t_.size() + root_m_.size()) +
+         (sizeof(Region) + 4) * (t_.capacity() + m_.capacity()) + sizeof(Pair) * pairs_.capacity();
+}
+
+std::string PartitionCompare::text() const {
+  return global_regions_text(true_regions_, black_, mesh_regions_, split_, merged_);
+}
+
+std::string global_regions_text(std::uint64_t true_regions, std::uint64_t black, std::uint64_t mesh_regions,
+                                std::uint64_t split, std::uint64_t merged) {
+  const bool ok = split == 0 && merged == 0;
+  return fmt::format("; globally {} true regions ({} of {{F >= t}}, {} of {{F < t}}) vs {} mesh regions{}",
+                     group_digits(true_regions), group_digits(black), group_digits(true_regions - black),
+                     group_digits(mesh_regions),
+                     ok ? std::string()
+                        : fmt::format(", {} sample points in a region the mesh splits, {} in one it merges",
+                                      group_digits(split), group_digits(merged)));
+}
+
 void CellTally::add(CellTally&& o, std::size_t cap) {
   crossed += o.crossed;
   analyzed += o.analyzed;
@@ -139,6 +431,17 @@ void CellTally::add(CellTally&& o, std::size_t cap) {
     if (topology_cells.size() < cap) topology_cells.push_back(std::move(c));
   for (OffendingCell& c : o.partition_cells)
     if (partition_cells.size() < cap) partition_cells.push_back(std::move(c));
+  // A chunk that the previous slab began lists no more than the whole volume's chunk would.
+  for (auto& [chunk, c] : o.listed) {
+    if (chunk != chunk_) {
+      chunk_ = chunk;
+      chunk_listed_ = 0;
+    }
+    if (chunk_listed_ >= cap) continue;
+    ++chunk_listed_;
+    auto& list = c.check == "topology" ? topology_cells : partition_cells;
+    if (list.size() < cap) list.push_back(std::move(c));
+  }
   partitions_agree = partitions_agree && o.partitions_agree;
 }
 
@@ -213,14 +516,18 @@ std::vector<ChunkResult> compare_cells(const SampleGrid& grid, const WorkMesh& m
   const std::uint64_t first_cell = grid.cell_index(0, 0, k0);
   const std::uint64_t cell_count = grid.cell_index(0, 0, k1) - first_cell;
   constexpr std::size_t grain = 1 << 14;
-  const std::size_t chunks = chunk_count(cell_count, grain);
+  // Chunks lie where the whole volume's lie (each lists its first offending cells), so that a
+  // slab's chunks are parts of the whole's and their lists can be cut to the whole's.
+  const std::uint64_t lead = first_cell % grain;
+  const std::size_t chunks = chunk_count(cell_count + lead, grain);
   std::vector<ChunkResult> results(chunks);
   const std::size_t list_cap = options.max_listed_cells;
 
-  parallel_chunks(cell_count, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+  parallel_chunks(cell_count + lead, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     ChunkResult& r = results[chunk];
-    begin += first_cell;
-    end += first_cell;
+    r.global_chunk = (first_cell - lead) / grain + chunk;
+    begin = std::max<std::size_t>(begin, lead) + first_cell - lead;
+    end += first_cell - lead;
     PieceScratch scratch;
     auto it = std::lower_bound(cells.cells.begin(), cells.cells.end(), static_cast<std::uint64_t>(begin));
     for (std::uint64_t cell = begin; cell < end; ++cell) {
@@ -300,12 +607,17 @@ CellTally tally_of(std::vector<ChunkResult>& results, std::size_t cap, bool keep
     total.mesh_l += r.mesh_l;
     total.mesh_chi += r.mesh_chi;
     for (OffendingCell& o : r.offending) {
+      if (keep_codes) {
+        total.listed.emplace_back(r.global_chunk, std::move(o));
+        continue;
+      }
       auto& list = o.check == "topology" ? total.topology_cells : total.partition_cells;
       if (list.size() < cap) list.push_back(std::move(o));
     }
     for (const CellRecord& rec : r.records) {
       total.partitions_agree = total.partitions_agree && rec.truth == rec.mesh;
       if (keep_codes && rec.truth != 0) total.codes.emplace_back(rec.cell, rec.truth);
+      if (keep_codes && rec.mesh != 0) total.mesh_codes.emplace_back(rec.cell, rec.mesh);
     }
   }
   return total;
@@ -406,12 +718,7 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
       else if (mesh_to_truth[m] != t) ++merged;
     }
     global_ok = split == 0 && merged == 0;
-    global = fmt::format("; globally {} true regions ({} of {{F >= t}}, {} of {{F < t}}) vs {} mesh regions{}",
-                         group_digits(true_regions), group_digits(black_regions),
-                         group_digits(true_regions - black_regions), group_digits(mesh_regions),
-                         global_ok ? std::string()
-                                   : fmt::format(", {} sample points in a region the mesh splits, {} in one it merges",
-                                                 group_digits(split), group_digits(merged)));
+    global = global_regions_text(true_regions, black_regions, mesh_regions, split, merged);
   } else {
     global = kGlobalPartitionSkipped;
   }

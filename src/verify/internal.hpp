@@ -501,6 +501,58 @@ class LayerRegions {
   std::vector<std::uint32_t> upper_of_, carried_;
 };
 
+// The two global partitions compared a cell layer at a time, for a mesh whose cells do not all
+// join corners as the truth does (cell_checks.cpp). It gives check_cells' numbers without its
+// 16 bytes per sample point: each partition is a union-find over the two point layers of the
+// current cell layer whose sets stand for regions; a region records its first sample point (the
+// one check_cells meets first) and the other partition's region of that point (its anchor), and
+// every sample point is counted once into the pair (its true region, its mesh region). A point
+// is in a region the mesh splits when its pair's mesh region is not its true region's anchor,
+// in one it merges when its pair's true region is not its mesh region's anchor. A pair is
+// settled as soon as regions that can no longer grow decide it, and then forgotten; what is
+// held besides the two layers is the regions still open, the pairs not yet settled and the
+// regions they name.
+class PartitionCompare {
+ public:
+  using Codes = std::vector<std::pair<std::uint64_t, std::uint32_t>>;
+  explicit PartitionCompare(const Index3& dims);
+  // Cell layers [k0, k1), after every layer below k0; `truth` and `mesh` hold (cell, packed
+  // corner partition) in cell order for the cells of those layers whose partition is not 0.
+  void add(const SampleGrid& grid, const Codes& truth, const Codes& mesh, std::int64_t k0, std::int64_t k1);
+  // The partition summary's global part and its verdict, after the last layer.
+  std::string text() const;
+  bool agree() const noexcept { return split_ == 0 && merged_ == 0; }
+  // What it holds now, in bytes.
+  std::uint64_t bytes() const noexcept;
+
+  struct Region {
+    std::uint64_t first;  // the region's first sample point
+    std::uint32_t anchor;  // the other partition's region of that point
+    std::uint8_t state;    // kClosed, kOpen, or (within a layer) kPending
+    std::uint8_t black;
+  };
+  struct Pair {
+    std::uint32_t t, m;
+    std::uint8_t split_settled, merged_settled;
+    std::uint64_t count;
+  };
+
+ private:
+  void layer(const SampleGrid& grid, const Codes& truth, std::size_t& rt, const Codes& mesh, std::size_t& rm,
+             std::int64_t k);
+  void settle(bool last);
+  Index3 dims_;
+  std::uint64_t points_ = 0, true_regions_ = 0, black_ = 0, mesh_regions_ = 0, split_ = 0, merged_ = 0;
+  std::uint64_t split_agree_ = 0, merged_agree_ = 0;
+  bool started_ = false;
+  DisjointSets slots_t_, slots_m_;
+  std::vector<std::uint32_t> lower_t_, lower_m_;      // the region of each point of the lower layer
+  std::vector<std::uint32_t> root_t_, root_m_;        // a slot root's region within a layer
+  std::vector<Region> t_, m_;                         // the regions, by id
+  std::vector<std::uint32_t> parent_t_, parent_m_;    // their union-find
+  std::vector<Pair> pairs_;
+};
+
 // What the partition and topology checks counted over cell layers [k0, k1).
 struct CellTally {
   std::uint64_t crossed = 0, analyzed = 0, topology_failed = 0, partition_failed = 0;
@@ -509,6 +561,11 @@ struct CellTally {
   std::vector<OffendingCell> topology_cells, partition_cells;  // the first max_listed_cells of each
   bool partitions_agree = true;
   std::vector<std::pair<std::uint64_t, std::uint32_t>> codes;  // (cell, truth) for LayerRegions
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> mesh_codes;  // (cell, mesh) for PartitionCompare
+  // A slab's offending cells by the whole volume's chunk of cells they are in (each chunk lists
+  // its first max_listed_cells), which add() cuts as the whole volume's chunks are cut.
+  std::vector<std::pair<std::uint64_t, OffendingCell>> listed;
+  std::uint64_t chunk_ = ~std::uint64_t{0}, chunk_listed_ = 0;
   void add(CellTally&& o, std::size_t cap);
 };
 CellTally tally_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
@@ -519,6 +576,9 @@ void report_cells(CellTally&& tally, const std::string& global, bool global_ok, 
                   VerifyReport& report);
 // The partition summary's global part when every cell agrees ("; globally ...").
 std::string agreeing_regions_text(const LayerRegions& regions);
+// The global part of the partition summary from the two partitions' counts.
+std::string global_regions_text(std::uint64_t true_regions, std::uint64_t black, std::uint64_t mesh_regions,
+                                std::uint64_t split, std::uint64_t merged);
 inline constexpr std::uint64_t kGlobalPartitionLimit = std::uint64_t{1} << 31;
 inline constexpr const char* kGlobalPartitionSkipped = "; global union-find skipped (more than 2^31 sample points)";
 // geometry (geometry.cpp).
@@ -591,30 +651,27 @@ struct SlabLoader {
     return read(k0, k1, buffer);
   }
 };
-// What verify_streamed returns when the mesh needs the in-memory checks (`why` says which part).
-using WholeMeshFallback = std::function<VerifyReport(const char* why)>;
 // The checks of verify_mesh (options.closed false, options validated, poll active) a slab of
 // cell layers at a time within `limit` bytes of working memory; the report verify_mesh gives.
 // Error(too_large) naming the minimum when one cell layer does not fit.
 VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load, double iso, const Mesh& mesh,
-                             const VerifyOptions& options, int threads, std::uint64_t limit, ProgressPoll& poll,
-                             const WholeMeshFallback& fallback);
+                             const VerifyOptions& options, int threads, std::uint64_t limit, ProgressPoll& poll);
 // verify_streamed of a mesh read in passes (VerifyMeshPasses) and spilled to a temporary file
 // in slab buckets instead of held: options.memory_limit (less mesh.held_elsewhere) counts the
-// z per vertex, the buckets' buffers and one slab; `whole_mesh` runs the in-memory checks (called only when they fit the limit).
+// z per vertex, the buckets' buffers and one slab.
 VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, double iso,
                             const VerifyMeshPasses& mesh, const VerifyOptions& options, int threads,
-                            ProgressPoll& poll,
-                            const std::function<VerifyReport(const char* why, const Mesh& mesh)>& whole_mesh);
+                            ProgressPoll& poll);
 // Tests: the bytes the last verify_spilled wrote to its spill file (0 before it spilled).
 std::uint64_t& spilled_bytes() noexcept;
 // Tests: a disk that is full past this many bytes of spill file (0: the real disk).
 std::uint64_t& spill_capacity() noexcept;
 // Tests: stream with this many cell layers per slab, whatever the limit (0: by the limit).
 std::int64_t& forced_slab_layers() noexcept;
-// Tests: the slabs the last streamed run checked (0 when it fell back to the in-memory checks).
+// Tests: the slabs the last streamed run checked.
 std::int64_t& streamed_slabs() noexcept;
-// Tests: why the last streamed run fell back to the in-memory checks (nullptr when it did not).
+// Tests: why the last streamed run fell back to the in-memory checks; nullptr: every mesh streams
+// now, and the tests hold it to that.
 const char*& fallback_reason() noexcept;
 // require_finite on layers [first_layer, ...) of a volume of `dims`, naming the sample by its
 // place in the whole volume.

@@ -193,23 +193,8 @@ VerifyReport verify_mesh(const VolumeView& volume, double iso, const Mesh& mesh,
       slab.dims[2] = k1 - k0;
       return slab;
     };
-    auto in_memory = [&](const char*) {
-      VerifyOptions whole = options;
-      whole.progress = after(options.progress, poll.last());
-      const std::int64_t forced = std::exchange(verify_detail::forced_slab_layers(), 0);
-      struct Restore {
-        std::int64_t layers;
-        ~Restore() { verify_detail::forced_slab_layers() = layers; }
-      } restore{forced};
-      if (options.memory_limit != 0) {
-        const std::uint64_t needed =
-            verify_memory_estimate(volume.dims, mesh.positions.size(), mesh.triangles.size(), false);
-        if (needed > options.memory_limit) refuse(volume.dims, mesh.triangles.size(), needed, options.memory_limit);
-      }
-      return verify_mesh(volume, iso, mesh, whole);
-    };
-    VerifyReport report = verify_detail::verify_streamed(volume, load, iso, mesh, options, threads,
-                                                         options.memory_limit, poll, in_memory);
+    VerifyReport report =
+        verify_detail::verify_streamed(volume, load, iso, mesh, options, threads, options.memory_limit, poll);
     report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     progress(1.0, 1.0);
     return report;
@@ -300,10 +285,9 @@ VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& rea
   if (!poll.report(0.0)) poll.throw_if_stopped("verify");
   const int threads = verify_detail::resolve_threads(options.threads);
   const verify_detail::SlabLoader load = copying_loader(geometry, read);
-  auto fallback = [&](const char*) { return in_memory(poll.last()); };
   VerifyReport report = verify_detail::verify_streamed(geometry, load, iso, mesh, options, threads,
                                                        options.memory_limit == 0 ? ~std::uint64_t{0} : options.memory_limit,
-                                                       poll, fallback);
+                                                       poll);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!poll.report(1.0)) poll.throw_if_stopped("verify");
   return report;
@@ -325,20 +309,7 @@ VerifyReport verify_mesh(const VolumeView& geometry, const VerifySlabReader& rea
   if (!poll.report(0.0)) poll.throw_if_stopped("verify");
   const int threads = verify_detail::resolve_threads(options.threads);
   const verify_detail::SlabLoader load = copying_loader(geometry, read);
-  // The in-memory checks of the whole mesh (verify_spilled has checked that they fit).
-  auto whole_mesh = [&](const char*, const Mesh& whole) {
-    VerifyOptions rest = options;
-    rest.memory_limit = 0;
-    rest.progress = after(options.progress, poll.last());
-    const std::int64_t forced = std::exchange(verify_detail::forced_slab_layers(), 0);
-    struct Restore {
-      std::int64_t layers;
-      ~Restore() { verify_detail::forced_slab_layers() = layers; }
-    } restore{forced};
-    return verify_mesh(geometry, read, iso, whole, rest);
-  };
-  VerifyReport report = verify_detail::verify_spilled(
-      geometry, load, iso, mesh, options, threads, poll, whole_mesh);
+  VerifyReport report = verify_detail::verify_spilled(geometry, load, iso, mesh, options, threads, poll);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!poll.report(1.0)) poll.throw_if_stopped("verify");
   return report;

@@ -18,16 +18,19 @@
 // its layers, and the counts add up to the grid's. The slabs already checked cell by cell are
 // checked again that way.
 //
-// Two cases need the whole mesh at once, and are checked in memory (when that fits the
-// limit; Error(too_large) naming the need otherwise): a triangle spanning more than
-// kMaxExtent layers (no extractor makes one) and a mesh whose cells disagree with the truth's
-// partition (the comparison of two global partitions is 16 bytes per sample point).
+// No mesh needs the whole of it at once. A triangle spanning more than kMaxExtent layers (no
+// extractor makes one, a broken mesh may) is in every slab its z range meets, as any triangle
+// is, with its vertices; the slabs are sized with it in each of those slabs. A mesh whose cells
+// disagree with the truth's partition has the two global partitions compared a cell layer at a
+// time (PartitionCompare: the regions still open and the pairs of regions not yet settled, not
+// check_cells' 16 bytes per sample point), from the first slab on once a slab finds such a cell.
 //
 // A mesh larger than memory (verify_spilled, VerifyMeshPasses) is not held: a first pass over
 // it keeps each vertex's index-space z (4 bytes per vertex) and histograms each triangle's
 // layer range, which sizes the slabs as the held mesh's would be sized; a second pass writes
 // each slab's triangles and candidate vertices (16 bytes each, in input order) to its bucket
-// of an unnamed spill file; each slab reads its bucket back and selects exactly the triangles
+// of an unnamed spill file (a vertex of a long triangle is a candidate of every slab that
+// triangle is in: the first pass keeps the z range of such vertices' long triangles); each slab reads its bucket back and selects exactly the triangles
 // and vertices the held mesh's slab would, so every check sees the same slab meshes.
 #include <fcntl.h>
 #include <sys/statvfs.h>
@@ -42,6 +45,7 @@
 #include <limits>
 #include <optional>
 #include <system_error>
+#include <unordered_map>
 
 #include <fmt/format.h>
 
@@ -82,13 +86,44 @@ struct Plan {
     for (std::size_t t = 0; t < nt; ++t) {
       poll_progress(t);
       const Triangle& tri = mesh.triangles[t];
-      const float lo = std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), hi = std::max({z[tri[0]], z[tri[1]], z[tri[2]]});
-      if (static_cast<double>(hi) - static_cast<double>(lo) > kMaxExtent) too_long = true;
-      ++triangles_at[static_cast<std::size_t>(layer_of(lo))];
+      add_triangle(std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), std::max({z[tri[0]], z[tri[1]], z[tri[2]]}));
     }
     for (std::size_t v = 0; v < nv; ++v) ++vertices_at[static_cast<std::size_t>(layer_of(z[v]))];
+    finish();
     // Held for the whole run: the z per vertex and the map to a slab's vertices.
     persistent = 8 * static_cast<std::uint64_t>(nv) + 16 * static_cast<std::uint64_t>(nz);
+  }
+  // A triangle of z range [lo, hi], counted at its lowest layer; a long one also by its layers.
+  void add_triangle(float lo, float hi) {
+    ++triangles_at[static_cast<std::size_t>(layer_of(lo))];
+    if (static_cast<double>(hi) - static_cast<double>(lo) <= kMaxExtent) return;
+    too_long = true;
+    if (long_from.empty()) {
+      long_from.assign(static_cast<std::size_t>(nz) + 1, 0);
+      long_to.assign(static_cast<std::size_t>(nz) + 1, 0);
+    }
+    ++long_from[static_cast<std::size_t>(layer_of(lo)) + 1];
+    ++long_to[static_cast<std::size_t>(layer_of(hi)) + 1];
+  }
+  // After the last add_triangle: the long triangles' layer counts as prefix sums.
+  void finish() {
+    for (std::size_t k = 1; k < long_from.size(); ++k) {
+      long_from[k] += long_from[k - 1];
+      long_to[k] += long_to[k - 1];
+    }
+  }
+  // The long triangles that meet cell layers [a, b) but are counted at a lower layer: those a
+  // slab holds beyond its layers' counts (with their three vertices).
+  std::uint64_t long_below(std::int64_t a) const {
+    if (long_from.empty() || a <= 0) return 0;
+    const auto at = static_cast<std::size_t>(std::min(a, nz));
+    return long_from[at] - long_to[at];
+  }
+  // The long triangles counted at layers [a, b): their far vertices come with them.
+  std::uint64_t long_from_within(std::int64_t a, std::int64_t b) const {
+    if (long_from.empty()) return 0;
+    auto at = [&](std::int64_t k) { return long_from[static_cast<std::size_t>(std::clamp<std::int64_t>(k, 0, nz))]; };
+    return at(b) - at(a);
   }
   std::int64_t layer_of(double x) const {
     return static_cast<std::int64_t>(std::clamp(std::floor(x), 0.0, static_cast<double>(nz - 2)));
@@ -109,8 +144,10 @@ struct Plan {
   // mark and up to 8 for the map of input indices.
   std::uint64_t need(std::int64_t k0, std::int64_t k1) const {
     const auto [p0, p1] = loaded(k0, k1);
-    const std::uint64_t sub_t = sum(triangles_at, k0 - kGhost - 3, k1 + kGhost + 1);
-    const std::uint64_t sub_v = sum(vertices_at, k0 - kGhost - 3, k1 + kGhost + 3);
+    const std::uint64_t reaching = long_below(k0 - kGhost - 3);
+    const std::uint64_t sub_t = sum(triangles_at, k0 - kGhost - 3, k1 + kGhost + 1) + reaching;
+    const std::uint64_t sub_v = sum(vertices_at, k0 - kGhost - 3, k1 + kGhost + 3) +
+                                3 * (reaching + long_from_within(k0 - kGhost - 3, k1 + kGhost + 1));
     const std::uint64_t layer = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]);
     const std::uint64_t samples = copies ? static_cast<std::uint64_t>(p1 - p0) * layer * sample_size : 0;
     const std::uint64_t bucket = spilled ? 16 * sub_t + 28 * sub_v : 0;
@@ -130,6 +167,8 @@ struct Plan {
   bool copies;
   std::vector<float> z;
   std::vector<std::uint64_t> triangles_at, vertices_at;
+  // Long triangles (more than kMaxExtent layers) with lowest / highest layer below each layer.
+  std::vector<std::uint64_t> long_from, long_to;
   std::uint64_t persistent = 0;
   bool too_long = false;
   bool spilled = false;
@@ -173,8 +212,7 @@ using SelectSlab = std::function<void(std::size_t s, std::int64_t k0, std::int64
 
 VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, double iso, std::size_t nv,
                          std::size_t nt, const Plan& plan, const Slabs& slabs, const VerifyOptions& options,
-                         int threads, ProgressPoll& poll, const std::function<VerifyReport(const char*)>& fallback,
-                         const SelectSlab& select);
+                         int threads, ProgressPoll& poll, std::uint64_t limit, const SelectSlab& select);
 
 }  // namespace
 
@@ -194,14 +232,8 @@ const char*& fallback_reason() noexcept {
 }
 
 VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load, double iso, const Mesh& mesh,
-                             const VerifyOptions& options, int threads, std::uint64_t limit, ProgressPoll& poll,
-                             const WholeMeshFallback& whole_mesh) {
+                             const VerifyOptions& options, int threads, std::uint64_t limit, ProgressPoll& poll) {
   fallback_reason() = nullptr;
-  auto fallback = [&](const char* why) {
-    streamed_slabs() = 0;
-    fallback_reason() = why;
-    return whole_mesh(why);
-  };
   const Index3& d = geometry.dims;
   const std::int64_t nz = d[2];
   const std::size_t nv = mesh.positions.size(), nt = mesh.triangles.size();
@@ -234,7 +266,6 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
   }
 
   Plan plan(geometry, mesh, options, load.copies);
-  if (plan.too_long) return fallback("a triangle spans more than two cell layers");
   const std::vector<float>& z = plan.z;
   const Slabs slabs = plan_slabs(plan, limit, [&](std::uint64_t minimum) {
     throw Error(ErrorCode::too_large, "verify",
@@ -270,20 +301,21 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
       out.owned[i] = layer >= k0 && layer < k1 ? 1 : 0;
     }
   };
-  return check_slabs(geometry, load, iso, nv, nt, plan, slabs, options, threads, poll, whole_mesh, select);
+  return check_slabs(geometry, load, iso, nv, nt, plan, slabs, options, threads, poll, limit, select);
 }
 
 namespace {
 
 VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, double iso, std::size_t nv,
                          std::size_t nt, const Plan& plan, const Slabs& slabs, const VerifyOptions& options,
-                         int threads, ProgressPoll& poll, const std::function<VerifyReport(const char*)>& whole_mesh,
-                         const SelectSlab& select) {
-  auto fallback = [&](const char* why) {
-    streamed_slabs() = 0;
-    fallback_reason() = why;
-    return whole_mesh(why);
-  };
+                         int threads, ProgressPoll& poll, std::uint64_t limit, const SelectSlab& select) {
+  // What the limit leaves beside the largest slab for comparing the partitions (0: no limit).
+  std::uint64_t partition_bytes_limit = 0;
+  if (limit != ~std::uint64_t{0} && forced_slab_layers() == 0) {
+    std::uint64_t largest = 0;
+    for (const auto& [k0, k1] : slabs) largest = std::max(largest, plan.need(k0, k1));
+    partition_bytes_limit = std::max<std::uint64_t>(1, limit - std::min(limit, largest));
+  }
   const Index3& d = geometry.dims;
   const std::int64_t nz = d[2];
   const std::size_t sample_size = scalar_size(geometry.type);
@@ -302,19 +334,31 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
   const bool global_partition = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]) *
                                     static_cast<std::uint64_t>(d[2]) <
                                 kGlobalPartitionLimit;
+  // The regions are counted on one partition while every cell agrees; once a slab finds a cell
+  // that does not, the two partitions are compared from the first slab on (PartitionCompare).
+  bool compare = always_full_partition_union_find();
   std::optional<LayerRegions> regions;
-  if (!options.subset && global_partition) regions.emplace(d);
+  std::optional<PartitionCompare> compared;
+  auto start_partitions = [&] {
+    regions.reset();
+    compared.reset();
+    if (options.subset || !global_partition) return;
+    if (compare) compared.emplace(d);
+    else regions.emplace(d);
+  };
+  start_partitions();
+  bool restarted = false;
 
   std::vector<std::byte> buffer;
   for (std::size_t s = 0; s < slabs.size(); ++s) {
-    if (s == 0 && box_pairs) {
+    if (s == 0 && restarted) {
       hygiene = {};
       crossings = {};
       cell_tally = {};
       sizes = {};
       geometry_tally = {};
       pairs = {};
-      if (regions) regions.emplace(d);
+      start_partitions();
     }
     const auto [k0, k1] = slabs[s];
     const bool last = k1 == cell_layers;
@@ -356,10 +400,26 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
       crossings.add(tally_crossings(grid, work, threads, k0, point_end));
       CellTally t = tally_cells(grid, work, cells, options, threads, k0, k1);
       // (Past 2^31 sample points the global comparison is skipped either way.)
-      if ((!t.partitions_agree || always_full_partition_union_find()) && global_partition)
-        return fallback("the mesh's cells disagree with the truth's partition");
+      if (!t.partitions_agree && !compare && global_partition) {
+        // This slab's cells disagree with the truth: start again, comparing the partitions.
+        compare = true;
+        restarted = true;
+        s = std::numeric_limits<std::size_t>::max();  // the loop's ++s makes it 0
+        continue;
+      }
       if (regions) regions->add(grid, t.codes, k0, k1);
+      if (compared) {
+        compared->add(grid, t.codes, t.mesh_codes, k0, k1);
+        if (partition_bytes_limit != 0 && compared->bytes() > partition_bytes_limit)
+          throw Error(ErrorCode::too_large, "verify",
+                      fmt::format("comparing the mesh's partition of the sample points with the truth's holds {} "
+                                  "after cell layer {} (the regions still open and the pairs of regions not yet "
+                                  "settled), over the {} the limit leaves for it",
+                                  byte_size_text(compared->bytes()), k1 - 1, byte_size_text(partition_bytes_limit)),
+                      "raise --memory-limit");
+      }
       t.codes.clear();
+      t.mesh_codes.clear();
       cell_tally.add(std::move(t), options.max_listed_cells);
       if (options.check_geometry)
         geometry_tally.add(tally_geometry(grid, work, cells, threads, options.max_displacement, k0, point_end));
@@ -370,6 +430,7 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
       if (!box_pairs && !found.by_cell) {
         // This slab's triangles cannot be searched cell by cell: start again on boxes.
         box_pairs = true;
+        restarted = true;
         s = std::numeric_limits<std::size_t>::max();  // the loop's ++s makes it 0
         continue;
       }
@@ -397,8 +458,10 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
   const std::size_t hygiene_checks = report.checks.size();
   if (!options.subset) {
     report_crossings(crossings, report);
-    report_cells(std::move(cell_tally), regions ? agreeing_regions_text(*regions) : kGlobalPartitionSkipped, true,
-                 options, report);
+    const std::string global = regions    ? agreeing_regions_text(*regions)
+                               : compared ? compared->text()
+                                          : std::string(kGlobalPartitionSkipped);
+    report_cells(std::move(cell_tally), global, !compared || compared->agree(), options, report);
   }
   const SampleGrid dims_only(geometry, iso);
   report_cell_sizes(dims_only, sizes, options, report);
@@ -558,8 +621,7 @@ std::string spill_directory(const VerifyMeshPasses& mesh) {
 
 VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, double iso,
                             const VerifyMeshPasses& passes, const VerifyOptions& options, int threads,
-                            ProgressPoll& poll,
-                            const std::function<VerifyReport(const char* why, const Mesh& mesh)>& whole_mesh) {
+                            ProgressPoll& poll) {
   fallback_reason() = nullptr;
   spilled_bytes() = 0;
   const Index3& d = geometry.dims;
@@ -616,10 +678,16 @@ VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, 
     }
     seen_vertices = first + n;
   };
+  // The z range of the long triangles at each of their vertices.
+  std::unordered_map<std::uint32_t, std::pair<float, float>> long_reach;
   auto count_triangle = [&](const Triangle& tri) {
     const float tlo = std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), thi = std::max({z[tri[0]], z[tri[1]], z[tri[2]]});
-    if (static_cast<double>(thi) - static_cast<double>(tlo) > kMaxExtent) plan.too_long = true;
-    ++plan.triangles_at[static_cast<std::size_t>(plan.layer_of(tlo))];
+    plan.add_triangle(tlo, thi);
+    if (static_cast<double>(thi) - static_cast<double>(tlo) > kMaxExtent)
+      for (std::uint32_t v : tri) {
+        const auto [it, fresh] = long_reach.try_emplace(v, tlo, thi);
+        if (!fresh) it->second = {std::min(it->second.first, tlo), std::max(it->second.second, thi)};
+      }
     ++lowest_at[static_cast<std::size_t>(std::ceil(tlo))];
     ++highest_at[static_cast<std::size_t>(std::floor(thi))];
   };
@@ -668,23 +736,9 @@ VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, 
                 });
   }
 
-  // The in-memory checks, when they fit: the whole volume, the whole mesh as read and their
-  // checks, with the z still held.
-  const std::uint64_t whole_need = 4 * nv + geometry.sample_count() * scalar_size(geometry.type) +
-                                   passes.whole_vertex_bytes * nv + 12 * nt +
-                                   verify_memory_estimate(d, nv, nt, false);
-  auto fallback = [&](const char* why) {
-    streamed_slabs() = 0;
-    fallback_reason() = why;
-    if (limited && whole_need > limit)
-      throw Error(ErrorCode::too_large, passes.name,
-                  fmt::format("{}: the checks need the whole mesh and volume in memory, about {}, over the limit of {}",
-                              why, size_text(whole_need + held), limit_text),
-                  fmt::format("a limit of at least {} would do", size_text(whole_need + held)));
-    const Mesh mesh = passes.read_whole();
-    return whole_mesh(why, mesh);
-  };
-  if (plan.too_long) return fallback("a triangle spans more than two cell layers");
+  plan.finish();
+  // The long triangles' vertices' ranges, held for the run (a hash node each).
+  plan.persistent += 48 * static_cast<std::uint64_t>(long_reach.size());
 
   const Slabs slabs = plan_slabs(plan, limit, [&](std::uint64_t minimum) {
     refuse(minimum, minimum - plan.persistent, "a limit of at least {} would do");
@@ -712,10 +766,21 @@ VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, 
   // per layer (max z >= lo exactly when floor(max z) >= lo, lo being whole; min z <= hi when
   // ceil(min z) <= hi).
   std::vector<std::uint64_t> vertex_count(slab_count), triangle_count(slab_count);
+  // A vertex is a candidate of the slabs within the margin of its z, and of every slab one of its
+  // long triangles is in (those slabs and the first ones overlap: both hold the slab of its z).
+  auto candidate_slabs = [&](std::uint64_t v) {
+    const double zv = static_cast<double>(z[v]);
+    std::pair<std::size_t, std::size_t> range = slab_range(zv, zv, kCandidateMargin);
+    if (!long_reach.empty())
+      if (const auto it = long_reach.find(static_cast<std::uint32_t>(v)); it != long_reach.end()) {
+        const auto reach = slab_range(static_cast<double>(it->second.first), static_cast<double>(it->second.second), 0.0);
+        range = {std::min(range.first, reach.first), std::max(range.second, reach.second)};
+      }
+    return range;
+  };
   for (std::uint64_t v = 0; v < nv; ++v) {
     poll_progress(static_cast<std::size_t>(v));
-    const double zv = static_cast<double>(z[v]);
-    const auto [s0, s1] = slab_range(zv, zv, kCandidateMargin);
+    const auto [s0, s1] = candidate_slabs(v);
     for (std::size_t s = s0; s < s1; ++s) ++vertex_count[s];
   }
   std::vector<std::uint64_t> below(static_cast<std::size_t>(nz) + 1), above(static_cast<std::size_t>(nz) + 1);
@@ -768,8 +833,7 @@ VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, 
         for (std::size_t i = 0; i < n; ++i) {
           const std::uint64_t v = first + i;
           poll_progress(static_cast<std::size_t>(v));
-          const double zv = static_cast<double>(z[v]);
-          const auto [s0, s1] = slab_range(zv, zv, kCandidateMargin);
+          const auto [s0, s1] = candidate_slabs(v);
           for (std::size_t s = s0; s < s1; ++s) put(vertex_buckets[s], VertexRecord{static_cast<std::uint32_t>(v), p[i]});
         }
         next_vertex = first + n;
@@ -855,7 +919,7 @@ VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, 
       out.sub.triangles.push_back({local[r.vertices[0]], local[r.vertices[1]], local[r.vertices[2]]});
   };
   return check_slabs(geometry, load, iso, static_cast<std::size_t>(nv), static_cast<std::size_t>(nt), plan, slabs,
-                     options, threads, poll, fallback, select);
+                     options, threads, poll, limit, select);
 }
 
 }  // namespace saddle::verify_detail
@@ -871,7 +935,7 @@ std::uint64_t verify_streaming_minimum(const VolumeView& geometry, const Mesh& m
     for (std::uint32_t v : t)
       if (v >= mesh.positions.size()) return whole;  // verify_mesh names the error
   const verify_detail::Plan plan(geometry, mesh, options, true);
-  return plan.too_long ? whole : std::min(whole, plan.minimum());
+  return std::min(whole, plan.minimum());
 }
 
 }  // namespace saddle

@@ -247,7 +247,9 @@ WorkMesh build_work_mesh(const SampleGrid& grid, const VolumeView& volume, const
   }
   work.index_pos.resize(next);
   work.info.resize(next);
-  const bool partial = !owned_input_triangle.empty();
+  // A slab's mesh (ownership given) owns only part of its vertices, even one without triangles
+  // (its unused vertices may lie in another slab's layers too).
+  const bool partial = !owned_input_triangle.empty() || own.cell_k0 != 0 || own.cell_k1 != Ownership::kAll;
   if (partial) {
     work.owned_vertex.resize(next);
     const std::int64_t top_cell = grid.dims()[2] - 2;

@@ -26,3 +26,5 @@ saddle_add_test(verify_spill_test spill_test.cpp test_mesher.cpp)
 saddle_add_test(verify_work_mesh_polls_test work_mesh_polls_test.cpp)
 # Streamed self-intersections on boxes: saddle's demo mesh (world frame), good and broken.
 saddle_add_test(verify_streaming_boxes_test streaming_boxes_test.cpp)
+# Broken meshes the slabs check whole: partitions that disagree, triangles across many layers.
+saddle_add_test(verify_streamed_broken_test streamed_broken_test.cpp test_mesher.cpp)

@@ -85,12 +85,13 @@ VolumeView geometry_of(const Volume& volume) {
 }
 
 // Spills `mesh` with 1 layer per slab, 3 (its faces handed out before its vertices) and all in
-// one, and expects the in-memory report each time.
+// one, and expects the in-memory report each time, from the slabs.
 void expect_same_reports(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
-                         const std::string& what, bool streams = true) {
+                         const std::string& what) {
   const std::string in_memory = full_report(verify_mesh(volume, iso, mesh, options));
   const SpillDirectory dir;
-  for (const std::int64_t layers : {std::int64_t{1}, std::int64_t{3}, volume.dims()[2]}) {
+  for (const std::int64_t layers : {std::int64_t{1}, std::int64_t{2}, std::int64_t{3}, std::int64_t{7},
+                                    volume.dims()[2]}) {
     {
       const bool faces_first = layers == 3;
       const ForcedSlabs forced(layers);
@@ -100,12 +101,9 @@ void expect_same_reports(const Volume& volume, double iso, const Mesh& mesh, con
                       options));
       EXPECT_EQ(spilled, in_memory) << what << ", " << layers << " layers per slab" << (faces_first ? ", faces first" : "");
       const std::int64_t cell_layers = volume.dims()[2] - 1;
-      if (streams) {
-        EXPECT_EQ(verify_detail::streamed_slabs(), (cell_layers + layers - 1) / layers) << what;
-        EXPECT_GE(verify_detail::spilled_bytes(), 16 * (mesh.positions.size() + mesh.triangles.size())) << what;
-      } else {
-        EXPECT_EQ(verify_detail::streamed_slabs(), 0) << what << ": expected the in-memory fallback";
-      }
+      EXPECT_EQ(verify_detail::streamed_slabs(), (cell_layers + layers - 1) / layers) << what;
+      EXPECT_EQ(verify_detail::fallback_reason(), nullptr) << what;
+      EXPECT_GE(verify_detail::spilled_bytes(), 16 * (mesh.positions.size() + mesh.triangles.size())) << what;
       EXPECT_TRUE(dir.empty()) << what;
     }
   }
@@ -135,14 +133,14 @@ TEST(SpilledVerify, FailingMeshesGiveTheInMemoryReport) {
     for (std::size_t t = 0; t < flipped.triangles.size(); t += 40) std::swap(flipped.triangles[t][0], flipped.triangles[t][1]);
     const VerifyReport r = verify_mesh(v, iso, flipped);
     EXPECT_FALSE(r.find("orientation")->passed) << r.text();
-    expect_same_reports(v, iso, flipped, {}, "flipped triangles", r.find("partition")->passed);
+    expect_same_reports(v, iso, flipped, {}, "flipped triangles");
   }
   {
     Mesh hole = good;
     hole.triangles.erase(hole.triangles.begin() + static_cast<std::ptrdiff_t>(hole.triangles.size() / 3));
     const VerifyReport r = verify_mesh(v, iso, hole);
     EXPECT_FALSE(r.find("holes")->passed) << r.text();
-    expect_same_reports(v, iso, hole, {}, "hole", false);
+    expect_same_reports(v, iso, hole, {}, "hole");
   }
   {
     Mesh duplicate = good;
@@ -153,11 +151,11 @@ TEST(SpilledVerify, FailingMeshesGiveTheInMemoryReport) {
     duplicate.triangles.push_back(duplicate.triangles[5]);
     const VerifyReport r = verify_mesh(v, iso, duplicate);
     EXPECT_FALSE(r.find("welded")->passed) << r.text();
-    expect_same_reports(v, iso, duplicate, {}, "duplicate vertex and triangle", r.find("partition")->passed);
+    expect_same_reports(v, iso, duplicate, {}, "duplicate vertex and triangle");
   }
 }
 
-TEST(SpilledVerify, ATriangleAcrossManyLayersIsCheckedInMemoryWithinTheLimit) {
+TEST(SpilledVerify, TrianglesAcrossManyLayersAreSpilledToEverySlabTheyMeet) {
   const Volume v = noise_volume({10, 10, 12}, 11);
   Mesh m = extract(v, 0.1);
   const auto base = static_cast<std::uint32_t>(m.positions.size());
@@ -165,27 +163,23 @@ TEST(SpilledVerify, ATriangleAcrossManyLayersIsCheckedInMemoryWithinTheLimit) {
   m.positions.push_back({1.4f, 1.2f, 9.5f});
   m.positions.push_back({1.6f, 1.5f, 5.5f});
   m.triangles.push_back({base, base + 1, base + 2});
-  expect_same_reports(v, 0.1, m, {}, "a long triangle", false);
-  EXPECT_STREQ(verify_detail::fallback_reason(), "a triangle spans more than two cell layers");
-  // Under a limit the in-memory checks do not fit: the need is named.
-  const SpillDirectory dir;
-  VerifyMeshPasses passes = passes_of(m, dir.path.string());
-  passes.name = "m.ply";
-  VerifyOptions tight;
-  // Room for the z and a slab of this small mesh, not for the whole mesh and its checks.
-  tight.memory_limit = (std::uint64_t{64} << 20) + 4 * m.positions.size() + 1024;
-  try {
-    verify_mesh(geometry_of(v), reader_of(v), 0.1, passes, tight);
-    ADD_FAILURE() << "expected Error(too_large)";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::too_large);
-    EXPECT_EQ(e.context(), "m.ply");
-    EXPECT_EQ(std::string(e.problem()).rfind("a triangle spans more than two cell layers: the checks need the whole "
-                                             "mesh and volume in memory, about ", 0),
-              0u)
-        << e.problem();
+  // And one joining the mesh's lowest vertex to its highest (their slabs are far apart).
+  std::uint32_t low = 0, high = 0;
+  for (std::uint32_t i = 0; i < base; ++i) {
+    if (m.positions[i][2] < m.positions[low][2]) low = i;
+    if (m.positions[i][2] > m.positions[high][2]) high = i;
   }
-  EXPECT_TRUE(dir.empty());
+  m.triangles.push_back({low, high, base + 2});
+  expect_same_reports(v, 0.1, m, {}, "long triangles");
+}
+
+TEST(SpilledVerify, AMeshWhoseCellsDisagreeIsComparedSlabBySlab) {
+  const Volume v = noise_volume({13, 12, 14}, 21);
+  expect_same_reports(v, 0.1, extract(v, 0.25), {}, "a mesh of another threshold");
+  const Mesh g = extract(v, 0.1);
+  Mesh unused;  // the good mesh's vertices, none used
+  for (const Vec3f& p : g.positions) unused.positions.push_back(p);
+  expect_same_reports(v, 0.1, unused, {}, "the mesh's vertices without triangles");
 }
 
 // The Error a call throws, or none.

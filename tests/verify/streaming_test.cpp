@@ -29,10 +29,9 @@ namespace saddle::test {
 namespace {
 
 // Streams `mesh` with 1 layer per slab, 2, 3, 7 and all layers in one, and expects the in-memory
-// report each time; `streams` says whether the mesh can be streamed (else it is the in-memory
-// fallback's report, which must be the same too).
+// report each time, from the slabs (no mesh needs the in-memory checks).
 void expect_same_reports(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
-                         const std::string& what, bool streams = true) {
+                         const std::string& what) {
   const std::string in_memory = full_report(verify_mesh(volume, iso, mesh, options));
   for (const std::int64_t layers : {std::int64_t{1}, std::int64_t{2}, std::int64_t{3}, std::int64_t{7},
                                     volume.dims()[2]}) {
@@ -41,15 +40,9 @@ void expect_same_reports(const Volume& volume, double iso, const Mesh& mesh, con
     const std::string streamed = full_report(verify_mesh(volume, iso, mesh, options));
     EXPECT_EQ(streamed, in_memory) << what << ", " << layers << " layers per slab";
     const std::int64_t cell_layers = volume.dims()[2] - 1;
-    if (streams)
-      EXPECT_EQ(verify_detail::streamed_slabs(), (cell_layers + layers - 1) / layers)
-          << what << ", " << layers << ": "
-          << (verify_detail::fallback_reason() ? verify_detail::fallback_reason() : "no fallback");
-    else
-      EXPECT_EQ(verify_detail::streamed_slabs(), 0) << what << ": expected the in-memory fallback";
+    EXPECT_EQ(verify_detail::streamed_slabs(), (cell_layers + layers - 1) / layers) << what << ", " << layers;
+    EXPECT_EQ(verify_detail::fallback_reason(), nullptr) << what;
   }
-  std::printf("  %-50s %s\n", what.c_str(),
-              verify_detail::fallback_reason() ? verify_detail::fallback_reason() : "streamed");
 }
 
 TEST(StreamedVerify, ExtractedMeshesGiveTheInMemoryReport) {
@@ -77,8 +70,8 @@ TEST(StreamedVerify, ExtractedMeshesGiveTheInMemoryReport) {
     index.frame = Frame::index;
     index.normals = NormalDirection::toward_increasing;  // fails the normals check
     // Read as indices, the demo's world positions put its cells at odds with the truth's
-    // partition, which is compared in memory.
-    expect_same_reports(volume, iso, mesh, index, name + ", index frame, wrong normals", by_cell);
+    // partition, which the slabs compare a cell layer at a time.
+    expect_same_reports(volume, iso, mesh, index, name + ", index frame, wrong normals");
     VerifyOptions subset;
     subset.subset = true;
     subset.check_geometry = false;
@@ -112,7 +105,7 @@ TEST(StreamedVerify, FailingMeshesGiveTheInMemoryReport) {
     std::swap(flipped.triangles[flipped.triangles.size() / 2][0], flipped.triangles[flipped.triangles.size() / 2][1]);
     const VerifyReport r = verify_mesh(v, iso, flipped);
     EXPECT_FALSE(r.find("orientation")->passed) << r.text();
-    expect_same_reports(v, iso, flipped, {}, "flipped triangle", r.find("partition")->passed);
+    expect_same_reports(v, iso, flipped, {}, "flipped triangle");
   }
   {
     Mesh duplicate = good;
@@ -132,14 +125,14 @@ TEST(StreamedVerify, FailingMeshesGiveTheInMemoryReport) {
     repeated.triangles.push_back({repeated.triangles[7][0], repeated.triangles[7][0], repeated.triangles[7][1]});
     const VerifyReport r = verify_mesh(v, iso, repeated);
     EXPECT_FALSE(r.find("duplicate_triangles")->passed) << r.text();
-    expect_same_reports(v, iso, repeated, {}, "duplicate and degenerate triangles", r.find("partition")->passed);
+    expect_same_reports(v, iso, repeated, {}, "duplicate and degenerate triangles");
   }
   {
     Mesh hole = good;
     hole.triangles.erase(hole.triangles.begin() + static_cast<std::ptrdiff_t>(hole.triangles.size() / 3));
     const VerifyReport r = verify_mesh(v, iso, hole);
     EXPECT_FALSE(r.find("holes")->passed) << r.text();
-    expect_same_reports(v, iso, hole, {}, "hole", false);
+    expect_same_reports(v, iso, hole, {}, "hole");
   }
   {
     // Wrong topology: a face decided the other way in both its cells.
@@ -153,7 +146,7 @@ TEST(StreamedVerify, FailingMeshesGiveTheInMemoryReport) {
     const Mesh m = mesh_by_rule(cell, 0.0, wrong);
     const VerifyReport r = verify_mesh(cell, 0.0, m);
     EXPECT_FALSE(r.passed()) << r.text();
-    expect_same_reports(cell, 0.0, m, {}, "wrong topology", r.find("partition")->passed);
+    expect_same_reports(cell, 0.0, m, {}, "wrong topology");
   }
 }
 
@@ -178,7 +171,7 @@ TEST(StreamedVerify, IntersectingTrianglesAreListedAsInMemory) {
   const VerifyCheck* self = r.find("self_intersections");
   ASSERT_NE(self, nullptr);
   EXPECT_FALSE(self->passed) << r.text();
-  expect_same_reports(v, 0.1, m, {}, "intersecting triangles", r.find("partition")->passed);
+  expect_same_reports(v, 0.1, m, {}, "intersecting triangles");
 }
 
 TEST(StreamedVerify, IntersectingPairsInManySlabsAreListedAsInMemory) {
