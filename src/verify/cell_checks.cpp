@@ -655,16 +655,21 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
     LayerRegions regions(d);
     regions.add(grid, codes, 0, d[2] - 1);
     global = agreeing_regions_text(regions);
+  } else if (points < kGlobalLimit && options.memory_limit != 0 &&
+             verify_memory_estimate(d, mesh.info.size(), mesh.triangles.size()) + 16 * points > options.memory_limit) {
+    // The two union-finds over every sample point do not fit the limit: the same numbers a cell
+    // layer at a time (as the streamed checks compare them).
+    PartitionCompare::Codes truth, mesh_codes;
+    for (const ChunkResult& r : results)
+      for (const CellRecord& rec : r.records) {
+        if (rec.truth != 0) truth.emplace_back(rec.cell, rec.truth);
+        if (rec.mesh != 0) mesh_codes.emplace_back(rec.cell, rec.mesh);
+      }
+    PartitionCompare compared(d);
+    compared.add(grid, truth, mesh_codes, 0, d[2] - 1);
+    global = compared.text();
+    global_ok = compared.agree();
   } else if (points < kGlobalLimit) {
-    if (options.memory_limit != 0) {
-      const std::uint64_t needed = verify_memory_estimate(d, mesh.info.size(), mesh.triangles.size()) + 16 * points;
-      if (needed > options.memory_limit)
-        throw Error(ErrorCode::too_large, "verify",
-                    fmt::format("the mesh's cells disagree with the truth; comparing the global partitions of {} sample "
-                                "points needs about {}, over the limit of {}",
-                                group_digits(points), byte_size_text(needed), byte_size_text(options.memory_limit)),
-                    fmt::format("a limit of at least {} would do", byte_size_text(needed)));
-    }
     DisjointSets truth_sets(points), mesh_sets(points);
     auto corner_point = [&](const Index3& c, std::size_t n) {
       return static_cast<std::uint32_t>(grid.point_index(c[0] + static_cast<std::int64_t>(n & 1),

@@ -58,6 +58,8 @@ add_dependencies(cli_verify_memory_test saddle_cli)
 # saddle verify --memory-limit in slabs: peak resident memory under the limit, the same report.
 saddle_add_test(cli_verify_stream_test cli_runner.cpp cli_verify_stream_test.cpp)
 add_dependencies(cli_verify_stream_test saddle_cli)
+saddle_add_test(cli_verify_broken_stream_test cli_runner.cpp cli_verify_broken_stream_test.cpp)
+add_dependencies(cli_verify_broken_stream_test saddle_cli)
 # verify --memory-limit and the mesh it holds whole: the refusal naming the mesh's size, and the
 # chunked mesh readers under a limit.
 saddle_add_test(cli_verify_mesh_limit_test cli_runner.cpp cli_verify_mesh_limit_test.cpp)

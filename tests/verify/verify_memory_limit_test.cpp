@@ -1,6 +1,7 @@
 // VerifyOptions::memory_limit: a limit at the estimate changes nothing in the report; one below
 // it is Error(too_large) before any check, naming the minimum; a mesh whose cells disagree with
-// the truth also needs the global comparison's 16 bytes per sample point within the limit.
+// the truth has its global partitions compared a cell layer at a time when the comparison's 16
+// bytes per sample point do not fit, with the same report.
 #include <random>
 #include <string>
 
@@ -64,24 +65,17 @@ TEST(VerifyMemoryLimit, ALimitBelowTheEstimateIsTooLargeNamingTheMinimum) {
   }
 }
 
-TEST(VerifyMemoryLimit, TheGlobalComparisonOfAFailingMeshMustFitToo) {
+TEST(VerifyMemoryLimit, TheGlobalComparisonOfAFailingMeshFitsTheEstimate) {
   const Volume v = noise_volume({24, 24, 24});
   Mesh mesh = extract(v, 0.1);
   mesh.triangles.erase(mesh.triangles.begin() + static_cast<std::ptrdiff_t>(mesh.triangles.size() / 2));
   VerifyOptions options;
   const VerifyReport plain = verify_mesh(v, 0.1, mesh, options);
   ASSERT_FALSE(plain.find("partition")->passed) << plain.text();
-  // The estimate alone is not enough: 16 bytes per sample point come on top...
+  // Without room for the 16 bytes per sample point of two whole union-finds, the partitions are
+  // compared a cell layer at a time: the same report.
   options.memory_limit = verify_memory_estimate(v.dims(), mesh.positions.size(), mesh.triangles.size());
-  try {
-    verify_mesh(v, 0.1, mesh, options);
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::too_large);
-    EXPECT_NE(e.problem().find("comparing the global partitions of 13,824 sample points"), std::string::npos)
-        << e.problem();
-  }
-  // ...and with them the report is the unlimited one.
+  EXPECT_EQ(without_time(verify_mesh(v, 0.1, mesh, options)), without_time(plain));
   options.memory_limit += 16 * 13'824;
   EXPECT_EQ(without_time(verify_mesh(v, 0.1, mesh, options)), without_time(plain));
 }
