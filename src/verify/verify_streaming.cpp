@@ -90,10 +90,8 @@ struct Plan {
     }
     for (std::size_t v = 0; v < nv; ++v) ++vertices_at[static_cast<std::size_t>(layer_of(z[v]))];
     finish();
-    // Held for the whole run: the z per vertex, the map to a slab's vertices, the vertices and
-    // triangles bucketed by layer.
-    persistent = 12 * static_cast<std::uint64_t>(nv) + 4 * static_cast<std::uint64_t>(nt) +
-                 24 * static_cast<std::uint64_t>(nz);
+    // Held for the whole run: the z per vertex and the map to a slab's vertices.
+    persistent = 8 * static_cast<std::uint64_t>(nv) + 16 * static_cast<std::uint64_t>(nz);
   }
   // A triangle of z range [lo, hi], counted at its lowest layer; a long one also by its layers.
   void add_triangle(float lo, float hi) {
@@ -276,75 +274,22 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
                             nt, d[0], d[1], d[2], byte_size_text(minimum), byte_size_text(limit)),
                 fmt::format("a limit of at least {} would do", byte_size_text(minimum)));
   });
-  // The triangles bucketed once by the layer of their lowest vertex (those spanning more than
-  // kMaxExtent layers apart), the vertices by their layer, each in input order: a slab looks at
-  // the buckets its z range can reach, not at the whole mesh.
-  const auto layers = static_cast<std::size_t>(nz);
-  std::vector<std::uint32_t> triangle_start(layers + 1, 0), triangle_order(nt), long_triangles;
-  std::vector<std::uint32_t> vertex_start(layers + 1, 0), vertex_order(nv);
-  auto range_of = [&](const Triangle& tri) {
-    return std::pair<float, float>(std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), std::max({z[tri[0]], z[tri[1]], z[tri[2]]}));
-  };
-  auto is_long = [](std::pair<float, float> r) {
-    return static_cast<double>(r.second) - static_cast<double>(r.first) > kMaxExtent;
-  };
-  for (std::size_t t = 0; t < nt; ++t) {
-    poll_progress(t);
-    const auto r = range_of(mesh.triangles[t]);
-    if (is_long(r)) long_triangles.push_back(static_cast<std::uint32_t>(t));
-    else ++triangle_start[static_cast<std::size_t>(plan.layer_of(r.first)) + 1];
-  }
-  for (std::size_t v = 0; v < nv; ++v) ++vertex_start[static_cast<std::size_t>(plan.layer_of(z[v])) + 1];
-  for (std::size_t k = 0; k < layers; ++k) {
-    triangle_start[k + 1] += triangle_start[k];
-    vertex_start[k + 1] += vertex_start[k];
-  }
-  {
-    std::vector<std::uint32_t> at(triangle_start.begin(), triangle_start.end() - 1);
-    for (std::size_t t = 0; t < nt; ++t) {
-      const auto r = range_of(mesh.triangles[t]);
-      if (!is_long(r)) triangle_order[at[static_cast<std::size_t>(plan.layer_of(r.first))]++] = static_cast<std::uint32_t>(t);
-    }
-    at.assign(vertex_start.begin(), vertex_start.end() - 1);
-    for (std::size_t v = 0; v < nv; ++v) vertex_order[at[static_cast<std::size_t>(plan.layer_of(z[v]))]++] = static_cast<std::uint32_t>(v);
-  }
-  constexpr std::uint32_t kOut = ~0u;
-  std::vector<std::uint32_t> local(nv, kOut);  // vertex -> its index in the slab's mesh
+  std::vector<std::uint32_t> local(nv);  // vertex -> its index in the slab's mesh
   auto select = [&](std::size_t, std::int64_t k0, std::int64_t k1, double lo, double hi, SlabMesh& out) {
-    auto meets = [&](std::uint32_t t) {
-      const auto [tlo, thi] = range_of(mesh.triangles[t]);
-      return !(static_cast<double>(thi) < lo || static_cast<double>(tlo) > hi);
-    };
-    // A triangle within kMaxExtent layers that meets [lo, hi] has its lowest vertex in
-    // [lo - kMaxExtent, hi].
-    const auto first_layer = static_cast<std::size_t>(plan.layer_of(lo - kMaxExtent));
-    const auto last_layer = static_cast<std::size_t>(plan.layer_of(hi));
-    for (std::uint32_t i = triangle_start[first_layer]; i < triangle_start[last_layer + 1]; ++i) {
-      poll_progress(i);
-      if (meets(triangle_order[i])) out.triangles.push_back(triangle_order[i]);
+    constexpr std::uint32_t kOut = ~0u;
+    std::fill(local.begin(), local.end(), kOut);
+    for (std::size_t t = 0; t < nt; ++t) {
+      poll_progress(t);
+      const Triangle& tri = mesh.triangles[t];
+      const float tlo = std::min({z[tri[0]], z[tri[1]], z[tri[2]]}), thi = std::max({z[tri[0]], z[tri[1]], z[tri[2]]});
+      if (static_cast<double>(thi) < lo || static_cast<double>(tlo) > hi) continue;
+      out.triangles.push_back(static_cast<std::uint32_t>(t));
+      for (std::uint32_t v : tri) local[v] = 0;
     }
-    for (std::uint32_t t : long_triangles)
-      if (meets(t)) out.triangles.push_back(t);
-    std::sort(out.triangles.begin(), out.triangles.end());
-    // Their vertices, and those lying in [lo, hi], in input order.
-    std::vector<std::uint32_t> picked;
-    auto pick = [&](std::uint32_t v) {
-      if (local[v] != kOut) return;
-      local[v] = 0;
-      picked.push_back(v);
-    };
-    for (std::uint32_t t : out.triangles)
-      for (std::uint32_t v : mesh.triangles[t]) pick(v);
-    for (std::uint32_t i = vertex_start[static_cast<std::size_t>(plan.layer_of(lo))]; i < vertex_start[last_layer + 1]; ++i) {
-      const std::uint32_t v = vertex_order[i];
-      if (static_cast<double>(z[v]) >= lo && static_cast<double>(z[v]) <= hi) pick(v);
-    }
-    std::sort(picked.begin(), picked.end());
-    out.vertices.reserve(picked.size());
-    out.sub.positions.reserve(picked.size());
-    for (std::uint32_t v : picked) {
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (local[v] == kOut && !(static_cast<double>(z[v]) >= lo && static_cast<double>(z[v]) <= hi)) continue;
       local[v] = static_cast<std::uint32_t>(out.vertices.size());
-      out.vertices.push_back(v);
+      out.vertices.push_back(static_cast<std::uint32_t>(v));
       out.sub.positions.push_back(mesh.positions[v]);
     }
     out.owned.resize(out.triangles.size());
@@ -355,7 +300,6 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
       const std::int64_t layer = plan.layer_of(std::min({z[tri[0]], z[tri[1]], z[tri[2]]}));
       out.owned[i] = layer >= k0 && layer < k1 ? 1 : 0;
     }
-    for (std::uint32_t v : picked) local[v] = kOut;
   };
   return check_slabs(geometry, load, iso, nv, nt, plan, slabs, options, threads, poll, limit, select);
 }
