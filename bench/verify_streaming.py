@@ -2,6 +2,7 @@
 """Streamed verification (`saddle verify --memory-limit`) against the in-memory checks.
 
     bench/verify_streaming.py BUILD_DIR WORK_DIR [--n 1024] [--limits 2G] [--threads 0] [--skip-in-memory]
+                              [--verify-iso T]
 
 Uses WORK_DIR/gyroid-N-P.raw (bench/streaming.py's volume: N^3 uint8, a gyroid of P periods;
 written when missing) and its mesh WORK_DIR/gyroid-N-P.ply (extracted in slabs, kept for later
@@ -9,7 +10,9 @@ runs), then times, each in its own process: `saddle verify` in memory and `saddl
 --memory-limit L` for every L. Prints one Markdown table row per run with the wall time, the
 peak resident memory (the child's ru_maxrss), the ratio to the in-memory time and the load
 average before the run, and checks that every report (text and JSON, seconds aside) is the
-in-memory one (with --skip-in-memory, the first limit's). A limit under which the mesh's
+in-memory one (with --skip-in-memory, the first limit's). --verify-iso T verifies the mesh of
+--iso at another threshold: a wrong mesh, whose cells disagree with the truth's partition (a
+run that is refused, exit 4, is a row saying so). A limit under which the mesh's
 arrays take more than half of it spills the mesh to $TMPDIR (docs/cli.md): set TMPDIR to a disk
 with room for about 16 bytes per vertex and per triangle and a quarter more. Results go in
 bench/streaming.md and bench/verify_streaming.md.
@@ -61,6 +64,7 @@ def main():
     ap.add_argument("--limits", nargs="*", default=["2G"])
     ap.add_argument("--threads", default="0")
     ap.add_argument("--iso", default="128")
+    ap.add_argument("--verify-iso", default=None, help="verify at this threshold (default: --iso)")
     ap.add_argument("--skip-in-memory", action="store_true",
                     help="only the runs under a limit (the first one's report is the reference)")
     args = ap.parse_args()
@@ -77,7 +81,7 @@ def main():
         if status != 0:
             sys.exit(f"extract failed: {err}")
         os.replace(mesh + ".part.ply", mesh)
-    verify = [saddle, "verify", volume, *layout, mesh, "--iso", args.iso, "--threads", args.threads]
+    verify = [saddle, "verify", volume, *layout, mesh, "--iso", args.verify_iso or args.iso, "--threads", args.threads]
     print(f"| {args.n}^3 gyroid ({os.path.getsize(mesh) / 2**30:.2f} GiB mesh) | wall s | peak RSS | vs in memory "
           f"| load average (1 min) before | verdict |")
     print("|---|---|---|---|---|---|")
@@ -89,6 +93,10 @@ def main():
         report = os.path.join(args.work, f"report-{len(extra)}-{extra[-1] if extra else 'mem'}.json")
         load = os.getloadavg()[0]
         wall, status, out, err, rss = run_measured(verify + extra + ["--json", report])
+        if status == 4:
+            print(f"| {name} | {wall:.1f} | {rss / 2**30:.2f} GiB | - | {load:.2f} | refused (exit 4): "
+                  f"{err.strip().splitlines()[-1][:160]} |", flush=True)
+            continue
         if status not in (0, 1):
             sys.exit(f"verify {name} failed ({status}): {err}")
         verdict = "PASS" if status == 0 else "FAIL"

@@ -591,7 +591,7 @@ std::vector<ChunkResult> compare_cells(const SampleGrid& grid, const WorkMesh& m
   return results;
 }
 
-CellTally tally_of(std::vector<ChunkResult>& results, std::size_t cap, bool keep_codes) {
+CellTally tally_of(std::vector<ChunkResult>& results, std::size_t cap, bool keep_codes, bool keep_mesh_codes) {
   CellTally total;
   for (ChunkResult& r : results) {
     total.crossed += r.crossed;
@@ -617,7 +617,7 @@ CellTally tally_of(std::vector<ChunkResult>& results, std::size_t cap, bool keep
     for (const CellRecord& rec : r.records) {
       total.partitions_agree = total.partitions_agree && rec.truth == rec.mesh;
       if (keep_codes && rec.truth != 0) total.codes.emplace_back(rec.cell, rec.truth);
-      if (keep_codes && rec.mesh != 0) total.mesh_codes.emplace_back(rec.cell, rec.mesh);
+      if (keep_mesh_codes && rec.mesh != 0) total.mesh_codes.emplace_back(rec.cell, rec.mesh);
     }
   }
   return total;
@@ -626,9 +626,9 @@ CellTally tally_of(std::vector<ChunkResult>& results, std::size_t cap, bool keep
 }  // namespace
 
 CellTally tally_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
-                      const VerifyOptions& options, int threads, std::int64_t k0, std::int64_t k1) {
+                      const VerifyOptions& options, int threads, std::int64_t k0, std::int64_t k1, bool mesh_codes) {
   std::vector<ChunkResult> results = compare_cells(grid, mesh, cells, options, threads, k0, k1);
-  return tally_of(results, options.max_listed_cells, true);
+  return tally_of(results, options.max_listed_cells, true, mesh_codes);
 }
 
 void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
@@ -636,7 +636,7 @@ void check_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignm
   const Index3& d = grid.dims();
   std::vector<ChunkResult> results = compare_cells(grid, mesh, cells, options, threads, 0, d[2] - 1);
   const std::uint64_t cell_count = grid.cell_count();
-  CellTally total = tally_of(results, options.max_listed_cells, false);
+  CellTally total = tally_of(results, options.max_listed_cells, false, false);
 
   // Global partition of the sample points.
   const std::uint64_t points = static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]) *

@@ -561,15 +561,16 @@ struct CellTally {
   std::vector<OffendingCell> topology_cells, partition_cells;  // the first max_listed_cells of each
   bool partitions_agree = true;
   std::vector<std::pair<std::uint64_t, std::uint32_t>> codes;  // (cell, truth) for LayerRegions
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> mesh_codes;  // (cell, mesh) for PartitionCompare
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> mesh_codes;  // (cell, mesh), when asked for
   // A slab's offending cells by the whole volume's chunk of cells they are in (each chunk lists
   // its first max_listed_cells), which add() cuts as the whole volume's chunks are cut.
   std::vector<std::pair<std::uint64_t, OffendingCell>> listed;
   std::uint64_t chunk_ = ~std::uint64_t{0}, chunk_listed_ = 0;
   void add(CellTally&& o, std::size_t cap);
 };
+// `mesh_codes`: keep the mesh's partitions too (for PartitionCompare).
 CellTally tally_cells(const SampleGrid& grid, const WorkMesh& mesh, const CellAssignment& cells,
-                      const VerifyOptions& options, int threads, std::int64_t k0, std::int64_t k1);
+                      const VerifyOptions& options, int threads, std::int64_t k0, std::int64_t k1, bool mesh_codes);
 // partition and topology from the tally; `global` is the global comparison's part of the
 // partition summary and `global_ok` its verdict.
 void report_cells(CellTally&& tally, const std::string& global, bool global_ok, const VerifyOptions& options,

@@ -398,7 +398,7 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
     const CellAssignment cells = assign_triangles_to_cells(grid, work, threads);
     if (!options.subset) {
       crossings.add(tally_crossings(grid, work, threads, k0, point_end));
-      CellTally t = tally_cells(grid, work, cells, options, threads, k0, k1);
+      CellTally t = tally_cells(grid, work, cells, options, threads, k0, k1, compare);
       // (Past 2^31 sample points the global comparison is skipped either way.)
       if (!t.partitions_agree && !compare && global_partition) {
         // This slab's cells disagree with the truth: start again, comparing the partitions.
