@@ -669,6 +669,8 @@ std::uint64_t& spilled_bytes() noexcept;
 std::uint64_t& spill_capacity() noexcept;
 // Tests: stream with this many cell layers per slab, whatever the limit (0: by the limit).
 std::int64_t& forced_slab_layers() noexcept;
+// Tests: the most the last streamed run's partition comparison held after a slab (0: none).
+std::uint64_t& peak_partition_bytes() noexcept;
 // Tests: the slabs the last streamed run checked.
 std::int64_t& streamed_slabs() noexcept;
 // Tests: why the last streamed run fell back to the in-memory checks; nullptr: every mesh streams

@@ -212,13 +212,18 @@ using SelectSlab = std::function<void(std::size_t s, std::int64_t k0, std::int64
 
 VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, double iso, std::size_t nv,
                          std::size_t nt, const Plan& plan, const Slabs& slabs, const VerifyOptions& options,
-                         int threads, ProgressPoll& poll, std::uint64_t limit, const SelectSlab& select);
+                         int threads, ProgressPoll& poll, const SelectSlab& select);
 
 }  // namespace
 
 std::int64_t& forced_slab_layers() noexcept {
   static std::int64_t layers = 0;
   return layers;
+}
+
+std::uint64_t& peak_partition_bytes() noexcept {
+  static std::uint64_t bytes = 0;
+  return bytes;
 }
 
 std::int64_t& streamed_slabs() noexcept {
@@ -301,21 +306,14 @@ VerifyReport verify_streamed(const VolumeView& geometry, const SlabLoader& load,
       out.owned[i] = layer >= k0 && layer < k1 ? 1 : 0;
     }
   };
-  return check_slabs(geometry, load, iso, nv, nt, plan, slabs, options, threads, poll, limit, select);
+  return check_slabs(geometry, load, iso, nv, nt, plan, slabs, options, threads, poll, select);
 }
 
 namespace {
 
 VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, double iso, std::size_t nv,
                          std::size_t nt, const Plan& plan, const Slabs& slabs, const VerifyOptions& options,
-                         int threads, ProgressPoll& poll, std::uint64_t limit, const SelectSlab& select) {
-  // What the limit leaves beside the largest slab for comparing the partitions (0: no limit).
-  std::uint64_t partition_bytes_limit = 0;
-  if (limit != ~std::uint64_t{0} && forced_slab_layers() == 0) {
-    std::uint64_t largest = 0;
-    for (const auto& [k0, k1] : slabs) largest = std::max(largest, plan.need(k0, k1));
-    partition_bytes_limit = std::max<std::uint64_t>(1, limit - std::min(limit, largest));
-  }
+                         int threads, ProgressPoll& poll, const SelectSlab& select) {
   const Index3& d = geometry.dims;
   const std::int64_t nz = d[2];
   const std::size_t sample_size = scalar_size(geometry.type);
@@ -337,6 +335,7 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
   // The regions are counted on one partition while every cell agrees; once a slab finds a cell
   // that does not, the two partitions are compared from the first slab on (PartitionCompare).
   bool compare = always_full_partition_union_find();
+  peak_partition_bytes() = 0;
   std::optional<LayerRegions> regions;
   std::optional<PartitionCompare> compared;
   auto start_partitions = [&] {
@@ -410,13 +409,7 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
       if (regions) regions->add(grid, t.codes, k0, k1);
       if (compared) {
         compared->add(grid, t.codes, t.mesh_codes, k0, k1);
-        if (partition_bytes_limit != 0 && compared->bytes() > partition_bytes_limit)
-          throw Error(ErrorCode::too_large, "verify",
-                      fmt::format("comparing the mesh's partition of the sample points with the truth's holds {} "
-                                  "after cell layer {} (the regions still open and the pairs of regions not yet "
-                                  "settled), over the {} the limit leaves for it",
-                                  byte_size_text(compared->bytes()), k1 - 1, byte_size_text(partition_bytes_limit)),
-                      "raise --memory-limit");
+        peak_partition_bytes() = std::max(peak_partition_bytes(), compared->bytes());
       }
       t.codes.clear();
       t.mesh_codes.clear();
@@ -919,7 +912,7 @@ VerifyReport verify_spilled(const VolumeView& geometry, const SlabLoader& load, 
       out.sub.triangles.push_back({local[r.vertices[0]], local[r.vertices[1]], local[r.vertices[2]]});
   };
   return check_slabs(geometry, load, iso, static_cast<std::size_t>(nv), static_cast<std::size_t>(nt), plan, slabs,
-                     options, threads, poll, limit, select);
+                     options, threads, poll, select);
 }
 
 }  // namespace saddle::verify_detail

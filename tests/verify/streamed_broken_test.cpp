@@ -75,6 +75,9 @@ TEST(StreamedBrokenMesh, AMeshOfAnotherThresholdSplitsAndMergesRegionsAsInMemory
   const std::string summary = partition_summary(v, 0.1, other);
   EXPECT_NE(summary.find("sample points in a region the mesh splits"), std::string::npos) << summary;
   expect_streamed_reports(v, 0.1, other, {}, "noise, mesh of 0.25 verified at 0.1");
+  // What the comparison held follows a z-layer of sample points (156 here), not the volume's 2,184.
+  EXPECT_GT(verify_detail::peak_partition_bytes(), 0u);
+  EXPECT_LT(verify_detail::peak_partition_bytes(), 256u * 13 * 12);
   expect_streamed_reports(v, 0.25, extract(v, 0.1), {}, "noise, mesh of 0.1 verified at 0.25");
 }
 
