@@ -20,25 +20,12 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/cli_runner.hpp"
+#include "cli/cli_volumes.hpp"
 
 namespace saddle::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-// A uint8 gyroid of nx x ny x nz samples, x fastest.
-void write_gyroid(const fs::path& path, int nx, int ny, int nz) {
-  std::string bytes(static_cast<std::size_t>(nx) * ny * nz, '\0');
-  std::size_t n = 0;
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < ny; ++y)
-      for (int x = 0; x < nx; ++x) {
-        const double X = 0.21 * x, Y = 0.23 * y, Z = 0.19 * z;
-        const double g = std::sin(X) * std::cos(Y) + std::sin(Y) * std::cos(Z) + std::sin(Z) * std::cos(X);
-        bytes[n++] = static_cast<char>(static_cast<unsigned char>(std::lround((g + 1.5) / 3.0 * 255.0)));
-      }
-  write_file(path, bytes);
-}
 
 class CliStream : public CliTest {
  protected:

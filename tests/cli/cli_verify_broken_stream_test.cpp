@@ -13,43 +13,19 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/cli_runner.hpp"
+#include "cli/cli_verify_support.hpp"
+#include "cli/cli_volumes.hpp"
 
 namespace saddle::test {
 namespace {
 
 constexpr int kN = 128;
 
-// A gyroid of period 16 samples, uint8, written a layer at a time (a child started by
-// posix_spawn inherits its parent's peak resident memory, so this process holds little).
-void write_gyroid(const std::filesystem::path& path) {
-  std::ofstream out(path, std::ios::binary);
-  std::string layer(static_cast<std::size_t>(kN) * kN, '\0');
-  const double w = 2.0 * M_PI / 16.0;
-  for (int z = 0; z < kN; ++z) {
-    std::size_t n = 0;
-    for (int y = 0; y < kN; ++y)
-      for (int x = 0; x < kN; ++x) {
-        const double g = std::sin(w * x) * std::cos(w * y) + std::sin(w * y) * std::cos(w * z) +
-                         std::sin(w * z) * std::cos(w * x);
-        layer[n++] = static_cast<char>(static_cast<int>(std::lround(127.5 + 80.0 * g)));
-      }
-    out.write(layer.data(), static_cast<std::streamsize>(layer.size()));
-  }
-  ASSERT_TRUE(out.good());
-}
-
-std::string without_verdict(const std::string& report) { return report.substr(0, report.find("verdict:")); }
-std::string json_without_seconds(const std::string& text) {
-  nlohmann::json j = nlohmann::json::parse(text);
-  j.erase("seconds");
-  return j.dump();
-}
-
 using CliVerifyBrokenStream = CliTest;
 
 TEST_F(CliVerifyBrokenStream, AMeshOfAnotherThresholdIsCheckedInSlabsWithinTheLimit) {
   if (kSanitizedBuild) GTEST_SKIP() << "peak resident memory is not the program's under a sanitizer";
-  write_gyroid(path("g.raw"));
+  write_gyroid_in_layers(path("g.raw"), kN);
   const std::vector<std::string> volume{"g.raw", "--dims", "128", "128", "128", "--type", "uint8"};
   std::vector<std::string> extract{"extract"};
   extract.insert(extract.end(), volume.begin(), volume.end());
