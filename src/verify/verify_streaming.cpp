@@ -318,6 +318,7 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
   const std::int64_t nz = d[2];
   const std::size_t sample_size = scalar_size(geometry.type);
   auto loaded = [&](std::int64_t k0, std::int64_t k1) { return plan.loaded(k0, k1); };
+  const FrameTransform frame = frame_transform(geometry, mesh_frame(options));
   const std::int64_t cell_layers = nz - 1;
   HygieneTally hygiene;
   CrossingTally crossings;
@@ -374,7 +375,38 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
     const std::vector<std::uint32_t>& sub_vertices = slab_mesh.vertices;
     const std::vector<std::uint8_t>& owned_input = slab_mesh.owned;
 
-    const auto [p0, p1] = loaded(k0, k1);
+    // A triangle across many layers brings vertices from beyond the planned point layers: they
+    // are classified, and their triangles checked, on the samples around them, so the slab reads
+    // every point layer its vertices need (the plan did not count those; a limit they do not
+    // fit is refused).
+    auto [p0, p1] = loaded(k0, k1);
+    {
+      const auto [planned0, planned1] = std::pair{p0, p1};
+      double zlo = static_cast<double>(nz), zhi = 0.0;
+      for (const auto& position : sub.positions) {
+        const double zi = frame.to_index(Vec3d{position[0], position[1], position[2]})[2];
+        zlo = std::min(zlo, zi);
+        zhi = std::max(zhi, zi);
+      }
+      if (!sub.positions.empty()) {
+        const auto top = static_cast<double>(nz - 1);
+        p0 = std::min(p0, static_cast<std::int64_t>(std::floor(std::clamp(zlo, 0.0, top))) - kSampleMargin);
+        p1 = std::max(p1, static_cast<std::int64_t>(std::ceil(std::clamp(zhi, 0.0, top))) + 1 + kSampleMargin);
+        p0 = std::max<std::int64_t>(p0, 0);
+        p1 = std::min(p1, nz);
+      }
+      const std::uint64_t extra = plan.copies ? static_cast<std::uint64_t>((planned0 - p0) + (p1 - planned1)) *
+                                                    static_cast<std::uint64_t>(d[0]) * static_cast<std::uint64_t>(d[1]) *
+                                                    sample_size
+                                              : 0;
+      if (extra > 0 && options.memory_limit != 0 && plan.need(k0, k1) + extra > options.memory_limit)
+        throw Error(ErrorCode::too_large, "verify",
+                    fmt::format("triangles of the mesh reach from point layer {} to {}; checking them in one slab "
+                                "needs {} more than the memory limit of {}",
+                                p0, p1 - 1, byte_size_text(plan.need(k0, k1) + extra - options.memory_limit),
+                                byte_size_text(options.memory_limit)),
+                    "give a larger --memory-limit, or verify without one");
+    }
     const VolumeView slab = load(p0, p1, buffer);
     // The samples of the slab's own point layers (each scanned once).
     {
