@@ -104,6 +104,14 @@ struct Plan {
     }
     ++long_from[static_cast<std::size_t>(layer_of(lo)) + 1];
     ++long_to[static_cast<std::size_t>(layer_of(hi)) + 1];
+    if (reach_up.empty()) {
+      reach_up.assign(static_cast<std::size_t>(nz), -1.0f);
+      reach_down.assign(static_cast<std::size_t>(nz), static_cast<float>(nz));
+    }
+    float& up = reach_up[static_cast<std::size_t>(layer_of(lo))];
+    up = std::max(up, hi);
+    float& down = reach_down[static_cast<std::size_t>(layer_of(hi))];
+    down = std::min(down, lo);
   }
   // After the last add_triangle: the long triangles' layer counts as prefix sums.
   void finish() {
@@ -111,6 +119,8 @@ struct Plan {
       long_from[k] += long_from[k - 1];
       long_to[k] += long_to[k - 1];
     }
+    for (std::size_t k = 1; k < reach_up.size(); ++k) reach_up[k] = std::max(reach_up[k], reach_up[k - 1]);
+    for (std::size_t k = reach_down.size(); k-- > 1;) reach_down[k - 1] = std::min(reach_down[k - 1], reach_down[k]);
   }
   // The long triangles that meet cell layers [a, b) but are counted at a lower layer: those a
   // slab holds beyond its layers' counts (with their three vertices).
@@ -134,8 +144,19 @@ struct Plan {
     return s;
   }
   // The point layers a slab of cell layers [k0, k1) reads.
+  // A long triangle the slab holds brings its far vertices, whose samples it reads too: the
+  // slab's triangles are those meeting [k0 - kGhost, k1 + kGhost], and reach_up / reach_down
+  // give the highest and lowest z of the long ones (a layer more each way for rounding).
   std::pair<std::int64_t, std::int64_t> loaded(std::int64_t k0, std::int64_t k1) const {
-    return {std::max<std::int64_t>(0, k0 - kGhost - 2 - kSampleMargin), std::min(nz, k1 + kGhost + 3 + kSampleMargin)};
+    std::int64_t p0 = k0 - kGhost - 2 - kSampleMargin, p1 = k1 + kGhost + 3 + kSampleMargin;
+    if (!reach_up.empty()) {
+      const auto up = static_cast<double>(reach_up[static_cast<std::size_t>(layer_of(static_cast<double>(k1 + kGhost)))]);
+      const auto down =
+          static_cast<double>(reach_down[static_cast<std::size_t>(layer_of(static_cast<double>(k0 - kGhost)))]);
+      if (up >= 0.0) p1 = std::max(p1, static_cast<std::int64_t>(std::ceil(up)) + 2 + kSampleMargin);
+      if (down < static_cast<double>(nz)) p0 = std::min(p0, static_cast<std::int64_t>(std::floor(down)) - 1 - kSampleMargin);
+    }
+    return {std::max<std::int64_t>(0, p0), std::min(nz, p1)};
   }
   // Working memory of that slab: its samples (when read), its mesh (positions, triangles,
   // their input indices and ownership) and its checks, and what the whole run holds. A
@@ -169,6 +190,9 @@ struct Plan {
   std::vector<std::uint64_t> triangles_at, vertices_at;
   // Long triangles (more than kMaxExtent layers) with lowest / highest layer below each layer.
   std::vector<std::uint64_t> long_from, long_to;
+  // The highest z of the long triangles whose lowest layer is at or below each layer, and the
+  // lowest z of those whose highest layer is at or above it.
+  std::vector<float> reach_up, reach_down;
   std::uint64_t persistent = 0;
   bool too_long = false;
   bool spilled = false;
@@ -375,10 +399,9 @@ VerifyReport check_slabs(const VolumeView& geometry, const SlabLoader& load, dou
     const std::vector<std::uint32_t>& sub_vertices = slab_mesh.vertices;
     const std::vector<std::uint8_t>& owned_input = slab_mesh.owned;
 
-    // A triangle across many layers brings vertices from beyond the planned point layers: they
-    // are classified, and their triangles checked, on the samples around them, so the slab reads
-    // every point layer its vertices need (the plan did not count those; a limit they do not
-    // fit is refused).
+    // Every point layer the slab's vertices need: the plan counts the long triangles' reach
+    // (Plan::loaded); a vertex beyond it (a z the plan rounded otherwise) widens the slab, and a
+    // limit the wider slab does not fit is refused.
     auto [p0, p1] = loaded(k0, k1);
     {
       const auto [planned0, planned1] = std::pair{p0, p1};

@@ -337,3 +337,33 @@ TEST(StreamedVerify, AStopRequestEndsTheStreamedChecks) {
 
 }  // namespace
 }  // namespace saddle::test
+
+namespace saddle::test {
+namespace {
+
+// A triangle across the whole volume makes the slabs that hold it read the point layers of its
+// far vertices: the plan counts them, so the streamed minimum holds them, and the report is the
+// in-memory one.
+TEST(StreamedVerify, TheSlabsOfALongTriangleReadItsFarVerticesLayersWithinTheLimit) {
+  const Volume v = gyroid_volume(40);
+  Mesh mesh = extract(v, 0.1);
+  const auto base = static_cast<std::uint32_t>(mesh.positions.size());
+  mesh.positions.push_back({1.2f, 1.3f, 0.5f});
+  mesh.positions.push_back({1.4f, 1.2f, 38.5f});
+  mesh.positions.push_back({1.6f, 1.5f, 20.5f});
+  mesh.triangles.push_back({base, base + 1, base + 2});
+  VolumeView geometry = v.view();
+  geometry.data = nullptr;
+  VerifyOptions options;
+  options.memory_limit = verify_streaming_minimum(geometry, mesh, options);
+  EXPECT_GT(options.memory_limit, verify_streaming_minimum(geometry, extract(v, 0.1), options) +
+                                      static_cast<std::uint64_t>(30 * 41 * 41 * 8))
+      << "the minimum counts the far vertices' layers";
+  verify_detail::streamed_slabs() = -1;
+  const CountingReader limited{&v};
+  EXPECT_EQ(full_report(verify_mesh(geometry, limited, 0.1, mesh, options)), full_report(verify_mesh(v, 0.1, mesh)));
+  EXPECT_GT(verify_detail::streamed_slabs(), 1);
+}
+
+}  // namespace
+}  // namespace saddle::test
