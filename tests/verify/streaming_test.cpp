@@ -28,23 +28,6 @@
 namespace saddle::test {
 namespace {
 
-// Streams `mesh` with 1 layer per slab, 2, 3, 7 and all layers in one, and expects the in-memory
-// report each time, from the slabs (no mesh needs the in-memory checks).
-void expect_same_reports(const Volume& volume, double iso, const Mesh& mesh, const VerifyOptions& options,
-                         const std::string& what) {
-  const std::string in_memory = full_report(verify_mesh(volume, iso, mesh, options));
-  for (const std::int64_t layers : {std::int64_t{1}, std::int64_t{2}, std::int64_t{3}, std::int64_t{7},
-                                    volume.dims()[2]}) {
-    const ForcedSlabs forced(layers);
-    verify_detail::streamed_slabs() = -1;
-    const std::string streamed = full_report(verify_mesh(volume, iso, mesh, options));
-    EXPECT_EQ(streamed, in_memory) << what << ", " << layers << " layers per slab";
-    const std::int64_t cell_layers = volume.dims()[2] - 1;
-    EXPECT_EQ(verify_detail::streamed_slabs(), (cell_layers + layers - 1) / layers) << what << ", " << layers;
-    EXPECT_EQ(verify_detail::fallback_reason(), nullptr) << what;
-  }
-}
-
 TEST(StreamedVerify, ExtractedMeshesGiveTheInMemoryReport) {
   const std::vector<std::pair<std::string, Volume>> volumes = [] {
     std::vector<std::pair<std::string, Volume>> v;
@@ -64,21 +47,21 @@ TEST(StreamedVerify, ExtractedMeshesGiveTheInMemoryReport) {
     const bool by_cell = verify_mesh(volume, iso, mesh).find("self_intersections")->summary.find("within a cell") !=
                          std::string::npos;
     EXPECT_EQ(by_cell, name.rfind("demo", 0) != 0) << name;
-    expect_same_reports(volume, iso, mesh, {}, name);
+    expect_streamed_reports(volume, iso, mesh, {}, name);
     if (kSanitizedBuild) continue;  // the options below run the same slab code on other settings
     VerifyOptions index;
     index.frame = Frame::index;
     index.normals = NormalDirection::toward_increasing;  // fails the normals check
     // Read as indices, the demo's world positions put its cells at odds with the truth's
     // partition, which the slabs compare a cell layer at a time.
-    expect_same_reports(volume, iso, mesh, index, name + ", index frame, wrong normals");
+    expect_streamed_reports(volume, iso, mesh, index, name + ", index frame, wrong normals");
     VerifyOptions subset;
     subset.subset = true;
     subset.check_geometry = false;
-    expect_same_reports(volume, iso, mesh, subset, name + ", subset");
+    expect_streamed_reports(volume, iso, mesh, subset, name + ", subset");
     VerifyOptions no_pairs;
     no_pairs.check_self_intersections = false;
-    expect_same_reports(volume, iso, mesh, no_pairs, name + ", no self-intersections");
+    expect_streamed_reports(volume, iso, mesh, no_pairs, name + ", no self-intersections");
   }
 }
 
@@ -88,12 +71,12 @@ TEST(StreamedVerify, RealVolumesAndTheirMeshesGiveTheInMemoryReport) {
   bucky.dims = Index3{32, 32, 32};
   bucky.type = ScalarType::u8;
   const Volume b = read_volume(data / "real" / "bucky" / "Bucky.raw", bucky);
-  expect_same_reports(b, 127.5, extract(b, 127.5), {}, "Bucky");
+  expect_streamed_reports(b, 127.5, extract(b, 127.5), {}, "Bucky");
   ExtractOptions smooth;
   smooth.smooth = 3;
   VerifyOptions moved;
   moved.max_displacement = 0.05;  // the smoothed mesh fails it
-  expect_same_reports(b, 127.5, extract(b, 127.5, smooth), moved, "Bucky smoothed");
+  expect_streamed_reports(b, 127.5, extract(b, 127.5, smooth), moved, "Bucky smoothed");
 }
 
 TEST(StreamedVerify, FailingMeshesGiveTheInMemoryReport) {
@@ -105,7 +88,7 @@ TEST(StreamedVerify, FailingMeshesGiveTheInMemoryReport) {
     std::swap(flipped.triangles[flipped.triangles.size() / 2][0], flipped.triangles[flipped.triangles.size() / 2][1]);
     const VerifyReport r = verify_mesh(v, iso, flipped);
     EXPECT_FALSE(r.find("orientation")->passed) << r.text();
-    expect_same_reports(v, iso, flipped, {}, "flipped triangle");
+    expect_streamed_reports(v, iso, flipped, {}, "flipped triangle");
   }
   {
     Mesh duplicate = good;
@@ -117,7 +100,7 @@ TEST(StreamedVerify, FailingMeshesGiveTheInMemoryReport) {
     const VerifyReport r = verify_mesh(v, iso, duplicate);
     EXPECT_FALSE(r.find("welded")->passed) << r.text();
     EXPECT_TRUE(r.find("partition")->passed) << r.text();
-    expect_same_reports(v, iso, duplicate, {}, "duplicate vertex");
+    expect_streamed_reports(v, iso, duplicate, {}, "duplicate vertex");
   }
   {
     Mesh repeated = good;
@@ -125,14 +108,14 @@ TEST(StreamedVerify, FailingMeshesGiveTheInMemoryReport) {
     repeated.triangles.push_back({repeated.triangles[7][0], repeated.triangles[7][0], repeated.triangles[7][1]});
     const VerifyReport r = verify_mesh(v, iso, repeated);
     EXPECT_FALSE(r.find("duplicate_triangles")->passed) << r.text();
-    expect_same_reports(v, iso, repeated, {}, "duplicate and degenerate triangles");
+    expect_streamed_reports(v, iso, repeated, {}, "duplicate and degenerate triangles");
   }
   {
     Mesh hole = good;
     hole.triangles.erase(hole.triangles.begin() + static_cast<std::ptrdiff_t>(hole.triangles.size() / 3));
     const VerifyReport r = verify_mesh(v, iso, hole);
     EXPECT_FALSE(r.find("holes")->passed) << r.text();
-    expect_same_reports(v, iso, hole, {}, "hole");
+    expect_streamed_reports(v, iso, hole, {}, "hole");
   }
   {
     // Wrong topology: a face decided the other way in both its cells.
@@ -146,7 +129,7 @@ TEST(StreamedVerify, FailingMeshesGiveTheInMemoryReport) {
     const Mesh m = mesh_by_rule(cell, 0.0, wrong);
     const VerifyReport r = verify_mesh(cell, 0.0, m);
     EXPECT_FALSE(r.passed()) << r.text();
-    expect_same_reports(cell, 0.0, m, {}, "wrong topology");
+    expect_streamed_reports(cell, 0.0, m, {}, "wrong topology");
   }
 }
 
@@ -171,7 +154,7 @@ TEST(StreamedVerify, IntersectingTrianglesAreListedAsInMemory) {
   const VerifyCheck* self = r.find("self_intersections");
   ASSERT_NE(self, nullptr);
   EXPECT_FALSE(self->passed) << r.text();
-  expect_same_reports(v, 0.1, m, {}, "intersecting triangles");
+  expect_streamed_reports(v, 0.1, m, {}, "intersecting triangles");
 }
 
 TEST(StreamedVerify, IntersectingPairsInManySlabsAreListedAsInMemory) {
@@ -211,10 +194,10 @@ TEST(StreamedVerify, IntersectingPairsInManySlabsAreListedAsInMemory) {
       EXPECT_TRUE(c.passed) << c.name << ": " << c.summary;
     }
   }
-  expect_same_reports(v, 0.5, m, {}, "issue 9 cells stacked");
+  expect_streamed_reports(v, 0.5, m, {}, "issue 9 cells stacked");
   VerifyOptions few;
   few.max_listed_cells = 5;  // the first pairs and cells, in order, across slabs
-  expect_same_reports(v, 0.5, m, few, "issue 9 cells stacked, 5 listed");
+  expect_streamed_reports(v, 0.5, m, few, "issue 9 cells stacked, 5 listed");
 }
 
 TEST(StreamedVerify, ALimitBelowTheInMemoryNeedStreamsWithTheSameReport) {
