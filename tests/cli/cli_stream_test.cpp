@@ -115,7 +115,12 @@ TEST_F(CliStream, ALimitTooSmallForOneSlabIsExit4WithTheMinimum) {
       r.err, std::regex(R"(^saddle: error: vol\.raw: a memory limit of 2\.0 MiB cannot hold one slab of this 120 x 100 x 60 uint8 volume: at least [0-9.]+ MiB \([0-9]+ bytes\) is needed \(hint: give --memory-limit [0-9]+M or more\)\n$)")))
       << r.err;
   EXPECT_EQ(files(), std::vector<std::string>{"vol.raw"});
-  // The limit it suggests works in another launch.
+  // It suggests 4 to 5 MiB above the minimum (docs/cli.md), and that limit works in another launch.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.err, m, std::regex(R"(at least [0-9.]+ MiB \(([0-9]+) bytes\))"))) << r.err;
+  const std::uint64_t minimum = std::stoull(m[1].str());
+  EXPECT_GE(suggested_limit(r), minimum + (std::uint64_t{4} << 20)) << r.err;
+  EXPECT_LT(suggested_limit(r), minimum + (std::uint64_t{5} << 20)) << r.err;
   const std::string suggested = std::to_string(suggested_limit(r));
   EXPECT_EQ(run(concat(concat({"extract"}, layout), {"--iso", "128", "-o", "x.ply", "--memory-limit", suggested})).status, 0);
 }
