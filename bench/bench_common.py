@@ -52,3 +52,78 @@ def saddle_bench(exe, args):
         print("skipped", " ".join(args), out.stderr.strip(), file=sys.stderr)
         return None
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+DEFAULT_CACHE = "/tmp/saddle-bench-volumes"
+
+
+def cache_args():
+    """saddle_bench's --cache: the synthetic volumes' samples kept between processes (the
+    folder of --cache, default /tmp/saddle-bench-volumes; --cache '' generates them in every
+    process)."""
+    path = option("--cache", DEFAULT_CACHE)
+    if not path:
+        return []
+    os.makedirs(path, exist_ok=True)
+    return ["--cache", path]
+
+
+def outputs(default_json, block):
+    """Where a script writes: with --out PREFIX, PREFIX.json and PREFIX.md (a trial run that
+    leaves the committed tables alone); otherwise `default_json` and the `block` of
+    bench/README.md. Returns (json path, function taking the table's lines)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    prefix = option("--out", None)
+    if prefix:
+        def write(lines):
+            open(prefix + ".md", "w").write("\n".join(lines) + "\n")
+        return prefix + ".json", write
+    return os.path.join(here, default_json), lambda lines: replace_block(os.path.join(here, "README.md"), block, lines)
+
+
+def children_cpu_seconds():
+    """User + system CPU seconds of the finished child processes so far."""
+    import resource
+    u = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return u.ru_utime + u.ru_stime
+
+
+def fault_pair(a, b, key="max_faults"):
+    """'A / B' page faults of two rows (saddle's, the peer's)."""
+    fa = f'{a[key]:,}' if a and key in a else "–"
+    fb = f'{b[key]:,}' if b and key in b else "–"
+    return f"{fa} / {fb}"
+
+
+def threads_check(rows):
+    """One sentence from saddle_bench's thread accounting: the threads that worked in the timed
+    runs and CPU time over wall time per warm run, by requested thread count and method, and
+    vtkSMPTools' backend and thread count. A process may use fewer threads than asked (a small
+    volume, a loaded machine), never more: a breach is named."""
+    parts, breaches = [], []
+    for threads in sorted({r["threads"] for r in rows}):
+        for method in sorted({r["method"] for r in rows}):
+            sel = [r for r in rows if r["threads"] == threads and r["method"] == method and "threads_worked" in r]
+            if not sel:
+                continue
+            worked = max(r["threads_worked"] for r in sel)
+            share = max(r["max_cpu_share"] for r in sel)
+            parts.append(f"{method} on {threads}: at most {worked} working thread{'s' if worked != 1 else ''}, "
+                         f"CPU/wall ≤ {share:.2f}")
+            for r in sel:
+                if r["threads_worked"] > threads or r["max_cpu_share"] > threads + 0.05:
+                    breaches.append(f'{r.get("label", r["volume"])} {method} t{threads}')
+    vtk = sorted({(r["vtk_backend"], r["threads"], r["vtk_threads"]) for r in rows if r.get("vtk_backend")})
+    text = "Threads (per process, over its timed runs): " + "; ".join(parts) + "."
+    if vtk:
+        text += (" vtkSMPTools backend " + ", ".join(sorted({b for b, _, _ in vtk})) + ", its estimated threads " +
+                 ", ".join(f"{e} when asked for {t}" for _, t, e in vtk) + ".")
+    text += " More threads than asked: " + (", ".join(breaches) if breaches else "none") + "."
+    return text
+
+
+def warm_cpu_seconds(row):
+    """Median CPU seconds (user + system, all threads) of a saddle_bench row's warm runs."""
+    import statistics
+    runs = row["runs"][1:] or row["runs"]
+    return statistics.median(r["cpu_seconds"] for r in runs)

@@ -8,7 +8,10 @@ Reported per configuration: median warm time, the cold time (first run in a fres
 triangles per second, the peak resident memory of the process minus the resident memory
 before extraction (the extraction's own memory: output and working set), the ratio to VTK's
 FlyingEdges3D at the same thread count, and the ratio to the read-bandwidth bound (the
-time to read the samples once at the bandwidth measured here).
+time to read the samples once at the bandwidth measured here), and the page faults of the
+cold run and the most of any warm run. Warm runs are saddle_bench's fair ones (glibc keeps
+freed memory after the cold run, one untimed settle run, for every method: bench/README.md,
+"Fair warm runs").
 """
 import json, os, platform, subprocess, sys, time, statistics, datetime
 
@@ -91,11 +94,12 @@ def write_readme(here, rows, octree, bw, quick):
         pass
     lines.append(f"Measured {datetime.date.today().isoformat()} on {cpu}, {os.cpu_count()} hardware threads, "
                  f"{platform.system()} {platform.release()}; read bandwidth ~{bw:.1f} GB/s (copy test). "
-                 "Extraction only; median of the warm runs (runs 2..N in one process); cold = the first run "
-                 "in a fresh process.")
+                 "Extraction only; median of the warm runs (runs 2..N in one process, after one untimed settle "
+                 "run, glibc keeping freed memory for every method); cold = the first run in a fresh process.")
     lines.append("")
-    lines.append("| volume | method | threads | median ms | cold ms | triangles | Mtri/s | extra memory MB | × FlyingEdges | × read bound |")
-    lines.append("|---|---|---|---|---|---|---|---|---|---|")
+    lines.append("| volume | method | threads | median ms | cold ms | triangles | Mtri/s | extra memory MB | × FlyingEdges | "
+                 "× read bound | faults: warm (most) / cold |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         ref = fe.get((r["label"], r["threads"]))
         ratio = f'{r["median_seconds"] / ref["median_seconds"]:.2f}' if ref else "–"
@@ -104,7 +108,7 @@ def write_readme(here, rows, octree, bw, quick):
         rate = r["triangles"] / r["median_seconds"] / 1e6 if r["median_seconds"] > 0 else 0
         lines.append(f'| {r["label"]} | {r["method"]} | {r["threads"]} | {r["median_seconds"]*1e3:.1f} | '
                      f'{r["cold_seconds"]*1e3:.1f} | {r["triangles"]:,} | {rate:.1f} | {extra:.0f} | {ratio} | '
-                     f'{r["median_seconds"] / bound:.0f} |')
+                     f'{r["median_seconds"] / bound:.0f} | {r.get("max_faults", "–")} / {r.get("cold_faults", "–")} |')
     if octree:
         scan, tree = octree
         lines.append("")

@@ -4,15 +4,32 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
-#include <vector>
 
-struct VtkRun {
-  std::vector<double> times;  // seconds per repetition; empty for an unknown method
-  std::vector<long> faults;   // minor page faults per repetition (getrusage)
-  std::uint64_t triangles = 0, vertices = 0;
+// One image over borrowed float32 samples, and one VTK filter run at a time on it.
+class VtkPeer {
+ public:
+  // Sets vtkSMPTools to `threads` threads (its TBB backend, as Debian builds VTK).
+  VtkPeer(const float* samples, const std::array<std::int64_t, 3>& dims, const std::array<double, 3>& spacing,
+          const std::array<double, 3>& origin, int threads);
+  ~VtkPeer();
+  VtkPeer(const VtkPeer&) = delete;
+  VtkPeer& operator=(const VtkPeer&) = delete;
+
+  static bool knows(const std::string& method);
+  // A fresh filter (vtk-flying-edges or vtk-marching-cubes) updated once; it and its output
+  // stay alive until drop(), so that the caller can time the extraction without their freeing.
+  void run(const std::string& method, double iso);
+  void drop();
+  std::uint64_t triangles() const;
+  std::uint64_t vertices() const;
+
+  // vtkSMPTools' backend in use and the threads it says it will use.
+  static std::string backend();
+  static int estimated_threads();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
 };
-
-VtkRun run_vtk(const std::string& method, const float* samples, const std::array<std::int64_t, 3>& dims,
-               const std::array<double, 3>& spacing, const std::array<double, 3>& origin, double iso, int threads,
-               int repeat);
