@@ -37,24 +37,35 @@ void advise_huge_pages(void* p, std::size_t bytes) noexcept {
 
 namespace {
 
-// A block is its capacity (in a header one cache line long, which keeps the data 64-byte
-// aligned) followed by the data: a block taken from the store may be larger than asked for,
-// and free_block learns its size there.
+// A block is its capacity and the address of its allocation (in a header one cache line long,
+// which keeps the data 64-byte aligned) followed by the data: a block taken from the store may
+// be larger than asked for, and free_block learns its size there. The alignment is made here
+// from a plain allocation 64 bytes larger rather than by an aligned operator new: glibc carves
+// an aligned request of n bytes out of a chunk of n + 64 + 32 and keeps only n of it; once a
+// small allocation has taken the trimmed end, the freed block is too small for the next
+// aligned request of the same size, so with a heap that keeps freed memory every extraction
+// of a mesh too large for the store grew the heap and faulted fresh (huge) pages in: 483
+// faults and about 120 ms of a 220 ms warm run at gyroid 256³ on a virtual machine.
 constexpr std::size_t kHeader = 64;
-constexpr std::align_val_t kAlign{64};
+constexpr std::uintptr_t kAlign = 64;
 
 std::size_t& capacity_of(void* data) { return *reinterpret_cast<std::size_t*>(static_cast<char*>(data) - kHeader); }
+void*& base_of(void* data) {
+  return *reinterpret_cast<void**>(static_cast<char*>(data) - kHeader + sizeof(std::size_t));
+}
 
 void* fresh_block(std::size_t bytes) {
-  if (bytes > std::size_t(-1) - kHeader) throw std::bad_alloc();
-  char* base = static_cast<char*>(::operator new(bytes + kHeader, kAlign));
-  void* data = base + kHeader;
+  if (bytes > std::size_t(-1) - 2 * kHeader) throw std::bad_alloc();
+  void* base = ::operator new(bytes + 2 * kHeader);
+  const auto at = (reinterpret_cast<std::uintptr_t>(base) + kHeader + kAlign - 1) & ~(kAlign - 1);
+  void* data = reinterpret_cast<void*>(at);
   capacity_of(data) = bytes;
+  base_of(data) = base;
   advise_huge_pages(data, bytes);
   return data;
 }
 
-void release(void* data) noexcept { ::operator delete(static_cast<char*>(data) - kHeader, kAlign); }
+void release(void* data) noexcept { ::operator delete(base_of(data)); }
 
 // Oldest first. Trivially destructible (std::mutex and plain arrays), so a mesh freed while
 // static objects are destroyed still finds it intact; blocks left here at exit stay reachable.
