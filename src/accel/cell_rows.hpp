@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "saddle/mesh.hpp"
 #include "saddle/volume.hpp"
 
 namespace saddle::accel {
@@ -58,6 +59,8 @@ class CellRows {
   // Construction, group by group in (k, j) order: open a layer of groups, then a row, then
   // add its bricks in increasing x (adjacent ones merge into one span).
   CellRows(const Index3& dims, int shift);
+  // Room for `n` spans, so that adding them never copies the ones already added.
+  void reserve_spans(std::size_t n) { spans_.reserve(n); }
   void open_layer() { bases_.push_back(spans_.size()); }
   void open_row() { offsets_.push_back(static_cast<std::uint32_t>(spans_.size() - bases_.back())); }
   void open_rows(std::int64_t n) {  // n rows without spans
@@ -75,10 +78,14 @@ class CellRows {
   int shift_;
   std::size_t groups_y_;
   // Per layer of groups, the first span; per group, its first span relative to that (a
-  // layer's spans fit 32 bits: a layer has at most 2^32 cells), and one end per layer.
+  // layer's spans fit 32 bits: a layer has at most 2^32 cells), and one end per layer. The
+  // per-row arrays of an octree query are megabytes at 512³ and built anew for every
+  // threshold: in Buffers their blocks come from the store of freed blocks
+  // (detail::allocate_block) instead of fresh pages, which cost a page fault each (1,100 per
+  // query at sphere 512³ with glibc's defaults, about 14 us each on a virtual machine).
   std::vector<std::uint64_t> bases_;
-  std::vector<std::uint32_t> offsets_;
-  std::vector<BrickSpan> spans_;
+  Buffer<std::uint32_t> offsets_;
+  Buffer<BrickSpan> spans_;
   std::uint64_t visited_bricks_ = 0;
 };
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <limits>
 
 #include "core/arenas.hpp"
@@ -255,6 +256,8 @@ CellRows MinMaxOctree::cell_rows(double t) const {
   const std::int64_t nbx = bricks_[0], nby = bricks_[1], nbz = bricks_[2];
   std::vector<std::uint32_t> first(static_cast<std::size_t>(nby * nbz) + 1, 0);
   std::vector<Marked> marked;
+  marked.reserve(static_cast<std::size_t>(rows.visited_bricks()));
+  std::size_t adds = 0;
   const Level& base = levels_.front();
   for (std::int64_t g = 0; g < nby * nbz; ++g) {
     for (std::int64_t bx = 0; bx < nbx; ++bx) {
@@ -267,9 +270,12 @@ CellRows MinMaxOctree::cell_rows(double t) const {
       for (std::size_t r = 0; r < kRowBytes / 2; ++r)
         bits |= std::uint64_t{codes[2 * r] <= c && c <= codes[2 * r + 1]} << r;
       marked.push_back({static_cast<std::int32_t>(bx), bits});
+      adds += static_cast<std::size_t>(std::popcount(bits));
     }
     first[static_cast<std::size_t>(g) + 1] = static_cast<std::uint32_t>(marked.size());
   }
+  // Each kept cell row of a marked brick adds at most one span.
+  rows.reserve_spans(adds);
   for (std::int64_t k = 0; k + 1 < dims_[2]; ++k) {
     rows.open_layer();
     const std::int64_t kk = k % kBrick, bz = k / kBrick;
