@@ -33,7 +33,7 @@ TEST(BlockHeapReuse, AFreedBlockTooLargeForTheStoreServesTheNextRequestOfItsSize
   if (kAsan) GTEST_SKIP() << "AddressSanitizer has its own allocator";
   ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 1 << 30), 1);
   ASSERT_EQ(mallopt(M_TRIM_THRESHOLD, 1 << 30), 1);
-  const std::size_t bytes = detail::kReusedBytes;  // more than half the store: never stored
+  const std::size_t bytes = detail::kReusedBytes / 2 + 4096;  // more than half the store: never stored
   void* a = detail::allocate_block(bytes);
   ASSERT_EQ(reinterpret_cast<std::uintptr_t>(a) % 64, 0u);
   std::memset(a, 1, bytes);
