@@ -107,30 +107,30 @@ std::uint64_t streamed_held_bytes(const Mesh& mesh, const SlabSource& source) {
 
 int print_report(const VerifyReport& report, const VerifyArgs& args);
 
-// A PLY mesh (by its extension, or by its header where the extension names no format) can be
-// spilled to disk instead of held (verify_mesh with VerifyMeshPasses).
-bool spillable(const std::string& mesh_path) {
-  const std::optional<MeshFormat> format = mesh_format_from_path(mesh_path);
-  return !format || *format == MeshFormat::ply;
-}
 // It is spilled without being read whole first when its arrays would take more than half the
-// limit; SADDLE_VERIFY_SPILL=1 spills every PLY mesh (tests).
-bool spill_first(const MeshCounts& counts, std::uint64_t limit) {
+// limit, or when holding them with what the held checks need at least (the program, the
+// volume's reader, the reader's window, a slab's fixed 64 MiB) would not fit;
+// SADDLE_VERIFY_SPILL=1 spills every mesh that reads in passes (tests).
+bool spill_first(const MeshPassReader& reader, const SlabSource& source, std::uint64_t limit) {
   if (const char* forced = std::getenv("SADDLE_VERIFY_SPILL"); forced && std::string(forced) == "1") return true;
-  return 12 * counts.vertices + 12 * counts.triangles > limit / 2;
+  const std::uint64_t arrays = 12 * reader.vertex_count() + 12 * reader.face_count();
+  if (arrays > limit / 2) return true;
+  const std::uint64_t held = reader.mesh_vertex_bytes() * reader.vertex_count() + 12 * reader.face_count() +
+                             source.working_bytes() + (std::uint64_t{32} << 20) + (std::uint64_t{64} << 20);
+  return held > limit;
 }
 
 // The spilled verification: the mesh is read in passes, each slab's part of it written to an
 // unnamed temporary file in $TMPDIR (or /tmp) and read back; the limit covers the vertices' z
 // (4 bytes each), the spill buffers and one slab, besides the program and the volume's reader.
-int verify_spilling(const VerifyArgs& args, SlabSource& source, VerifyOptions options, std::uint64_t limit) {
-  const PlyPassReader reader(args.mesh);
+int verify_spilling(const VerifyArgs& args, SlabSource& source, VerifyOptions options, std::uint64_t limit,
+                    const MeshPassReader& reader) {
   const char* tmp = std::getenv("TMPDIR");
   const std::string directory = tmp != nullptr && *tmp != '\0' ? tmp : "/tmp";
   eprint("saddle: note: {}: the mesh ({} vertices, {} faces) is spilled to a temporary file in {} while it is "
          "checked, not held in memory\n",
          args.mesh, reader.vertex_count(), reader.face_count(), directory);
-  // The program (32 MiB, as streamed_held_bytes), the volume's decoder and the PLY reader's
+  // The program (32 MiB, as streamed_held_bytes), the volume's decoder and the mesh reader's
   // window and chunks (counted as 4 MiB).
   const std::uint64_t held = source.working_bytes() + (std::uint64_t{36} << 20);
   VerifyMeshPasses passes;
@@ -285,19 +285,18 @@ int run_verify(const VerifyArgs& args) {
     std::vector<NamedFile> inputs = volume_inputs(args.volume, source->info().files);
     inputs.push_back(mesh_input);
     require_outputs_spare_inputs(outputs, inputs);
-    // A PLY header tells the mesh's size: a mesh that would take much of the limit is spilled
-    // to disk instead of held; one in another format that alone exceeds the limit is refused
-    // before it is read.
-    const std::optional<MeshCounts> counts = ply_header_counts(args.mesh);
-    const bool ply = counts && spillable(args.mesh);
-    if (ply && spill_first(*counts, limit)) return verify_spilling(args, *source, options, limit);
-    if (counts) {
-      const std::uint64_t mesh_size = 12 * counts->vertices + 12 * counts->triangles;
-      if (mesh_size > limit) refuse_mesh(args.mesh, *counts, mesh_size, std::nullopt, limit);
+    // A mesh that reads in passes (PLY, OFF, OBJ) tells its size before it is held (a header;
+    // OBJ: one pass over the file): one that would take much of the limit is spilled to disk
+    // instead of held; one in another format that alone exceeds the limit is refused before it
+    // is read where its header tells (none of those formats' headers is read here).
+    std::unique_ptr<MeshPassReader> reader;
+    if (mesh_reads_in_passes(args.mesh)) {
+      reader = std::make_unique<MeshPassReader>(args.mesh);
+      if (spill_first(*reader, *source, limit)) return verify_spilling(args, *source, options, limit, *reader);
     }
     {
-      // The minimum depends on where the triangles lie: judged once the mesh is read. A PLY
-      // mesh that does not fit held is spilled (once this copy is gone).
+      // The minimum depends on where the triangles lie: judged once the mesh is read. A mesh
+      // that reads in passes and does not fit held is spilled (once this copy is gone).
       const Mesh mesh = read_mesh(args.mesh);
       const std::uint64_t held = streamed_held_bytes(mesh, *source);
       std::error_code size_error;
@@ -305,7 +304,7 @@ int run_verify(const VerifyArgs& args) {
       const std::uint64_t reading = held + reading_extra_bytes(args.mesh, mesh, size_error ? 0 : file);
       const std::uint64_t needed =
           std::max(reading, held + verify_streaming_minimum(source->geometry(), mesh, options));
-      if (needed > limit && !ply) {
+      if (needed > limit && !reader) {
         const MeshCounts read_counts{mesh.positions.size(), mesh.triangles.size()};
         if (mesh_bytes(mesh) > limit) refuse_mesh(args.mesh, read_counts, mesh_bytes(mesh), needed, limit);
         refuse_limit(args.mesh, needed, limit);
@@ -322,7 +321,7 @@ int run_verify(const VerifyArgs& args) {
         return print_report(report, args);
       }
     }
-    return verify_spilling(args, *source, options, limit);
+    return verify_spilling(args, *source, options, limit, *reader);
   }
 
   // Otherwise the need is judged from the headers before anything large is read where the

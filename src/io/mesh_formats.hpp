@@ -13,6 +13,8 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -23,6 +25,7 @@
 
 #include "io/atomic_file.hpp"
 #include "saddle/error.hpp"
+#include "saddle/io.hpp"
 #include "saddle/mesh.hpp"
 
 namespace saddle::io {
@@ -351,6 +354,74 @@ Mesh read_stl(const InputFile& file);
 Mesh read_off(const InputFile& file);
 Mesh read_glb(const InputFile& file);  // mesh_glb.cpp
 Mesh read_vtp(const InputFile& file);  // mesh_vtp.cpp
+
+// The format read_mesh reads `file` as: from the extension of `path`, else from its first bytes.
+std::optional<MeshFormat> mesh_file_format(const InputFile& file, const std::filesystem::path& path);
+
+// ---- reading in passes (MeshPassReader, mesh_passes.cpp) -----------------------------------
+
+// One format's reader of a mesh in passes: each read() hands out what read_mesh would hold —
+// the positions and triangles, in input order, in consecutive chunks — or throws read_mesh's
+// error for the file, without holding the mesh (a window of the file and a chunk of each).
+class MeshPasses {
+ public:
+  virtual ~MeshPasses() = default;
+  virtual std::uint64_t vertex_count() const = 0;
+  virtual std::uint64_t face_count() const = 0;       // faces (polygons) in the file
+  virtual std::uint64_t mesh_vertex_bytes() const = 0;  // read_mesh's bytes per vertex
+  virtual void read(const PlyPassReader::Chunks& chunks) const = 0;
+};
+// Each reads what it needs of `file` now (a header; OBJ: one pass, which finds the counts and
+// read_mesh's errors), throwing read_mesh's error when that is malformed.
+std::unique_ptr<MeshPasses> off_passes(const InputFile& file);
+std::unique_ptr<MeshPasses> obj_passes(const InputFile& file);
+
+// Gathers what a parser hands out vertex by vertex and polygon by polygon into chunks: the
+// vertices pending are handed out before any triangles, so that a file whose vertices come
+// first (every writer's order) gives every vertex before the first triangle.
+class PassChunks {
+ public:
+  static constexpr std::size_t kChunk = std::size_t{1} << 16;  // records per chunk handed out
+  explicit PassChunks(const PlyPassReader::Chunks& chunks) : chunks_(chunks) {
+    positions_.reserve(kChunk);
+    triangles_.reserve(kChunk + 64);
+  }
+  void vertex(const Vec3f& p) {
+    positions_.push_back(p);
+    if (positions_.size() == kChunk) flush_vertices();
+  }
+  // A polygon, fanned as append_fan does.
+  void polygon(const std::uint32_t* corners, std::size_t count) {
+    for (std::size_t i = 1; i + 1 < count; ++i) {
+      triangles_.push_back({corners[0], corners[i], corners[i + 1]});
+      if (triangles_.size() >= kChunk) flush_triangles();
+    }
+  }
+  void finish() {
+    flush_vertices();
+    flush_triangles();
+  }
+
+ private:
+  void flush_vertices() {
+    if (positions_.empty()) return;
+    chunks_.vertices(vertex_base_, positions_.data(), positions_.size());
+    vertex_base_ += positions_.size();
+    positions_.clear();
+  }
+  void flush_triangles() {
+    flush_vertices();
+    if (triangles_.empty()) return;
+    chunks_.triangles(triangle_base_, triangles_.data(), triangles_.size());
+    triangle_base_ += triangles_.size();
+    triangles_.clear();
+  }
+
+  const PlyPassReader::Chunks& chunks_;
+  Buffer<Vec3f> positions_;
+  Buffer<Triangle> triangles_;
+  std::uint64_t vertex_base_ = 0, triangle_base_ = 0;
+};
 
 // Writers receive a mesh already checked by write_mesh (normals and values empty or one per
 // vertex, every triangle index < vertex_count()).

@@ -45,9 +45,13 @@ bool read_vec3(Tokens& tokens, Vec3f& out) {
 
 }  // namespace
 
-Mesh read_obj(const InputFile& file) {
-  Mesh mesh;
-  std::vector<Vec3f> normals;
+// The parse that read_obj and the pass reader (ObjPasses) share, so that both hand out the
+// same vertices, triangles and errors. The sink takes vertex(position) and normal(normal) in
+// file order, polygon(corners, count) for each face before fanning, and at the end
+// keep_normals(), when the normals pair one to one with the positions.
+template <class Sink>
+void parse_obj(const InputFile& file, Sink& sink) {
+  std::uint64_t positions = 0, normals = 0;
   std::vector<std::uint32_t> corners;
   // Normals are paired with positions while every corner so far said `i//i`.
   bool normals_paired = true;
@@ -69,17 +73,21 @@ Mesh read_obj(const InputFile& file) {
     if (!tokens.next(keyword)) continue;
 
     if (keyword == "v") {
-      Vec3f& p = mesh.positions.emplace_back();
+      Vec3f p{};
       if (!read_vec3(tokens, p)) {
         bad_input(file, fmt::format("line {}: a vertex needs three numbers: {}", lines.line(),
                                     quote(line)));
       }
+      ++positions;
+      sink.vertex(p);
     } else if (keyword == "vn") {
-      Vec3f& n = normals.emplace_back();
+      Vec3f n{};
+      ++normals;
       if (!read_vec3(tokens, n)) {
         bad_input(file, fmt::format("line {}: a normal needs three numbers: {}", lines.line(),
                                     quote(line)));
       }
+      sink.normal(n);
     } else if (keyword == "f") {
       corners.clear();
       std::string_view corner;
@@ -98,10 +106,10 @@ Mesh read_obj(const InputFile& file) {
           bad_input(file, fmt::format("line {}: face {}: vertex index {} is not an integer",
                                       lines.line(), faces, quote(corner)));
         }
-        if (!resolve(index, mesh.positions.size(), vertex)) {
+        if (!resolve(index, positions, vertex)) {
           bad_input(file, fmt::format("line {}: face {} refers to vertex {}, but {} vertices "
                                       "are defined before it",
-                                      lines.line(), faces, index, mesh.positions.size()),
+                                      lines.line(), faces, index, positions),
                     "OBJ indices start at 1; negative ones count back from the last vertex");
         }
         if (vertex > largest) {
@@ -113,28 +121,83 @@ Mesh read_obj(const InputFile& file) {
           std::int64_t normal_index = 0;
           std::int64_t normal = 0;
           normals_paired = !vn_text.empty() && parse_number(vn_text, normal_index) &&
-                           resolve(normal_index, normals.size(), normal) && normal == vertex;
+                           resolve(normal_index, normals, normal) && normal == vertex;
         }
         // An index past 32 bits is out of range for any mesh we accept (check_vertex_count
         // below), so `largest` makes the read fail before the narrowed value is used.
         corners.push_back(static_cast<std::uint32_t>(vertex));
       }
-      append_fan(mesh.triangles, corners.data(), corners.size());
+      sink.polygon(corners.data(), corners.size());
       ++faces;
     }
   }
 
-  check_vertex_count(file, mesh.positions.size());
-  if (largest >= 0 && static_cast<std::uint64_t>(largest) >= mesh.positions.size()) {
+  check_vertex_count(file, positions);
+  if (largest >= 0 && static_cast<std::uint64_t>(largest) >= positions) {
     bad_input(file, fmt::format("line {}: face {} refers to vertex {}, but the file has {} "
                                 "vertices",
-                                largest_line, largest_face, largest + 1, mesh.positions.size()));
+                                largest_line, largest_face, largest + 1, positions));
   }
-  if (normals_paired && normals.size() == mesh.positions.size() && !normals.empty()) {
-    mesh.normals.assign(normals.begin(), normals.end());
-  }
-  return mesh;
+  if (normals_paired && normals == positions && normals != 0) sink.keep_normals();
 }
+
+namespace {
+
+// read_obj's sink: the whole mesh.
+struct ObjMesh {
+  Mesh mesh;
+  std::vector<Vec3f> normals;
+  void vertex(const Vec3f& p) { mesh.positions.push_back(p); }
+  void normal(const Vec3f& n) { normals.push_back(n); }
+  void polygon(const std::uint32_t* corners, std::size_t count) { append_fan(mesh.triangles, corners, count); }
+  void keep_normals() { mesh.normals.assign(normals.begin(), normals.end()); }
+};
+
+// The counts a pass reader needs before its first pass (and read_obj's errors, if any).
+struct ObjCounts {
+  std::uint64_t vertices = 0, faces = 0;
+  bool normals = false;
+  void vertex(const Vec3f&) { ++vertices; }
+  void normal(const Vec3f&) {}
+  void polygon(const std::uint32_t*, std::size_t) { ++faces; }
+  void keep_normals() { normals = true; }
+};
+
+struct ObjChunks {
+  PassChunks& out;
+  void vertex(const Vec3f& p) { out.vertex(p); }
+  void normal(const Vec3f&) {}
+  void polygon(const std::uint32_t* corners, std::size_t count) { out.polygon(corners, count); }
+  void keep_normals() {}
+};
+
+class ObjPasses final : public MeshPasses {
+ public:
+  explicit ObjPasses(const InputFile& file) : file_(file) { parse_obj(file_, counts_); }
+  std::uint64_t vertex_count() const override { return counts_.vertices; }
+  std::uint64_t face_count() const override { return counts_.faces; }
+  std::uint64_t mesh_vertex_bytes() const override { return sizeof(Vec3f) * (counts_.normals ? 2 : 1); }
+  void read(const PlyPassReader::Chunks& chunks) const override {
+    PassChunks out(chunks);
+    ObjChunks sink{out};
+    parse_obj(file_, sink);
+    out.finish();
+  }
+
+ private:
+  const InputFile& file_;
+  ObjCounts counts_;
+};
+
+}  // namespace
+
+Mesh read_obj(const InputFile& file) {
+  ObjMesh sink;
+  parse_obj(file, sink);
+  return std::move(sink.mesh);
+}
+
+std::unique_ptr<MeshPasses> obj_passes(const InputFile& file) { return std::make_unique<ObjPasses>(file); }
 
 void write_obj_header(OutputBuffer& out, std::uint64_t vertices, std::uint64_t triangles) {
   fmt::format_to(out.appender(), "# {}\n# {} vertices, {} triangles\n", writer_banner(), vertices, triangles);

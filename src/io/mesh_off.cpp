@@ -31,7 +31,13 @@ bool next_content(ChunkedLines& lines, std::string_view& line) {
 
 }  // namespace
 
-Mesh read_off(const InputFile& file) {
+// The parse that read_off and the pass reader (OffPasses, mesh_passes.cpp) share, so that both
+// hand out the same vertices, triangles and errors. The sink takes
+//   bool begin(vertex_count, face_count, has_normals)  after the header (false: stop there)
+//   void vertex(v, position, normal)                   in file order (normal: NOFF only)
+//   void polygon(corners, count)                       each face, before fanning
+template <class Sink>
+void parse_off(const InputFile& file, Sink& sink) {
   ChunkReader reader(file);
   ChunkedLines lines(reader);
   std::string_view line;
@@ -93,11 +99,7 @@ Mesh read_off(const InputFile& file) {
                                 counts_line, vertex_count, face_count, remaining));
   }
   check_vertex_count(file, vertex_count);
-
-  Mesh mesh;
-  mesh.positions.resize(static_cast<std::size_t>(vertex_count));
-  if (has_normals) mesh.normals.resize(static_cast<std::size_t>(vertex_count));
-  mesh.triangles.reserve(static_cast<std::size_t>(face_count));
+  if (!sink.begin(vertex_count, face_count, has_normals)) return;
 
   auto read_floats = [&](Tokens& fields, Vec3f& out, std::uint64_t vertex, const char* what) {
     for (float& c : out) {
@@ -113,8 +115,10 @@ Mesh read_off(const InputFile& file) {
                                   vertex_count));
     }
     Tokens fields(line);
-    read_floats(fields, mesh.positions[v], v, "coordinate");
-    if (has_normals) read_floats(fields, mesh.normals[v], v, "normal");
+    Vec3f position{}, normal{};
+    read_floats(fields, position, v, "coordinate");
+    if (has_normals) read_floats(fields, normal, v, "normal");
+    sink.vertex(v, position, normal);
   }
 
   std::vector<std::uint32_t> corners;
@@ -147,10 +151,83 @@ Mesh read_off(const InputFile& file) {
       }
       corners.push_back(static_cast<std::uint32_t>(index));
     }
-    append_fan(mesh.triangles, corners.data(), corners.size());
+    sink.polygon(corners.data(), corners.size());
   }
-  return mesh;
 }
+
+namespace {
+
+// read_off's sink: the whole mesh.
+struct OffMesh {
+  Mesh mesh;
+  bool normals = false;
+  bool begin(std::uint64_t vertices, std::uint64_t faces, bool has_normals) {
+    normals = has_normals;
+    mesh.positions.resize(static_cast<std::size_t>(vertices));
+    if (has_normals) mesh.normals.resize(static_cast<std::size_t>(vertices));
+    mesh.triangles.reserve(static_cast<std::size_t>(faces));
+    return true;
+  }
+  void vertex(std::uint64_t v, const Vec3f& position, const Vec3f& normal) {
+    mesh.positions[v] = position;
+    if (normals) mesh.normals[v] = normal;
+  }
+  void polygon(const std::uint32_t* corners, std::size_t count) { append_fan(mesh.triangles, corners, count); }
+};
+
+}  // namespace
+
+Mesh read_off(const InputFile& file) {
+  OffMesh sink;
+  parse_off(file, sink);
+  return std::move(sink.mesh);
+}
+
+namespace {
+
+// The header's counts, and nothing past them.
+struct OffCounts {
+  std::uint64_t vertices = 0, faces = 0;
+  bool normals = false;
+  bool begin(std::uint64_t v, std::uint64_t f, bool n) {
+    vertices = v;
+    faces = f;
+    normals = n;
+    return false;
+  }
+  void vertex(std::uint64_t, const Vec3f&, const Vec3f&) {}
+  void polygon(const std::uint32_t*, std::size_t) {}
+};
+
+// A pass's sink: chunks of the positions and the fanned faces.
+struct OffChunks {
+  PassChunks& out;
+  bool begin(std::uint64_t, std::uint64_t, bool) { return true; }
+  void vertex(std::uint64_t, const Vec3f& position, const Vec3f&) { out.vertex(position); }
+  void polygon(const std::uint32_t* corners, std::size_t count) { out.polygon(corners, count); }
+};
+
+class OffPasses final : public MeshPasses {
+ public:
+  explicit OffPasses(const InputFile& file) : file_(file) { parse_off(file_, counts_); }
+  std::uint64_t vertex_count() const override { return counts_.vertices; }
+  std::uint64_t face_count() const override { return counts_.faces; }
+  std::uint64_t mesh_vertex_bytes() const override { return sizeof(Vec3f) * (counts_.normals ? 2 : 1); }
+  void read(const PlyPassReader::Chunks& chunks) const override {
+    PassChunks out(chunks);
+    OffChunks sink{out};
+    parse_off(file_, sink);
+    out.finish();
+  }
+
+ private:
+  const InputFile& file_;
+  OffCounts counts_;
+};
+
+}  // namespace
+
+std::unique_ptr<MeshPasses> off_passes(const InputFile& file) { return std::make_unique<OffPasses>(file); }
 
 void write_off_header(OutputBuffer& out, std::uint64_t vertices, std::uint64_t triangles) {
   fmt::format_to(out.appender(), "OFF\n{} {} 0\n", vertices, triangles);

@@ -295,6 +295,11 @@ void check_vertex_count(const InputFile& file, std::uint64_t count) {
 // read_mesh after the file is open: picks the reader and runs it.
 Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path);
 
+std::optional<MeshFormat> mesh_file_format(const InputFile& file, const std::filesystem::path& path) {
+  if (const std::optional<MeshFormat> format = mesh_format_from_path(path)) return format;
+  return sniff_format(file.head(4096), file.size());
+}
+
 }  // namespace io
 
 Mesh read_mesh(const std::filesystem::path& path) {
@@ -310,8 +315,7 @@ Mesh read_mesh(const std::filesystem::path& path) {
 
 namespace io {
 Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path) {
-  std::optional<MeshFormat> format = mesh_format_from_path(path);
-  if (!format) format = io::sniff_format(file.head(4096), file.size());
+  const std::optional<MeshFormat> format = mesh_file_format(file, path);
   if (!format) {
     throw Error(ErrorCode::bad_input, file.name(), "unsupported mesh format",
                 "saddle reads .ply, .obj, .stl, .off, .vtp and .glb meshes");

@@ -10,4 +10,5 @@ set(io_mesh_SOURCES
   mesh_off.cpp
   mesh_vtp.cpp
   mesh_glb.cpp
-  mesh_stream.cpp)
+  mesh_stream.cpp
+  mesh_passes.cpp)

@@ -38,3 +38,6 @@ saddle_add_test(test_mesh_chunked_read ${CMAKE_CURRENT_LIST_DIR}/test_mesh_chunk
 
 # PlyPassReader (a PLY read in passes, never held) hands out what read_mesh reads.
 saddle_add_test(test_ply_passes ${CMAKE_CURRENT_LIST_DIR}/test_ply_passes.cpp)
+
+# MeshPassReader (PLY, OFF and OBJ read in passes, never held) hands out what read_mesh reads.
+saddle_add_test(test_mesh_passes ${CMAKE_CURRENT_LIST_DIR}/test_mesh_passes.cpp)

@@ -1,0 +1,64 @@
+// saddle — MeshPassReader: a mesh file read in passes, whatever its format (PLY through
+// PlyPassReader, OFF and OBJ through the parsers read_mesh uses, mesh_off.cpp and
+// mesh_obj.cpp), for verifying a mesh larger than memory.
+#include "io/mesh_formats.hpp"
+#include "saddle/io.hpp"
+
+namespace saddle {
+namespace io {
+namespace {
+
+class PlyPasses final : public MeshPasses {
+ public:
+  explicit PlyPasses(const std::filesystem::path& path) : reader_(path) {}
+  std::uint64_t vertex_count() const override { return reader_.vertex_count(); }
+  std::uint64_t face_count() const override { return reader_.face_count(); }
+  std::uint64_t mesh_vertex_bytes() const override { return reader_.mesh_vertex_bytes(); }
+  void read(const PlyPassReader::Chunks& chunks) const override { reader_.read(chunks); }
+
+ private:
+  PlyPassReader reader_;
+};
+
+}  // namespace
+}  // namespace io
+
+struct MeshPassReader::Impl {
+  explicit Impl(const std::filesystem::path& path) : file(path) {
+    const std::optional<MeshFormat> found = io::mesh_file_format(file, path);
+    if (!found || (*found != MeshFormat::ply && *found != MeshFormat::off && *found != MeshFormat::obj)) {
+      throw Error(ErrorCode::bad_input, file.name(), "this mesh format is not read in passes",
+                  "PLY, OFF and OBJ meshes are");
+    }
+    format = *found;
+    switch (format) {
+      case MeshFormat::ply: passes = std::make_unique<io::PlyPasses>(path); break;
+      case MeshFormat::off: passes = io::off_passes(file); break;
+      default: passes = io::obj_passes(file); break;
+    }
+  }
+  io::InputFile file;
+  MeshFormat format = MeshFormat::ply;
+  std::unique_ptr<io::MeshPasses> passes;
+};
+
+MeshPassReader::MeshPassReader(const std::filesystem::path& path) : impl_(std::make_unique<Impl>(path)) {}
+MeshPassReader::~MeshPassReader() = default;
+
+MeshFormat MeshPassReader::format() const noexcept { return impl_->format; }
+std::uint64_t MeshPassReader::vertex_count() const noexcept { return impl_->passes->vertex_count(); }
+std::uint64_t MeshPassReader::face_count() const noexcept { return impl_->passes->face_count(); }
+std::uint64_t MeshPassReader::mesh_vertex_bytes() const noexcept { return impl_->passes->mesh_vertex_bytes(); }
+void MeshPassReader::read(const Chunks& chunks) const { impl_->passes->read(chunks); }
+
+bool mesh_reads_in_passes(const std::filesystem::path& path) {
+  try {
+    const io::InputFile file(path);
+    const std::optional<MeshFormat> format = io::mesh_file_format(file, path);
+    return format == MeshFormat::ply || format == MeshFormat::off || format == MeshFormat::obj;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+}  // namespace saddle

@@ -1,0 +1,181 @@
+// MeshPassReader: every PLY, OFF and OBJ fixture (good, malformed, the fuzzers' findings) read in
+// passes gives read_mesh's positions and triangles, in input order, in consecutive chunks of at
+// most 65536, or fails with read_mesh's error (code, file, problem, hint), whatever the chunk
+// size of the file window; a pass can be repeated; OBJ's relative indices, polygons and corner
+// forms and OFF's polygons and comments are read as read_mesh reads them; the vertices of a file
+// that lists them first all come before the first triangle; other formats are refused.
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "io/mesh_formats.hpp"
+#include "saddle/io.hpp"
+#include "test_mesh_support.hpp"
+
+namespace saddle::test {
+namespace {
+
+template <class T>
+std::string bytes_of(const T* items, std::size_t n) {
+  return std::to_string(n) + ":" + std::string(reinterpret_cast<const char*>(items), n * sizeof(T));
+}
+
+std::string error_text(const Error& e) {
+  return "error " + std::to_string(static_cast<int>(e.code())) + " " + e.context() + " | " + e.problem() + " | " +
+         e.hint();
+}
+
+std::string read_whole(const fs::path& path, std::uint64_t* vertex_bytes = nullptr) {
+  try {
+    const Mesh mesh = read_mesh(path);
+    if (vertex_bytes != nullptr)
+      *vertex_bytes = 12 * (mesh.has_normals() ? 2 : 1) + (mesh.has_values() ? 4 : 0);
+    return "mesh " + bytes_of(mesh.positions.data(), mesh.positions.size()) +
+           bytes_of(mesh.triangles.data(), mesh.triangles.size());
+  } catch (const Error& e) {
+    return error_text(e);
+  }
+}
+
+// Two passes; the second must hand out what the first did. `order` records the element order.
+std::string read_in_passes(const fs::path& path, std::uint64_t* vertex_bytes = nullptr, std::string* order = nullptr) {
+  try {
+    const MeshPassReader reader(path);
+    if (vertex_bytes != nullptr) *vertex_bytes = reader.mesh_vertex_bytes();
+    std::string first_pass;
+    for (int pass = 0; pass < 2; ++pass) {
+      Buffer<Vec3f> positions;
+      Buffer<Triangle> triangles;
+      std::string seen;
+      MeshPassReader::Chunks chunks;
+      chunks.vertices = [&](std::uint64_t first, const Vec3f* p, std::size_t n) {
+        EXPECT_EQ(first, positions.size());
+        EXPECT_GT(n, 0u);
+        EXPECT_LE(n, 65536u);
+        positions.insert(positions.end(), p, p + n);
+        if (seen.empty() || seen.back() != 'v') seen += 'v';
+      };
+      chunks.triangles = [&](std::uint64_t first, const Triangle* t, std::size_t n) {
+        EXPECT_EQ(first, triangles.size());
+        EXPECT_GT(n, 0u);
+        EXPECT_LE(n, 65536u + 4096u);
+        triangles.insert(triangles.end(), t, t + n);
+        if (seen.empty() || seen.back() != 't') seen += 't';
+      };
+      reader.read(chunks);
+      EXPECT_EQ(positions.size(), reader.vertex_count()) << path;
+      const std::string got = "mesh " + bytes_of(positions.data(), positions.size()) +
+                              bytes_of(triangles.data(), triangles.size());
+      if (pass == 0) first_pass = got;
+      EXPECT_EQ(got, first_pass) << path;
+      if (order != nullptr) *order = seen;
+    }
+    return first_pass;
+  } catch (const Error& e) {
+    return error_text(e);
+  }
+}
+
+TEST(MeshPasses, EveryPlyOffAndObjFixtureReadsAsReadMeshDoes) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::recursive_directory_iterator(mesh_data("")))
+    if (e.is_regular_file() && (e.path().extension() == ".ply" || e.path().extension() == ".off" ||
+                                e.path().extension() == ".obj"))
+      files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_GT(files.size(), 60u);
+  std::size_t meshes[3] = {}, errors[3] = {};
+  for (const fs::path& file : files) {
+    const std::size_t kind = file.extension() == ".ply" ? 0 : file.extension() == ".off" ? 1 : 2;
+    std::uint64_t whole_bytes = 0;
+    const std::string whole = read_whole(file, &whole_bytes);
+    (whole.starts_with("mesh") ? meshes : errors)[kind] += 1;
+    for (std::size_t chunk : {std::size_t{3}, std::size_t{4096}, std::size_t{0}}) {
+      const ChunkSize scope(chunk);
+      std::uint64_t pass_bytes = 0;
+      EXPECT_EQ(read_in_passes(file, &pass_bytes), whole) << file << ", chunks of " << chunk;
+      if (whole.starts_with("mesh")) {
+        EXPECT_EQ(pass_bytes, whole_bytes) << file;
+      }
+    }
+  }
+  for (std::size_t kind = 0; kind < 3; ++kind) {
+    EXPECT_GT(meshes[kind], 3u) << kind;
+    EXPECT_GT(errors[kind], 4u) << kind;
+  }
+}
+
+TEST(MeshPasses, ObjRelativeIndicesPolygonsAndCornerFormsAreReadMeshs) {
+  ScratchDir dir;
+  // Negative indices, a pentagon, v/vt, v//vn and v/vt/vn corners, faces between vertices,
+  // a face before the vertex it names, comments, groups and texture coordinates.
+  write_bytes(dir / "forms.obj",
+              "# a comment\nmtllib x.mtl\no thing\nv 0 0 0\nv 1 0 0\nv 1 1 0 # trailing\nvt 0 0\nvn 0 0 1\n"
+              "f -3 -2 -1\ng part\nv 0 1 0\nv 0.5 2 0\nf 1/1 2/1 3/1 5/1 4/1\nf 1//1 3//1 4//1\n"
+              "f 6/1/1 1/1/1 2/1/1\nv 2 2 2\ns off\nusemtl m\nf -1 -2 -3\n");
+  EXPECT_EQ(read_in_passes(dir / "forms.obj"), read_whole(dir / "forms.obj"));
+  EXPECT_TRUE(read_whole(dir / "forms.obj").starts_with("mesh 6:"));
+  const MeshPassReader reader(dir / "forms.obj");
+  EXPECT_EQ(reader.format(), MeshFormat::obj);
+  EXPECT_EQ(reader.vertex_count(), 6u);
+  EXPECT_EQ(reader.face_count(), 5u);
+}
+
+TEST(MeshPasses, OffPolygonsAndCommentsAreReadMeshs) {
+  ScratchDir dir;
+  write_bytes(dir / "poly.off",
+              "# header comment\nNOFF # normals follow\n\n5 3 0\n0 0 0 0 0 1\n1 0 0 0 0 1 # c\n1 1 0 0 0 1\n"
+              "# between\n0 1 0 0 0 1\n0.5 2 0 0 0 1\n5 0 1 2 4 3 0.5 0.5 0.5\n2 0 1\n3 2 3 0\n");
+  std::uint64_t whole_bytes = 0, pass_bytes = 0;
+  EXPECT_EQ(read_in_passes(dir / "poly.off", &pass_bytes), read_whole(dir / "poly.off", &whole_bytes));
+  EXPECT_TRUE(read_whole(dir / "poly.off").starts_with("mesh 5:"));
+  EXPECT_EQ(pass_bytes, 24u);
+  EXPECT_EQ(whole_bytes, 24u);
+  const MeshPassReader reader(dir / "poly.off");
+  EXPECT_EQ(reader.vertex_count(), 5u);
+  EXPECT_EQ(reader.face_count(), 3u);
+}
+
+TEST(MeshPasses, VerticesListedFirstAllComeBeforeTheFirstTriangle) {
+  ScratchDir dir;
+  // More than a chunk of each: a strip of 70000 vertices and its quads.
+  const std::size_t n = 70000;
+  std::string obj, off = "OFF\n" + std::to_string(n) + " " + std::to_string(n / 2 - 1) + " 0\n";
+  for (std::size_t v = 0; v < n; ++v) {
+    const std::string p = std::to_string(v / 2) + " " + std::to_string(v % 2) + " 0.5\n";
+    obj += "v " + p;
+    off += p;
+  }
+  for (std::size_t q = 0; q + 1 < n / 2; ++q) {
+    const std::string a = std::to_string(2 * q), b = std::to_string(2 * q + 1), c = std::to_string(2 * q + 3),
+                      d = std::to_string(2 * q + 2);
+    off += "4 " + a + " " + b + " " + c + " " + d + "\n";
+    obj += "f " + std::to_string(2 * q + 1) + " " + std::to_string(2 * q + 2) + " " + std::to_string(2 * q + 4) +
+           " " + std::to_string(2 * q + 3) + "\n";
+  }
+  write_bytes(dir / "strip.obj", obj);
+  write_bytes(dir / "strip.off", off);
+  for (const char* name : {"strip.obj", "strip.off"}) {
+    std::string order;
+    EXPECT_EQ(read_in_passes(dir / name, nullptr, &order), read_whole(dir / name)) << name;
+    EXPECT_EQ(order, "vt") << name;
+  }
+}
+
+TEST(MeshPasses, OtherFormatsAreRefused) {
+  const fs::path stl = mesh_data("stl/binary_cube.stl");
+  ASSERT_TRUE(fs::exists(stl));
+  EXPECT_FALSE(mesh_reads_in_passes(stl));
+  EXPECT_TRUE(mesh_reads_in_passes(mesh_data("off/cube_comments.off")));
+  EXPECT_FALSE(mesh_reads_in_passes(mesh_data("missing.off")));
+  try {
+    const MeshPassReader reader(stl);
+    FAIL() << "an STL file is not read in passes";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::bad_input);
+    EXPECT_EQ(e.problem(), "this mesh format is not read in passes");
+  }
+}
+
+}  // namespace
+}  // namespace saddle::test
