@@ -109,14 +109,16 @@ int print_report(const VerifyReport& report, const VerifyArgs& args);
 
 // It is spilled without being read whole first when its arrays would take more than half the
 // limit, or when holding them with what the held checks need at least (the program, the
-// volume's reader, the reader's window, a slab's fixed 64 MiB) would not fit;
+// volume's reader, OBJ's growth while read, a slab's fixed 64 MiB) would not fit;
 // SADDLE_VERIFY_SPILL=1 spills every mesh that reads in passes (tests).
 bool spill_first(const MeshPassReader& reader, const SlabSource& source, std::uint64_t limit) {
   if (const char* forced = std::getenv("SADDLE_VERIFY_SPILL"); forced && std::string(forced) == "1") return true;
   const std::uint64_t arrays = 12 * reader.vertex_count() + 12 * reader.face_count();
   if (arrays > limit / 2) return true;
-  const std::uint64_t held = reader.mesh_vertex_bytes() * reader.vertex_count() + 12 * reader.face_count() +
-                             source.working_bytes() + (std::uint64_t{32} << 20) + (std::uint64_t{64} << 20);
+  const std::uint64_t mesh = reader.mesh_vertex_bytes() * reader.vertex_count() + 12 * reader.face_count();
+  // OBJ grows its arrays while read (reading_extra_bytes): half the mesh more at the last growth.
+  const std::uint64_t growth = reader.format() == MeshFormat::obj ? mesh / 2 : 0;
+  const std::uint64_t held = mesh + growth + source.working_bytes() + (std::uint64_t{32} << 20) + (std::uint64_t{64} << 20);
   return held > limit;
 }
 

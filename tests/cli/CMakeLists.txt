@@ -77,3 +77,5 @@ target_compile_definitions(cli_reader_modules_test PRIVATE SADDLE_TEST_MODULE_RE
 # verify --memory-limit with OFF and OBJ meshes spilled to disk: the in-memory report and errors.
 saddle_add_test(cli_verify_spill_formats_test cli_runner.cpp cli_verify_spill_formats_test.cpp)
 add_dependencies(cli_verify_spill_formats_test saddle_cli)
+saddle_add_test(cli_verify_spill_formats_memory_test cli_runner.cpp cli_verify_spill_formats_memory_test.cpp)
+add_dependencies(cli_verify_spill_formats_memory_test saddle_cli)

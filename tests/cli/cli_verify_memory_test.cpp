@@ -22,7 +22,7 @@ class CliVerifyMemory : public CliTest {
  protected:
   void SetUp() override {
     CliTest::SetUp();
-    for (const char* name : {"good.ply", "good.obj"}) {
+    for (const char* name : {"good.ply", "good.obj", "good.stl"}) {
       const CliResult r = run(concat({"extract", kBucky, "--iso", kIso, "-o", name, "--quiet"}, kBuckyLayout));
       ASSERT_EQ(r.status, 0) << r.err;
     }
@@ -51,32 +51,37 @@ TEST_F(CliVerifyMemory, AFailingMeshFailsAlikeUnderALimit) {
 }
 
 TEST_F(CliVerifyMemory, ATooSmallLimitIsExit4NamingAMinimumThatWorks) {
-  // A mesh held whole (a PLY that does not fit held is spilled instead: cli_verify_spill_test).
-  const CliResult r = verify("good.obj", {"--memory-limit", "1M", "--json", "report.json"});
+  // A mesh held whole (a PLY, OFF or OBJ that does not fit held is spilled instead:
+  // cli_verify_spill_test, cli_verify_spill_formats_test).
+  const CliResult r = verify("good.stl", {"--memory-limit", "1M", "--json", "report.json"});
   EXPECT_EQ(r.status, 4) << r.out << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
   ASSERT_EQ(lines(r.err).size(), 1u) << r.err;
   const std::regex message(
-      "saddle: error: good\\.obj: verifying needs about ([0-9]+M) of memory \\(volume, mesh and checks\\), over "
+      "saddle: error: good\\.stl: verifying needs about ([0-9]+M) of memory \\(volume, mesh and checks\\), over "
       "--memory-limit 1M \\(hint: use --memory-limit ([0-9]+M) or more\\)\n");
   std::smatch m;
   ASSERT_TRUE(std::regex_match(r.err, m, message)) << r.err;
   EXPECT_EQ(m[1].str(), m[2].str());
   EXPECT_FALSE(std::filesystem::exists(path("report.json"))) << "nothing is written";
 
-  const CliResult again = verify("good.obj", {"--memory-limit", m[2].str()});
+  const CliResult again = verify("good.stl", {"--memory-limit", m[2].str()});
   EXPECT_EQ(again.status, 0) << again.err;
 }
 
-TEST_F(CliVerifyMemory, AMeshWithoutCountsInItsHeaderIsJudgedOnceRead) {
-  // OBJ has no counts up front: it is read whole, then judged by the same rule as OFF (whose
-  // header counts the CLI does not read).
+TEST_F(CliVerifyMemory, AnObjMeshIsCountedBeforeItIsHeld) {
+  // OBJ has no counts up front: one pass over it counts them, and it is then judged by the
+  // same rule as OFF (whose header has them): both are spilled under 1M, with one minimum.
   ASSERT_EQ(run(concat({"extract", kBucky, "--iso", kIso, "-o", "good.off", "--quiet"}, kBuckyLayout)).status, 0);
-  const CliResult ply = verify("good.off", {"--memory-limit", "1M"});
+  const CliResult off = verify("good.off", {"--memory-limit", "1M"});
   const CliResult obj = verify("good.obj", {"--memory-limit", "1M"});
   EXPECT_EQ(obj.status, 4) << obj.err;
-  ASSERT_EQ(lines(obj.err).size(), 1u) << obj.err;
-  EXPECT_EQ(obj.err.substr(obj.err.find(": verifying")), ply.err.substr(ply.err.find(": verifying")));
+  EXPECT_EQ(off.status, 4) << off.err;
+  ASSERT_EQ(lines(obj.err).size(), 2u) << obj.err;
+  ASSERT_EQ(lines(off.err).size(), 2u) << off.err;
+  EXPECT_NE(obj.err.find("verifying the mesh spilled to disk needs"), std::string::npos) << obj.err;
+  EXPECT_EQ(lines(obj.err)[1].substr(lines(obj.err)[1].find(": verifying")),
+            lines(off.err)[1].substr(lines(off.err)[1].find(": verifying")));
 }
 
 TEST_F(CliVerifyMemory, AMalformedSizeIsAUsageError) {

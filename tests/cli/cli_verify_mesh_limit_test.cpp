@@ -1,8 +1,8 @@
-// saddle verify --memory-limit and the mesh: a mesh other than PLY is read in chunks and held
-// whole (12 bytes per vertex and per triangle), so one whose arrays alone exceed the limit is
-// refused with exit 4 naming its size (a PLY that large is spilled to disk instead,
-// cli_verify_spill_test); every mesh format that is read in chunks gives the in-memory report
-// under a limit.
+// saddle verify --memory-limit and the mesh: an STL mesh is read in chunks and held whole (12
+// bytes per vertex and per triangle), so one whose arrays alone exceed the limit is refused with
+// exit 4 naming its size (a PLY, OFF or OBJ that large is spilled to disk instead,
+// cli_verify_spill_test, cli_verify_spill_formats_test); every mesh format that is read in
+// chunks gives the in-memory report under a limit.
 #include <regex>
 #include <string>
 #include <vector>
@@ -22,24 +22,27 @@ const std::vector<std::string> kLayout{"--dims", "32", "32", "32", "--type", "ui
 std::string without_verdict(const std::string& report) { return report.substr(0, report.find("verdict:")); }
 
 TEST_F(CliVerifyMeshLimit, AMeshLargerThanTheLimitIsRefusedNamingItsSize) {
-  // A PLY mesh that large is spilled to disk instead (cli_verify_spill_test); an OFF one is held.
+  // A PLY mesh that large is spilled to disk instead (cli_verify_spill_test); an STL one is held.
   ASSERT_EQ(run(concat({"extract", kBucky, "-o", "b.ply", "-q"}, kLayout)).status, 0);
-  ASSERT_EQ(run(concat({"extract", kBucky, "-o", "b.off", "-q"}, kLayout)).status, 0);
+  ASSERT_EQ(run(concat({"extract", kBucky, "-o", "b.stl", "-q"}, kLayout)).status, 0);
   const PlyHeader header = read_ply_header(path("b.ply"));
   const std::uint64_t mesh = 12 * (header.vertices + header.faces);
   ASSERT_GT(mesh, 65536u);
-  const CliResult refused = run(concat({"verify", kBucky, "b.off", "--memory-limit", "64K"}, kLayout));
+  const CliResult refused = run(concat({"verify", kBucky, "b.stl", "--memory-limit", "64K"}, kLayout));
   EXPECT_EQ(refused.status, 4);
   EXPECT_EQ(refused.out, "");
-  // Rounded up to whole KiB below 1 MiB, to whole MiB above.
-  const std::string size = mesh < (1u << 20) ? std::to_string((mesh + 1023) >> 10) + "K"
-                                             : std::to_string((mesh + (1u << 20) - 1) >> 20) + "M";
-  const std::string expected = "saddle: error: b.off: the mesh is held whole while it is checked: " +
+  // The arrays as allocated (STL grows them while welding), at least the 12 bytes per vertex and
+  // per triangle; rounded up to whole KiB below 1 MiB.
+  const std::string expected = "saddle: error: b.stl: the mesh is held whole while it is checked: " +
                                std::to_string(header.vertices) + " vertices and " + std::to_string(header.faces) +
-                               " triangles take " + size +
-                               " (12 bytes per vertex and per triangle, more with normals or values), over "
-                               "--memory-limit 64K (hint: use --memory-limit ";
+                               " triangles take ";
   EXPECT_EQ(refused.err.substr(0, expected.size()), expected) << refused.err;
+  std::smatch size;
+  ASSERT_TRUE(std::regex_search(refused.err, size,
+                                std::regex(R"(take (\d+)K \(12 bytes per vertex and per triangle, more with normals or )"
+                                           R"(values\), over --memory-limit 64K \(hint: use --memory-limit )")))
+      << refused.err;
+  EXPECT_GE(std::stoull(size[1].str()) << 10, mesh);
   EXPECT_TRUE(std::regex_search(refused.err, std::regex(R"(use --memory-limit \d+M or more\)\n$)"))) << refused.err;
 }
 
