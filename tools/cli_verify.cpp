@@ -18,6 +18,7 @@
 #include "progress.hpp"
 #include "saddle/error.hpp"
 #include "saddle/io.hpp"
+#include "saddle/mesh_passes.hpp"
 #include "saddle/verify.hpp"
 #include "saddle/volume.hpp"
 
@@ -109,15 +110,16 @@ int print_report(const VerifyReport& report, const VerifyArgs& args);
 
 // It is spilled without being read whole first when its arrays would take more than half the
 // limit, or when holding them with what the held checks need at least (the program, the
-// volume's reader, OBJ's growth while read, a slab's fixed 64 MiB) would not fit;
+// volume's reader, OBJ's and GLB's growth while read, a slab's fixed 64 MiB) would not fit;
 // SADDLE_VERIFY_SPILL=1 spills every mesh that reads in passes (tests).
 bool spill_first(const MeshPassReader& reader, const SlabSource& source, std::uint64_t limit) {
   if (const char* forced = std::getenv("SADDLE_VERIFY_SPILL"); forced && std::string(forced) == "1") return true;
   const std::uint64_t arrays = 12 * reader.vertex_count() + 12 * reader.face_count();
   if (arrays > limit / 2) return true;
   const std::uint64_t mesh = reader.mesh_vertex_bytes() * reader.vertex_count() + 12 * reader.face_count();
-  // OBJ grows its arrays while read (reading_extra_bytes): half the mesh more at the last growth.
-  const std::uint64_t growth = reader.format() == MeshFormat::obj ? mesh / 2 : 0;
+  // OBJ and GLB grow their arrays while read (reading_extra_bytes): half the mesh more at the
+  // last growth.
+  const std::uint64_t growth = reader.format() == MeshFormat::obj || reader.format() == MeshFormat::glb ? mesh / 2 : 0;
   const std::uint64_t held = mesh + growth + source.working_bytes() + (std::uint64_t{32} << 20) + (std::uint64_t{64} << 20);
   return held > limit;
 }
@@ -287,8 +289,8 @@ int run_verify(const VerifyArgs& args) {
     std::vector<NamedFile> inputs = volume_inputs(args.volume, source->info().files);
     inputs.push_back(mesh_input);
     require_outputs_spare_inputs(outputs, inputs);
-    // A mesh that reads in passes (PLY, OFF, OBJ) tells its size before it is held (a header;
-    // OBJ: one pass over the file): one that would take much of the limit is spilled to disk
+    // A mesh that reads in passes (PLY, OFF, OBJ, GLB) tells its size before it is held (a
+    // header; OBJ, GLB: one pass over the file): one that would take much of the limit is spilled to disk
     // instead of held; one in another format that alone exceeds the limit is refused before it
     // is read where its header tells (none of those formats' headers is read here).
     std::unique_ptr<MeshPassReader> reader;

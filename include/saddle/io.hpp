@@ -197,37 +197,6 @@ class PlyPassReader {
   std::unique_ptr<Impl> impl_;
 };
 
-// Any mesh file that can be read in passes, as PlyPassReader reads a PLY: PLY, OFF and OBJ
-// (mesh_reads_in_passes). Each read() hands out the positions and triangles read_mesh gives
-// (polygons fanned as read_mesh fans them, OBJ's negative indices resolved), in input order,
-// in consecutive chunks of at most 65536, or throws read_mesh's Error for the file. The
-// constructor reads a PLY's or OFF's header, and an OBJ file once through (its counts are known
-// only at its end), throwing there any error read_mesh would; Error(bad_input) for a file of
-// another format. A read holds the file's window (about 1 MiB) and two chunks.
-class MeshPassReader {
- public:
-  using Chunks = PlyPassReader::Chunks;
-  explicit MeshPassReader(const std::filesystem::path& path);
-  ~MeshPassReader();
-  MeshPassReader(const MeshPassReader&) = delete;
-  MeshPassReader& operator=(const MeshPassReader&) = delete;
-
-  MeshFormat format() const noexcept;
-  std::uint64_t vertex_count() const noexcept;
-  std::uint64_t face_count() const noexcept;  // faces (polygons) in the file
-  // Bytes per vertex of read_mesh's Mesh for this file: 12, 12 more with normals, 4 with values.
-  std::uint64_t mesh_vertex_bytes() const noexcept;
-  void read(const Chunks& chunks) const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
-// Whether MeshPassReader reads `path`: its format (from the extension, or from its first
-// bytes where the extension names none, as read_mesh decides) is PLY, OFF or OBJ. False for
-// a file that cannot be opened (read_mesh then names the problem).
-bool mesh_reads_in_passes(const std::filesystem::path& path);
-
 // ---- Reading a volume a slab of z-layers at a time (out-of-core extraction) ------------------
 
 // A volume file opened for reading layers on demand instead of all at once. The samples, type,

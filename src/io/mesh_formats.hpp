@@ -25,7 +25,7 @@
 
 #include "io/atomic_file.hpp"
 #include "saddle/error.hpp"
-#include "saddle/io.hpp"
+#include "saddle/mesh_passes.hpp"
 #include "saddle/mesh.hpp"
 
 namespace saddle::io {
@@ -55,6 +55,11 @@ class InputFile {
   // Reads up to `n` bytes at `offset` into `out`; returns how many (0 at the end of the file).
   // Throws Error(bad_input) when the read fails.
   std::size_t read_at(std::uint64_t offset, char* out, std::size_t n) const;
+  // Gives back the pages of a mapped bytes() that lie wholly within [data, data + n): they leave
+  // the process's resident memory and are read from the file again if touched. A reader that
+  // walks a large mapped file this way keeps its resident memory bounded. Nothing when the
+  // bytes were read rather than mapped.
+  void release(const char* data, std::size_t n) const noexcept;
   // The path as the user gave it, for error messages.
   const std::string& name() const noexcept { return name_; }
 
@@ -371,10 +376,11 @@ class MeshPasses {
   virtual std::uint64_t mesh_vertex_bytes() const = 0;  // read_mesh's bytes per vertex
   virtual void read(const PlyPassReader::Chunks& chunks) const = 0;
 };
-// Each reads what it needs of `file` now (a header; OBJ: one pass, which finds the counts and
-// read_mesh's errors), throwing read_mesh's error when that is malformed.
+// Each reads what it needs of `file` now (a header; OBJ and GLB: one pass, which finds the
+// counts and read_mesh's errors), throwing read_mesh's error when that is malformed.
 std::unique_ptr<MeshPasses> off_passes(const InputFile& file);
 std::unique_ptr<MeshPasses> obj_passes(const InputFile& file);
+std::unique_ptr<MeshPasses> glb_passes(const InputFile& file);
 
 // Gathers what a parser hands out vertex by vertex and polygon by polygon into chunks: the
 // vertices pending are handed out before any triangles, so that a file whose vertices come

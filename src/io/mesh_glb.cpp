@@ -318,7 +318,14 @@ bool moves_its_mesh(const Json& node) {
 
 }  // namespace
 
-Mesh read_glb(const InputFile& file) {
+// The parse that read_glb and the pass reader (GlbPasses) share, so that both hand out the same
+// vertices, triangles and errors. The sink takes begin(normals, values) once the primitives are
+// known, then per primitive vertex(position), normal(n), value(v) (when kept) and corner(index)
+// in order, and end_primitive(). The mapped pages of the BIN chunk are released behind each
+// accessor as it is read (InputFile::release), so that a pass over a large file holds a few
+// MiB of it, not all of it.
+template <class Sink>
+void parse_glb(const InputFile& file, Sink& sink) {
   const std::string_view bytes = file.bytes();
   if (bytes.size() < 20 || load<std::uint32_t>(bytes.data(), false) != kMagic) {
     bad_input(file, "not a glTF binary file: it does not start with \"glTF\"");
@@ -346,7 +353,12 @@ Mesh read_glb(const InputFile& file) {
   const Json doc = Json::parse(glb.substr(20, static_cast<std::size_t>(json_length)), nullptr, false);
   if (doc.is_discarded() || !doc.is_object()) bad_input(file, "the JSON chunk is not a JSON object");
 
-  Mesh mesh;
+  // Every kRelease elements of an accessor, the pages behind them are given back.
+  constexpr std::uint64_t kRelease = std::uint64_t{1} << 16;
+  auto released = [&file](const char* data, std::uint64_t stride, std::uint64_t from, std::uint64_t to) {
+    file.release(data + from * stride, static_cast<std::size_t>((to - from) * stride));
+  };
+  std::uint64_t vertices = 0;
   try {
     const GlbReader r(file, doc, bin);
     if (doc.contains("nodes") && doc["nodes"].is_array()) {
@@ -377,27 +389,40 @@ Mesh read_glb(const InputFile& file) {
       normals = normals && attributes.contains("NORMAL");
       values = values && attributes.contains("_VALUE");
     }
+    sink.begin(normals, values);
     for (const Json* p : primitives) {
       const Json& attributes = (*p)["attributes"];
       const auto position = r.accessor(r.count(r.member(attributes, "POSITION", "a primitive's attributes"), "POSITION"),
                                        "VEC3", {5126});
-      const std::uint64_t first = mesh.positions.size();
+      const std::uint64_t first = vertices;
       check_vertex_count(file, first + position.count);
-      for (std::uint64_t i = 0; i < position.count; ++i) mesh.positions.push_back(load_vec3(position.data + i * position.stride));
+      for (std::uint64_t i = 0; i < position.count; ++i) {
+        sink.vertex(load_vec3(position.data + i * position.stride));
+        if ((i + 1) % kRelease == 0) released(position.data, position.stride, i + 1 - kRelease, i + 1);
+      }
+      released(position.data, position.stride, position.count - position.count % kRelease, position.count);
+      vertices += position.count;
       if (normals) {
         const auto n = r.accessor(r.count(attributes["NORMAL"], "NORMAL"), "VEC3", {5126});
         if (n.count != position.count) r.fail("a primitive has a NORMAL count unlike its POSITION count");
-        for (std::uint64_t i = 0; i < n.count; ++i) mesh.normals.push_back(load_vec3(n.data + i * n.stride));
+        for (std::uint64_t i = 0; i < n.count; ++i) {
+          sink.normal(load_vec3(n.data + i * n.stride));
+          if ((i + 1) % kRelease == 0) released(n.data, n.stride, i + 1 - kRelease, i + 1);
+        }
+        released(n.data, n.stride, n.count - n.count % kRelease, n.count);
       }
       if (values) {
         const auto v = r.accessor(r.count(attributes["_VALUE"], "_VALUE"), "SCALAR", {5126});
         if (v.count != position.count) r.fail("a primitive has a _VALUE count unlike its POSITION count");
-        for (std::uint64_t i = 0; i < v.count; ++i) mesh.values.push_back(load<float>(v.data + i * v.stride, false));
+        for (std::uint64_t i = 0; i < v.count; ++i) {
+          sink.value(load<float>(v.data + i * v.stride, false));
+          if ((i + 1) % kRelease == 0) released(v.data, v.stride, i + 1 - kRelease, i + 1);
+        }
+        released(v.data, v.stride, v.count - v.count % kRelease, v.count);
       }
-      std::vector<std::uint32_t> corners;
+      std::uint64_t corners = 0;
       if (p->contains("indices")) {
         const auto ix = r.accessor(r.count((*p)["indices"], "indices"), "SCALAR", {5121, 5123, 5125});
-        corners.reserve(static_cast<std::size_t>(ix.count));
         for (std::uint64_t i = 0; i < ix.count; ++i) {
           const char* at = ix.data + i * ix.stride;
           const std::uint64_t v = ix.component == 5121 ? static_cast<unsigned char>(*at)
@@ -406,18 +431,104 @@ Mesh read_glb(const InputFile& file) {
           if (v >= position.count) {
             r.fail(fmt::format("index {} of a primitive refers to vertex {}, but it has {}", i, v, position.count));
           }
-          corners.push_back(static_cast<std::uint32_t>(first + v));
+          sink.corner(static_cast<std::uint32_t>(first + v));
+          if ((i + 1) % kRelease == 0) released(ix.data, ix.stride, i + 1 - kRelease, i + 1);
         }
+        released(ix.data, ix.stride, ix.count - ix.count % kRelease, ix.count);
+        corners = ix.count;
       } else {
-        for (std::uint64_t i = 0; i < position.count; ++i) corners.push_back(static_cast<std::uint32_t>(first + i));
+        for (std::uint64_t i = 0; i < position.count; ++i) sink.corner(static_cast<std::uint32_t>(first + i));
+        corners = position.count;
       }
-      if (corners.size() % 3 != 0) r.fail(fmt::format("a triangle primitive has {} corners, not a multiple of 3", corners.size()));
-      for (std::size_t i = 0; i < corners.size(); i += 3) mesh.triangles.push_back({corners[i], corners[i + 1], corners[i + 2]});
+      if (corners % 3 != 0) r.fail(fmt::format("a triangle primitive has {} corners, not a multiple of 3", corners));
+      sink.end_primitive();
     }
   } catch (const nlohmann::json::exception& e) {
     bad_input(file, fmt::format("the glTF JSON does not have the expected structure: {}", e.what()));
   }
-  return mesh;
 }
+
+namespace {
+
+// read_glb's sink: the whole mesh (a primitive's corners are gathered, then made triangles).
+struct GlbMesh {
+  Mesh mesh;
+  std::vector<std::uint32_t> corners;
+  void begin(bool, bool) {}
+  void vertex(const Vec3f& p) { mesh.positions.push_back(p); }
+  void normal(const Vec3f& n) { mesh.normals.push_back(n); }
+  void value(float v) { mesh.values.push_back(v); }
+  void corner(std::uint32_t c) { corners.push_back(c); }
+  void end_primitive() {
+    for (std::size_t i = 0; i < corners.size(); i += 3) mesh.triangles.push_back({corners[i], corners[i + 1], corners[i + 2]});
+    corners.clear();
+  }
+};
+
+// The counts a pass reader needs before its first pass (and read_glb's errors, if any).
+struct GlbCounts {
+  std::uint64_t vertices = 0, corners = 0;
+  bool normals = false, values = false;
+  void begin(bool n, bool v) {
+    normals = n;
+    values = v;
+  }
+  void vertex(const Vec3f&) { ++vertices; }
+  void normal(const Vec3f&) {}
+  void value(float) {}
+  void corner(std::uint32_t) { ++corners; }
+  void end_primitive() {}
+};
+
+// A pass's sink: the corners in threes (every primitive's count is a multiple of 3, as the
+// counting pass found).
+struct GlbChunks {
+  PassChunks& out;
+  std::array<std::uint32_t, 3> triangle{};
+  std::size_t filled = 0;
+  void begin(bool, bool) {}
+  void vertex(const Vec3f& p) { out.vertex(p); }
+  void normal(const Vec3f&) {}
+  void value(float) {}
+  void corner(std::uint32_t c) {
+    triangle[filled++] = c;
+    if (filled == 3) {
+      out.polygon(triangle.data(), 3);
+      filled = 0;
+    }
+  }
+  void end_primitive() {}
+};
+
+class GlbPasses final : public MeshPasses {
+ public:
+  explicit GlbPasses(const InputFile& file) : file_(file) { parse_glb(file_, counts_); }
+  std::uint64_t vertex_count() const override { return counts_.vertices; }
+  std::uint64_t face_count() const override { return counts_.corners / 3; }
+  std::uint64_t mesh_vertex_bytes() const override {
+    return sizeof(Vec3f) * (counts_.normals ? 2 : 1) + (counts_.values ? sizeof(float) : 0);
+  }
+  void read(const PlyPassReader::Chunks& chunks) const override {
+    PassChunks out(chunks);
+    GlbChunks sink{out};
+    parse_glb(file_, sink);
+    out.finish();
+  }
+
+ private:
+  const InputFile& file_;
+  GlbCounts counts_;
+};
+
+}  // namespace
+
+Mesh read_glb(const InputFile& file) {
+  GlbMesh sink;
+  parse_glb(file, sink);
+  return std::move(sink.mesh);
+}
+
+std::unique_ptr<MeshPasses> glb_passes(const InputFile& file) { return std::make_unique<GlbPasses>(file); }
+
 
 }  // namespace saddle::io

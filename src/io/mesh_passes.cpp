@@ -1,12 +1,17 @@
 // saddle — MeshPassReader: a mesh file read in passes, whatever its format (PLY through
-// PlyPassReader, OFF and OBJ through the parsers read_mesh uses, mesh_off.cpp and
-// mesh_obj.cpp), for verifying a mesh larger than memory.
+// PlyPassReader, OFF, OBJ and GLB through the parsers read_mesh uses, mesh_off.cpp,
+// mesh_obj.cpp and mesh_glb.cpp), for verifying a mesh larger than memory.
 #include "io/mesh_formats.hpp"
-#include "saddle/io.hpp"
+#include "saddle/mesh_passes.hpp"
 
 namespace saddle {
 namespace io {
 namespace {
+
+bool reads_in_passes(MeshFormat format) {
+  return format == MeshFormat::ply || format == MeshFormat::off || format == MeshFormat::obj ||
+         format == MeshFormat::glb;
+}
 
 class PlyPasses final : public MeshPasses {
  public:
@@ -26,14 +31,15 @@ class PlyPasses final : public MeshPasses {
 struct MeshPassReader::Impl {
   explicit Impl(const std::filesystem::path& path) : file(path) {
     const std::optional<MeshFormat> found = io::mesh_file_format(file, path);
-    if (!found || (*found != MeshFormat::ply && *found != MeshFormat::off && *found != MeshFormat::obj)) {
+    if (!found || !io::reads_in_passes(*found)) {
       throw Error(ErrorCode::bad_input, file.name(), "this mesh format is not read in passes",
-                  "PLY, OFF and OBJ meshes are");
+                  "PLY, OFF, OBJ and GLB meshes are");
     }
     format = *found;
     switch (format) {
       case MeshFormat::ply: passes = std::make_unique<io::PlyPasses>(path); break;
       case MeshFormat::off: passes = io::off_passes(file); break;
+      case MeshFormat::glb: passes = io::glb_passes(file); break;
       default: passes = io::obj_passes(file); break;
     }
   }
@@ -55,7 +61,7 @@ bool mesh_reads_in_passes(const std::filesystem::path& path) {
   try {
     const io::InputFile file(path);
     const std::optional<MeshFormat> format = io::mesh_file_format(file, path);
-    return format == MeshFormat::ply || format == MeshFormat::off || format == MeshFormat::obj;
+    return format && io::reads_in_passes(*format);
   } catch (const Error&) {
     return false;
   }

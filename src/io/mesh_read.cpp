@@ -131,6 +131,15 @@ std::size_t InputFile::read_at(std::uint64_t offset, char* out, std::size_t n) c
   }
 }
 
+void InputFile::release(const char* data, std::size_t n) const noexcept {
+  if (mapping_ == nullptr || n == 0) return;
+  const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const auto from = (reinterpret_cast<std::uintptr_t>(data) + page - 1) / page * page;
+  const auto to = (reinterpret_cast<std::uintptr_t>(data) + n) / page * page;
+  const auto begin = reinterpret_cast<std::uintptr_t>(mapping_), end = begin + mapped_size_;
+  if (from < to && from >= begin && to <= end) ::madvise(reinterpret_cast<void*>(from), to - from, MADV_DONTNEED);
+}
+
 std::string InputFile::head(std::size_t n) const {
   std::string out(static_cast<std::size_t>(std::min<std::uint64_t>(n, size_)), '\0');
   std::size_t used = 0;

@@ -74,7 +74,7 @@ saddle_add_test(cli_reader_modules_test cli_runner.cpp cli_reader_modules_test.c
 add_dependencies(cli_reader_modules_test saddle_cli)
 file(RELATIVE_PATH module_relative_dir ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR}/saddle)
 target_compile_definitions(cli_reader_modules_test PRIVATE SADDLE_TEST_MODULE_RELATIVE_DIR="${module_relative_dir}")
-# verify --memory-limit with OFF and OBJ meshes spilled to disk: the in-memory report and errors.
+# verify --memory-limit with OFF, OBJ and GLB meshes spilled to disk: the in-memory report and errors.
 saddle_add_test(cli_verify_spill_formats_test cli_runner.cpp cli_verify_spill_formats_test.cpp)
 add_dependencies(cli_verify_spill_formats_test saddle_cli)
 saddle_add_test(cli_verify_spill_formats_memory_test cli_runner.cpp cli_verify_spill_formats_memory_test.cpp)

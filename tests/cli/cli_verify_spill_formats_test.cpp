@@ -1,4 +1,4 @@
-// saddle verify --memory-limit with an OFF or OBJ mesh spilled to disk, as a PLY is
+// saddle verify --memory-limit with an OFF, OBJ or GLB mesh spilled to disk, as a PLY is
 // (cli_verify_spill_test): read in passes (MeshPassReader), never held, the report (text and
 // --json, the seconds aside) is the in-memory one for a passing and a failing mesh; a malformed
 // file gives the in-memory error, one line naming the file, with its exit code; the spill file
@@ -43,10 +43,10 @@ class CliVerifySpillFormats : public CliTest {
   }
 };
 
-TEST_F(CliVerifySpillFormats, ASpilledOffOrObjMeshGivesTheInMemoryReportAndLeavesNothing) {
+TEST_F(CliVerifySpillFormats, ASpilledOffObjOrGlbMeshGivesTheInMemoryReportAndLeavesNothing) {
   ASSERT_EQ(run(concat({"extract", kBucky, "-o", "b.ply", "-q", "--iso", "127.5"}, kLayout)).status, 0);
   const PlyHeader header = read_ply_header(path("b.ply"));
-  for (const std::string mesh : {"b.off", "b.obj"}) {
+  for (const std::string mesh : {"b.off", "b.obj", "b.glb"}) {
     ASSERT_EQ(run(concat({"extract", kBucky, "-o", mesh, "-q", "--iso", "127.5"}, kLayout)).status, 0);
     for (const std::string iso : {"127.5", "100"}) {  // the mesh of 127.5 fails at 100
       const CliResult plain = run(concat({"verify", kBucky, mesh, "--iso", iso, "--json", "plain.json"}, kLayout));

@@ -1,0 +1,47 @@
+// saddle — a mesh file read in passes, never held, whatever its format: for verifying a mesh
+// larger than memory (verify_mesh with VerifyMeshPasses, saddle/verify.hpp). Implemented by io
+// (src/io/mesh_passes.cpp).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+
+#include "saddle/io.hpp"
+
+namespace saddle {
+
+// Any mesh file that can be read in passes, as PlyPassReader reads a PLY: PLY, OFF, OBJ and GLB
+// (mesh_reads_in_passes). Each read() hands out the positions and triangles read_mesh gives
+// (polygons fanned as read_mesh fans them, OBJ's negative indices resolved), in input order,
+// in consecutive chunks of at most 65536, or throws read_mesh's Error for the file. The
+// constructor reads a PLY's or OFF's header, and an OBJ or GLB file once through (an OBJ's counts
+// are known only at its end; a GLB's errors only once its indices are read), throwing there any
+// error read_mesh would; Error(bad_input) for a file of another format. A read holds the file's
+// window (about 1 MiB; a GLB: its JSON and the mapped pages of about 1 MiB of the accessor being
+// read, those behind it given back) and two chunks.
+class MeshPassReader {
+ public:
+  using Chunks = PlyPassReader::Chunks;
+  explicit MeshPassReader(const std::filesystem::path& path);
+  ~MeshPassReader();
+  MeshPassReader(const MeshPassReader&) = delete;
+  MeshPassReader& operator=(const MeshPassReader&) = delete;
+
+  MeshFormat format() const noexcept;
+  std::uint64_t vertex_count() const noexcept;
+  std::uint64_t face_count() const noexcept;  // faces (polygons) in the file
+  // Bytes per vertex of read_mesh's Mesh for this file: 12, 12 more with normals, 4 with values.
+  std::uint64_t mesh_vertex_bytes() const noexcept;
+  void read(const Chunks& chunks) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+// Whether MeshPassReader reads `path`: its format (from the extension, or from its first
+// bytes where the extension names none, as read_mesh decides) is PLY, OFF, OBJ or GLB. False for
+// a file that cannot be opened (read_mesh then names the problem).
+bool mesh_reads_in_passes(const std::filesystem::path& path);
+
+}  // namespace saddle
