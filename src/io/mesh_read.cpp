@@ -131,6 +131,15 @@ std::size_t InputFile::read_at(std::uint64_t offset, char* out, std::size_t n) c
   }
 }
 
+void InputFile::release(const char* data, std::size_t n) const noexcept {
+  if (mapping_ == nullptr || n == 0) return;
+  const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const auto from = (reinterpret_cast<std::uintptr_t>(data) + page - 1) / page * page;
+  const auto to = (reinterpret_cast<std::uintptr_t>(data) + n) / page * page;
+  const auto begin = reinterpret_cast<std::uintptr_t>(mapping_), end = begin + mapped_size_;
+  if (from < to && from >= begin && to <= end) ::madvise(reinterpret_cast<void*>(from), to - from, MADV_DONTNEED);
+}
+
 std::string InputFile::head(std::size_t n) const {
   std::string out(static_cast<std::size_t>(std::min<std::uint64_t>(n, size_)), '\0');
   std::size_t used = 0;
@@ -295,6 +304,11 @@ void check_vertex_count(const InputFile& file, std::uint64_t count) {
 // read_mesh after the file is open: picks the reader and runs it.
 Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path);
 
+std::optional<MeshFormat> mesh_file_format(const InputFile& file, const std::filesystem::path& path) {
+  if (const std::optional<MeshFormat> format = mesh_format_from_path(path)) return format;
+  return sniff_format(file.head(4096), file.size());
+}
+
 }  // namespace io
 
 Mesh read_mesh(const std::filesystem::path& path) {
@@ -310,8 +324,7 @@ Mesh read_mesh(const std::filesystem::path& path) {
 
 namespace io {
 Mesh read_mesh_file(const InputFile& file, const std::filesystem::path& path) {
-  std::optional<MeshFormat> format = mesh_format_from_path(path);
-  if (!format) format = io::sniff_format(file.head(4096), file.size());
+  const std::optional<MeshFormat> format = mesh_file_format(file, path);
   if (!format) {
     throw Error(ErrorCode::bad_input, file.name(), "unsupported mesh format",
                 "saddle reads .ply, .obj, .stl, .off, .vtp and .glb meshes");
