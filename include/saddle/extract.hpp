@@ -278,6 +278,10 @@ struct StreamPlan {
   std::uint64_t slab_bytes = 0;     // the sample buffer: a slab and its ghost layers
   std::uint64_t output_bytes = 0;   // the most bytes of mesh arrays held at once (0: unbounded)
   std::uint64_t estimated_peak = 0; // the peak resident memory the plan allows for
+  // Memory for the sections written after the vertices (faces; OBJ normals), held until
+  // their offset is known and then written once; what does not fit is spooled to disk and
+  // copied (0 without a memory limit: everything after the vertices is spooled).
+  std::uint64_t hold_bytes = 0;
   std::uint64_t minimum_limit = 0;  // the smallest memory limit that holds one slab now
   // The limit a refusal suggests: the minimum in whole MiB and 4 MiB more for what the
   // process holds when it plans, which varies between launches (libraries' pages, the heap).
@@ -298,13 +302,18 @@ struct StreamStats {
   // copied into place), and the time the extraction waited for the writing thread (the disk
   // or the page cache slower than the extraction).
   double finish_seconds = 0.0, write_wait_seconds = 0.0;
+  // Per target: bytes of the later sections written once from memory at their offset, and
+  // those that went through a spool (written twice); the most bytes held at once, in all.
+  std::vector<std::uint64_t> held_bytes, spooled_bytes;
+  std::uint64_t held_peak_bytes = 0;
 };
 
 // The slabs and memory of a pass over `geometry` (a SlabSource's) for `targets` surfaces
 // with these options: with a memory limit, the largest slab whose samples, ghost layers,
 // per-layer records (at most 8 bytes per cell and surface), the workers' scratch, the
 // writers' buffers and a quarter of the room left for mesh arrays fit under the limit
-// together with what the process already holds. Throws Error(too_large) when not even one
+// together with what the process already holds, up to a quarter of the room (or 8 layers per
+// worker); most of the rest is hold_bytes. Throws Error(too_large) when not even one
 // layer fits, giving the minimum limit in the message.
 StreamPlan plan_stream(const VolumeView& geometry, std::size_t targets, const ExtractOptions& options,
                        const StreamOptions& stream, std::uint64_t source_working_bytes = 0);

@@ -1601,10 +1601,20 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
           const std::uint64_t v0 = (*vbase)[static_cast<std::size_t>(g0)], t0 = (*tbase)[static_cast<std::size_t>(g0)];
           const std::uint64_t top = write_top && g1 < layers ? sf.counts[static_cast<std::size_t>(g1)].edge_vertices : 0;
           const std::uint64_t nv = (*vbase)[static_cast<std::size_t>(g1)] - v0;
-          chunk.positions.resize(nv + top);
-          chunk.normals.resize(options.normals ? nv + top : 0);
-          chunk.values.resize(options.values ? nv + top : 0);
-          chunk.triangles.resize((*tbase)[static_cast<std::size_t>(g1)] - t0);
+          // An array that must grow is freed first: fill_slab writes every element, and growing
+          // it in place would hold the old and the new array at once, which the memory plan (a
+          // group's arrays, plan.output_bytes) does not count.
+          const auto regrow = [](auto& v, std::uint64_t n) {
+            if (n > v.capacity()) {
+              std::remove_reference_t<decltype(v)>().swap(v);
+              v.reserve(static_cast<std::size_t>(n + n / 2));  // the pages past n stay untouched
+            }
+            v.resize(static_cast<std::size_t>(n));
+          };
+          regrow(chunk.positions, nv + top);
+          regrow(chunk.normals, options.normals ? nv + top : 0);
+          regrow(chunk.values, options.values ? nv + top : 0);
+          regrow(chunk.triangles, (*tbase)[static_cast<std::size_t>(g1)] - t0);
           sf.kernel.set_output_base(v0, t0);
           arena.execute([&] {
             for_layer_ranges(g1 - g0, partition.slabs, [&](std::int64_t r0, std::int64_t r1) {

@@ -29,6 +29,9 @@ constexpr std::uint64_t kMargin = std::uint64_t{8} << 20;
 // which differs by a MiB or two with what the page cache holds of the libraries.
 constexpr std::uint64_t kLimitHeadroom = std::uint64_t{4} << 20;
 constexpr std::uint64_t kMiB = std::uint64_t{1} << 20;
+// Cell layers per worker a slab needs for the pass's speed: two of the pipeline's grains of 4
+// layers each, so that a worker that ends early finds another.
+constexpr std::uint64_t kSlabLayersPerWorker = 8;
 
 std::uint64_t status_field(const char* file, const char* key) noexcept {
   std::FILE* f = std::fopen(file, "r");
@@ -203,10 +206,25 @@ StreamPlan plan_stream(const VolumeView& geometry, std::size_t targets, const Ex
   const std::uint64_t room = stream.memory_limit - fixed;
   plan.output_bytes = room / 4;
   const std::uint64_t for_slab = room - plan.output_bytes;
-  const std::uint64_t fit = (for_slab - layer_bytes * static_cast<std::uint64_t>(ghosts) - records) / per_layer;
-  plan.slab_layers = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::min<std::uint64_t>(fit, 1u << 30)), 1, layers);
+  const std::uint64_t slab_fixed = layer_bytes * static_cast<std::uint64_t>(ghosts) + records;
+  const std::uint64_t fit = (for_slab - slab_fixed) / per_layer;
+  // A slab larger than a quarter of the room, and than kSlabLayersPerWorker layers a worker,
+  // makes the pass no faster (a slab's cost is its layers'); the room it would take holds the
+  // faces instead, which then are written once (MeshStreamWriter).
+  const std::uint64_t quarter = room / 4 > slab_fixed ? (room / 4 - slab_fixed) / per_layer : 0;
+  const std::uint64_t wanted = std::max<std::uint64_t>(quarter, kSlabLayersPerWorker * workers);
+  plan.slab_layers =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::min<std::uint64_t>({fit, wanted, 1u << 30})), 1, layers);
   plan.slab_bytes = layer_bytes * static_cast<std::uint64_t>(plan.slab_layers + ghosts);
-  plan.estimated_peak = fixed + plan.slab_bytes + records * static_cast<std::uint64_t>(plan.slab_layers + 1) + plan.output_bytes;
+  // A layer's records grow while it is counted (a vector that doubles: the old array and the
+  // new one at once), one layer per worker at a time.
+  const std::uint64_t growing = workers * records;
+  const std::uint64_t reserved = fixed + plan.slab_bytes + records * static_cast<std::uint64_t>(plan.slab_layers + 1) +
+                                 growing + plan.output_bytes;
+  // What is left, less an eighth for what the plan counts only roughly (the allocator's
+  // slack, the kernel's per-layer tables), holds the later sections until their offset is known.
+  plan.hold_bytes = reserved < stream.memory_limit ? (stream.memory_limit - reserved) / 8 * 7 : 0;
+  plan.estimated_peak = reserved + plan.hold_bytes;
   return plan;
 }
 
@@ -250,6 +268,15 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
     isos.push_back(t.iso);
   }
   stats.plan = plan_stream(geometry, targets.size(), options, stream, source.working_bytes());
+  queue.set_hold_limit(stats.plan.hold_bytes);
+  // The plan counts the records at their worst but not the kernel's tables of re-embedded
+  // cells (about 15 bytes a cell in white noise), nor the allocator's slack: new held blocks
+  // is also refused when the resident memory now, the new blocks and a sixteenth of the limit
+  // (for the next slab being denser than this one) would pass the limit.
+  if (stream.memory_limit > 0)
+    queue.set_hold_check([limit = stream.memory_limit](std::uint64_t bytes) {
+      return resident_bytes() + bytes + limit / 16 <= limit;
+    });
   pipeline::SlabPlan plan;
   plan.slab_layers = stats.plan.slab_layers;
   plan.output_bytes = stats.plan.output_bytes;
@@ -290,12 +317,14 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
   for (auto& parts : writers)
     for (auto& w : parts) w->complete();
   for (std::size_t s = 0; s < writers.size(); ++s) {
-    std::uint64_t vertices = 0, triangles = 0, bytes = 0;
+    std::uint64_t vertices = 0, triangles = 0, bytes = 0, held = 0, spooled = 0;
     for (std::size_t p = 0; p < writers[s].size(); ++p) {
       const io::MeshStreamWriter& w = *writers[s][p];
       vertices += w.vertices();
       triangles += w.triangles();
       bytes += w.bytes_written();
+      held += w.held_bytes();
+      spooled += w.spooled_bytes();
       if (split) {
         StreamPart& part = stats.parts[s][p];
         part.vertices = w.vertices();
@@ -307,7 +336,10 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
     stats.vertices.push_back(vertices);
     stats.triangles.push_back(triangles);
     stats.bytes_written.push_back(bytes);
+    stats.held_bytes.push_back(held);
+    stats.spooled_bytes.push_back(spooled);
   }
+  stats.held_peak_bytes = queue.held_peak();
   for (auto& parts : writers)
     for (auto& w : parts) w->commit();
   stats.finish_seconds = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -1,6 +1,6 @@
 // saddle — the streaming mesh writer (mesh_stream.hpp): the first section at its offset in the
-// output, the others spooled and copied after it at commit; the write calls on a thread of
-// their own.
+// output, the others held in memory (what the budget does not hold spooled) and written after
+// it at complete(); the write calls on a thread of their own.
 #include "io/mesh_stream.hpp"
 
 #include <fcntl.h>
@@ -62,7 +62,8 @@ WriteQueue::Block* WriteQueue::acquire() {
     }
     if (blocks_.size() < capacity_) {
       auto b = std::make_unique<Block>();
-      b->data.reset(new char[kBlockBytes]);
+      b->owned.reset(new char[kBlockBytes]);
+      b->data = b->owned.get();
       blocks_.push_back(std::move(b));
       return blocks_.back().get();
     }
@@ -83,11 +84,48 @@ void WriteQueue::release(Block* block) noexcept {
   changed_.notify_all();
 }
 
+WriteQueue::Block* WriteQueue::acquire_held() {
+  if (!held_free_.empty()) {
+    Block* b = held_free_.back();
+    held_free_.pop_back();
+    return b;
+  }
+  // Every held block ever made stays (given back, it waits in held_free_), so their number
+  // bounds the memory.
+  if ((held_.size() + 1) * kBlockBytes > hold_limit_) return nullptr;
+  if (arena_blocks_ == 0) {
+    // Blocks are cut from arenas that advise huge pages: a page fault per 2 MiB of faces
+    // rather than per 4 KiB (fresh memory is the held path's own cost: the spool wrote into
+    // the same few warm blocks).
+    const std::uint64_t room = hold_limit_ - held_.size() * kBlockBytes;
+    const std::uint64_t bytes = std::min<std::uint64_t>(kHeldArenaBytes, room / kBlockBytes * kBlockBytes);
+    if (hold_check_ && !hold_check_(bytes)) return nullptr;
+    arenas_.emplace_back(new char[bytes]);
+    detail::advise_huge_pages(arenas_.back().get(), bytes);
+    arena_next_ = arenas_.back().get();
+    arena_blocks_ = bytes / kBlockBytes;
+  }
+  auto b = std::make_unique<Block>();
+  b->data = arena_next_;
+  arena_next_ += kBlockBytes;
+  --arena_blocks_;
+  held_.push_back(std::move(b));
+  held_peak_ = std::max<std::uint64_t>(held_peak_, held_.size() * kBlockBytes);
+  return held_.back().get();
+}
+
+void WriteQueue::release_held(Block* block) noexcept {
+  block->size = 0;
+  block->file = nullptr;
+  block->offset = -1;
+  held_free_.push_back(block);
+}
+
 void WriteQueue::write(Block& block) {
   if (block.offset >= 0) {
-    block.file->write_at(block.data.get(), block.size, static_cast<std::uint64_t>(block.offset));
+    block.file->write_at(block.data, block.size, static_cast<std::uint64_t>(block.offset));
   } else {
-    block.file->write(block.data.get(), block.size);
+    block.file->write(block.data, block.size);
   }
 }
 
@@ -263,8 +301,17 @@ MeshStreamWriter::~MeshStreamWriter() {
 
 void MeshStreamWriter::release_blocks() noexcept {
   for (Section& s : sections_) {
-    if (s.block) queue_.release(s.block);
+    if (s.block) {
+      if (s.block_held) {
+        queue_.release_held(s.block);
+      } else {
+        queue_.release(s.block);
+      }
+    }
     s.block = nullptr;
+    s.block_held = false;
+    for (WriteQueue::Block* b : s.held) queue_.release_held(b);
+    s.held.clear();
   }
 }
 
@@ -287,12 +334,17 @@ void MeshStreamWriter::place_first_section(std::uint64_t vertices, std::uint64_t
 
 char* MeshStreamWriter::claim(Section& s, std::size_t n) {
   if (s.block && s.block->size + n > WriteQueue::kBlockBytes) finish(s);
+  if (!s.block && !s.placed && !s.spilling) {
+    s.block = queue_.acquire_held();
+    s.block_held = s.block != nullptr;
+    s.spilling = s.block == nullptr;
+  }
   if (!s.block) {
     s.block = queue_.acquire();
     s.block->file = s.file;
     s.block->offset = s.placed ? static_cast<std::int64_t>(base_ + s.bytes) : -1;
   }
-  char* at = s.block->data.get() + s.block->size;
+  char* at = s.block->data + s.block->size;
   s.block->size += n;
   s.bytes += n;
   return at;
@@ -317,7 +369,29 @@ void MeshStreamWriter::finish(Section& s) {
   if (!s.block) return;
   WriteQueue::Block* block = s.block;
   s.block = nullptr;
+  if (s.block_held) {
+    s.block_held = false;
+    s.held_bytes += block->size;
+    s.held.push_back(block);
+    return;
+  }
   queue_.submit(block);
+}
+
+void MeshStreamWriter::write_held(Section& s, std::uint64_t at) {
+  // Given back one by one as they are written: a failure leaves the rest to release_blocks().
+  while (!s.held.empty()) {
+    WriteQueue::Block* b = s.held.front();
+    if (out_->positional()) {
+      out_->write_at(b->data, b->size, at);
+    } else {
+      out_->write(b->data, b->size);
+    }
+    at += b->size;
+    s.held.erase(s.held.begin());
+    queue_.release_held(b);
+  }
+  held_bytes_ += s.held_bytes;
 }
 
 void MeshStreamWriter::add(const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices, double done) {
@@ -414,7 +488,12 @@ void MeshStreamWriter::complete() {
   const std::string head = header(vertices_, triangles_);
   if (!out_->positional()) {
     out_->write(head);
-    for (auto& spool : spools_) append_spool(*spool, *out_);
+    for (std::size_t s = 0; s < sections_.size(); ++s) {
+      write_held(sections_[s], 0);
+      AtomicFile& spool = *spools_[s];
+      append_spool(spool, *out_);
+      spooled_bytes_ += sections_[s].bytes - sections_[s].held_bytes;
+    }
     bytes_ = out_->bytes_written();
   } else {
     const std::uint64_t first = sections_[0].bytes;
@@ -426,12 +505,20 @@ void MeshStreamWriter::complete() {
       moved_ = true;
     }
     out_->write_at(head.data(), head.size(), 0);
+    // The held bytes after the (moved) first section, then each spool's tail behind them.
     std::uint64_t at = head.size() + first;
     for (std::size_t s = 1; s < sections_.size(); ++s) {
-      AtomicFile& spool = *spools_[s - 1];
-      spool.flush();
-      out_->copy_from(spool.temporary(), sections_[s].bytes, at);
-      at += sections_[s].bytes;
+      Section& section = sections_[s];
+      write_held(section, at);
+      at += section.held_bytes;
+      const std::uint64_t spooled = section.bytes - section.held_bytes;
+      if (spooled > 0) {
+        AtomicFile& spool = *spools_[s - 1];
+        spool.flush();
+        out_->copy_from(spool.temporary(), spooled, at);
+        at += spooled;
+      }
+      spooled_bytes_ += spooled;
     }
     bytes_ = at;
   }

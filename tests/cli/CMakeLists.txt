@@ -53,6 +53,9 @@ saddle_add_test(cli_stream_memory_test cli_runner.cpp cli_stream_memory_test.cpp
 add_dependencies(cli_stream_memory_test saddle_cli)
 saddle_add_test(cli_stream_split_test cli_runner.cpp cli_stream_split_test.cpp)
 add_dependencies(cli_stream_split_test saddle_cli)
+# The faces held in memory and written once where the limit leaves room, spooled beyond it.
+saddle_add_test(cli_stream_hold_test cli_runner.cpp cli_stream_hold_test.cpp)
+add_dependencies(cli_stream_hold_test saddle_cli)
 
 # verify --memory-limit: same report under a limit that covers the need, exit 4 with the minimum.
 saddle_add_test(cli_verify_memory_test cli_runner.cpp cli_verify_memory_test.cpp)

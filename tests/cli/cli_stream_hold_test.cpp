@@ -1,0 +1,91 @@
+// saddle extract --memory-limit writes the faces once where the limit leaves room: they are held
+// in memory until their offset (after the last vertex) is known, and only what the room cannot
+// hold goes through a spool. The files are the in-memory path's in every case, and the peak
+// resident memory stays under the limit with the held faces counted.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli_runner.hpp"
+#include "cli/cli_volumes.hpp"
+
+namespace saddle::test {
+namespace {
+
+class CliStreamHold : public CliTest {};
+
+TEST_F(CliStreamHold, UnderARoomyLimitEveryFormatsFacesAreWrittenOnce) {
+  write_gyroid(path("vol.raw"), 120, 100, 60);
+  const std::vector<std::string> layout{"extract", "vol.raw", "--dims", "120", "100", "60", "--type", "uint8",
+                                        "--iso", "128", "-q"};
+  struct Case {
+    std::string file;
+    std::vector<std::string> flags;
+  };
+  const Case cases[] = {{"n.ply", {"--normals", "--values"}}, {"b.ply", {}}, {"a.ply", {"--ascii"}},
+                        {"s.stl", {}},  {"o.obj", {"--normals"}}, {"f.off", {"--flip"}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.file);
+    const auto args = concat(layout, c.flags);
+    ASSERT_EQ(run(concat(args, {"-o", "mem-" + c.file})).status, 0);
+    for (const char* threads : {"1", "2"}) {
+      const CliResult r =
+          run(concat(args, {"-o", "slab-" + c.file, "--memory-limit", "200M", "--threads", threads, "--stats", "s.json"}));
+      ASSERT_EQ(r.status, 0) << r.err;
+      EXPECT_TRUE(read_file(path("mem-" + c.file)) == read_file(path("slab-" + c.file))) << threads << " threads";
+      const auto stats = nlohmann::json::parse(read_file(path("s.json")));
+      const auto& s = stats["streaming"];
+      EXPECT_EQ(s["spooled_bytes"].get<std::uint64_t>(), 0u) << "nothing written twice";
+      const std::uint64_t held = s["held_bytes"].get<std::uint64_t>();
+      if (c.file == "s.stl") {
+        EXPECT_EQ(held, 0u) << "STL's facets are its first section";
+      } else if (c.file == "b.ply") {
+        EXPECT_EQ(held, 13 * stats["triangles"].get<std::uint64_t>()) << "every face record";
+      } else {
+        EXPECT_GT(held, 0u);
+      }
+      EXPECT_LE(s["held_peak_bytes"].get<std::uint64_t>(), s["hold_bytes"].get<std::uint64_t>());
+      EXPECT_LE(s["estimated_peak_bytes"].get<std::uint64_t>(), std::uint64_t{200} << 20);
+      if (!kSanitizedBuild) {
+        EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::uint64_t{200} << 20);
+      }
+    }
+  }
+  EXPECT_EQ(files().size(), 1u + 2u * std::size(cases) + 1u) << "no spool is left";
+}
+
+TEST_F(CliStreamHold, ATightLimitHoldsWhatFitsAndSpoolsOnlyTheRest) {
+  // 192^3 samples of period 16: about 30 MB of binary PLY faces, more than 80M leaves to hold.
+  write_gyroid_in_layers(path("g.raw"), 192);
+  const std::vector<std::string> layout{"extract", "g.raw", "--dims", "192", "192", "192", "--type", "uint8",
+                                        "--iso", "128", "-q"};
+  for (const std::string file : {"g.ply", "g.obj"}) {
+    SCOPED_TRACE(file);
+    ASSERT_EQ(run(concat(layout, {"-o", "mem-" + file})).status, 0);
+    for (const char* threads : {"1", "2"}) {
+      const CliResult r =
+          run(concat(layout, {"-o", "slab-" + file, "--memory-limit", "80M", "--threads", threads, "--stats", "s.json"}));
+      ASSERT_EQ(r.status, 0) << r.err;
+      EXPECT_TRUE(read_file(path("mem-" + file)) == read_file(path("slab-" + file))) << threads << " threads";
+      const auto stats = nlohmann::json::parse(read_file(path("s.json")));
+      const auto& s = stats["streaming"];
+      const std::uint64_t held = s["held_bytes"].get<std::uint64_t>(), spooled = s["spooled_bytes"].get<std::uint64_t>();
+      if (file == "g.ply") {
+        EXPECT_EQ(held + spooled, 13 * stats["triangles"].get<std::uint64_t>());
+      }
+      EXPECT_LE(s["held_peak_bytes"].get<std::uint64_t>(), s["hold_bytes"].get<std::uint64_t>());
+      EXPECT_GT(spooled, 0u) << "the faces do not fit";
+      // A sanitizer build holds more of its own, and may leave no room to hold faces.
+      if (!kSanitizedBuild) {
+        EXPECT_GT(held, 0u) << "some faces fit";
+        EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::uint64_t{80} << 20);
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace saddle::test
