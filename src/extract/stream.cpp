@@ -216,14 +216,14 @@ StreamPlan plan_stream(const VolumeView& geometry, std::size_t targets, const Ex
   plan.slab_layers =
       std::clamp<std::int64_t>(static_cast<std::int64_t>(std::min<std::uint64_t>({fit, wanted, 1u << 30})), 1, layers);
   plan.slab_bytes = layer_bytes * static_cast<std::uint64_t>(plan.slab_layers + ghosts);
-  // A layer's records grow while it is counted (a vector that doubles: the old array and the
-  // new one at once), one layer per worker at a time.
+  const std::uint64_t reserved =
+      fixed + plan.slab_bytes + records * static_cast<std::uint64_t>(plan.slab_layers + 1) + plan.output_bytes;
+  // What is left holds the later sections until their offset is known, less the records'
+  // growth (a layer's vector that doubles holds the old array and the new one at once, one
+  // layer per worker at a time) and an eighth for what the plan counts only roughly (the
+  // allocator's slack, the kernel's per-layer tables).
   const std::uint64_t growing = workers * records;
-  const std::uint64_t reserved = fixed + plan.slab_bytes + records * static_cast<std::uint64_t>(plan.slab_layers + 1) +
-                                 growing + plan.output_bytes;
-  // What is left, less an eighth for what the plan counts only roughly (the allocator's
-  // slack, the kernel's per-layer tables), holds the later sections until their offset is known.
-  plan.hold_bytes = reserved < stream.memory_limit ? (stream.memory_limit - reserved) / 8 * 7 : 0;
+  plan.hold_bytes = reserved + growing < stream.memory_limit ? (stream.memory_limit - reserved - growing) / 8 * 7 : 0;
   plan.estimated_peak = reserved + plan.hold_bytes;
   return plan;
 }

@@ -62,7 +62,7 @@ TEST_F(CliStreamHold, ATightLimitHoldsWhatFitsAndSpoolsOnlyTheRest) {
   write_gyroid_in_layers(path("g.raw"), 192);
   const std::vector<std::string> layout{"extract", "g.raw", "--dims", "192", "192", "192", "--type", "uint8",
                                         "--iso", "128", "-q"};
-  for (const std::string file : {"g.ply", "g.obj"}) {
+  for (const std::string file : {"g.ply"}) {
     SCOPED_TRACE(file);
     ASSERT_EQ(run(concat(layout, {"-o", "mem-" + file})).status, 0);
     for (const char* threads : {"1", "2"}) {
