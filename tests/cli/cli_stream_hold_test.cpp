@@ -87,5 +87,32 @@ TEST_F(CliStreamHold, ATightLimitHoldsWhatFitsAndSpoolsOnlyTheRest) {
   }
 }
 
+TEST_F(CliStreamHold, WhiteNoiseHoldsOnlyWhatItsResidentMemoryLeavesRoomFor) {
+  // The kernel's tables of re-embedded cells, about 15 bytes a cell here, are not in the plan:
+  // the held faces stop where the resident memory says, and the peak stays under the limit.
+  if (kSanitizedBuild) GTEST_SKIP() << "a sanitizer build's resident memory is not the program's";
+  constexpr int kN = 128;
+  std::string bytes(static_cast<std::size_t>(kN) * kN * kN, '\0');
+  std::uint32_t state = 12345;
+  for (char& b : bytes) {
+    state = state * 1664525u + 1013904223u;  // a linear congruential generator's top byte
+    b = static_cast<char>(state >> 24);
+  }
+  write_file(path("noise.raw"), bytes);
+  bytes.clear();
+  bytes.shrink_to_fit();
+  const std::vector<std::string> layout{"extract", "noise.raw", "--dims", "128", "128", "128", "--type", "uint8",
+                                        "--iso", "128", "-q", "--threads", "2"};
+  ASSERT_EQ(run(concat(layout, {"-o", "mem.ply"})).status, 0);
+  const CliResult r = run(concat(layout, {"-o", "slab.ply", "--memory-limit", "90M", "--stats", "s.json"}));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(read_file(path("mem.ply")) == read_file(path("slab.ply")));
+  const auto stats = nlohmann::json::parse(read_file(path("s.json")));
+  const auto& s = stats["streaming"];
+  EXPECT_GT(s["held_bytes"].get<std::uint64_t>(), 0u);
+  EXPECT_GT(s["spooled_bytes"].get<std::uint64_t>(), 0u);
+  EXPECT_LE(stats["peak_rss_bytes"].get<std::uint64_t>(), std::uint64_t{90} << 20);
+}
+
 }  // namespace
 }  // namespace saddle::test

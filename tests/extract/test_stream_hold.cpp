@@ -285,5 +285,32 @@ TEST_F(StreamHold, AHeldWriteThatFailsLeavesNoOutputAndNoSpool) {
   EXPECT_TRUE(files().empty()) << files().front();
 }
 
+TEST(StreamHoldPlan, SlabsTakeAQuarterOfTheRoomAndTheHeldFacesMostOfTheRest) {
+  // 1000 x 1000 cells a layer, uint8: 1 MB of samples and at most 8 MB of records a layer.
+  VolumeView geometry;
+  geometry.type = ScalarType::u8;
+  geometry.dims = {1000, 1000, 2000};
+  ExtractOptions options;
+  options.threads = 2;
+  StreamOptions so;
+  so.memory_limit = std::uint64_t{2} << 30;
+  const StreamPlan plan = plan_stream(geometry, 1, options, so);
+  const std::uint64_t layer = 1000u * 1000u, records = 8 * layer;
+  EXPECT_GE(plan.slab_layers, 16) << "at least 8 layers a thread";
+  EXPECT_LE(static_cast<std::uint64_t>(plan.slab_layers) * (layer + records), so.memory_limit / 4);
+  EXPECT_GT(plan.hold_bytes, so.memory_limit / 3);
+  EXPECT_LE(plan.estimated_peak, so.memory_limit);
+  EXPECT_GE(plan.estimated_peak, plan.hold_bytes + plan.output_bytes + plan.slab_bytes);
+  // At the smallest limit that works, one layer a slab and nothing held: the minimum is the
+  // same with or without held faces.
+  so.memory_limit = plan.minimum_limit + (std::uint64_t{1} << 20);
+  const StreamPlan tight = plan_stream(geometry, 1, options, so);
+  EXPECT_LE(tight.slab_layers, 2);
+  EXPECT_EQ(tight.hold_bytes, 0u);
+  EXPECT_LE(tight.estimated_peak, so.memory_limit);
+  // Without a limit nothing is held: every later section is spooled.
+  EXPECT_EQ(plan_stream(geometry, 1, options, StreamOptions{}).hold_bytes, 0u);
+}
+
 }  // namespace
 }  // namespace saddle
