@@ -59,9 +59,11 @@ class SlabBuffer final : public pipeline::SlabFeed {
   using Emit = std::function<void(std::size_t, const Mesh&, std::uint64_t, std::size_t, double)>;
   // The next part of a surface begins, with this cell layer.
   using BeginPart = std::function<void(std::size_t, std::size_t, std::int64_t)>;
-  SlabBuffer(SlabSource& source, std::uint64_t layer_bytes, std::int64_t capacity_layers, Emit emit, BeginPart begin,
-             StreamStats& stats)
-      : source_(source), layer_bytes_(layer_bytes), emit_(std::move(emit)), begin_(std::move(begin)), stats_(stats) {
+  // `above`: the point layers run_slabs reads above a slab's last cell layer and the one after.
+  SlabBuffer(SlabSource& source, std::uint64_t layer_bytes, std::int64_t capacity_layers, std::int64_t above, Emit emit,
+             BeginPart begin, StreamStats& stats)
+      : source_(source), layer_bytes_(layer_bytes), above_(above), emit_(std::move(emit)), begin_(std::move(begin)),
+        stats_(stats) {
     const std::uint64_t bytes = layer_bytes * static_cast<std::uint64_t>(capacity_layers);
     buffer_.reset(new std::byte[bytes]);
     // The first slab's read touches every page of the buffer: one fault per 2 MiB, not 4 KiB.
@@ -97,7 +99,12 @@ class SlabBuffer final : public pipeline::SlabFeed {
 
   void emit(std::size_t surface, const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) override {
     const std::int64_t nz = source_.geometry().dims[2];
-    emit_(surface, chunk, first_vertex, vertices, static_cast<double>(z1_) / static_cast<double>(nz));
+    // The share of the cell layers meshed by the end of this slab, which the writer's guess of
+    // the header extrapolates from: the slab's point layers would count its ghost layers (an
+    // eighth too many for a slab of 16 layers), and a guess with a digit too few moves every
+    // vertex once more.
+    const double done = z1_ >= nz ? 1.0 : static_cast<double>(z1_ - 1 - above_) / static_cast<double>(nz - 1);
+    emit_(surface, chunk, first_vertex, vertices, done);
   }
 
   void begin_part(std::size_t surface, std::size_t part, std::int64_t first_layer) override {
@@ -129,6 +136,7 @@ class SlabBuffer final : public pipeline::SlabFeed {
 
   SlabSource& source_;
   std::uint64_t layer_bytes_;
+  std::int64_t above_;
   Emit emit_;
   BeginPart begin_;
   StreamStats& stats_;
@@ -292,6 +300,7 @@ StreamStats extract_stream(SlabSource& source, const std::vector<StreamTarget>& 
                                 pipeline::SlabPlan::ghost_above(options, plan.write_top) + 1 + (split ? 1 : 0);
   SlabBuffer buffer(
       source, layer_bytes, std::min(capacity, geometry.dims[2]),
+      pipeline::SlabPlan::ghost_above(options, plan.write_top || split) + (split ? 1 : 0),
       [&](std::size_t s, const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices, double done) {
         const auto t0 = Clock::now();
         writers[s].back()->add(chunk, first_vertex, vertices, done);
