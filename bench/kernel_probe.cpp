@@ -118,6 +118,14 @@ std::vector<Case> matrix_volumes(const std::filesystem::path& real) {
   cases.push_back({"gyroid-37", gyroid(37, 3.0), {0.0, 0.3}});
   cases.push_back({"sphere-33", sphere(33, 12.5), {0.0}});
   cases.push_back({"white-noise-24", white_noise(24), {0.0, 0.5}});
+  // Many re-triangulated cells, and the same noise far from the origin with a spacing per axis
+  // (coarse float positions: where a certificate of the embedding check must give way to the
+  // exact test).
+  cases.push_back({"white-noise-40", white_noise(40, 3), {0.0}});
+  Volume far = white_noise(40, 3);
+  far.set_spacing({0.7, 1.0, 1.3});
+  far.set_origin({40000.5, -2048.0, 3000.0});
+  cases.push_back({"white-noise-40-far", std::move(far), {0.0}});
   cases.push_back({"smoothed-noise-30", smoothed_noise(30), {0.0}});
   cases.push_back({"marschner-lobb-33", marschner_lobb(33), {0.5}});
   cases.push_back({"torus-anisotropic", torus_anisotropic(), {0.0, 2.5}});
