@@ -630,7 +630,23 @@ class Kernel {
     topology::LocalTri tris[topology::kMaxCellTriangles];
     const std::uint8_t* t = tables_.triangles(e);
     for (unsigned n = 0; n < e.count; ++n, t += 3) tris[n] = {t[0], t[1], t[2]};
-    if (topology::intersecting_pairs(g.positions.data(), tris, e.count, 1) == 0) return false;
+    // A centre vertex's fan (a run of triangles that start with it) certified embedded at these
+    // positions needs no pair test within it (topology::fan_certainly_embedded).
+    std::uint8_t group[topology::kMaxCellTriangles];
+    bool grouped = false;
+    if (e.interior_count) {
+      std::uint8_t next_group = 1;
+      for (unsigned a = 0, b; a < e.count; a = b) {
+        const std::uint8_t centre = tris[a][0];
+        for (b = a + 1; b < e.count && tris[b][0] == centre; ++b) {
+        }
+        const bool fan = centre >= cases::kInterior && topology::fan_certainly_embedded(g.positions.data(), tris + a, b - a);
+        std::fill(group + a, group + b, fan ? next_group : std::uint8_t{0});
+        next_group = static_cast<std::uint8_t>(next_group + fan);
+        grouped |= fan;
+      }
+    }
+    if (topology::intersecting_pairs(g.positions.data(), tris, grouped ? group : nullptr, e.count, 1) == 0) return false;
     const cases::CaseInfo& ci = tables_.info(c);
     unsigned faces = 0;
     for (int f = 0; f < 6; ++f)

@@ -262,7 +262,69 @@ bool certainly_apart(const Vec3f* pos, const LocalTri& a, const TriangleFilter& 
   return sides_miss(a, side_a, b, fb.mask) && sides_miss(b, side_b, a, fa.mask);
 }
 
+bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t n) {
+  constexpr std::size_t kMaxFan = 32;
+  if (n < 3 || n > kMaxFan) return false;
+  // The shape: triangle k = (c, v[k+1], v[k]), the v distinct and other than c.
+  const std::uint8_t c = tris[0][0];
+  std::uint8_t v[kMaxFan];
+  if (c >= 64) return false;
+  std::uint64_t seen = std::uint64_t{1} << c;
+  for (std::size_t k = 0; k < n; ++k) {
+    const LocalTri& t = tris[k];
+    if (t[0] != c || t[1] != tris[(k + 1) % n][2] || t[2] >= 64) return false;
+    const std::uint64_t bit = std::uint64_t{1} << t[2];
+    if (seen & bit) return false;
+    seen |= bit;
+    v[k] = t[2];
+  }
+  // Project along the fan's normal (the sum of its triangles' cross products, as computed: any
+  // direction is sound, this one is the likeliest to certify).
+  const Vec3f& pc = pos[c];
+  double normal[3] = {0, 0, 0};
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec3f& p = pos[v[k]];
+    const Vec3f& q = pos[v[(k + 1) % n]];
+    const double a0 = double(p[0]) - pc[0], a1 = double(p[1]) - pc[1], a2 = double(p[2]) - pc[2];
+    const double b0 = double(q[0]) - pc[0], b1 = double(q[1]) - pc[1], b2 = double(q[2]) - pc[2];
+    normal[0] += a1 * b2 - a2 * b1;
+    normal[1] += a2 * b0 - a0 * b2;
+    normal[2] += a0 * b1 - a1 * b0;
+  }
+  // Orientation of (c, a, b) seen along the normal: the sign of normal . ((a - c) x (b - c)),
+  // Shewchuk's orient3d expression with the normal as its exact fourth column, so its static
+  // bound holds.
+  auto turn_of = [&](const Vec3f& a, const Vec3f& b) {
+    const double ax = double(a[0]) - pc[0], ay = double(a[1]) - pc[1], az = double(a[2]) - pc[2];
+    const double bx = double(b[0]) - pc[0], by = double(b[1]) - pc[1], bz = double(b[2]) - pc[2];
+    const double yz = ay * bz, zy = az * by, zx = az * bx, xz = ax * bz, xy = ax * by, yx = ay * bx;
+    const double det = normal[0] * (yz - zy) + normal[1] * (zx - xz) + normal[2] * (xy - yx);
+    const double permanent = std::abs(normal[0]) * (std::abs(yz) + std::abs(zy)) +
+                             std::abs(normal[1]) * (std::abs(zx) + std::abs(xz)) +
+                             std::abs(normal[2]) * (std::abs(xy) + std::abs(yx));
+    return certified_sign(det, permanent);
+  };
+  const int turn = turn_of(pos[v[0]], pos[v[1]]);
+  if (turn == 0) return false;
+  for (std::size_t k = 1; k < n; ++k)
+    if (turn_of(pos[v[k]], pos[v[(k + 1) % n]]) != turn) return false;
+  // They wind once: were the angles to add up to 2 pi m with m >= 2, the direction of v[0] would
+  // lie in a closed wedge k in [1, n - 2], and wedges 1 and n - 2 cannot hold it (v[0] is on the
+  // wrong side of their spoke to v[1], v[n-1], by wedges 0 and n - 1). Wedge k holds it iff
+  // orient(c, v[k], v[0]) and orient(c, v[0], v[k+1]) are both of `turn`'s sign or zero.
+  for (std::size_t k = 2; k + 2 < n; ++k) {
+    const bool outside = turn_of(pos[v[k]], pos[v[0]]) == -turn || turn_of(pos[v[0]], pos[v[k + 1]]) == -turn;
+    if (!outside) return false;
+  }
+  return true;
+}
+
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std::size_t count, std::size_t limit) {
+  return intersecting_pairs(positions, tris, nullptr, count, limit);
+}
+
+std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
+                               std::size_t count, std::size_t limit) {
   std::size_t pairs = 0;
   constexpr std::size_t kFiltered = 64;
   if (count > kFiltered) {
@@ -275,6 +337,7 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std
   for (std::size_t i = 0; i < count; ++i) filters[i] = triangle_filter(positions, tris[i]);
   for (std::size_t i = 0; i < count; ++i)
     for (std::size_t j = i + 1; j < count; ++j) {
+      if (group && group[i] != 0 && group[i] == group[j]) continue;
       if (!boxes_overlap(filters[i].box, filters[j].box)) continue;
       if (certainly_apart(positions, tris[i], filters[i], tris[j], filters[j])) continue;
       if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;

@@ -63,9 +63,27 @@ TriangleFilter triangle_filter(const Vec3f* positions, const LocalTri& t);
 bool certainly_apart(const Vec3f* positions, const LocalTri& a, const TriangleFilter& fa, const LocalTri& b,
                      const TriangleFilter& fb);
 
+// True when the closed fan `tris[0..n)` around one centre is certainly embedded: every pair of
+// its triangles meets only in what the two share (triangles_intersect would answer false for
+// each). The fan must be shaped as the tables' and the re-triangulation's centre fans are:
+// triangle k is (c, v[k+1], v[k]) for one centre c and n >= 3 distinct loop vertices v (ids
+// below 64); any other shape is not certified. The certificate: along the axis where the fan's
+// normal is largest, the projected triangles all turn the same way (orient2d under Shewchuk's
+// static error bound) and wind once around c's projection, so they are wedges of a star around
+// it with disjoint interiors; each triangle projects one to one, hence two of them meet only in
+// the preimage of what their wedges share, the common spoke or c (docs/algorithms.md,
+// "Embedding").
+bool fan_certainly_embedded(const Vec3f* positions, const LocalTri* tris, std::size_t n);
+
 // Number of intersecting pairs among `count` triangles over `positions`, stopping once
 // `limit` pairs are found.
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std::size_t count,
                                std::size_t limit = ~std::size_t{0});
+
+// The same where `group[i]` names a set of triangles already certified pairwise embedded
+// (fan_certainly_embedded), 0 for none (or `group` null): pairs within one such set are not
+// tested. The count is intersecting_pairs' whenever every group is certified.
+std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
+                               std::size_t count, std::size_t limit);
 
 }  // namespace saddle::topology

@@ -1,3 +1,4 @@
 saddle_add_test(test_topology_exhaustive test_exhaustive.cpp)
 saddle_add_test(test_topology_monotone test_monotone.cpp)
 saddle_add_test(test_topology_pair_filter test_pair_filter.cpp)
+saddle_add_test(test_topology_fan_certificate test_fan_certificate.cpp)
