@@ -197,7 +197,7 @@ bool triangulate_tube(const std::vector<int>& a0, const std::vector<int>& b0, st
 
 }  // namespace
 
-Analysis analyse(unsigned black_mask, unsigned face_join_black, unsigned interior) {
+Analysis analyse(unsigned black_mask, unsigned face_join_black, unsigned interior, bool triangulate) {
   Analysis r;
   // 1. Oriented contour segments on the faces: next[e] is the edge that follows e in its loop.
   std::array<int, 12> next;
@@ -321,6 +321,10 @@ Analysis analyse(unsigned black_mask, unsigned face_join_black, unsigned interio
   }
 
   // 4. Triangles.
+  if (!triangulate) {
+    r.valid = true;
+    return r;
+  }
   g_interior = &r.interior;
   for (const auto& comp : r.components) {
     const auto& first = r.loops[static_cast<std::size_t>(comp[0])];
@@ -332,11 +336,11 @@ Analysis analyse(unsigned black_mask, unsigned face_join_black, unsigned interio
   return r;
 }
 
-Analysis analyse_entry(unsigned black_mask, unsigned face_join_black, unsigned interior) {
-  Analysis a = analyse(black_mask, face_join_black, interior);
+Analysis analyse_entry(unsigned black_mask, unsigned face_join_black, unsigned interior, bool triangulate) {
+  Analysis a = analyse(black_mask, face_join_black, interior, triangulate);
   for (unsigned fallback : {interior & 3u, interior & 12u, 0u}) {
     if (a.valid) break;
-    a = analyse(black_mask, face_join_black, fallback);
+    a = analyse(black_mask, face_join_black, fallback, triangulate);
   }
   return a;
 }

@@ -174,12 +174,14 @@ constexpr auto kBitCounts = make_bit_counts();
 inline std::uint64_t bit_count(unsigned mask12) { return kBitCounts[mask12]; }
 
 
-// cases::analyse_entry, computed once per configuration for the whole process. It is a pure
-// function of (colouring, face decisions, interior connections), so a stored analysis is the
-// one a fresh call would return and no byte of any mesh depends on the cache; reembed needs it
-// only for cells whose table triangles cross, whose configurations are few and recur (white
-// noise 64³: 467 such cells, 110 configurations), and one analysis costs some 500,000
-// instructions. At most one entry per configuration of the case tables (a few thousand).
+// cases::analyse_entry without its triangles (embed_cell needs the loops and components only),
+// computed once per configuration for the whole process. It is a pure function of (colouring,
+// face decisions, interior connections), so a stored analysis is the one a fresh call would
+// return and no byte of any mesh depends on the cache; reembed needs it only for cells whose
+// table triangles cross, whose configurations are few and recur (white noise 64³: 467 such
+// cells, 110 configurations). The triangulation step, which the tables already hold, was most
+// of an analysis' cost (some 500,000 instructions, its exhaustive zip search). At most one entry
+// per configuration of the case tables (a few thousand).
 const cases::Analysis& cached_analysis(unsigned c, unsigned faces, unsigned interior) {
   static std::mutex mutex;
   static std::unordered_map<std::uint32_t, std::unique_ptr<const cases::Analysis>> analyses;
@@ -188,7 +190,7 @@ const cases::Analysis& cached_analysis(unsigned c, unsigned faces, unsigned inte
     const std::lock_guard<std::mutex> lock(mutex);
     if (const auto it = analyses.find(key); it != analyses.end()) return *it->second;
   }
-  auto fresh = std::make_unique<const cases::Analysis>(cases::analyse_entry(c, faces, interior));
+  auto fresh = std::make_unique<const cases::Analysis>(cases::analyse_entry(c, faces, interior, false));
   const std::lock_guard<std::mutex> lock(mutex);
   return *analyses.try_emplace(key, std::move(fresh)).first->second;
 }

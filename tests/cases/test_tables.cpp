@@ -39,6 +39,40 @@ TEST(CaseTables, CompiledTablesEqualTheGeneratedOnes) {
   }
 }
 
+// The re-triangulation takes a configuration's loops and components from analyse without its
+// triangulation step (extract's cached_analysis): for every configuration the tables can hold
+// (each colouring, decision of its ambiguous faces and interior connections), stopping after
+// step 3 must give the same validity, loops, regions and components, also through
+// analyse_entry's fallbacks.
+TEST(CaseTables, TopologyAloneIsValidWhereTheTrianglesAre) {
+  std::size_t configurations = 0, invalid = 0;
+  for (unsigned c = 0; c < 256; ++c) {
+    const cases::CaseInfo& ci = Tables::get().info(c);
+    for (unsigned p = 0; p < (1u << ci.ambiguous_count); ++p) {
+      unsigned faces = 0, bit = 0;
+      for (unsigned f = 0; f < 6; ++f)
+        if ((ci.ambiguous >> f) & 1u) faces |= ((p >> bit++) & 1u) << f;
+      for (unsigned in = 0; in < (ci.needs_interior ? 16u : 1u); ++in) {
+        for (const bool entry : {false, true}) {
+          const cases::Analysis full = entry ? cases::analyse_entry(c, faces, in) : cases::analyse(c, faces, in);
+          const cases::Analysis loops =
+              entry ? cases::analyse_entry(c, faces, in, false) : cases::analyse(c, faces, in, false);
+          ASSERT_EQ(full.valid, loops.valid) << c << " " << faces << " " << in;
+          if (!full.valid) continue;
+          EXPECT_EQ(full.loops, loops.loops) << c << " " << faces << " " << in;
+          EXPECT_EQ(full.components, loops.components) << c << " " << faces << " " << in;
+          EXPECT_EQ(full.corner_region, loops.corner_region) << c << " " << faces << " " << in;
+          EXPECT_TRUE(loops.triangles.empty());
+        }
+        ++configurations;
+        invalid += !cases::analyse(c, faces, in).valid;
+      }
+    }
+  }
+  EXPECT_EQ(configurations, Tables::get().entry_count());
+  EXPECT_EQ(invalid, Tables::get().fallback_count());  // inconsistent interior bits, caught by step 3
+}
+
 TEST(CaseTables, EveryEntryUsesExactlyTheCrossedEdgesAndFormsItsSurface) {
   const Tables& t = Tables::get();
   std::size_t checked = 0;
