@@ -155,8 +155,34 @@ class Builder {
   // a start in [0, na)) and j (down from a start in [0, nb)); the loop vertices, the diagonals'
   // squared lengths and whether a diagonal is a face chord are looked up in tables of the
   // wrapped indices, and the paths found (na + nb triangles each) are stored end to end.
+  // The zips found, best first: path k (na + nb triangles) at paths[order[k] * path_size].
+  struct ZipSet {
+    std::vector<double> scores;
+    std::vector<LocalTri> paths;
+    std::vector<std::size_t> order;
+    std::size_t path_size = 0;
+  };
+
   std::vector<Candidate> zips(const Candidate& base, const std::vector<int>& a, const std::vector<int>& b,
                               std::size_t keep, std::size_t cap) const {
+    std::vector<Candidate> out;
+    attach(base, zip_set(base, a, b, cap), keep, out);
+    return out;
+  }
+
+  // base followed by each of the first `keep` zips of `z`, appended to out.
+  static void attach(const Candidate& base, const ZipSet& z, std::size_t keep, std::vector<Candidate>& out) {
+    for (std::size_t k = 0; k < z.order.size() && k < keep; ++k) {
+      Candidate c = base;
+      const auto from = z.paths.begin() + static_cast<std::ptrdiff_t>(z.order[k] * z.path_size);
+      c.tris.insert(c.tris.end(), from, from + static_cast<std::ptrdiff_t>(z.path_size));
+      c.score = base.score + z.scores[z.order[k]];
+      out.push_back(std::move(c));
+    }
+  }
+
+  // The zips themselves; `base` gives only the positions of its interior vertices.
+  ZipSet zip_set(const Candidate& base, const std::vector<int>& a, const std::vector<int>& b, std::size_t cap) const {
     const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
     // A(i) for i in [0, 2 na), B(j) for j in [-nb, nb): i up to i0 + na - 1, j down to j0 - nb.
     std::vector<int> ids_a(static_cast<std::size_t>(2 * na)), wrap_a(static_cast<std::size_t>(2 * na));
@@ -183,9 +209,11 @@ class Builder {
     auto diag = [&](int i, int j) {
       return static_cast<std::size_t>(wrap_a[static_cast<std::size_t>(i)] * nb + wrap_b[static_cast<std::size_t>(j + nb)]);
     };
-    const auto path_size = static_cast<std::size_t>(na + nb);
-    std::vector<double> scores;
-    std::vector<LocalTri> paths;
+    ZipSet z;
+    z.path_size = static_cast<std::size_t>(na + nb);
+    const std::size_t path_size = z.path_size;
+    std::vector<double>& scores = z.scores;
+    std::vector<LocalTri>& paths = z.paths;
     std::vector<LocalTri> path;
     path.reserve(path_size);
     std::vector<std::uint8_t> open(cells, 0);
@@ -229,18 +257,10 @@ class Builder {
           open[static_cast<std::size_t>(i * nb + j)] = 1;
           search(search, i, j, 0, 0, length[static_cast<std::size_t>(i * nb + j)]);
         }
-    std::vector<std::size_t> order(scores.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return scores[x] < scores[y]; });
-    std::vector<Candidate> out;
-    for (std::size_t k = 0; k < order.size() && k < keep; ++k) {
-      Candidate c = base;
-      const auto from = paths.begin() + static_cast<std::ptrdiff_t>(order[k] * path_size);
-      c.tris.insert(c.tris.end(), from, from + static_cast<std::ptrdiff_t>(path_size));
-      c.score = base.score + scores[order[k]];
-      out.push_back(std::move(c));
-    }
-    return out;
+    z.order.resize(scores.size());
+    std::iota(z.order.begin(), z.order.end(), std::size_t{0});
+    std::stable_sort(z.order.begin(), z.order.end(), [&](std::size_t x, std::size_t y) { return scores[x] < scores[y]; });
+    return z;
   }
 
   // Tubes: the zips, then rings of interior vertices on the surface between the loops,
@@ -295,10 +315,11 @@ class Builder {
       std::vector<int> ring_backward(ring_forward.rbegin(), ring_forward.rend());
       std::rotate(ring_backward.begin(), ring_backward.end() - 1, ring_backward.end());
       const auto first = zips(base, a, ring_backward, 4, 64);
-      for (const Candidate& f : first) {
-        const auto both = zips(f, ring_forward, b, 4, 64);
-        for (const Candidate& c : both) out.push_back(c);
-      }
+      if (first.empty()) continue;
+      // The zips from the ring to b depend on the ring's positions only, which every candidate
+      // of `first` shares with base: found once, attached to each.
+      const ZipSet second = zip_set(base, ring_forward, b, 64);
+      for (const Candidate& f : first) attach(f, second, 4, out);
     }
   }
 
