@@ -278,42 +278,54 @@ bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t 
     seen |= bit;
     v[k] = t[2];
   }
-  // Project along the fan's normal (the sum of its triangles' cross products, as computed: any
-  // direction is sound, this one is the likeliest to certify).
+  // Project along the fan's normal (the sum of its wedges' cross products, as computed: any
+  // direction is sound, this one is the likeliest to certify). Each wedge's cross product is
+  // kept with its terms' magnitudes for the wedge's own test below.
   const Vec3f& pc = pos[c];
+  double d[kMaxFan][3];
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t a = 0; a < 3; ++a) d[k][a] = double(pos[v[k]][a]) - pc[a];
+  double cross[kMaxFan][3], magnitude[kMaxFan][3];
   double normal[3] = {0, 0, 0};
+  auto minors = [](const double* p, const double* q, double* m, double* pm) {
+    const double yz = p[1] * q[2], zy = p[2] * q[1], zx = p[2] * q[0], xz = p[0] * q[2], xy = p[0] * q[1],
+                 yx = p[1] * q[0];
+    m[0] = yz - zy;
+    m[1] = zx - xz;
+    m[2] = xy - yx;
+    pm[0] = std::abs(yz) + std::abs(zy);
+    pm[1] = std::abs(zx) + std::abs(xz);
+    pm[2] = std::abs(xy) + std::abs(yx);
+  };
   for (std::size_t k = 0; k < n; ++k) {
-    const Vec3f& p = pos[v[k]];
-    const Vec3f& q = pos[v[(k + 1) % n]];
-    const double a0 = double(p[0]) - pc[0], a1 = double(p[1]) - pc[1], a2 = double(p[2]) - pc[2];
-    const double b0 = double(q[0]) - pc[0], b1 = double(q[1]) - pc[1], b2 = double(q[2]) - pc[2];
-    normal[0] += a1 * b2 - a2 * b1;
-    normal[1] += a2 * b0 - a0 * b2;
-    normal[2] += a0 * b1 - a1 * b0;
+    minors(d[k], d[(k + 1) % n], cross[k], magnitude[k]);
+    for (std::size_t a = 0; a < 3; ++a) normal[a] += cross[k][a];
   }
-  // Orientation of (c, a, b) seen along the normal: the sign of normal . ((a - c) x (b - c)),
+  // Orientation of (c, p, q) seen along the normal: the sign of normal . ((p - c) x (q - c)),
   // Shewchuk's orient3d expression with the normal as its exact fourth column, so its static
   // bound holds.
-  auto turn_of = [&](const Vec3f& a, const Vec3f& b) {
-    const double ax = double(a[0]) - pc[0], ay = double(a[1]) - pc[1], az = double(a[2]) - pc[2];
-    const double bx = double(b[0]) - pc[0], by = double(b[1]) - pc[1], bz = double(b[2]) - pc[2];
-    const double yz = ay * bz, zy = az * by, zx = az * bx, xz = ax * bz, xy = ax * by, yx = ay * bx;
-    const double det = normal[0] * (yz - zy) + normal[1] * (zx - xz) + normal[2] * (xy - yx);
-    const double permanent = std::abs(normal[0]) * (std::abs(yz) + std::abs(zy)) +
-                             std::abs(normal[1]) * (std::abs(zx) + std::abs(xz)) +
-                             std::abs(normal[2]) * (std::abs(xy) + std::abs(yx));
+  auto sign_of = [&](const double* m, const double* pm) {
+    const double det = normal[0] * m[0] + normal[1] * m[1] + normal[2] * m[2];
+    const double permanent = std::abs(normal[0]) * pm[0] + std::abs(normal[1]) * pm[1] + std::abs(normal[2]) * pm[2];
     return certified_sign(det, permanent);
   };
-  const int turn = turn_of(pos[v[0]], pos[v[1]]);
+  auto turn_of = [&](std::size_t p, std::size_t q) {
+    double m[3], pm[3];
+    minors(d[p], d[q], m, pm);
+    return sign_of(m, pm);
+  };
+  // Every wedge (c, v[k], v[k+1]) turns the same way, strictly: each projected triangle is
+  // proper, its angle at c in (0, pi).
+  const int turn = sign_of(cross[0], magnitude[0]);
   if (turn == 0) return false;
   for (std::size_t k = 1; k < n; ++k)
-    if (turn_of(pos[v[k]], pos[v[(k + 1) % n]]) != turn) return false;
+    if (sign_of(cross[k], magnitude[k]) != turn) return false;
   // They wind once: were the angles to add up to 2 pi m with m >= 2, the direction of v[0] would
   // lie in a closed wedge k in [1, n - 2], and wedges 1 and n - 2 cannot hold it (v[0] is on the
   // wrong side of their spoke to v[1], v[n-1], by wedges 0 and n - 1). Wedge k holds it iff
   // orient(c, v[k], v[0]) and orient(c, v[0], v[k+1]) are both of `turn`'s sign or zero.
   for (std::size_t k = 2; k + 2 < n; ++k) {
-    const bool outside = turn_of(pos[v[k]], pos[v[0]]) == -turn || turn_of(pos[v[0]], pos[v[k + 1]]) == -turn;
+    const bool outside = turn_of(k, 0) == -turn || turn_of(0, k + 1) == -turn;
     if (!outside) return false;
   }
   return true;
@@ -333,13 +345,23 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, con
         if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     return pairs;
   }
+  // Boxes first; a triangle's plane only once one of its pairs gets past the boxes (many
+  // never do, or sit in a certified group).
   TriangleFilter filters[kFiltered];
-  for (std::size_t i = 0; i < count; ++i) filters[i] = triangle_filter(positions, tris[i]);
+  std::uint64_t planes = 0;  // bit i: filters[i] complete
+  for (std::size_t i = 0; i < count; ++i) filters[i].box = box_of(positions[tris[i][0]], positions[tris[i][1]], positions[tris[i][2]]);
+  auto filter = [&](std::size_t i) -> const TriangleFilter& {
+    if (!((planes >> i) & 1u)) {
+      filters[i] = triangle_filter(positions, tris[i]);
+      planes |= std::uint64_t{1} << i;
+    }
+    return filters[i];
+  };
   for (std::size_t i = 0; i < count; ++i)
     for (std::size_t j = i + 1; j < count; ++j) {
       if (group && group[i] != 0 && group[i] == group[j]) continue;
       if (!boxes_overlap(filters[i].box, filters[j].box)) continue;
-      if (certainly_apart(positions, tris[i], filters[i], tris[j], filters[j])) continue;
+      if (certainly_apart(positions, tris[i], filter(i), tris[j], filter(j))) continue;
       if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     }
   return pairs;
