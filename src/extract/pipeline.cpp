@@ -174,12 +174,14 @@ constexpr auto kBitCounts = make_bit_counts();
 inline std::uint64_t bit_count(unsigned mask12) { return kBitCounts[mask12]; }
 
 
-// cases::analyse_entry, computed once per configuration for the whole process. It is a pure
-// function of (colouring, face decisions, interior connections), so a stored analysis is the
-// one a fresh call would return and no byte of any mesh depends on the cache; reembed needs it
-// only for cells whose table triangles cross, whose configurations are few and recur (white
-// noise 64³: 467 such cells, 110 configurations), and one analysis costs some 500,000
-// instructions. At most one entry per configuration of the case tables (a few thousand).
+// cases::analyse_entry without its triangles (embed_cell needs the loops and components only),
+// computed once per configuration for the whole process. It is a pure function of (colouring,
+// face decisions, interior connections), so a stored analysis is the one a fresh call would
+// return and no byte of any mesh depends on the cache; reembed needs it only for cells whose
+// table triangles cross, whose configurations are few and recur (white noise 64³: 467 such
+// cells, 110 configurations). The triangulation step, which the tables already hold, was most
+// of an analysis' cost (some 500,000 instructions, its exhaustive zip search). At most one entry
+// per configuration of the case tables (a few thousand).
 const cases::Analysis& cached_analysis(unsigned c, unsigned faces, unsigned interior) {
   static std::mutex mutex;
   static std::unordered_map<std::uint32_t, std::unique_ptr<const cases::Analysis>> analyses;
@@ -188,7 +190,7 @@ const cases::Analysis& cached_analysis(unsigned c, unsigned faces, unsigned inte
     const std::lock_guard<std::mutex> lock(mutex);
     if (const auto it = analyses.find(key); it != analyses.end()) return *it->second;
   }
-  auto fresh = std::make_unique<const cases::Analysis>(cases::analyse_entry(c, faces, interior));
+  auto fresh = std::make_unique<const cases::Analysis>(cases::analyse_entry(c, faces, interior, false));
   const std::lock_guard<std::mutex> lock(mutex);
   return *analyses.try_emplace(key, std::move(fresh)).first->second;
 }
@@ -630,7 +632,23 @@ class Kernel {
     topology::LocalTri tris[topology::kMaxCellTriangles];
     const std::uint8_t* t = tables_.triangles(e);
     for (unsigned n = 0; n < e.count; ++n, t += 3) tris[n] = {t[0], t[1], t[2]};
-    if (topology::intersecting_pairs(g.positions.data(), tris, e.count, 1) == 0) return false;
+    // A centre vertex's fan (a run of triangles that start with it) certified embedded at these
+    // positions needs no pair test within it (topology::fan_certainly_embedded).
+    std::uint8_t group[topology::kMaxCellTriangles];
+    bool grouped = false;
+    if (e.interior_count) {
+      std::uint8_t next_group = 1;
+      for (unsigned a = 0, b; a < e.count; a = b) {
+        const std::uint8_t centre = tris[a][0];
+        for (b = a + 1; b < e.count && tris[b][0] == centre; ++b) {
+        }
+        const bool fan = centre >= cases::kInterior && topology::fan_certainly_embedded(g.positions.data(), tris + a, b - a);
+        std::fill(group + a, group + b, fan ? next_group : std::uint8_t{0});
+        next_group = static_cast<std::uint8_t>(next_group + fan);
+        grouped |= fan;
+      }
+    }
+    if (topology::intersecting_pairs(g.positions.data(), tris, grouped ? group : nullptr, e.count, 1) == 0) return false;
     const cases::CaseInfo& ci = tables_.info(c);
     unsigned faces = 0;
     for (int f = 0; f < 6; ++f)

@@ -262,7 +262,81 @@ bool certainly_apart(const Vec3f* pos, const LocalTri& a, const TriangleFilter& 
   return sides_miss(a, side_a, b, fb.mask) && sides_miss(b, side_b, a, fa.mask);
 }
 
+bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t n) {
+  constexpr std::size_t kMaxFan = 32;
+  if (n < 3 || n > kMaxFan) return false;
+  // The shape: triangle k = (c, v[k+1], v[k]), the v distinct and other than c.
+  const std::uint8_t c = tris[0][0];
+  std::uint8_t v[kMaxFan];
+  if (c >= 64) return false;
+  std::uint64_t seen = std::uint64_t{1} << c;
+  for (std::size_t k = 0; k < n; ++k) {
+    const LocalTri& t = tris[k];
+    if (t[0] != c || t[1] != tris[(k + 1) % n][2] || t[2] >= 64) return false;
+    const std::uint64_t bit = std::uint64_t{1} << t[2];
+    if (seen & bit) return false;
+    seen |= bit;
+    v[k] = t[2];
+  }
+  // Project along the fan's normal (the sum of its wedges' cross products, as computed: any
+  // direction is sound, this one is the likeliest to certify). Each wedge's cross product is
+  // kept with its terms' magnitudes for the wedge's own test below.
+  const Vec3f& pc = pos[c];
+  double d[kMaxFan][3];
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t a = 0; a < 3; ++a) d[k][a] = double(pos[v[k]][a]) - pc[a];
+  double cross[kMaxFan][3], magnitude[kMaxFan][3];
+  double normal[3] = {0, 0, 0};
+  auto minors = [](const double* p, const double* q, double* m, double* pm) {
+    const double yz = p[1] * q[2], zy = p[2] * q[1], zx = p[2] * q[0], xz = p[0] * q[2], xy = p[0] * q[1],
+                 yx = p[1] * q[0];
+    m[0] = yz - zy;
+    m[1] = zx - xz;
+    m[2] = xy - yx;
+    pm[0] = std::abs(yz) + std::abs(zy);
+    pm[1] = std::abs(zx) + std::abs(xz);
+    pm[2] = std::abs(xy) + std::abs(yx);
+  };
+  for (std::size_t k = 0; k < n; ++k) {
+    minors(d[k], d[(k + 1) % n], cross[k], magnitude[k]);
+    for (std::size_t a = 0; a < 3; ++a) normal[a] += cross[k][a];
+  }
+  // Orientation of (c, p, q) seen along the normal: the sign of normal . ((p - c) x (q - c)),
+  // Shewchuk's orient3d expression with the normal as its exact fourth column, so its static
+  // bound holds.
+  auto sign_of = [&](const double* m, const double* pm) {
+    const double det = normal[0] * m[0] + normal[1] * m[1] + normal[2] * m[2];
+    const double permanent = std::abs(normal[0]) * pm[0] + std::abs(normal[1]) * pm[1] + std::abs(normal[2]) * pm[2];
+    return certified_sign(det, permanent);
+  };
+  auto turn_of = [&](std::size_t p, std::size_t q) {
+    double m[3], pm[3];
+    minors(d[p], d[q], m, pm);
+    return sign_of(m, pm);
+  };
+  // Every wedge (c, v[k], v[k+1]) turns the same way, strictly: each projected triangle is
+  // proper, its angle at c in (0, pi).
+  const int turn = sign_of(cross[0], magnitude[0]);
+  if (turn == 0) return false;
+  for (std::size_t k = 1; k < n; ++k)
+    if (sign_of(cross[k], magnitude[k]) != turn) return false;
+  // They wind once: were the angles to add up to 2 pi m with m >= 2, the direction of v[0] would
+  // lie in a closed wedge k in [1, n - 2], and wedges 1 and n - 2 cannot hold it (v[0] is on the
+  // wrong side of their spoke to v[1], v[n-1], by wedges 0 and n - 1). Wedge k holds it iff
+  // orient(c, v[k], v[0]) and orient(c, v[0], v[k+1]) are both of `turn`'s sign or zero.
+  for (std::size_t k = 2; k + 2 < n; ++k) {
+    const bool outside = turn_of(k, 0) == -turn || turn_of(0, k + 1) == -turn;
+    if (!outside) return false;
+  }
+  return true;
+}
+
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std::size_t count, std::size_t limit) {
+  return intersecting_pairs(positions, tris, nullptr, count, limit);
+}
+
+std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
+                               std::size_t count, std::size_t limit) {
   std::size_t pairs = 0;
   constexpr std::size_t kFiltered = 64;
   if (count > kFiltered) {
@@ -271,12 +345,23 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std
         if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     return pairs;
   }
+  // Boxes first; a triangle's plane only once one of its pairs gets past the boxes (many
+  // never do, or sit in a certified group).
   TriangleFilter filters[kFiltered];
-  for (std::size_t i = 0; i < count; ++i) filters[i] = triangle_filter(positions, tris[i]);
+  std::uint64_t planes = 0;  // bit i: filters[i] complete
+  for (std::size_t i = 0; i < count; ++i) filters[i].box = box_of(positions[tris[i][0]], positions[tris[i][1]], positions[tris[i][2]]);
+  auto filter = [&](std::size_t i) -> const TriangleFilter& {
+    if (!((planes >> i) & 1u)) {
+      filters[i] = triangle_filter(positions, tris[i]);
+      planes |= std::uint64_t{1} << i;
+    }
+    return filters[i];
+  };
   for (std::size_t i = 0; i < count; ++i)
     for (std::size_t j = i + 1; j < count; ++j) {
+      if (group && group[i] != 0 && group[i] == group[j]) continue;
       if (!boxes_overlap(filters[i].box, filters[j].box)) continue;
-      if (certainly_apart(positions, tris[i], filters[i], tris[j], filters[j])) continue;
+      if (certainly_apart(positions, tris[i], filter(i), tris[j], filter(j))) continue;
       if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     }
   return pairs;
