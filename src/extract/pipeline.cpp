@@ -290,6 +290,13 @@ class Kernel {
   void set_layout(const array_values::Layout* layout, const VolumeView& v) {
     layout_ = layout;
     if (layout) spreads_.emplace(v, layout->iso, nullptr);
+    // The index frame with no offset (what extract_array_order runs in): world() is then the
+    // index coordinates themselves (0 + x * 1 is x, and x is never -0), and normal_from needs
+    // neither the spacing nor the matrix, so the corner writer can take its packed form.
+    array_corner_ = layout && !carriers_ && axis_frame_ && unit_scale_ && identity_inverse_ &&
+                    frame_.offset[0] == 0.0 && frame_.offset[1] == 0.0 && frame_.offset[2] == 0.0;
+    normal_sign_ = opt_.flip ? 1.0 : -1.0;
+    normal_negate_ = layout && layout->negate;
   }
 
   // Out-of-core runs (run_slabs): the samples are those of point layers from z0 on, stored at
@@ -747,6 +754,14 @@ class Kernel {
         // the corner is.
         const T* p = data_ + index(i, j, k);
         const bool inner = (i > 0) & (j > 0) & (k > 0);
+#if defined(__SSE2__)
+        if constexpr (kArray) {
+          if (array_corner_) {
+            next = write_array_corner(i, j, k, bits, p, inner, next, layer[0] + slot0, *mesh);
+            continue;
+          }
+        }
+#endif
         std::array<double, 3> g0{};
         if (opt_.normals) g0 = inner ? inner_gradient(p) : gradient(i, j, k);
         std::uint32_t* out = layer[0] + slot0;
@@ -844,6 +859,112 @@ class Kernel {
       if (opt_.values) mesh.values[at] = static_cast<float>(f0 + s * (f1 - f0));
     }
   }
+
+#if defined(__SSE2__)
+  // write_edge_vertex<true> for the edges of a cell's corner 0 (`bits`, the cell away from the
+  // upper faces), when array_corner_ holds; the same bits, with fewer instructions per vertex:
+  // the corner's gradient and its place computed once for its up to three edges, the axis a
+  // template argument (the stencils and strides constants), the strides in registers (a store
+  // through the mesh's arrays could otherwise alias the members they are read from), and the
+  // normal in packed doubles in the layout's (k, j, i) columns (array_normal). Returns `next`.
+  [[gnu::always_inline]] std::uint64_t write_array_corner(std::int64_t i, std::int64_t j, std::int64_t k, unsigned bits,
+                                                          const T* p, bool inner, std::uint64_t next, std::uint32_t* out,
+                                                          Mesh& mesh) const {
+    const std::int64_t st[3] = {sx_, sy_, sz_};
+    const std::uint64_t vout0 = vout0_;
+    Vec3f* const positions = mesh.positions.data();
+    Vec3f* const normals = mesh.normals.data();
+    float* const values = mesh.values.data();
+    __m128d g0zy, g0x;
+    if (inner) {
+      inner_gradient_zy(p, st, g0zy, g0x);
+    } else {
+      const auto g = gradient(i, j, k);
+      g0zy = _mm_setr_pd(g[2], g[1]);
+      g0x = _mm_set_sd(g[0]);
+    }
+    const std::int64_t c[3] = {i, j, k};
+    const float scale = layout_->scale;
+    const bool scaled = layout_->scaled;
+    float corner[3];
+    for (int a = 0; a < 3; ++a) {
+      corner[a] = static_cast<float>(static_cast<double>(c[a]));
+      if (scaled) corner[a] *= scale;
+    }
+    auto edge = [&]<int A>(std::integral_constant<int, A>) {
+      if (!(bits & edge_bit(4 * A))) return;
+      const auto id = static_cast<std::uint32_t>(next++);
+      out[A] = id;
+      const std::int64_t step = st[A];
+      const double f0 = static_cast<double>(p[0]), f1 = static_cast<double>(p[step]);
+      const double s = std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+      const std::size_t at = id - vout0;
+      // world(): the index coordinates, with s added along the edge; then Layout::position.
+      float q[3] = {corner[0], corner[1], corner[2]};
+      q[A] = static_cast<float>(static_cast<double>(c[A]) + s);
+      if (scaled) q[A] *= scale;
+      positions[at] = {q[2], q[1], q[0]};
+      __m128d g1zy, g1x;
+      if (inner) {
+        inner_gradient_zy(p + step, st, g1zy, g1x);
+      } else {
+        const auto g = gradient(i + (A == 0), j + (A == 1), k + (A == 2));
+        g1zy = _mm_setr_pd(g[2], g[1]);
+        g1x = _mm_set_sd(g[0]);
+      }
+      array_normal(g0zy, g0x, g1zy, g1x, s, normals[at]);
+      values[at] = inner ? layout_->inner_value(p, A) : layout_->edge_value(*spreads_, p, array_values::Place{{i, j, k}, A});
+    };
+    edge(std::integral_constant<int, 0>{});
+    edge(std::integral_constant<int, 1>{});
+    edge(std::integral_constant<int, 2>{});
+    return next;
+  }
+
+  // inner_gradient's components, z and y packed (the layout's first two columns), x alone: the
+  // same differences and halvings, lane by lane.
+  [[gnu::always_inline]] static void inner_gradient_zy(const T* p, const std::int64_t* st, __m128d& zy, __m128d& x) {
+    const __m128d half = _mm_set1_pd(0.5);
+    zy = _mm_mul_pd(_mm_sub_pd(_mm_setr_pd(static_cast<double>(p[st[2]]), static_cast<double>(p[st[1]])),
+                               _mm_setr_pd(static_cast<double>(p[-st[2]]), static_cast<double>(p[-st[1]]))),
+                    half);
+    x = _mm_set_sd((static_cast<double>(p[st[0]]) - static_cast<double>(p[-st[0]])) * 0.5);
+  }
+
+  // Layout::normal(normal_from(h0 + s (h1 - h0))) with unit spacing and the identity matrix,
+  // the z and y components in one register: each lane does the scalar form's operations in
+  // its order (the zero terms of the identity's rows included, the squares summed x, y, z),
+  // the flip's sign multiplies before the division, and 'ascent's negation flips the float's
+  // sign bit as Layout::normal's minus does, so the bits are the scalar form's.
+  [[gnu::always_inline]] void array_normal(__m128d h0zy, __m128d h0x, __m128d h1zy, __m128d h1x, double s,
+                                           Vec3f& out) const {
+    const __m128d sv = _mm_set1_pd(s);
+    const __m128d gzy = _mm_add_pd(h0zy, _mm_mul_pd(sv, _mm_sub_pd(h1zy, h0zy)));
+    const __m128d gx = _mm_add_sd(h0x, _mm_mul_sd(sv, _mm_sub_sd(h1x, h0x)));
+    const __m128d zero = _mm_setzero_pd();
+    const __m128d zzy = _mm_mul_pd(zero, gzy);                      // (0 gz, 0 gy)
+    const __m128d zx = _mm_mul_sd(zero, gx);                        // (0 gx, -)
+    const __m128d zyz = _mm_shuffle_pd(zzy, zzy, 1);                // (0 gy, 0 gz)
+    // w_z = gz + (0 gx + 0 gy), w_y = gy + (0 gx + 0 gz), w_x = gx + (0 gy + 0 gz).
+    const __m128d wzy = _mm_add_pd(gzy, _mm_add_pd(_mm_unpacklo_pd(zx, zx), zyz));
+    const __m128d wx = _mm_add_sd(gx, _mm_add_sd(zyz, _mm_unpackhi_pd(zyz, zyz)));
+    const __m128d sq = _mm_mul_pd(wzy, wzy);
+    const double x = _mm_cvtsd_f64(wx);
+    const double len = std::sqrt((x * x + _mm_cvtsd_f64(_mm_unpackhi_pd(sq, sq))) + _mm_cvtsd_f64(sq));
+    __m128 n;  // (z, y, x, -)
+    if (!(len > 0.0)) {
+      n = _mm_setzero_ps();
+    } else {
+      const __m128d sign = _mm_set1_pd(normal_sign_), lv = _mm_set1_pd(len);
+      const __m128 nzy = _mm_cvtpd_ps(_mm_div_pd(_mm_mul_pd(sign, wzy), lv));
+      const __m128 nx = _mm_cvtsd_ss(_mm_setzero_ps(), _mm_div_sd(_mm_mul_sd(sign, wx), lv));
+      n = _mm_movelh_ps(nzy, nx);
+    }
+    if (normal_negate_) n = _mm_xor_ps(n, _mm_set1_ps(-0.0f));
+    _mm_storel_pi(reinterpret_cast<__m64*>(out.data()), n);
+    out[2] = _mm_cvtss_f32(_mm_movehl_ps(n, n));
+  }
+#endif
 
   // An interior vertex (the centre of a large disc, or a ring vertex of a tube): the centroid
   // of the edge vertices in its mask, moved onto the isosurface by Newton steps along the
@@ -977,6 +1098,9 @@ class Kernel {
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
   Carriers* carriers_;  // nullptr unless a later pass moves vertices
   const array_values::Layout* layout_ = nullptr;  // set_layout
+  bool array_corner_ = false;  // set_layout: write_array_corner writes layout_'s corners
+  bool normal_negate_ = false;  // layout_->negate
+  double normal_sign_ = -1.0;   // normal_from's sign
   std::optional<array_values::Spreads<T>> spreads_;  // with layout_: scikit-image's values
   std::int64_t z0_ = 0;           // point layer at data_ (run_slabs; 0 in memory)
   std::uint64_t vout0_ = 0, tout0_ = 0;  // first vertex and triangle the mesh arrays hold
