@@ -142,10 +142,12 @@ TEST(ArrayOrder, NormalsAreExtractsIndexFrameNormalsBitForBitInReversedColumns) 
 }
 
 // The same where the normal has no length or its arithmetic overflows: a checkerboard has a
-// zero central difference at every interior sample (normal_from's zero vector, which the
-// 'ascent' run negates to -0 with the others), and with samples of +-1.7e308 whose sign turns at z = 4 the differences
-// across that layer and the one-sided ones on the faces are infinite (a NaN after the zero
-// terms of the frame's product, a zero normal again), while finite squares overflow the length.
+// zero central difference at every interior sample (normal_from's zero vector), and with
+// samples of +-1.7e308 whose sign turns at z = 4 the differences across that layer and the
+// one-sided ones on the faces are infinite (a NaN after the zero terms of the frame's product,
+// a zero normal again), while finite squares overflow the length (signed zeros). 'descent' is
+// extract()'s normals, 'ascent' the flipped extract()'s negated, bit for bit (so its zero
+// vectors are -0).
 TEST(ArrayOrder, NormalsWithoutLengthOrOverflowingAreExtractsBitForBit) {
   for (ScalarType type : {ScalarType::i16, ScalarType::f32, ScalarType::f64}) {
     const double a = type == ScalarType::f64 ? 1.7e308 : type == ScalarType::f32 ? 3e38 : 3000.0;
@@ -153,15 +155,16 @@ TEST(ArrayOrder, NormalsWithoutLengthOrOverflowingAreExtractsBitForBit) {
       const double sign = ((x + y + z) % 2 == 0) == (z < 4) ? 1.0 : -1.0;
       return sign * (z % 3 == 1 ? a : 0.5 * a);
     });
-    ExtractOptions e;
-    e.normals = true;
-    e.frame = Frame::index;
-    const Mesh ref = extract(vol.view(), 0.0, e);
-    ASSERT_GT(ref.vertex_count(), 500u) << scalar_name(type);
-    bool zero = false;
-    for (const Vec3f& n : ref.normals) zero = zero || (n[0] == 0.0f && n[1] == 0.0f && n[2] == 0.0f);
-    EXPECT_TRUE(zero) << scalar_name(type) << ": no zero normal, a weak test";
     for (bool descent : {true, false}) {
+      ExtractOptions e;
+      e.normals = true;
+      e.frame = Frame::index;
+      e.flip = !descent;
+      const Mesh ref = extract(vol.view(), 0.0, e);
+      ASSERT_GT(ref.vertex_count(), 500u) << scalar_name(type);
+      bool zero = false;
+      for (const Vec3f& n : ref.normals) zero = zero || (n[0] == 0.0f && n[1] == 0.0f && n[2] == 0.0f);
+      EXPECT_TRUE(zero) << scalar_name(type) << ": no zero normal, a weak test";
       ArrayOrderOptions o;
       o.descent = descent;
       const Mesh m = extract_array_order(vol.view(), 0.0, o);
@@ -169,10 +172,7 @@ TEST(ArrayOrder, NormalsWithoutLengthOrOverflowingAreExtractsBitForBit) {
       std::size_t differ = 0;
       for (std::size_t v = 0; v < m.vertex_count(); ++v)
         for (std::size_t c = 0; c < 3; ++c) {
-          // extract()'s zero vector is +0; the flipped run's, negated back, is -0.
-          const Vec3f& r = ref.normals[v];
-          const bool none = r[0] == 0.0f && r[1] == 0.0f && r[2] == 0.0f;
-          const float want = !descent && none ? -0.0f : r[2 - c];
+          const float want = descent ? ref.normals[v][2 - c] : -ref.normals[v][2 - c];
           differ += std::memcmp(&m.normals[v][c], &want, sizeof want) != 0 || m.positions[v][c] != ref.positions[v][2 - c];
         }
       EXPECT_EQ(differ, 0u) << scalar_name(type) << (descent ? " descent" : " ascent");
