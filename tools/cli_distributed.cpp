@@ -57,7 +57,8 @@ nlohmann::ordered_json rank_json(const distributed::RankStats& r, int rank) {
 }  // namespace
 
 int run_extract_distributed(const ExtractArgs& args, const std::vector<double>& isos, const std::vector<fs::path>& outputs,
-                            const MeshWriteOptions& mesh_options, const ExtractOptions& options) {
+                            const MeshWriteOptions& mesh_options, const ExtractOptions& options,
+                            std::uint64_t split_vertices) {
   distributed::Session session;
   distributed::Options run;
   std::vector<distributed::Target> targets;
@@ -69,15 +70,26 @@ int run_extract_distributed(const ExtractArgs& args, const std::vector<double>& 
                               what),
                   "run saddle without mpirun for it");
     if (!args.memory_limit.empty()) run.memory_limit = parse_memory_size(args.memory_limit);
+    run.split_vertices = split_vertices;
     for (std::size_t i = 0; i < isos.size(); ++i) targets.push_back({isos[i], outputs[i], *mesh_options.format});
   });
   const distributed::Stats st = distributed::extract(session, args.input, to_layout(args.layout), targets, options, run);
   const bool lead = session.rank() == 0;
   if (lead && !args.quiet) {
     for (std::size_t i = 0; i < isos.size(); ++i) {
+      // As one process says it: the first and the last part, and a part of an earlier run with
+      // more parts, which is left alone, named.
+      const std::vector<StreamPart>* parts = split_vertices ? &st.parts[i] : nullptr;
+      const std::string where =
+          !parts ? outputs[i].string()
+          : parts->size() == 1
+              ? fmt::format("{} (1 part)", parts->front().path.string())
+              : fmt::format("{} ... {} ({} parts)", parts->front().path.string(), parts->back().path.string(), parts->size());
       eprint("saddle: {} vertices, {} triangles in {:.3f} s ({}, iso {}) -> {}\n", group_digits(st.vertices[i]),
-             group_digits(st.triangles[i]), st.seconds, method_name(options.method), format_number(isos[i]),
-             outputs[i].string());
+             group_digits(st.triangles[i]), st.seconds, method_name(options.method), format_number(isos[i]), where);
+      if (parts && fs::exists(part_path(outputs[i], parts->size())))
+        eprint("saddle: warning: {} is not part of this mesh ({} part{}); it was left as it was\n",
+               part_path(outputs[i], parts->size()).string(), parts->size(), parts->size() == 1 ? "" : "s");
       if (st.triangles[i] == 0)
         eprint("saddle: warning: no surface at iso {}; the threshold may lie outside the value range (see 'saddle info')\n",
                format_number(isos[i]));
@@ -106,6 +118,17 @@ int run_extract_distributed(const ExtractArgs& args, const std::vector<double>& 
                       {"max_triangles_per_cell", s.max_triangles_per_cell},
                       {"bytes_written", st.bytes_written[i]},
                       {"mpi", {{"ranks", session.size()}, {"imbalance", st.imbalance}, {"per_rank", per_rank}}}});
+      if (split_vertices) {
+        nlohmann::ordered_json parts = nlohmann::ordered_json::array();
+        for (const StreamPart& p : st.parts[i])
+          parts.push_back({{"output", p.path.string()},
+                           {"vertices", p.vertices},
+                           {"triangles", p.triangles},
+                           {"cell_layers", {p.first_layer, p.end_layer}},
+                           {"bytes_written", p.bytes_written}});
+        list.back()["split_vertices"] = split_vertices;
+        list.back()["parts"] = std::move(parts);
+      }
     }
     const nlohmann::ordered_json& document = isos.size() > 1 ? list : list.front();
     write_text_atomic(args.stats_path, document.dump(2) + "\n");

@@ -2,6 +2,7 @@
 // its z-slab into the same output files (saddle/distributed.hpp, docs/scaling.md).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <vector>
 
@@ -11,11 +12,12 @@
 
 namespace saddle::cli {
 
-// After run_extract's checks of the options and output names; `options` are the extraction
-// options every path of the command shares. Returns the exit status (0) on every rank, or
-// throws the same Error on every rank.
+// After run_extract's checks of the options and output names (the part names too); `options`
+// are the extraction options every path of the command shares, `split_vertices` the parsed
+// --split-vertices (0: none). Returns the exit status (0) on every rank, or throws the same
+// Error on every rank.
 int run_extract_distributed(const ExtractArgs& args, const std::vector<double>& isos,
                             const std::vector<std::filesystem::path>& outputs, const MeshWriteOptions& mesh_options,
-                            const ExtractOptions& options);
+                            const ExtractOptions& options, std::uint64_t split_vertices);
 
 }  // namespace saddle::cli

@@ -568,12 +568,8 @@ int run_extract(const ExtractArgs& args) {
 
 #ifdef SADDLE_MPI
   // Started by mpirun or srun: every rank meshes its slab into the same files.
-  if (split && distributed::launched())
-    throw Error(ErrorCode::usage, "--split-vertices",
-                "a mesh split into parts is written by a single process, not under mpirun",
-                "run saddle extract --split-vertices without mpirun (with --memory-limit for a large volume)");
   if (distributed::launched())
-    return run_extract_distributed(args, isos, outputs, mesh_options, extraction_options_of(args, method));
+    return run_extract_distributed(args, isos, outputs, mesh_options, extraction_options_of(args, method), split);
 #endif
 
   // Out-of-core: asked for with --memory-limit, or chosen when the in-memory path would not

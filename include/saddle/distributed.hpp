@@ -13,6 +13,8 @@
 //   4. rank 0 creates each output's temporary file, every rank fills its slab and writes its
 //      vertex and face records at their byte offsets with MPI-IO, rank 0 the header;
 //   5. rank 0 renames the files into place once every rank has written its part.
+// With Options::split_vertices every surface becomes part files, each written the same way
+// (docs/scaling.md, "Parts").
 // The files are byte for byte those of a single process (write_mesh(extract(...))), for every
 // number of ranks.
 //
@@ -79,6 +81,11 @@ struct Options {
   // then read in several parts, twice (counting, then filling). 0: each rank reads its slab
   // whole, once.
   std::uint64_t memory_limit = 0;
+  // As StreamOptions::split_vertices: each surface is written as parts of at most this many
+  // vertices, part_path(target, 0), part_path(target, 1), ..., the same files as one process
+  // writes (0: one file per surface). The ranks gather every layer's counts after counting, so
+  // that each cuts where one process would, and exchange the vertices each part's end keeps.
+  std::uint64_t split_vertices = 0;
 };
 
 // What one rank did.
@@ -102,7 +109,8 @@ struct RankStats {
 struct Stats {
   std::vector<RankStats> ranks;        // every rank's, on every rank
   std::vector<ExtractStats> surfaces;  // per target, summed over the ranks
-  std::vector<std::uint64_t> vertices, triangles, bytes_written;  // per target
+  std::vector<std::uint64_t> vertices, triangles, bytes_written;  // per target (a split's parts summed)
+  std::vector<std::vector<StreamPart>> parts;  // per target, with Options::split_vertices
   // The slowest rank's slab_seconds() over their mean (1: perfect balance).
   double imbalance = 1.0;
   double seconds = 0.0;                // rank 0's whole run
@@ -113,7 +121,8 @@ struct Stats {
 // on every rank alike: Error(usage) for options that need the whole mesh (closed, smooth, a
 // non-trilinear interpolant), or a target that is not binary PLY or STL; what open_slab_source,
 // extract() and write_mesh throw; Error(too_large) past 2^32 - 2 vertices (32-bit indices) or,
-// for STL, 2^32 - 1 triangles; Error(output) when a rank cannot open or write the output
+// for STL, 2^32 - 1 triangles (a split: for a cell layer larger than a part, as
+// extract_stream); Error(output) when a rank cannot open or write the output
 // (every rank must see the output's directory: a shared file system).
 Stats extract(Session& session, const std::filesystem::path& input, const VolumeLayout& layout,
               const std::vector<Target>& targets, const ExtractOptions& options, const Options& run = {});

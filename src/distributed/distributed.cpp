@@ -234,12 +234,20 @@ std::vector<std::uint64_t> crossed_cells(SlabSource& source, std::int64_t k0, st
 class RankFeed final : public pipeline::SlabFeed {
  public:
   using Emit = std::function<void(const Mesh&, std::uint64_t, std::size_t)>;
+  using BeginPart = std::function<void(std::size_t, std::int64_t)>;
   RankFeed(SlabSource& source, std::uint64_t layer_bytes, std::int64_t capacity_layers, RankStats& stats)
       : source_(source), layer_bytes_(layer_bytes), stats_(stats) {
     buffer_.reset(new std::byte[layer_bytes * static_cast<std::uint64_t>(std::max<std::int64_t>(1, capacity_layers))]);
   }
 
   void set_emit(Emit emit) { emit_ = std::move(emit); }
+  void set_begin_part(BeginPart begin) { begin_ = std::move(begin); }
+
+  // Point layers [z0, z1) when the buffer holds them all, else nullptr; the buffer is left as
+  // it is.
+  const std::byte* held(std::int64_t z0, std::int64_t z1) const noexcept {
+    return z0 >= z0_ && z1 <= z1_ ? buffer_.get() + static_cast<std::uint64_t>(z0 - z0_) * layer_bytes_ : nullptr;
+  }
 
   const std::byte* layers(std::int64_t z0, std::int64_t z1) override {
     std::int64_t first_new = z0;
@@ -264,13 +272,53 @@ class RankFeed final : public pipeline::SlabFeed {
     if (emit_) emit_(chunk, first_vertex, vertices);
   }
 
+  void begin_part(std::size_t, std::size_t part, std::int64_t first_layer) override {
+    if (begin_) begin_(part, first_layer);
+  }
+
  private:
   SlabSource& source_;
   std::uint64_t layer_bytes_;
   RankStats& stats_;
   Emit emit_;
+  BeginPart begin_;
   std::unique_ptr<std::byte[]> buffer_;
   std::int64_t z0_ = 0, z1_ = 0;  // layers in the buffer
+};
+
+// A split's part ends inside a rank's slab: the shared vertices that its last cell layer keeps
+// (those its triangles use) are known only once that layer is filled, and every rank writing
+// the part needs their count for the header and the face offsets. So that layer alone is
+// filled ahead, through this feed: its samples come from the slab's buffer when that holds
+// them, else are read.
+class LayerFeed final : public pipeline::SlabFeed {
+ public:
+  LayerFeed(const RankFeed& slab, SlabSource& source, std::uint64_t layer_bytes, RankStats& stats)
+      : slab_(slab), source_(source), layer_bytes_(layer_bytes), stats_(stats) {}
+
+  const std::byte* layers(std::int64_t z0, std::int64_t z1) override {
+    if (const std::byte* held = slab_.held(z0, z1)) return held;
+    buffer_.resize(static_cast<std::size_t>(static_cast<std::uint64_t>(z1 - z0) * layer_bytes_));
+    const auto start = Clock::now();
+    source_.read(z0, z1, buffer_.data());
+    stats_.read_seconds += since(start);
+    stats_.bytes_read += static_cast<std::uint64_t>(z1 - z0) * layer_bytes_;
+    ++stats_.slabs;
+    return buffer_.data();
+  }
+
+  void emit(std::size_t, const Mesh&, std::uint64_t, std::size_t vertices) override { vertices_ = vertices; }
+
+  // The vertices the last emit held: the layer's own and the shared ones it keeps.
+  std::uint64_t vertices() const noexcept { return vertices_; }
+
+ private:
+  const RankFeed& slab_;
+  SlabSource& source_;
+  std::uint64_t layer_bytes_;
+  RankStats& stats_;
+  std::vector<std::byte> buffer_;
+  std::uint64_t vertices_ = 0;
 };
 
 std::string mpi_error_text(int code) {
@@ -421,6 +469,7 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
   std::vector<double> isos;
   for (const Target& t : targets) isos.push_back(t.iso);
   const std::size_t surfaces = targets.size();
+  const bool split = run.split_vertices > 0;
 
   // 1. Open the volume and scan this rank's equal share of the layers.
   std::unique_ptr<SlabSource> source;
@@ -429,6 +478,10 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
   std::vector<std::uint64_t> share_crossed;
   session.agree([&] {
     require_distributable(targets, options);
+    if (run.split_vertices > pipeline::vertex_index_limit())
+      throw Error(ErrorCode::usage, "--split-vertices",
+                  fmt::format("a part may hold at most {} vertices (32-bit indices), not {}",
+                              pipeline::grouped(pipeline::vertex_index_limit()), run.split_vertices));
     for (double iso : isos)
       if (!std::isfinite(iso)) throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
     source = open_slab_source(input, layout);
@@ -469,7 +522,12 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
   pipeline::SlabPlan plan;
   plan.first_layer = mine.first_layer;
   plan.end_layer = mine.end_layer;
-  plan.write_top = std::any_of(targets.begin(), targets.end(), [](const Target& t) { return t.format == MeshFormat::stl; });
+  // STL writes the positions of the next layer's vertices with a slab's last facets; a part's
+  // end keeps the next layer's shared vertices.
+  plan.write_top = split || std::any_of(targets.begin(), targets.end(), [](const Target& t) { return t.format == MeshFormat::stl; });
+  plan.part_vertices = run.split_vertices;
+  // As one process does: every part is cut for STL's triangle count too.
+  plan.part_triangles = split ? pipeline::stl_triangle_limit() : 0;
   plan.slab_layers = run.memory_limit > 0 ? stream_plan.slab_layers : std::max<std::int64_t>(1, mine.end_layer - mine.first_layer);
   plan.output_bytes = stream_plan.output_bytes;
   const std::uint64_t layer_bytes =
@@ -501,32 +559,121 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
   Collectives::allreduce(session, total.data(), static_cast<int>(total.size()), MPI_UINT64_T, MPI_SUM,
                          sizeof(std::uint64_t) * total.size());
 
-  // 4. Rank 0 creates the temporary files, named beside the outputs, and tells every rank.
+  // 3a. A split (docs/scaling.md, "Parts"): every layer's counts on every rank, so that each
+  // cuts every surface where one process would (pipeline::cut_parts); then the shared vertices
+  // each part's last layer keeps, found by the rank holding that layer.
+  std::vector<std::vector<std::int64_t>> cuts(surfaces);             // per surface, its parts' first layers
+  std::vector<std::vector<std::uint64_t>> vbase(surfaces), tbase(surfaces);  // per surface and layer, from 0
+  std::vector<std::size_t> part_at(surfaces + 1, 0);  // surface s's parts are parts [part_at[s], part_at[s + 1])
+  std::vector<std::uint64_t> kept;                    // per part: the shared vertices it ends with
+  if (split) {
+    const auto per_layer = static_cast<int>(3 * surfaces);
+    std::vector<int> slab_counts(static_cast<std::size_t>(ranks));
+    for (int r = 0; r < ranks; ++r)
+      slab_counts[static_cast<std::size_t>(r)] =
+          static_cast<int>(bounds[static_cast<std::size_t>(r) + 1] - bounds[static_cast<std::size_t>(r)]) * per_layer;
+    std::vector<std::uint64_t> slab_tallies;
+    for (std::int64_t k = mine.first_layer; k < mine.end_layer; ++k)
+      for (std::size_t s = 0; s < surfaces; ++s) {
+        const pipeline::LayerTally& t = totals[s].layers[static_cast<std::size_t>(k - mine.first_layer)];
+        slab_tallies.insert(slab_tallies.end(), {t.vertices, t.edge_vertices, t.triangles});
+      }
+    std::vector<std::uint64_t> all(static_cast<std::size_t>(layers) * static_cast<std::size_t>(per_layer));
+    Collectives::allgatherv(session, slab_tallies.data(), slab_counts[static_cast<std::size_t>(rank)], all.data(),
+                            slab_counts);
+    std::vector<std::vector<pipeline::LayerTally>> tallies(surfaces,
+                                                           std::vector<pipeline::LayerTally>(static_cast<std::size_t>(layers)));
+    for (std::size_t k = 0; k < static_cast<std::size_t>(layers); ++k)
+      for (std::size_t s = 0; s < surfaces; ++s) {
+        const std::uint64_t* t = all.data() + (k * surfaces + s) * 3;
+        tallies[s][k] = {t[0], t[1], t[2]};
+      }
+    for (std::size_t s = 0; s < surfaces; ++s) {
+      vbase[s].assign(static_cast<std::size_t>(layers) + 1, 0);
+      tbase[s].assign(static_cast<std::size_t>(layers) + 1, 0);
+      for (std::size_t k = 0; k < static_cast<std::size_t>(layers); ++k) {
+        vbase[s][k + 1] = vbase[s][k] + tallies[s][k].vertices;
+        tbase[s][k + 1] = tbase[s][k] + tallies[s][k].triangles;
+      }
+    }
+    session.agree([&] {
+      const auto t0 = Clock::now();
+      for (std::size_t s = 0; s < surfaces; ++s) {
+        cuts[s] = pipeline::cut_parts(plan, tallies[s], isos[s]);
+        part_at[s + 1] = part_at[s] + cuts[s].size();
+      }
+      kept.assign(part_at.back(), 0);
+      LayerFeed layer_feed(*feed, *source, layer_bytes, mine);
+      for (std::size_t s = 0; s < surfaces; ++s)
+        for (std::size_t j = 0; j + 1 < cuts[s].size(); ++j) {
+          const std::int64_t k = cuts[s][j + 1] - 1;  // part j's last layer
+          if (k < mine.first_layer || k >= mine.end_layer) continue;
+          pipeline::SlabPlan last = plan;
+          last.first_layer = k;
+          last.end_layer = k + 1;
+          last.slab_layers = 1;
+          last.first_vertex = vbase[s][static_cast<std::size_t>(k)];
+          last.first_triangle = tbase[s][static_cast<std::size_t>(k)];
+          last.part_firsts = cuts[s];
+          last.part_first_vertex = vbase[s][static_cast<std::size_t>(cuts[s][j])];
+          last.part_first_triangle = tbase[s][static_cast<std::size_t>(cuts[s][j])];
+          pipeline::run_slabs(geometry, {isos[s]}, options, last, layer_feed);
+          kept[part_at[s] + j] = layer_feed.vertices() - tallies[s][static_cast<std::size_t>(k)].vertices;
+        }
+      pass_seconds += since(t0);
+    });
+    Collectives::allreduce(session, kept.data(), static_cast<int>(kept.size()), MPI_UINT64_T, MPI_SUM,
+                           sizeof(std::uint64_t) * kept.size());
+  }
+  // A part's place in the lists of every part: part j of surface s.
+  const auto part_index = [&](std::size_t s, std::size_t j) { return part_at[s] + j; };
+  const auto part_end = [&](std::size_t s, std::size_t j) { return j + 1 < cuts[s].size() ? cuts[s][j + 1] : layers; };
+  std::vector<std::uint64_t> part_vertices(part_at.back()), part_triangles(part_at.back());
+  for (std::size_t s = 0; s < surfaces && split; ++s)
+    for (std::size_t j = 0; j < cuts[s].size(); ++j) {
+      const auto f = static_cast<std::size_t>(cuts[s][j]), e = static_cast<std::size_t>(part_end(s, j));
+      part_vertices[part_index(s, j)] = vbase[s][e] - vbase[s][f] + kept[part_index(s, j)];
+      part_triangles[part_index(s, j)] = tbase[s][e] - tbase[s][f];
+    }
+
+  // 4. Rank 0 creates the temporary files (a split: of every part), named beside the outputs,
+  // and tells every rank.
   std::vector<std::unique_ptr<io::AtomicFile>> files;
-  std::vector<Layout> layouts(surfaces);
+  std::vector<Layout> layouts(split ? part_at.back() : surfaces);
   std::string temporaries;
   session.agree([&] {
     for (std::size_t s = 0; s < surfaces; ++s) {
+      if (split) {
+        for (std::size_t j = 0; j < cuts[s].size(); ++j) {
+          const Target part{isos[s], part_path(targets[s].path, j), targets[s].format};
+          layouts[part_index(s, j)] =
+              file_layout(part, options, part_vertices[part_index(s, j)], part_triangles[part_index(s, j)]);
+        }
+        continue;
+      }
       if (total[2 * s] > pipeline::vertex_index_limit())
         throw Error(ErrorCode::too_large, "extract",
                     fmt::format("the mesh at iso {} would have {} vertices, more than the {} that 32-bit "
                                 "indices number",
                                 isos[s], total[2 * s], pipeline::grouped(pipeline::vertex_index_limit())),
-                    "extract a sub-volume or a coarser sampling, or write it as parts with one process (saddle "
-                    "extract --split-vertices, without mpirun)");
+                    "extract a sub-volume or a coarser sampling, or write it as parts (saddle extract "
+                    "--split-vertices)");
       layouts[s] = file_layout(targets[s], options, total[2 * s], total[2 * s + 1]);
     }
     if (rank != 0) return;
-    for (const Target& t : targets) {
-      files.push_back(std::make_unique<io::AtomicFile>(t.path));
-      temporaries += fs::absolute(files.back()->temporary()).string();
-      temporaries.push_back('\0');
-    }
+    for (std::size_t s = 0; s < surfaces; ++s)
+      for (std::size_t j = 0; j < (split ? cuts[s].size() : 1); ++j) {
+        files.push_back(std::make_unique<io::AtomicFile>(split ? part_path(targets[s].path, j) : targets[s].path));
+        temporaries += fs::absolute(files.back()->temporary()).string();
+        temporaries.push_back('\0');
+      }
   });
   Collectives::broadcast(session, temporaries, 0);
 
-  // 5. Fill the slab, a surface at a time (each with its own bases), writing as it goes.
-  std::vector<std::uint64_t> written(surfaces, 0);
+  // 5. Fill the slab, a surface at a time (each with its own bases), writing as it goes; a
+  // split writes each part's records at their offsets in that part's file, the header by the
+  // rank holding the part's first layer.
+  std::vector<std::uint64_t> written(surfaces, 0), part_written(part_at.back(), 0);
   session.agree([&] {
     const auto pass_start = Clock::now();
     std::vector<fs::path> paths;
@@ -537,30 +684,54 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
     }
     std::vector<char> buffer;
     for (std::size_t s = 0; s < surfaces; ++s) {
-      RankFile file(paths[s], targets[s].path, rank);
-      const Layout& l = layouts[s];
-      if (rank == 0) {
+      std::unique_ptr<RankFile> file;  // the file being written, and where its records go
+      const Layout* l = nullptr;
+      std::size_t written_to = 0;      // its entry in part_written
+      const auto finish = [&] {
+        if (!file) return;
         const auto t0 = Clock::now();
-        file.write(0, l.header.data(), l.header.size());
+        file->close();
         mine.write_seconds += since(t0);
-      }
+        written[s] += file->written();
+        if (split) part_written[written_to] += file->written();
+        mine.bytes_written += file->written();
+        file.reset();
+      };
+      const auto open_file = [&](std::size_t index, const fs::path& target, bool header) {
+        file = std::make_unique<RankFile>(paths[index], target, rank);
+        l = &layouts[index];
+        written_to = index;
+        if (header) {
+          const auto t0 = Clock::now();
+          file->write(0, l->header.data(), l->header.size());
+          mine.write_seconds += since(t0);
+        }
+      };
       std::uint64_t next_triangle = base[2 * s + 1];
+      if (!split) open_file(s, targets[s].path, rank == 0);
       const bool stl = targets[s].format == MeshFormat::stl;
       const io::encode::PlyLayout ply{options.normals, options.values, false};
+      feed->set_begin_part([&](std::size_t j, std::int64_t part_first) {
+        finish();
+        open_file(part_index(s, j), part_path(targets[s].path, j), part_first >= mine.first_layer);
+        // Triangles of the part below this slab's first layer, numbered before this rank's.
+        const auto from = static_cast<std::size_t>(std::max(part_first, mine.first_layer));
+        next_triangle = tbase[s][from] - tbase[s][static_cast<std::size_t>(part_first)];
+      });
       feed->set_emit([&](const Mesh& chunk, std::uint64_t first_vertex, std::size_t vertices) {
         const std::size_t triangles = chunk.triangles.size();
         if (stl) {
-          write_records(file, l.faces_at + next_triangle * l.face_record, l.face_record, 0, triangles, buffer,
+          write_records(*file, l->faces_at + next_triangle * l->face_record, l->face_record, 0, triangles, buffer,
                         mine.write_seconds, [&](std::size_t f0, std::size_t f1, char* dst) {
                           io::encode::stl_binary_facets(chunk.positions.data(), first_vertex, chunk.triangles.data(), f0,
                                                         f1, dst);
                         });
         } else {
-          write_records(file, l.vertices_at + first_vertex * l.vertex_record, l.vertex_record, 0, vertices, buffer,
+          write_records(*file, l->vertices_at + first_vertex * l->vertex_record, l->vertex_record, 0, vertices, buffer,
                         mine.write_seconds, [&](std::size_t v0, std::size_t v1, char* dst) {
                           io::encode::ply_binary_vertices(chunk, ply, v0, v1, dst);
                         });
-          write_records(file, l.faces_at + next_triangle * l.face_record, l.face_record, 0, triangles, buffer,
+          write_records(*file, l->faces_at + next_triangle * l->face_record, l->face_record, 0, triangles, buffer,
                         mine.write_seconds, [&](std::size_t f0, std::size_t f1, char* dst) {
                           io::encode::ply_binary_faces(chunk, ply, f0, f1, dst);
                         });
@@ -570,13 +741,18 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
       pipeline::SlabPlan fill = plan;
       fill.first_vertex = base[2 * s];
       fill.first_triangle = base[2 * s + 1];
+      if (split) {
+        // The part holding this slab's first layer, and where it begins in the unsplit mesh.
+        const std::size_t j =
+            static_cast<std::size_t>(std::upper_bound(cuts[s].begin(), cuts[s].end(), mine.first_layer) - cuts[s].begin()) - 1;
+        fill.part_firsts = cuts[s];
+        fill.part_first_vertex = vbase[s][static_cast<std::size_t>(cuts[s][j])];
+        fill.part_first_triangle = tbase[s][static_cast<std::size_t>(cuts[s][j])];
+      }
       pipeline::run_slabs(geometry, {isos[s]}, options, fill, *feed);
       feed->set_emit({});
-      const auto t0 = Clock::now();
-      file.close();
-      mine.write_seconds += since(t0);
-      written[s] = file.written();
-      mine.bytes_written += file.written();
+      feed->set_begin_part({});
+      finish();
     }
     pass_seconds += since(pass_start);
   });
@@ -604,6 +780,9 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
   std::vector<std::uint64_t> bytes = written;
   Collectives::allreduce(session, bytes.data(), static_cast<int>(bytes.size()), MPI_UINT64_T, MPI_SUM,
                          sizeof(std::uint64_t) * bytes.size());
+  if (split)
+    Collectives::allreduce(session, part_written.data(), static_cast<int>(part_written.size()), MPI_UINT64_T, MPI_SUM,
+                           sizeof(std::uint64_t) * part_written.size());
   mine.seconds = since(start);
   mine.bytes_communicated = session.bytes_communicated();
   constexpr int kFields = 15;
@@ -646,9 +825,28 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
     e.max_triangles_per_cell = most[s];
     e.seconds = mine.seconds;
     stats.surfaces.push_back(e);
-    stats.vertices.push_back(total[2 * s]);
     stats.triangles.push_back(total[2 * s + 1]);
     stats.bytes_written.push_back(bytes[s]);
+    if (!split) {
+      stats.vertices.push_back(total[2 * s]);
+      continue;
+    }
+    // The parts count the vertices on their cuts once each.
+    std::vector<StreamPart> parts;
+    std::uint64_t vertices = 0;
+    for (std::size_t j = 0; j < cuts[s].size(); ++j) {
+      StreamPart p;
+      p.path = part_path(targets[s].path, j);
+      p.vertices = part_vertices[part_index(s, j)];
+      p.triangles = part_triangles[part_index(s, j)];
+      p.bytes_written = part_written[part_index(s, j)];
+      p.first_layer = cuts[s][j];
+      p.end_layer = part_end(s, j);
+      vertices += p.vertices;
+      parts.push_back(std::move(p));
+    }
+    stats.vertices.push_back(vertices);
+    stats.parts.push_back(std::move(parts));
   }
   stats.seconds = stats.ranks.front().seconds;
   return stats;

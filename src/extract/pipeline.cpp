@@ -1399,6 +1399,42 @@ std::int64_t SlabPlan::ghost_above(const ExtractOptions& options, bool write_top
   return 1 + (write_top && options.normals ? 1 : 0);
 }
 
+bool part_holds(const SlabPlan& plan, std::uint64_t vertices, std::uint64_t shared, std::uint64_t triangles) {
+  return vertices + shared <= plan.part_vertices && (plan.part_triangles == 0 || triangles <= plan.part_triangles);
+}
+
+Error layer_exceeds_part(double iso, std::int64_t layer, std::uint64_t vertices, std::uint64_t shared,
+                         std::uint64_t part_vertices) {
+  return Error(ErrorCode::too_large, "extract",
+               fmt::format("the surface at iso {} has {} vertices in cell layer {} alone (with the {} it shares with the "
+                           "next layer), more than the {} a part may hold",
+                           iso, vertices, layer, shared, grouped(part_vertices)),
+               "give --split-vertices a larger count");
+}
+
+// The greedy cut of run_slabs below, over counts known in advance: a part takes the next layer
+// while it holds it, and a layer that does not fit begins the next part.
+std::vector<std::int64_t> cut_parts(const SlabPlan& plan, const std::vector<LayerTally>& layers, double iso) {
+  const auto n = static_cast<std::int64_t>(layers.size());
+  std::vector<std::int64_t> firsts{0};
+  std::uint64_t vertices = 0, triangles = 0;  // of the current part, through layer k
+  for (std::int64_t k = 0; k < n; ++k) {
+    const LayerTally& layer = layers[static_cast<std::size_t>(k)];
+    const std::uint64_t shared = k + 1 < n ? layers[static_cast<std::size_t>(k) + 1].edge_vertices : 0;
+    vertices += layer.vertices;
+    triangles += layer.triangles;
+    if (part_holds(plan, vertices, shared, triangles)) continue;
+    if (k > firsts.back()) {
+      firsts.push_back(k);
+      vertices = layer.vertices;
+      triangles = layer.triangles;
+      if (part_holds(plan, vertices, shared, triangles)) continue;
+    }
+    throw layer_exceeds_part(iso, k, layer.vertices + shared, shared, plan.part_vertices);
+  }
+  return firsts;
+}
+
 // A part's last group (SlabPlan::part_vertices): of the next layer's edge vertices that follow
 // the group's own `own` vertices in `chunk` (numbered from `top_first`), keeps those its
 // triangles use, in their order, renumbering the triangles; returns how many it kept. The
@@ -1452,15 +1488,19 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
   const std::int64_t end = plan.end_layer < 0 ? layers : std::clamp<std::int64_t>(plan.end_layer, first, layers);
   const std::int64_t slab = std::max<std::int64_t>(plan.slab_layers, 1);
   const bool splitting = plan.part_vertices > 0;
-  if (splitting && (first != 0 || plan.end_layer >= 0 || plan.first_vertex != 0 || plan.first_triangle != 0))
-    throw Error(ErrorCode::internal, "extract", "a split into parts runs over every cell layer");
+  const bool cut_given = splitting && !plan.part_firsts.empty();
+  if (splitting && !plan.count_only && !cut_given &&
+      (first != 0 || plan.end_layer >= 0 || plan.first_vertex != 0 || plan.first_triangle != 0))
+    throw Error(ErrorCode::internal, "extract", "a split into parts runs over every cell layer, or is given its cut");
+  if (cut_given && isos.size() != 1) throw Error(ErrorCode::internal, "extract", "a given cut is one surface's");
   // A part's last group carries the next layer's edge vertices, as write_top does.
-  const bool write_top = plan.write_top || splitting;
+  const bool write_top = plan.write_top || (splitting && !plan.count_only);
   // A split decides whether the layer after a slab starts a part from the counts of the layer
   // after that (its edge vertices are what the part would share): one more layer is counted
-  // ahead, and read.
+  // ahead, and read. A given cut needs none.
+  const bool look_ahead = splitting && !cut_given && !plan.count_only;
   const std::int64_t below = SlabPlan::ghost_below(options),
-                     above = SlabPlan::ghost_above(options, write_top) + (splitting ? 1 : 0);
+                     above = SlabPlan::ghost_above(options, write_top) + (look_ahead ? 1 : 0);
   const std::uint64_t vertex_bytes =
       sizeof(Vec3f) * (options.normals ? 2 : 1) + (options.values ? sizeof(float) : 0);
   ProgressPoll poll(options.progress);
@@ -1480,10 +1520,12 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
       std::vector<std::vector<CellRecord>> records;
       std::vector<std::uint64_t> vbase, tbase;
       ExtractStats stats;
-      // Splitting: the current part's first cell layer and number, and the bases of the layers
-      // counted from the part's first vertex and triangle (what fill_slab numbers with).
+      // Splitting: the current part's first cell layer, number, and first vertex and triangle
+      // in the unsplit mesh, and the bases of the layers counted from those (what fill_slab
+      // numbers with).
       std::int64_t part_first = 0;
       std::size_t part = 0;
+      std::uint64_t part_v0 = 0, part_t0 = 0;
       std::vector<std::uint64_t> part_vbase, part_tbase;
     };
     std::vector<std::unique_ptr<Surface>> surfaces;
@@ -1503,7 +1545,7 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
     };
     for (std::int64_t a = first; a < end; a += slab) {
       const std::int64_t b = std::min(end, a + slab);
-      const std::int64_t count_end = std::min(layers, b + (splitting ? 2 : 1));
+      const std::int64_t count_end = std::min(layers, b + (look_ahead ? 2 : 1));
       const std::int64_t z0 = std::max<std::int64_t>(0, a - below), z1 = std::min(nz, b + 1 + above);
       const std::byte* samples = feed.layers(z0, z1);
       for (std::size_t s = 0; s < surfaces.size(); ++s) {
@@ -1540,20 +1582,30 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
         auto shared_above = [&](std::int64_t k) {
           return k + 1 < layers ? sf.counts[static_cast<std::size_t>(k) + 1].edge_vertices : 0;
         };
-        auto part_holds = [&](std::int64_t k) {
-          const auto p = static_cast<std::size_t>(sf.part_first), e = static_cast<std::size_t>(k) + 1;
-          const std::uint64_t v = sf.vbase[e] - sf.vbase[p] + shared_above(k);
-          const std::uint64_t t = sf.tbase[e] - sf.tbase[p];
-          return v <= plan.part_vertices && (plan.part_triangles == 0 || t <= plan.part_triangles);
+        auto holds_through = [&](std::int64_t k) {
+          const auto e = static_cast<std::size_t>(k) + 1;
+          return part_holds(plan, sf.vbase[e] - sf.part_v0, shared_above(k), sf.tbase[e] - sf.part_t0);
         };
         // Whether cell layer k (< layers) starts a new part.
-        auto starts_part = [&](std::int64_t k) { return splitting && k > sf.part_first && !part_holds(k); };
-        if (splitting && a == 0) {
+        auto starts_part = [&](std::int64_t k) {
+          if (!splitting || k <= sf.part_first) return false;
+          if (cut_given) return std::binary_search(plan.part_firsts.begin(), plan.part_firsts.end(), k);
+          return !holds_through(k);
+        };
+        if (splitting && a == first) {
           sf.part_first = 0;
           sf.part = 0;
+          if (cut_given) {
+            // The part holding the range's first layer, begun below it.
+            const auto at = std::upper_bound(plan.part_firsts.begin(), plan.part_firsts.end(), first) - 1;
+            sf.part = static_cast<std::size_t>(at - plan.part_firsts.begin());
+            sf.part_first = *at;
+            sf.part_v0 = plan.part_first_vertex;
+            sf.part_t0 = plan.part_first_triangle;
+          }
           sf.part_vbase.assign(static_cast<std::size_t>(layers) + 1, 0);
           sf.part_tbase.assign(static_cast<std::size_t>(layers) + 1, 0);
-          if (!plan.count_only) feed.begin_part(s, 0, 0);
+          if (!plan.count_only) feed.begin_part(s, sf.part, sf.part_first);
         }
         // Groups of layers [g0, g1) whose arrays fit the output budget; the top layer's edge
         // vertices ride along (write_top) for the facets of g1 - 1.
@@ -1565,16 +1617,15 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
         for (std::int64_t g0 = a; g0 < b && !plan.count_only;) {
           if (starts_part(g0)) {
             sf.part_first = g0;
+            sf.part_v0 = sf.vbase[static_cast<std::size_t>(g0)];
+            sf.part_t0 = sf.tbase[static_cast<std::size_t>(g0)];
             feed.begin_part(s, ++sf.part, g0);
           }
-          if (splitting && g0 == sf.part_first && !part_holds(g0)) {
+          // (A given cut was checked by cut_parts.)
+          if (splitting && !cut_given && g0 == sf.part_first && !holds_through(g0)) {
             const auto k = static_cast<std::size_t>(g0);
-            throw Error(ErrorCode::too_large, "extract",
-                        fmt::format("the surface at iso {} has {} vertices in cell layer {} alone (with the {} it "
-                                    "shares with the next layer), more than the {} a part may hold",
-                                    isos[s], sf.vbase[k + 1] - sf.vbase[k] + shared_above(g0), g0, shared_above(g0),
-                                    grouped(plan.part_vertices)),
-                        "give --split-vertices a larger count");
+            throw layer_exceeds_part(isos[s], g0, sf.vbase[k + 1] - sf.vbase[k] + shared_above(g0), shared_above(g0),
+                                     plan.part_vertices);
           }
           std::int64_t g1 = g0 + 1;
           if (plan.output_bytes > 0 && group_bytes(g0, g1) > plan.output_bytes)
@@ -1590,10 +1641,9 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
           const std::vector<std::uint64_t>* vbase = &sf.vbase;
           const std::vector<std::uint64_t>* tbase = &sf.tbase;
           if (splitting) {
-            const auto p = static_cast<std::size_t>(sf.part_first);
             for (auto k = static_cast<std::size_t>(g0); k <= static_cast<std::size_t>(g1); ++k) {
-              sf.part_vbase[k] = sf.vbase[k] - sf.vbase[p];
-              sf.part_tbase[k] = sf.tbase[k] - sf.tbase[p];
+              sf.part_vbase[k] = sf.vbase[k] - sf.part_v0;
+              sf.part_tbase[k] = sf.tbase[k] - sf.part_t0;
             }
             vbase = &sf.part_vbase;
             tbase = &sf.part_tbase;
@@ -1628,9 +1678,16 @@ std::vector<ExtractStats> run_slabs(const VolumeView& geometry, const std::vecto
     if (totals) totals->clear();
     for (std::size_t s = 0; s < surfaces.size(); ++s) {
       const Surface& sf = *surfaces[s];
-      if (totals)
-        totals->push_back({sf.vbase[static_cast<std::size_t>(end)] - sf.vbase[static_cast<std::size_t>(first)],
-                           sf.tbase[static_cast<std::size_t>(end)] - sf.tbase[static_cast<std::size_t>(first)]});
+      if (totals) {
+        SlabTotals t;
+        t.vertices = sf.vbase[static_cast<std::size_t>(end)] - sf.vbase[static_cast<std::size_t>(first)];
+        t.triangles = sf.tbase[static_cast<std::size_t>(end)] - sf.tbase[static_cast<std::size_t>(first)];
+        for (auto k = static_cast<std::size_t>(first); k < static_cast<std::size_t>(end); ++k) {
+          const LayerCounts& c = sf.counts[k];
+          t.layers.push_back({c.edge_vertices + c.interior_vertices, c.edge_vertices, c.triangles});
+        }
+        totals->push_back(std::move(t));
+      }
       result[s] = surfaces[s]->stats;
       result[s].visited_bricks = result[s].total_bricks = static_cast<std::uint64_t>(bricks[0] * bricks[1] * bricks[2]);
     }

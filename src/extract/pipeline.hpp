@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "accel/cell_rows.hpp"
+#include "saddle/error.hpp"
 #include "saddle/extract.hpp"
 
 namespace saddle::array_values {
@@ -152,18 +153,44 @@ struct SlabPlan {
   // number at most part_vertices, and its triangles at most part_triangles (0: any number). A
   // part ends with the shared edge vertices its triangles use, which the next part numbers
   // again. The cut depends on the layers' counts alone, never on slabs or threads. 0: one mesh.
-  // Only for a run of every layer (first_layer 0, end_layer -1, bases 0).
+  // Only for a run of every layer (first_layer 0, end_layer -1, bases 0), or of a range given its
+  // cut (part_firsts below); a count_only run of a range just counts, past the vertex limit too.
   std::uint64_t part_vertices = 0, part_triangles = 0;
+  // A split of a range whose cut is given (a rank's layers of a distributed split; one surface
+  // only): the first cell layer of every part over the whole volume, as cut_parts gives it, and
+  // the numbers in the unsplit mesh of the first vertex and triangle of the part holding
+  // first_layer. Empty: the cut is decided as the layers are counted, which needs every layer.
+  std::vector<std::int64_t> part_firsts;
+  std::uint64_t part_first_vertex = 0, part_first_triangle = 0;
   // Point layers read besides a slab's own [a, b]: below a for the central differences of
   // normals, above b for counting the next layer (and its normals with write_top).
   static std::int64_t ghost_below(const ExtractOptions& options);
   static std::int64_t ghost_above(const ExtractOptions& options, bool write_top);
 };
 
-// Vertices and triangles of one surface in the layers a run covered.
+// One cell layer's counts, what a split's cut depends on: its vertices (edge and interior),
+// its edge vertices (those a part ending below it keeps as well), its triangles.
+struct LayerTally {
+  std::uint64_t vertices = 0, edge_vertices = 0, triangles = 0;
+};
+
+// Vertices and triangles of one surface in the layers a run covered, and per cell layer.
 struct SlabTotals {
   std::uint64_t vertices = 0, triangles = 0;
+  std::vector<LayerTally> layers;  // the run's cell layers [first_layer, end), in order
 };
+
+// Whether a part of a split (SlabPlan::part_vertices) holds its layers: `vertices` and
+// `triangles` of their own, and the `shared` edge vertices of the layer after its last.
+bool part_holds(const SlabPlan& plan, std::uint64_t vertices, std::uint64_t shared, std::uint64_t triangles);
+// Error(too_large) for a cell layer whose `vertices` (with the `shared` ones of the next layer)
+// are more than a part of `part_vertices` holds.
+Error layer_exceeds_part(double iso, std::int64_t layer, std::uint64_t vertices, std::uint64_t shared,
+                         std::uint64_t part_vertices);
+// The cut run_slabs makes of the surface at `iso` whose every cell layer counts `layers`: the
+// first layer of each part, from 0. Throws layer_exceeds_part's error for the first layer
+// that alone does not fit a part.
+std::vector<std::int64_t> cut_parts(const SlabPlan& plan, const std::vector<LayerTally>& layers, double iso);
 
 // Runs the pipeline over slabs of plan.slab_layers cell layers read through `feed`, for every
 // threshold in one pass, handing each surface's parts to feed.emit in vertex order. The parts
