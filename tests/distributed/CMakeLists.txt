@@ -6,7 +6,8 @@ saddle_add_test(distributed_split_test split_test.cpp ${PROJECT_SOURCE_DIR}/src/
 if(SADDLE_MPI)
   # cli_runner.cpp starts SADDLE_CLI_PATH: here /usr/bin/env, so that a test can run mpirun or
   # the plain program alike.
-  add_executable(distributed_cli_test distributed_cli_test.cpp ${PROJECT_SOURCE_DIR}/tests/cli/cli_runner.cpp)
+  add_executable(distributed_cli_test distributed_cli_test.cpp distributed_split_test.cpp
+                 ${PROJECT_SOURCE_DIR}/tests/cli/cli_runner.cpp)
   saddle_warnings(distributed_cli_test)
   target_include_directories(distributed_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_link_libraries(distributed_cli_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json)
@@ -18,7 +19,8 @@ if(SADDLE_MPI)
   add_dependencies(distributed_cli_test saddle_cli)
   # CI runs as root, which Open MPI refuses unless told. The tests are listed from the source
   # (gtest_discover_tests would split the two variables of the ENVIRONMENT list apart).
-  gtest_add_tests(TARGET distributed_cli_test SOURCES distributed_cli_test.cpp TEST_LIST distributed_cli_tests)
+  gtest_add_tests(TARGET distributed_cli_test SOURCES distributed_cli_test.cpp distributed_split_test.cpp
+                  TEST_LIST distributed_cli_tests)
   set_tests_properties(${distributed_cli_tests} PROPERTIES TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 else()

@@ -14,71 +14,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli/cli_runner.hpp"
+#include "distributed/mpi_runner.hpp"
 
 namespace saddle::test {
 namespace {
-
-const std::string kData = SADDLE_TEST_DATA;
-const std::string kHead = kData + "/real/headsq/quarter.nhdr";
-const std::string kBucky = kData + "/real/bucky/Bucky.raw";
-
-class DistributedCli : public CliTest {
- protected:
-  CliResult serial(const std::vector<std::string>& args) const { return run(concat({SADDLE_PROGRAM}, args)); }
-  // mpirun as a user runs it: it ends the job when a rank exits with an error, and exits with
-  // that status.
-  CliResult plain_mpi(int ranks, const std::vector<std::string>& args) const {
-    return run(concat({MPIEXEC, "--oversubscribe", "-n", std::to_string(ranks), SADDLE_PROGRAM}, args));
-  }
-  // Every rank through a shell that reports its exit status on stderr as "rank R exit S"; mpirun
-  // is told not to end the other ranks when one exits with an error, so that every rank's own
-  // status is seen.
-  CliResult mpi(int ranks, const std::vector<std::string>& args) const {
-    return run(concat({MPIEXEC, "--oversubscribe", "--mca", "orte_abort_on_non_zero_status", "0", "-n",
-                       std::to_string(ranks), "/bin/sh", "-c",
-                       "\"$0\" \"$@\"; s=$?; echo \"rank $OMPI_COMM_WORLD_RANK exit $s\" >&2; exit $s", SADDLE_PROGRAM},
-                      args));
-  }
-  // A float32 raw volume nx x ny x nz of a gyroid-like field, with `nan_layer` (if >= 0) NaN.
-  std::string write_field(const std::string& name, int nx, int ny, int nz, int nan_layer = -1) const {
-    std::vector<float> v;
-    for (int k = 0; k < nz; ++k)
-      for (int j = 0; j < ny; ++j)
-        for (int i = 0; i < nx; ++i)
-          v.push_back(k == nan_layer ? std::numeric_limits<float>::quiet_NaN()
-                                     : static_cast<float>(std::sin(0.5 * i) * std::cos(0.4 * j) +
-                                                          std::sin(0.4 * j) * std::cos(0.3 * k) +
-                                                          std::sin(0.3 * k) * std::cos(0.5 * i)));
-    std::string bytes(v.size() * sizeof(float), '\0');
-    std::memcpy(bytes.data(), v.data(), bytes.size());
-    write_file(path(name), bytes);
-    return path(name).string();
-  }
-  static std::vector<std::string> raw_layout(int nx, int ny, int nz) {
-    return {"--dims", std::to_string(nx), std::to_string(ny), std::to_string(nz), "--type", "float32"};
-  }
-};
-
-// Lines of `err` that saddle printed (mpirun's own notes left out).
-std::vector<std::string> saddle_lines(const std::string& err) {
-  std::vector<std::string> out;
-  for (const std::string& l : lines(err))
-    if (l.rfind("saddle:", 0) == 0) out.push_back(l);
-  return out;
-}
-
-void expect_every_rank_exits(const CliResult& r, int ranks, int status) {
-  for (int rank = 0; rank < ranks; ++rank)
-    EXPECT_NE(r.err.find("rank " + std::to_string(rank) + " exit " + std::to_string(status)), std::string::npos)
-        << "rank " << rank << " did not exit " << status << ":\n" << r.err;
-}
-
-// Every rank printed the same one line.
-void expect_one_message(const CliResult& r, int ranks, const std::string& expected) {
-  const std::vector<std::string> got = saddle_lines(r.err);
-  EXPECT_EQ(got, std::vector<std::string>(static_cast<std::size_t>(ranks), expected)) << r.err;
-}
 
 TEST_F(DistributedCli, CtScanWithNormalsIsTheSerialPlyForOneToFourRanks) {
   const std::vector<std::string> args{"extract", kHead, "--iso", "1150", "--normals", "-q"};
@@ -247,35 +186,33 @@ TEST_F(DistributedCli, FormatsWithoutOffsetsAreRefusedOnEveryRank) {
   EXPECT_EQ(plain_mpi(2, {"extract", kHead, "--iso", "1150", "-o", "mesh.obj"}).status, 1);
 }
 
-// A split into parts (--split-vertices) is written by one process: under mpirun every rank
-// refuses it before reading, with the same line.
-TEST_F(DistributedCli, SplitVerticesIsRefusedOnEveryRank) {
-  const CliResult r = mpi(2, {"extract", kHead, "--iso", "1150", "-o", "mesh.ply", "--split-vertices", "max"});
-  expect_every_rank_exits(r, 2, 1);
-  expect_one_message(r, 2,
-                     "saddle: error: --split-vertices: a mesh split into parts is written by a single process, not "
-                     "under mpirun (hint: run saddle extract --split-vertices without mpirun (with --memory-limit for a "
-                     "large volume))");
-  EXPECT_TRUE(files().empty());
-}
-
 // Past the vertex limit (lowered by SADDLE_TEST_INDEX_LIMIT, which mpirun passes to its ranks)
-// every rank ends with exit 4 after counting, and no file is made; one process splits it.
+// every rank ends with exit 4 after counting, and no file is made; --split-vertices max writes
+// it as parts, the same on three ranks as on one process.
 TEST_F(DistributedCli, PastTheIndexLimitEveryRankEndsWithExit4AndNoFile) {
   ::setenv("SADDLE_TEST_INDEX_LIMIT", "20000", 1);
   const CliResult r = mpi(3, {"extract", kHead, "--iso", "1150", "-o", "mesh.ply"});
   const CliResult split = serial({"extract", kHead, "--iso", "1150", "-o", "mesh.ply", "--split-vertices", "max", "-q"});
+  const CliResult mpi_split = mpi(3, {"extract", kHead, "--iso", "1150", "-o", "m.ply", "--split-vertices", "max", "-q"});
   ::unsetenv("SADDLE_TEST_INDEX_LIMIT");
   expect_every_rank_exits(r, 3, 4);
   const std::vector<std::string> got = saddle_lines(r.err);
   ASSERT_EQ(got.size(), 3u) << r.err;
-  EXPECT_TRUE(std::regex_match(got[0], std::regex(R"(saddle: error: .*the mesh at iso 1150 would have [0-9]+ vertices, more than the 20,000 that 32-bit indices number \(hint: extract a sub-volume or a coarser sampling, or write it as parts with one process \(saddle extract --split-vertices, without mpirun\)\))")))
+  EXPECT_TRUE(std::regex_match(got[0], std::regex(R"(saddle: error: .*the mesh at iso 1150 would have [0-9]+ vertices, more than the 20,000 that 32-bit indices number \(hint: extract a sub-volume or a coarser sampling, or write it as parts \(saddle extract --split-vertices\)\))")))
       << got[0];
   EXPECT_EQ(got[1], got[0]);
   EXPECT_EQ(got[2], got[0]);
   ASSERT_EQ(split.status, 0) << split.err;
   EXPECT_TRUE(std::filesystem::exists(path("mesh-part1.ply")));
   EXPECT_FALSE(std::filesystem::exists(path("mesh.ply")));
+  expect_every_rank_exits(mpi_split, 3, 0);
+  std::size_t k = 0;
+  for (; std::filesystem::exists(path("mesh-part" + std::to_string(k) + ".ply")); ++k)
+    EXPECT_TRUE(read_file(path("m-part" + std::to_string(k) + ".ply")) ==
+                read_file(path("mesh-part" + std::to_string(k) + ".ply")))
+        << "part " << k;
+  EXPECT_FALSE(std::filesystem::exists(path("m-part" + std::to_string(k) + ".ply")));
+  EXPECT_FALSE(std::filesystem::exists(path("m.ply")));
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "distributed/split.hpp"
+#include "extract/pipeline.hpp"
 
 namespace saddle::distributed {
 namespace {
@@ -72,6 +73,43 @@ TEST(DistributedSplit, EqualSharesCoverTheLayersOnce) {
 TEST(DistributedSplit, LayerWorkIsCrossedCellsPlusAWeightPerCell) {
   const std::vector<double> work = layer_work({0, 10, 3}, 32);
   EXPECT_EQ(work, (std::vector<double>{32 * kPlainCellWeight, 10 + 32 * kPlainCellWeight, 3 + 32 * kPlainCellWeight}));
+}
+
+// The cut of a split into parts, which every rank computes from the gathered layer counts
+// (pipeline::cut_parts, the predicate run_slabs cuts one process's split with): a part takes
+// the next layer while its vertices, with the next layer's edge vertices it would keep, and its
+// triangles fit.
+TEST(DistributedSplit, PartsTakeLayersWhileTheirVerticesAndSharedOnesFit) {
+  pipeline::SlabPlan plan;
+  plan.part_vertices = 10;
+  // {vertices, edge vertices, triangles} per layer.
+  const std::vector<pipeline::LayerTally> layers{{4, 2, 5}, {3, 2, 5}, {4, 3, 5}, {2, 1, 5}, {6, 6, 5}};
+  // [0, 2): 4 + 3 + 3 shared = 10; with layer 2: 11 + 1. [2, 4): 4 + 2 + 6 shared = 12 > 10, so
+  // [2, 3), [3, 4) (2 + 6 = 8; with layer 4: 8 + 0 = 8 fits).
+  EXPECT_EQ(pipeline::cut_parts(plan, layers, 1.0), (std::vector<std::int64_t>{0, 2, 3}));
+  plan.part_triangles = 10;  // at most two layers of 5 triangles
+  EXPECT_EQ(pipeline::cut_parts(plan, layers, 1.0), (std::vector<std::int64_t>{0, 2, 3}));
+  plan.part_triangles = 5;
+  EXPECT_EQ(pipeline::cut_parts(plan, layers, 1.0), (std::vector<std::int64_t>{0, 1, 2, 3, 4}));
+  plan.part_triangles = 0;
+  plan.part_vertices = 100;
+  EXPECT_EQ(pipeline::cut_parts(plan, layers, 1.0), (std::vector<std::int64_t>{0}));
+}
+
+TEST(DistributedSplit, ALayerLargerThanAPartIsTheSerialError) {
+  pipeline::SlabPlan plan;
+  plan.part_vertices = 7;
+  const std::vector<pipeline::LayerTally> layers{{4, 2, 5}, {5, 3, 5}, {4, 3, 5}};
+  try {
+    (void)pipeline::cut_parts(plan, layers, 1150.0);
+    FAIL() << "layer 1 (5 + 3 shared) does not fit 7";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::too_large);
+    EXPECT_EQ(std::string(e.problem()),
+              "the surface at iso 1150 has 8 vertices in cell layer 1 alone (with the 3 it shares with the next "
+              "layer), more than the 7 a part may hold");
+    EXPECT_EQ(std::string(e.hint()), "give --split-vertices a larger count");
+  }
 }
 
 }  // namespace
