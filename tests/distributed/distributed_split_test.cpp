@@ -5,6 +5,7 @@
 // part behind.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <regex>
 #include <string>
@@ -130,6 +131,17 @@ TEST_F(DistributedCliSplit, CtScanPartsAndTheirStatisticsAreTheSerialOnesOnTwoAn
     // Payloads passed to collectives (docs/scaling.md): the unsplit run's 100 + 8 per layer of
     // the pre-pass share (92 layers: 30, 31, 31), plus the split's agreement (4), 24 per layer of
     // the rank's slab in the gather, and 16 per part (the kept vertices and the bytes written).
+    // Without --memory-limit a rank reads its pre-pass share with the layer above it (shares of
+    // 30, 31 and 31 cell layers), and its slab [a, e) once, as point layers [a - 1, e + 3): one
+    // ghost layer below for the normals, one above, and one more for the normals of the next
+    // layer's vertices a part keeps. The last layer of a part is filled from the slab held.
+    const std::int64_t shares[] = {30, 31, 31};
+    for (int rank = 0; rank < 3; ++rank) {
+      const auto& s = m["mpi"]["per_rank"][rank];
+      const std::int64_t a = s["first_layer"], e = s["end_layer"];
+      const std::int64_t slab = std::min<std::int64_t>(93, e + 3) - std::max<std::int64_t>(0, a - 1);
+      EXPECT_EQ(s["bytes_read"].get<std::int64_t>(), (shares[rank] + 1 + slab) * 64 * 64 * 2) << "rank " << rank;
+    }
     for (int rank : {1, 2}) {
       const auto& s = m["mpi"]["per_rank"][rank];
       const std::uint64_t slab = s["end_layer"].get<std::uint64_t>() - s["first_layer"].get<std::uint64_t>();
