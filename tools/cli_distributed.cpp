@@ -58,7 +58,8 @@ nlohmann::ordered_json rank_json(const distributed::RankStats& r, int rank) {
 
 int run_extract_distributed(const ExtractArgs& args, const std::vector<double>& isos, const std::vector<fs::path>& outputs,
                             const MeshWriteOptions& mesh_options, const ExtractOptions& options,
-                            std::uint64_t split_vertices) {
+                            std::uint64_t split_vertices,
+                            const std::function<void(const VolumeInfo&)>& check_input) {
   distributed::Session session;
   distributed::Options run;
   std::vector<distributed::Target> targets;
@@ -71,6 +72,7 @@ int run_extract_distributed(const ExtractArgs& args, const std::vector<double>& 
                   "run saddle without mpirun for it");
     if (!args.memory_limit.empty()) run.memory_limit = parse_memory_size(args.memory_limit);
     run.split_vertices = split_vertices;
+    run.check_input = check_input;
     for (std::size_t i = 0; i < isos.size(); ++i) targets.push_back({isos[i], outputs[i], *mesh_options.format});
   });
   const distributed::Stats st = distributed::extract(session, args.input, to_layout(args.layout), targets, options, run);

@@ -569,7 +569,11 @@ int run_extract(const ExtractArgs& args) {
 #ifdef SADDLE_MPI
   // Started by mpirun or srun: every rank meshes its slab into the same files.
   if (distributed::launched())
-    return run_extract_distributed(args, isos, outputs, mesh_options, extraction_options_of(args, method), split);
+    return run_extract_distributed(args, isos, outputs, mesh_options, extraction_options_of(args, method), split,
+                                   [&](const VolumeInfo& info) {
+                                     require_outputs_spare_inputs(named_outputs, volume_inputs(args.input, info.files));
+                                     if (split) require_parts_spare(outputs, volume_inputs(args.input, info.files));
+                                   });
 #endif
 
   // Out-of-core: asked for with --memory-limit, or chosen when the in-memory path would not

@@ -86,6 +86,10 @@ struct Options {
   // writes (0: one file per surface). The ranks gather every layer's counts after counting, so
   // that each cuts where one process would, and exchange the vertices each part's end keeps.
   std::uint64_t split_vertices = 0;
+  // Called on every rank with what the reader learnt of the input once it is opened, before
+  // anything is read or written (the program's check that no output is one of the volume's
+  // data files); what it throws ends every rank alike.
+  std::function<void(const VolumeInfo&)> check_input;
 };
 
 // What one rank did.

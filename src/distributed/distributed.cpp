@@ -485,6 +485,7 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
     for (double iso : isos)
       if (!std::isfinite(iso)) throw Error(ErrorCode::usage, "threshold", fmt::format("{} is not a finite threshold", iso));
     source = open_slab_source(input, layout);
+    if (run.check_input) run.check_input(source->info());
     const VolumeView& g = source->geometry();
     if (g.dims[0] < 2 || g.dims[1] < 2 || g.dims[2] < 2)
       throw Error(ErrorCode::bad_input, "volume",

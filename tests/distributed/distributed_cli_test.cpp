@@ -215,5 +215,32 @@ TEST_F(DistributedCli, PastTheIndexLimitEveryRankEndsWithExit4AndNoFile) {
   EXPECT_FALSE(std::filesystem::exists(path("m.ply")));
 }
 
+// An output named like one of the volume's data files (known once its header is read) is refused
+// on every rank with the single process's line, and the data file is left as it was; so is a
+// part of a split.
+TEST_F(DistributedCli, AnOutputThatIsADataFileOfTheVolumeIsRefusedOnEveryRank) {
+  const auto header = [&](const std::string& data) {
+    write_file(path("v.nhdr"),
+               "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 32 32 32\nencoding: raw\ndata file: " + data + "\n");
+  };
+  write_file(path("v-part0.ply"), read_file(kBucky));
+  write_file(path("v.data"), read_file(kBucky));
+  for (const std::vector<std::string>& out : {std::vector<std::string>{"-o", "v.data", "--format", "ply"},
+                                               std::vector<std::string>{"-o", "v.ply", "--split-vertices", "max"}}) {
+    const std::vector<std::string> args = concat({"extract", "v.nhdr", "--iso", "128", "-q"}, out);
+    // The split's first part is the data file that the header names.
+    header(out[1] == "v.ply" ? "v-part0.ply" : "v.data");
+    const CliResult alone = serial(args);
+    ASSERT_EQ(alone.status, 1) << alone.err;
+    ASSERT_EQ(saddle_lines(alone.err).size(), 1u) << alone.err;
+    const CliResult r = mpi(2, args);
+    expect_every_rank_exits(r, 2, 1);
+    expect_one_message(r, 2, saddle_lines(alone.err).front());
+    EXPECT_EQ(read_file(path("v.data")), read_file(kBucky));
+    EXPECT_EQ(read_file(path("v-part0.ply")), read_file(kBucky));
+    EXPECT_EQ(files(), (std::vector<std::string>{"v-part0.ply", "v.data", "v.nhdr"}));
+  }
+}
+
 }  // namespace
 }  // namespace saddle::test
