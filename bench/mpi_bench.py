@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """`mpirun -n P saddle extract` against the single process, on a gyroid and a CT-like volume.
 
-    bench/mpi_bench.py BUILD_DIR WORK_DIR [--n 320] [--ranks 1 2] [--write docs/scaling.md]
+    bench/mpi_bench.py BUILD_DIR WORK_DIR [--n 320] [--ranks 1 2] [--split-vertices N] [--write docs/scaling.md]
 
 BUILD_DIR must be configured with -DSADDLE_MPI=ON. Writes once into WORK_DIR a gyroid
 (N^3 uint8, 6 periods) and a procedural CT-like volume (N x N x 3N/4 uint16: a skull-like
@@ -11,8 +11,10 @@ balance). For each volume: the single process (no mpirun) and every P, each writ
 PLY; checks that every file is byte for byte the single process's, and prints per run the wall
 time, each rank's layers and slab time (reading, extracting, writing: the balanced phase), the
 load imbalance (slowest / mean of the slab times), the bytes each rank read, wrote and passed
-to collectives, and the load average (the machine is shared). With --write, the table goes
-between the <!-- BEGIN mpi-bench --> markers of that file.
+to collectives, and the load average (the machine is shared). With --split-vertices N, each
+volume is also written as parts of at most N vertices (saddle extract --split-vertices), by the
+single process and under mpirun, every part compared byte for byte. With --write, the table
+goes between the <!-- BEGIN mpi-bench --> markers of that file.
 """
 import argparse
 import filecmp
@@ -75,6 +77,14 @@ def run(cmd, env=None):
     return time.monotonic() - start
 
 
+def parts_of(stem):
+    """The part files STEM-part0.ply, ... that exist, in order."""
+    out = []
+    while os.path.exists(f"{stem}-part{len(out)}.ply"):
+        out.append(f"{stem}-part{len(out)}.ply")
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("build")
@@ -82,6 +92,7 @@ def main():
     ap.add_argument("--n", type=int, default=320)
     ap.add_argument("--ranks", type=int, nargs="*", default=[1, 2])
     ap.add_argument("--mpirun", default="mpirun")
+    ap.add_argument("--split-vertices", type=int, default=0)
     ap.add_argument("--write", default="")
     a = ap.parse_args()
     saddle = os.path.join(a.build, "tools", "saddle")
@@ -101,14 +112,22 @@ def main():
             "| volume | run | wall s | per rank: layers, slab s (read + extract + write) | imbalance | "
             "read MB per rank | written MB per rank | communicated B per rank | same bytes | load 1 min |",
             "|---|---|---|---|---|---|---|---|---|---|"]
-    for name, args in volumes:
-        serial_out = os.path.join(a.work, f"{name}-serial.ply")
+    modes = [("", [])]
+    if a.split_vertices:
+        modes.append((f", split {a.split_vertices}", ["--split-vertices", str(a.split_vertices)]))
+    for (name, volume_args), (label, more) in [(v, m) for v in volumes for m in modes]:
+        args = volume_args + more
+        tag = "split-" if more else ""
+        serial_out = os.path.join(a.work, f"{name}-{tag}serial.ply")
         run(["cat", args[0]])  # into the page cache, as every run below finds it
         wall = run([saddle, "extract"] + args + ["-o", serial_out, "-q"])
-        rows.append(f"| {name} | single process | {wall:.2f} | | | | | | | {bench_common.load()[0]} |")
+        serial_parts = parts_of(serial_out[:-4]) if more else [serial_out]
+        count = f" ({len(serial_parts)} part{'s' if len(serial_parts) != 1 else ''})" if more else ""
+        rows.append(f"| {name} | single process{label}{count} | "
+                    f"{wall:.2f} | | | | | | | {bench_common.load()[0]} |")
         for p in a.ranks:
-            out = os.path.join(a.work, f"{name}-mpi{p}.ply")
-            stats_path = os.path.join(a.work, f"{name}-mpi{p}.json")
+            out = os.path.join(a.work, f"{name}-{tag}mpi{p}.ply")
+            stats_path = os.path.join(a.work, f"{name}-{tag}mpi{p}.json")
             wall = run([a.mpirun, "--oversubscribe", "-n", str(p), saddle, "extract"] + args +
                        ["-o", out, "-q", "--stats", stats_path], env)
             st = json.load(open(stats_path))
@@ -116,8 +135,10 @@ def main():
             ranks = "; ".join(f"[{r['first_layer']}, {r['end_layer']}) {r['slab_seconds']:.2f} "
                               f"({r['read_seconds']:.2f} + {r['extract_seconds']:.2f} + {r['write_seconds']:.2f})"
                               for r in m["per_rank"])
-            same = filecmp.cmp(serial_out, out, shallow=False)
-            rows.append(f"| {name} | mpirun -n {p} | {wall:.2f} | {ranks} | {m['imbalance']:.3f} | "
+            mpi_parts = parts_of(out[:-4]) if more else [out]
+            same = len(mpi_parts) == len(serial_parts) and all(
+                filecmp.cmp(x, y, shallow=False) for x, y in zip(serial_parts, mpi_parts))
+            rows.append(f"| {name} | mpirun -n {p}{label} | {wall:.2f} | {ranks} | {m['imbalance']:.3f} | "
                         + ", ".join(f"{r['bytes_read'] / 1e6:.1f}" for r in m["per_rank"]) + " | "
                         + ", ".join(f"{r['bytes_written'] / 1e6:.1f}" for r in m["per_rank"]) + " | "
                         + ", ".join(str(r["bytes_communicated"]) for r in m["per_rank"])
