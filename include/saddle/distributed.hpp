@@ -14,7 +14,7 @@
 //      vertex and face records at their byte offsets with MPI-IO, rank 0 the header;
 //   5. rank 0 renames the files into place once every rank has written its part.
 // With Options::split_vertices every surface becomes part files, each written the same way
-// (docs/scaling.md, "Parts").
+// (docs/scaling.md, "How a run goes").
 // The files are byte for byte those of a single process (write_mesh(extract(...))), for every
 // number of ranks.
 //

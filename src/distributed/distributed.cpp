@@ -560,9 +560,9 @@ Stats extract(Session& session, const fs::path& input, const VolumeLayout& layou
   Collectives::allreduce(session, total.data(), static_cast<int>(total.size()), MPI_UINT64_T, MPI_SUM,
                          sizeof(std::uint64_t) * total.size());
 
-  // 3a. A split (docs/scaling.md, "Parts"): every layer's counts on every rank, so that each
-  // cuts every surface where one process would (pipeline::cut_parts); then the shared vertices
-  // each part's last layer keeps, found by the rank holding that layer.
+  // 3a. A split (docs/scaling.md, "How a run goes"): every layer's counts on every rank, so
+  // that each cuts every surface where one process would (pipeline::cut_parts); then the shared
+  // vertices each part's last layer keeps, found by the rank holding that layer.
   std::vector<std::vector<std::int64_t>> cuts(surfaces);             // per surface, its parts' first layers
   std::vector<std::vector<std::uint64_t>> vbase(surfaces), tbase(surfaces);  // per surface and layer, from 0
   std::vector<std::size_t> part_at(surfaces + 1, 0);  // surface s's parts are parts [part_at[s], part_at[s + 1])
