@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "cli/cli_runner.hpp"
+#include "cli/cli_verify_spill_fixture.hpp"
 #include "cli/cli_verify_support.hpp"
 
 namespace saddle::test {
@@ -22,26 +23,7 @@ const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::string kMalformed = SADDLE_TEST_DATA "/meshes/malformed/";
 const std::vector<std::string> kLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 
-class CliVerifySpillFormats : public CliTest {
- protected:
-  void SetUp() override {
-    CliTest::SetUp();
-    std::filesystem::create_directories(path("tmp"));
-    ::setenv("TMPDIR", path("tmp").c_str(), 1);
-    ::setenv("SADDLE_VERIFY_SPILL", "1", 1);
-  }
-  void TearDown() override {
-    ::unsetenv("SADDLE_VERIFY_SPILL");
-    ::unsetenv("TMPDIR");
-    CliTest::TearDown();
-  }
-  bool tmp_empty() const { return std::filesystem::is_empty(path("tmp")); }
-  std::string note(const std::string& mesh, std::size_t vertices, std::size_t faces) const {
-    return "saddle: note: " + mesh + ": the mesh (" + std::to_string(vertices) + " vertices, " +
-           std::to_string(faces) + " faces) is spilled to a temporary file in " + path("tmp").string() +
-           " while it is checked, not held in memory\n";
-  }
-};
+class CliVerifySpillFormats : public SpillingCliTest {};
 
 TEST_F(CliVerifySpillFormats, ASpilledOffObjOrGlbMeshGivesTheInMemoryReportAndLeavesNothing) {
   ASSERT_EQ(run(concat({"extract", kBucky, "-o", "b.ply", "-q", "--iso", "127.5"}, kLayout)).status, 0);

@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "cli/cli_runner.hpp"
+#include "cli/cli_verify_spill_fixture.hpp"
 
 namespace saddle::test {
 namespace {
@@ -22,27 +23,7 @@ namespace {
 const std::string kBucky = SADDLE_TEST_DATA "/real/bucky/Bucky.raw";
 const std::vector<std::string> kLayout{"--dims", "32", "32", "32", "--type", "uint8"};
 
-// The spill goes to the test's own $TMPDIR, forced for PLY meshes, for the test's lifetime.
-class CliVerifySpill : public CliTest {
- protected:
-  void SetUp() override {
-    CliTest::SetUp();
-    std::filesystem::create_directories(path("tmp"));
-    ::setenv("TMPDIR", path("tmp").c_str(), 1);
-    ::setenv("SADDLE_VERIFY_SPILL", "1", 1);
-  }
-  void TearDown() override {
-    ::unsetenv("SADDLE_VERIFY_SPILL");
-    ::unsetenv("TMPDIR");
-    CliTest::TearDown();
-  }
-  bool tmp_empty() const { return std::filesystem::is_empty(path("tmp")); }
-  std::string note(const std::string& mesh, std::size_t vertices, std::size_t faces) const {
-    return "saddle: note: " + mesh + ": the mesh (" + std::to_string(vertices) + " vertices, " +
-           std::to_string(faces) + " faces) is spilled to a temporary file in " + path("tmp").string() +
-           " while it is checked, not held in memory\n";
-  }
-};
+class CliVerifySpill : public SpillingCliTest {};
 
 std::string without_seconds(const std::string& report) {
   return std::regex_replace(report, std::regex(R"(\d+\.\d+ s\)|"seconds": ?[0-9.e+-]+)"), "");

@@ -74,18 +74,7 @@ TEST_F(DistributedCli, MoreRanksThanLayersLeaveRanksEmptyAndTheFileTheSame) {
 }
 
 TEST_F(DistributedCli, AMemoryLimitPerRankReadsTheSlabInPartsAndGivesTheSameFile) {
-  // A 320 x 320 x 60 uint8 field (about 0.9 MiB a layer with the records of its cells), so that
-  // the limit a refusal suggests, a few MiB above the minimum, still holds only a few of each
-  // rank's 20 layers.
-  const int n = 320, nz = 60;
-  std::string samples(static_cast<std::size_t>(n) * n * nz, '\0');
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x)
-        samples[(static_cast<std::size_t>(z) * n + y) * n + x] = static_cast<char>(static_cast<unsigned char>(
-            128.0 + 100.0 * (std::sin(0.21 * x) * std::cos(0.17 * y) + std::sin(0.17 * y) * std::cos(0.23 * z) +
-                             std::sin(0.23 * z) * std::cos(0.21 * x)) / 3.0));
-  write_file(path("field.raw"), samples);
+  write_wide_field();
   const std::vector<std::string> args{"extract", "field.raw", "--dims", "320", "320", "60", "--type", "uint8",
                                       "--iso", "128", "--normals", "-q"};
   ASSERT_EQ(serial(concat(args, {"-o", "serial.ply"})).status, 0);

@@ -193,18 +193,8 @@ TEST_F(DistributedCliSplit, MoreRanksThanLayersGiveTheSerialParts) {
 }
 
 TEST_F(DistributedCliSplit, AMemoryLimitPerRankReadsTheSlabInPartsAndGivesTheSameParts) {
-  // The field of DistributedCli.AMemoryLimitPerRank...: about 0.9 MiB a layer with its records,
-  // so that the limit a refusal suggests holds a few of each rank's 20 layers, and the last
-  // layers of parts lie outside what a rank holds when it looks for them.
-  const int n = 320, nz = 60;
-  std::string samples(static_cast<std::size_t>(n) * n * nz, '\0');
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < n; ++y)
-      for (int x = 0; x < n; ++x)
-        samples[(static_cast<std::size_t>(z) * n + y) * n + x] = static_cast<char>(static_cast<unsigned char>(
-            128.0 + 100.0 * (std::sin(0.21 * x) * std::cos(0.17 * y) + std::sin(0.17 * y) * std::cos(0.23 * z) +
-                             std::sin(0.23 * z) * std::cos(0.21 * x)) / 3.0));
-  write_file(path("field.raw"), samples);
+  // The last layers of parts lie outside what a rank holds when it looks for them.
+  write_wide_field();
   const std::vector<std::string> args{"extract", "field.raw", "--dims", "320", "320", "60", "--type", "uint8",
                                       "--iso", "128", "--normals", "--split-vertices", "250000", "-q"};
   ASSERT_EQ(serial(concat(args, {"-o", "serial.ply"})).status, 0);

@@ -54,6 +54,20 @@ class DistributedCli : public CliTest {
     write_file(path(name), bytes);
     return path(name).string();
   }
+  // A 320 x 320 x 60 uint8 field ("field.raw"), about 0.9 MiB a layer with the records of its
+  // cells: the limit a refusal suggests, a few MiB above the minimum, holds only a few of each of
+  // three ranks' 20 layers, so that a memory limit per rank reads a slab in several parts.
+  void write_wide_field() const {
+    const int n = 320, nz = 60;
+    std::string samples(static_cast<std::size_t>(n) * n * nz, '\0');
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+          samples[(static_cast<std::size_t>(z) * n + y) * n + x] = static_cast<char>(static_cast<unsigned char>(
+              128.0 + 100.0 * (std::sin(0.21 * x) * std::cos(0.17 * y) + std::sin(0.17 * y) * std::cos(0.23 * z) +
+                               std::sin(0.23 * z) * std::cos(0.21 * x)) / 3.0));
+    write_file(path("field.raw"), samples);
+  }
   static std::vector<std::string> raw_layout(int nx, int ny, int nz) {
     return {"--dims", std::to_string(nx), std::to_string(ny), std::to_string(nz), "--type", "float32"};
   }

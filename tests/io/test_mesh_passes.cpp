@@ -12,70 +12,14 @@
 #include "io/mesh_formats.hpp"
 #include "saddle/io.hpp"
 #include "saddle/mesh_passes.hpp"
+#include "pass_reading_support.hpp"
 #include "test_mesh_support.hpp"
 
 namespace saddle::test {
 namespace {
 
-template <class T>
-std::string bytes_of(const T* items, std::size_t n) {
-  return std::to_string(n) + ":" + std::string(reinterpret_cast<const char*>(items), n * sizeof(T));
-}
-
-std::string error_text(const Error& e) {
-  return "error " + std::to_string(static_cast<int>(e.code())) + " " + e.context() + " | " + e.problem() + " | " +
-         e.hint();
-}
-
-std::string read_whole(const fs::path& path, std::uint64_t* vertex_bytes = nullptr) {
-  try {
-    const Mesh mesh = read_mesh(path);
-    if (vertex_bytes != nullptr)
-      *vertex_bytes = 12 * (mesh.has_normals() ? 2 : 1) + (mesh.has_values() ? 4 : 0);
-    return "mesh " + bytes_of(mesh.positions.data(), mesh.positions.size()) +
-           bytes_of(mesh.triangles.data(), mesh.triangles.size());
-  } catch (const Error& e) {
-    return error_text(e);
-  }
-}
-
-// Two passes; the second must hand out what the first did. `order` records the element order.
 std::string read_in_passes(const fs::path& path, std::uint64_t* vertex_bytes = nullptr, std::string* order = nullptr) {
-  try {
-    const MeshPassReader reader(path);
-    if (vertex_bytes != nullptr) *vertex_bytes = reader.mesh_vertex_bytes();
-    std::string first_pass;
-    for (int pass = 0; pass < 2; ++pass) {
-      Buffer<Vec3f> positions;
-      Buffer<Triangle> triangles;
-      std::string seen;
-      MeshPassReader::Chunks chunks;
-      chunks.vertices = [&](std::uint64_t first, const Vec3f* p, std::size_t n) {
-        EXPECT_EQ(first, positions.size());
-        EXPECT_GT(n, 0u);
-        EXPECT_LE(n, 65536u);
-        positions.insert(positions.end(), p, p + n);
-        if (seen.empty() || seen.back() != 'v') seen += 'v';
-      };
-      chunks.triangles = [&](std::uint64_t first, const Triangle* t, std::size_t n) {
-        EXPECT_EQ(first, triangles.size());
-        EXPECT_GT(n, 0u);
-        EXPECT_LE(n, 65536u + 4096u);
-        triangles.insert(triangles.end(), t, t + n);
-        if (seen.empty() || seen.back() != 't') seen += 't';
-      };
-      reader.read(chunks);
-      EXPECT_EQ(positions.size(), reader.vertex_count()) << path;
-      const std::string got = "mesh " + bytes_of(positions.data(), positions.size()) +
-                              bytes_of(triangles.data(), triangles.size());
-      if (pass == 0) first_pass = got;
-      EXPECT_EQ(got, first_pass) << path;
-      if (order != nullptr) *order = seen;
-    }
-    return first_pass;
-  } catch (const Error& e) {
-    return error_text(e);
-  }
+  return read_in_passes_of<MeshPassReader>(path, order, vertex_bytes);
 }
 
 TEST(MeshPasses, EveryPlyOffAndObjFixtureReadsAsReadMeshDoes) {

@@ -10,67 +10,14 @@
 
 #include "io/mesh_formats.hpp"
 #include "saddle/io.hpp"
+#include "pass_reading_support.hpp"
 #include "test_mesh_support.hpp"
 
 namespace saddle::test {
 namespace {
 
-template <class T>
-std::string bytes_of(const T* items, std::size_t n) {
-  return std::to_string(n) + ":" + std::string(reinterpret_cast<const char*>(items), n * sizeof(T));
-}
-
-std::string error_text(const Error& e) {
-  return "error " + std::to_string(static_cast<int>(e.code())) + " " + e.context() + " | " + e.problem() + " | " +
-         e.hint();
-}
-
-std::string read_whole(const fs::path& path) {
-  try {
-    const Mesh mesh = read_mesh(path);
-    return "mesh " + bytes_of(mesh.positions.data(), mesh.positions.size()) +
-           bytes_of(mesh.triangles.data(), mesh.triangles.size());
-  } catch (const Error& e) {
-    return error_text(e);
-  }
-}
-
-// Two passes; the second must hand out what the first did. `order` records the element order.
 std::string read_in_passes(const fs::path& path, std::string* order = nullptr) {
-  try {
-    const PlyPassReader reader(path);
-    std::string first_pass;
-    for (int pass = 0; pass < 2; ++pass) {
-      Buffer<Vec3f> positions;
-      Buffer<Triangle> triangles;
-      std::string seen;
-      PlyPassReader::Chunks chunks;
-      chunks.vertices = [&](std::uint64_t first, const Vec3f* p, std::size_t n) {
-        EXPECT_EQ(first, positions.size());
-        EXPECT_GT(n, 0u);
-        EXPECT_LE(n, 65536u);
-        positions.insert(positions.end(), p, p + n);
-        if (seen.empty() || seen.back() != 'v') seen += 'v';
-      };
-      chunks.triangles = [&](std::uint64_t first, const Triangle* t, std::size_t n) {
-        EXPECT_EQ(first, triangles.size());
-        EXPECT_GT(n, 0u);
-        EXPECT_LE(n, 65536u + 4096u);
-        triangles.insert(triangles.end(), t, t + n);
-        if (seen.empty() || seen.back() != 't') seen += 't';
-      };
-      reader.read(chunks);
-      EXPECT_EQ(positions.size(), reader.vertex_count());
-      const std::string got = "mesh " + bytes_of(positions.data(), positions.size()) +
-                              bytes_of(triangles.data(), triangles.size());
-      if (pass == 0) first_pass = got;
-      EXPECT_EQ(got, first_pass) << path;
-      if (order != nullptr) *order = seen;
-    }
-    return first_pass;
-  } catch (const Error& e) {
-    return error_text(e);
-  }
+  return read_in_passes_of<PlyPassReader>(path, order, nullptr);
 }
 
 TEST(PlyPasses, EveryPlyFixtureReadsAsReadMeshDoes) {
