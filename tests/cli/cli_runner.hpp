@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,14 @@ std::vector<std::string> lines(const std::string& text);
 std::uint64_t children_peak_rss();
 
 // `a` followed by `b`: arguments built from shared pieces.
+// The limit saddle's own exit-4 message ("give --memory-limit NM or more") suggests, in bytes;
+// 0 when `r` has none.
+inline std::uint64_t suggested_limit(const CliResult& r) {
+  std::smatch m;
+  if (!std::regex_search(r.err, m, std::regex(R"(give --memory-limit ([0-9]+)M or more)"))) return 0;
+  return std::stoull(m[1].str()) << 20;
+}
+
 inline std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;

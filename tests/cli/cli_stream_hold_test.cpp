@@ -2,6 +2,7 @@
 // in memory until their offset (after the last vertex) is known, and only what the room cannot
 // hold goes through a spool. The files are the in-memory path's in every case, and the peak
 // resident memory stays under the limit with the held faces counted.
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -62,12 +63,20 @@ TEST_F(CliStreamHold, ATightLimitHoldsWhatFitsAndSpoolsOnlyTheRest) {
   write_gyroid_in_layers(path("g.raw"), 192);
   const std::vector<std::string> layout{"extract", "g.raw", "--dims", "192", "192", "192", "--type", "uint8",
                                         "--iso", "128", "-q"};
+  // 80M, or the least this build can stream with where that is more: a sanitizer build's
+  // resident memory when it plans is larger than the program's (its shadow and allocator).
+  const CliResult probe = run(concat(layout, {"-o", "probe.ply", "--memory-limit", "1M"}));
+  ASSERT_EQ(probe.status, 4) << probe.err;
+  ASSERT_GT(suggested_limit(probe), 0u) << probe.err;
+  const std::uint64_t limit = std::max(std::uint64_t{80} << 20, suggested_limit(probe));
+  ASSERT_TRUE(limit == std::uint64_t{80} << 20 || kSanitizedBuild) << probe.err;
+  const std::string limit_text = std::to_string(limit >> 20) + "M";
   for (const std::string file : {"g.ply"}) {
     SCOPED_TRACE(file);
     ASSERT_EQ(run(concat(layout, {"-o", "mem-" + file})).status, 0);
     for (const char* threads : {"1", "2"}) {
-      const CliResult r =
-          run(concat(layout, {"-o", "slab-" + file, "--memory-limit", "80M", "--threads", threads, "--stats", "s.json"}));
+      const CliResult r = run(
+          concat(layout, {"-o", "slab-" + file, "--memory-limit", limit_text, "--threads", threads, "--stats", "s.json"}));
       ASSERT_EQ(r.status, 0) << r.err;
       EXPECT_TRUE(read_file(path("mem-" + file)) == read_file(path("slab-" + file))) << threads << " threads";
       const auto stats = nlohmann::json::parse(read_file(path("s.json")));

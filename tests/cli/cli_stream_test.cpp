@@ -36,13 +36,6 @@ class CliStream : public CliTest {
   const std::vector<std::string> layout{"vol.raw", "--dims", "120", "100", "60", "--type", "uint8"};
 };
 
-// The limit saddle's own exit-4 message suggests for this volume, in bytes.
-std::uint64_t suggested_limit(const CliResult& r) {
-  std::smatch m;
-  if (!std::regex_search(r.err, m, std::regex(R"(give --memory-limit ([0-9]+)M or more)"))) return 0;
-  return std::stoull(m[1].str()) << 20;
-}
-
 TEST_F(CliStream, EveryFormatHasTheInMemoryBytesUnderATightLimit) {
   struct Case {
     std::string file;
