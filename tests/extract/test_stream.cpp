@@ -13,6 +13,7 @@
 
 #include "extract/pipeline.hpp"
 #include "extract/view_slab_source.hpp"
+#include "extract/scratch_dir.hpp"
 #include "extract/volumes.hpp"
 #include "saddle/error.hpp"
 #include "saddle/extract.hpp"
@@ -26,21 +27,13 @@ using test::kSanitizedBuild;
 
 namespace fs = std::filesystem;
 
-std::string bytes_of(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::bytes_of;
+using test::make_scratch_dir;
 
 class Stream : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("saddle-stream-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = make_scratch_dir("saddle-stream-");
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::vector<std::string> files() const {

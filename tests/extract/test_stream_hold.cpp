@@ -17,6 +17,7 @@
 
 #include <gtest/gtest.h>
 
+#include "extract/scratch_dir.hpp"
 #include "extract/volumes.hpp"
 #include "io/mesh_stream.hpp"
 #include "saddle/error.hpp"
@@ -30,12 +31,8 @@ namespace fs = std::filesystem;
 
 constexpr std::uint64_t kBlock = io::WriteQueue::kBlockBytes;
 
-std::string bytes_of(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::bytes_of;
+using test::make_scratch_dir;
 
 class StreamHold : public ::testing::Test {
  protected:
@@ -49,11 +46,7 @@ class StreamHold : public ::testing::Test {
     whole_ = nullptr;
   }
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("saddle-stream-hold-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = make_scratch_dir("saddle-stream-hold-");
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::vector<std::string> files() const {

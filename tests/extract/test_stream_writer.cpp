@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "extract/view_slab_source.hpp"
+#include "extract/scratch_dir.hpp"
 #include "extract/volumes.hpp"
 #include "io/mesh_stream.hpp"
 #include "saddle/error.hpp"
@@ -26,21 +27,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string bytes_of(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::bytes_of;
+using test::make_scratch_dir;
 
 class StreamWriter : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("saddle-stream-writer-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-            "-" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    dir_ = make_scratch_dir("saddle-stream-writer-");
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::vector<std::string> files() const {
