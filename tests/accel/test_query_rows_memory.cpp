@@ -10,15 +10,12 @@
 #include "accel/minmax_octree.hpp"
 #include "saddle/mesh.hpp"
 #include "saddle/volume.hpp"
+#include "sanitized.hpp"
 
 namespace saddle {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAsan = true;
-#else
-constexpr bool kAsan = false;
-#endif
+using test::kSanitizedBuild;
 
 // 10 x 1024 x 80 samples: the per-row offsets of a query (one 32-bit entry per cell row,
 // 79 x 1024) are 316 KiB, above detail::kReusedBlockBytes.
@@ -44,7 +41,7 @@ bool same_rows(const accel::CellRows& a, const accel::CellRows& b, const Index3&
 }
 
 TEST(OctreeQueryRows, AFurtherThresholdTakesTheBlocksThePreviousQueryFreed) {
-  if (kAsan) GTEST_SKIP() << "AddressSanitizer builds keep no freed block";
+  if (kSanitizedBuild) GTEST_SKIP() << "AddressSanitizer builds keep no freed block";
   const Volume v = waves();
   const accel::MinMaxOctree octree(v, 1);
   detail::release_stored_blocks();

@@ -16,21 +16,18 @@
 #endif
 
 #include "saddle/mesh.hpp"
+#include "sanitized.hpp"
 
 namespace saddle {
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAsan = true;
-#else
-constexpr bool kAsan = false;
-#endif
+using test::kSanitizedBuild;
 
 TEST(BlockHeapReuse, AFreedBlockTooLargeForTheStoreServesTheNextRequestOfItsSize) {
 #if !defined(__GLIBC__)
   GTEST_SKIP() << "the reuse depends on glibc's allocator";
 #else
-  if (kAsan) GTEST_SKIP() << "AddressSanitizer has its own allocator";
+  if (kSanitizedBuild) GTEST_SKIP() << "AddressSanitizer has its own allocator";
   ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 1 << 30), 1);
   ASSERT_EQ(mallopt(M_TRIM_THRESHOLD, 1 << 30), 1);
   const std::size_t bytes = detail::kReusedBytes / 2 + 4096;  // more than half the store: never stored
