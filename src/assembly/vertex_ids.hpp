@@ -24,6 +24,7 @@ class LayerIds {
     nx_ = nx;
     const auto n = static_cast<std::size_t>(3 * nx * ny);
     if (ids_.size() < n) ids_.resize(n);
+    cells_layer_ = -1;
   }
   std::uint32_t& at(std::int64_t i, std::int64_t j, int axis) {
     return ids_[static_cast<std::size_t>(3 * (i + nx_ * j) + axis)];
@@ -36,12 +37,28 @@ class LayerIds {
   // the whole index for each of a cell's edges.
   std::int64_t slot(std::int64_t i, std::int64_t j) const { return 3 * (i + nx_ * j); }
   std::uint32_t* data() { return ids_.data(); }
-  std::size_t capacity() const noexcept { return ids_.capacity(); }  // ids held (memory accounting)
+  // Entries held, ids and cell values, 4 bytes each (memory accounting).
+  std::size_t capacity() const noexcept { return ids_.capacity() + cells_.capacity(); }
   const std::uint32_t* data() const { return ids_.data(); }
 
+  // One float per cell (at i + nx j) of the cell layer below this point layer, which the
+  // kernel that numbers cell layer `layer` writes for itself and for the next layer's
+  // numbering (extract_array_order's values); reset() forgets them.
+  float* cells_for(std::int64_t layer, std::int64_t ny) {
+    const auto n = static_cast<std::size_t>(nx_ * ny);
+    if (cells_.size() < n) cells_.resize(n);
+    cells_layer_ = layer;
+    return cells_.data();
+  }
+  // Those of cell layer `layer`, or nullptr when this layer holds no others since reset().
+  const float* cells_of(std::int64_t layer) const { return cells_layer_ == layer ? cells_.data() : nullptr; }
+
  private:
+  static_assert(sizeof(float) == sizeof(std::uint32_t));
   std::int64_t nx_ = 0;
   std::vector<std::uint32_t> ids_;
+  std::vector<float> cells_;
+  std::int64_t cells_layer_ = -1;
 };
 
 }  // namespace saddle::assembly

@@ -319,6 +319,8 @@ struct Layout {
                                   (uc - 1) * v.strides[static_cast<std::size_t>(e.c)];
     }
     for (std::size_t x = 0; x < 3; ++x) inner_width[x] = static_cast<std::uint64_t>(v.dims[x] - 2);
+    for (int n = 0; n < 8; ++n)
+      corners[n] = (n & 1) * v.strides[0] + ((n >> 1) & 1) * v.strides[1] + (n >> 2) * v.strides[2];
   }
 
   // The index-frame position p (float32, as extract() writes it) in (k, j, i) columns, times
@@ -343,6 +345,76 @@ struct Layout {
     return common_edge_value(o, stencils[axis], iso);
   }
 
+  // The spread of the cell whose lowest sample is at `o`, rounded to float32 as scikit-image
+  // reads its samples. Every value inner_value gives is the largest of four of these: rounding
+  // to float32 never decreases, so the extremes of the rounded samples are the rounded
+  // extremes of the raw ones, and the largest of the rounded spreads is the rounded largest
+  // spread (spreads are never -0 or NaN: max(0, M - iso) - min(0, m - iso) >= +0).
+  template <class T>
+  [[gnu::always_inline]] float cell_value(const T* o) const {
+    float m, M;
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) {
+      if (x_contiguous) {
+        // The cell's four x pairs, two to a register: (y, z) = (0, 0), (1, 0) and (0, 1), (1, 1).
+        const __m128 a = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(o)),
+                                      reinterpret_cast<const __m64*>(o + corners[2]));
+        const __m128 b = _mm_loadh_pi(_mm_loadl_pi(_mm_setzero_ps(), reinterpret_cast<const __m64*>(o + corners[4])),
+                                      reinterpret_cast<const __m64*>(o + corners[6]));
+        __m128 lo = _mm_min_ps(a, b), hi = _mm_max_ps(a, b);
+        lo = _mm_min_ps(lo, _mm_movehl_ps(lo, lo));
+        hi = _mm_max_ps(hi, _mm_movehl_ps(hi, hi));
+        m = _mm_cvtss_f32(_mm_min_ss(lo, _mm_shuffle_ps(lo, lo, 1)));
+        M = _mm_cvtss_f32(_mm_max_ss(hi, _mm_shuffle_ps(hi, hi, 1)));
+        return static_cast<float>(max0(static_cast<double>(M) - iso) - min0(static_cast<double>(m) - iso));
+      }
+    }
+#endif
+    T lo = o[0], hi = lo;
+    for (int n = 1; n < 8; ++n) {
+      const T v = o[corners[n]];
+      lo = lower(lo, v);
+      hi = upper(hi, v);
+    }
+    m = static_cast<float>(lo);
+    M = static_cast<float>(hi);
+    return static_cast<float>(max0(static_cast<double>(M) - iso) - min0(static_cast<double>(m) - iso));
+  }
+
+  // cell_value of `room` or fewer cells from the one at `o` along x, into out[0..]: four at
+  // once for float samples with x stride 1 (the same operations lane by lane, as cvtpd2ps
+  // rounds as static_cast<float> does), otherwise one. Returns how many.
+  template <class T>
+  [[gnu::always_inline]] int cell_values(const T* o, std::int64_t room, float* out) const {
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) {
+      if (x_contiguous && room >= 4) {
+        // The four cells' samples at x = 0..3 (a) and 1..4 (b) of their four rows.
+        const float* r1 = o + corners[2];
+        const float* r2 = o + corners[4];
+        const float* r3 = o + corners[6];
+        const __m128 a0 = _mm_loadu_ps(o), a1 = _mm_loadu_ps(r1), a2 = _mm_loadu_ps(r2), a3 = _mm_loadu_ps(r3);
+        const __m128 b0 = _mm_loadu_ps(o + 1), b1 = _mm_loadu_ps(r1 + 1), b2 = _mm_loadu_ps(r2 + 1),
+                     b3 = _mm_loadu_ps(r3 + 1);
+        const __m128 lo = _mm_min_ps(_mm_min_ps(_mm_min_ps(a0, a1), _mm_min_ps(a2, a3)),
+                                     _mm_min_ps(_mm_min_ps(b0, b1), _mm_min_ps(b2, b3)));
+        const __m128 hi = _mm_max_ps(_mm_max_ps(_mm_max_ps(a0, a1), _mm_max_ps(a2, a3)),
+                                     _mm_max_ps(_mm_max_ps(b0, b1), _mm_max_ps(b2, b3)));
+        // max(0, M - iso) - min(0, m - iso) per cell, as max0 and min0 take them.
+        const __m128d t = _mm_set1_pd(iso), zero = _mm_setzero_pd();
+        const __m128d s01 = _mm_sub_pd(_mm_max_pd(_mm_sub_pd(_mm_cvtps_pd(hi), t), zero),
+                                       _mm_min_pd(_mm_sub_pd(_mm_cvtps_pd(lo), t), zero));
+        const __m128d s23 = _mm_sub_pd(_mm_max_pd(_mm_sub_pd(_mm_cvtps_pd(_mm_movehl_ps(hi, hi)), t), zero),
+                                       _mm_min_pd(_mm_sub_pd(_mm_cvtps_pd(_mm_movehl_ps(lo, lo)), t), zero));
+        _mm_storeu_ps(out, _mm_movelh_ps(_mm_cvtpd_ps(s01), _mm_cvtpd_ps(s23)));
+        return 4;
+      }
+    }
+#endif
+    *out = cell_value(o);
+    return 1;
+  }
+
   // The value of the vertex on the edge from sample p = (i, j, k) along `axis`, whose samples
   // start at `o`: the common path when the nine columns around the edge lie inside the grid
   // (1 <= p[x] <= n[x] - 2 along the other two axes, one unsigned compare each).
@@ -361,6 +433,7 @@ struct Layout {
   bool x_contiguous;  // the samples' x stride is 1
   EdgeStencil stencils[3];
   std::uint64_t inner_width[3];
+  std::int64_t corners[8];  // a cell's samples from its lowest, x fastest
 };
 
 }  // namespace saddle::array_values

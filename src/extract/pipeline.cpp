@@ -759,9 +759,33 @@ class Kernel {
     std::uint64_t next = base;
     const bool last_layer = k + 2 == nz_;
     std::uint32_t* const layer[2] = {ids.data(), ids_above.data()};
+#if defined(__SSE2__)
+    // The corner writer's values from the spreads of the crossed cells around each edge (four
+    // of them, all crossed as the edge is): each cell's spread computed once, here, before its
+    // own vertices and those of the cells after it in the layer take it, and kept in ids_above
+    // for the next layer's numbering; the lower layer's, where this worker numbered it just
+    // before (not at the first layer of a slab, whose edges along x and y take inner_value).
+    float* cells = nullptr;
+    const float* cells_below = nullptr;
+    std::uint32_t filled = 0;  // cells[pos] holds cell pos's value for the pos of records below this
+    if constexpr (kArray) {
+      if (array_corner_ && mesh) {
+        cells = ids_above.cells_for(k, ny_);
+        cells_below = ids.cells_of(k - 1);
+      }
+    }
+#endif
     RowCursor rows(nx_);
     for (const CellRecord& r : records) {
       const std::int64_t i = rows.column(r.pos), j = rows.row();
+#if defined(__SSE2__)
+      if constexpr (kArray) {
+        // Up to four cells of the row at once (records come in cell order: those not crossed
+        // get values no edge reads).
+        if (cells && r.pos >= filled)
+          filled = r.pos + static_cast<std::uint32_t>(layout_->cell_values(data_ + index(i, j, k), nx_ - 1 - i, cells + r.pos));
+      }
+#endif
       const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
       unsigned bits = kCrossed[r.colouring()] & (border ? owned_edges(i, j, k) : kOwnBase);
       if (!bits) continue;
@@ -775,7 +799,9 @@ class Kernel {
 #if defined(__SSE2__)
         if constexpr (kArray) {
           if (array_corner_) {
-            next = write_array_corner(i, j, k, bits, p, inner, next, layer[0] + slot0, *mesh);
+            const bool known = inner && cells;
+            next = write_array_corner(i, j, k, bits, p, inner, next, layer[0] + slot0, known ? cells + r.pos : nullptr,
+                                      known && cells_below ? cells_below + r.pos : nullptr, *mesh);
             continue;
           }
         }
@@ -884,11 +910,15 @@ class Kernel {
   // the corner's gradient and its place computed once for its up to three edges, the axis a
   // template argument (the stencils and strides constants), the strides in registers (a store
   // through the mesh's arrays could otherwise alias the members they are read from), and the
-  // normal in packed doubles in the layout's (k, j, i) columns (array_normal). Returns `next`.
+  // normal in packed doubles in the layout's (k, j, i) columns (array_normal). `cell`, when
+  // given (inner only), is the cell's Layout::cell_value in number_layer_as's row of this layer,
+  // `cell_below` the one of the cell below it: the values are then the largest of the four
+  // cells' around each edge, the bits of inner_value. Returns `next`.
   [[gnu::always_inline]] std::uint64_t write_array_corner(std::int64_t i, std::int64_t j, std::int64_t k, unsigned bits,
                                                           const T* p, bool inner, std::uint64_t next, std::uint32_t* out,
-                                                          Mesh& mesh) const {
+                                                          const float* cell, const float* cell_below, Mesh& mesh) const {
     const std::int64_t st[3] = {sx_, sy_, sz_};
+    const std::int64_t nx = nx_;
     const std::uint64_t vout0 = vout0_;
     Vec3f* const positions = mesh.positions.data();
     Vec3f* const normals = mesh.normals.data();
@@ -931,7 +961,17 @@ class Kernel {
         g1x = _mm_set_sd(g[0]);
       }
       array_normal(g0zy, g0x, g1zy, g1x, s, normals[at]);
-      values[at] = inner ? layout_->inner_value(p, A) : layout_->edge_value(*spreads_, p, array_values::Place{{i, j, k}, A});
+      // The cells around the edge: (i, j - 1..j, k - 1..k) along x, (i - 1..i, j, k - 1..k)
+      // along y, (i - 1..i, j - 1..j, k) along z.
+      using array_values::upper;
+      if (A == 2 && cell)
+        values[at] = upper(upper(cell[0], cell[-1]), upper(cell[-nx], cell[-nx - 1]));
+      else if (A < 2 && cell_below) {
+        const std::int64_t d = A == 0 ? nx : 1;
+        values[at] = upper(upper(cell[0], cell[-d]), upper(cell_below[0], cell_below[-d]));
+      } else {
+        values[at] = inner ? layout_->inner_value(p, A) : layout_->edge_value(*spreads_, p, array_values::Place{{i, j, k}, A});
+      }
     };
     edge(std::integral_constant<int, 0>{});
     edge(std::integral_constant<int, 1>{});

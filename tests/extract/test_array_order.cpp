@@ -192,6 +192,32 @@ TEST(ArrayOrder, TheSameMeshForAnyThreadCount) {
   EXPECT_GT(one.triangle_count(), 10000u);
 }
 
+// The writer takes each crossed cell's spread once and gives a vertex the largest of its four
+// cells' (four cells at a time for float samples of x stride 1, one at a time otherwise, and
+// from the samples again at the first layer a worker meshes): the values of views whose x
+// stride is not 1 (transposed, reversed) and of one, two and three threads are their definition.
+TEST(ArrayOrder, ValuesAreTheirDefinitionForEveryStrideAndThreadCount) {
+  const Volume vol = wavy(ScalarType::f32, {21, 17, 25});
+  const VolumeView v = vol.view();
+  const auto* f = reinterpret_cast<const float*>(v.data);
+  const Index3 d = v.dims;
+  const std::int64_t sy = v.strides[1], sz = v.strides[2];
+  const VolumeView views[] = {
+      v,
+      VolumeView::strided(f, {d[1], d[0], d[2]}, {sy, 1, sz}),                          // x and y swapped
+      VolumeView::strided(f + (d[0] - 1), d, {-1, sy, sz}),                             // x reversed
+      VolumeView::strided(f + (d[2] - 1) * sz, {d[0], d[1], d[2]}, {1, sy, -sz}),       // z reversed
+  };
+  const char* names[] = {"contiguous", "x and y swapped", "x reversed", "z reversed"};
+  for (std::size_t n = 0; n < std::size(views); ++n)
+    for (int threads : {1, 2, 3}) {
+      ArrayOrderOptions o;
+      o.threads = threads;
+      expect_equal(extract_array_order(views[n], 60.5, o), expected(views[n], 60.5, Method::saddle, true, nullptr),
+                   std::string(names[n]) + ", threads " + std::to_string(threads));
+    }
+}
+
 TEST(ArrayOrder, NormalsPointTowardDecreasingValuesWhateverTheWinding) {
   const Volume ball = testing::sphere(24, 8.0);  // positive inside
   for (bool descent : {true, false}) {
