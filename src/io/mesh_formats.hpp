@@ -381,6 +381,9 @@ class MeshPasses {
 std::unique_ptr<MeshPasses> off_passes(const InputFile& file);
 std::unique_ptr<MeshPasses> obj_passes(const InputFile& file);
 std::unique_ptr<MeshPasses> glb_passes(const InputFile& file);
+// STL: one pass parses the corners and welds them, within options' budget, to read_stl's
+// vertices and triangles in a temporary file (mesh_stl.cpp), which each read() reads back.
+std::unique_ptr<MeshPasses> stl_passes(const InputFile& file, const MeshPassOptions& options);
 
 // Gathers what a parser hands out vertex by vertex and polygon by polygon into chunks: the
 // vertices pending are handed out before any triangles, so that a file whose vertices come

@@ -1,6 +1,6 @@
 // saddle — MeshPassReader: a mesh file read in passes, whatever its format (PLY through
-// PlyPassReader, OFF, OBJ and GLB through the parsers read_mesh uses, mesh_off.cpp,
-// mesh_obj.cpp and mesh_glb.cpp), for verifying a mesh larger than memory.
+// PlyPassReader, OFF, OBJ, GLB and STL through the parsers read_mesh uses, mesh_off.cpp,
+// mesh_obj.cpp, mesh_glb.cpp and mesh_stl.cpp), for verifying a mesh larger than memory.
 #include "io/mesh_formats.hpp"
 #include "saddle/mesh_passes.hpp"
 
@@ -10,7 +10,7 @@ namespace {
 
 bool reads_in_passes(MeshFormat format) {
   return format == MeshFormat::ply || format == MeshFormat::off || format == MeshFormat::obj ||
-         format == MeshFormat::glb;
+         format == MeshFormat::glb || format == MeshFormat::stl;
 }
 
 class PlyPasses final : public MeshPasses {
@@ -29,17 +29,18 @@ class PlyPasses final : public MeshPasses {
 }  // namespace io
 
 struct MeshPassReader::Impl {
-  explicit Impl(const std::filesystem::path& path) : file(path) {
+  Impl(const std::filesystem::path& path, const MeshPassOptions& options) : file(path) {
     const std::optional<MeshFormat> found = io::mesh_file_format(file, path);
     if (!found || !io::reads_in_passes(*found)) {
       throw Error(ErrorCode::bad_input, file.name(), "this mesh format is not read in passes",
-                  "PLY, OFF, OBJ and GLB meshes are");
+                  "PLY, OFF, OBJ, GLB and STL meshes are");
     }
     format = *found;
     switch (format) {
       case MeshFormat::ply: passes = std::make_unique<io::PlyPasses>(path); break;
       case MeshFormat::off: passes = io::off_passes(file); break;
       case MeshFormat::glb: passes = io::glb_passes(file); break;
+      case MeshFormat::stl: passes = io::stl_passes(file, options); break;
       default: passes = io::obj_passes(file); break;
     }
   }
@@ -48,7 +49,8 @@ struct MeshPassReader::Impl {
   std::unique_ptr<io::MeshPasses> passes;
 };
 
-MeshPassReader::MeshPassReader(const std::filesystem::path& path) : impl_(std::make_unique<Impl>(path)) {}
+MeshPassReader::MeshPassReader(const std::filesystem::path& path, const MeshPassOptions& options)
+    : impl_(std::make_unique<Impl>(path, options)) {}
 MeshPassReader::~MeshPassReader() = default;
 
 MeshFormat MeshPassReader::format() const noexcept { return impl_->format; }

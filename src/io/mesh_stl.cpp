@@ -16,7 +16,10 @@
 // We write binary STL, with each facet normal computed from its triangle (right-hand rule):
 // the Mesh's per-vertex normals have no place in STL.
 #include <cmath>
+#include <cstdlib>
+#include <optional>
 
+#include "io/external_sort.hpp"
 #include "io/mesh_encode.hpp"
 #include "io/mesh_formats.hpp"
 
@@ -89,7 +92,8 @@ class Welder {
   Mesh mesh_;
 };
 
-Mesh read_binary(const InputFile& file) {
+template <class Sink>
+void parse_binary(const InputFile& file, Sink& sink) {
   const std::uint64_t size = file.size();
   if (size < kHeaderSize + 4) {
     bad_input(file, fmt::format("truncated: a binary STL needs at least 84 bytes, the file has {}",
@@ -112,10 +116,7 @@ Mesh read_binary(const InputFile& file) {
                                 count, needed, size,
                                 (size - kHeaderSize - 4) / kFacetSize));
   }
-  // A closed triangle mesh has about half as many vertices as triangles.
-  Welder welder(file, static_cast<std::size_t>(count / 2) + 16);
-  Mesh& mesh = welder.mesh();
-  mesh.triangles.reserve(static_cast<std::size_t>(count));
+  sink.begin(count, true);
   constexpr std::uint64_t kBatch = (std::uint64_t{1} << 20) / kFacetSize;
   for (std::uint64_t t = 0; t < count;) {
     const auto n = static_cast<std::size_t>(std::min(kBatch, count - t));
@@ -128,25 +129,21 @@ Mesh read_binary(const InputFile& file) {
     }
     const char* p = chunk.data();
     for (std::size_t i = 0; i < n; ++i, ++t, p += kFacetSize) {
-      Triangle triangle{};
       for (std::size_t corner = 0; corner < 3; ++corner) {
         const char* at = p + 12 + corner * 12;  // past the stored facet normal
-        const Vec3f position{load<float>(at, false), load<float>(at + 4, false),
-                             load<float>(at + 8, false)};
-        triangle[corner] = welder.add(position);
+        sink.corner(Vec3f{load<float>(at, false), load<float>(at + 4, false), load<float>(at + 8, false)});
       }
-      mesh.triangles.push_back(triangle);
+      sink.facet(3);
     }
     in.advance(n * kFacetSize);
   }
-  return std::move(mesh);
 }
 
-Mesh read_ascii(const InputFile& file) {
-  // A facet takes ~250 bytes of text, and a closed mesh has half a vertex per facet.
-  Welder welder(file, static_cast<std::size_t>(file.size() / 500) + 16);
-  Mesh& mesh = welder.mesh();
-  std::vector<std::uint32_t> polygon;
+template <class Sink>
+void parse_ascii(const InputFile& file, Sink& sink) {
+  // A facet takes ~250 bytes of text.
+  sink.begin(file.size() / 250, false);
+  std::size_t corners = 0;  // of the facet being read
   enum class State { outside, in_solid, in_facet } state = State::outside;
   std::size_t facet_line = 0;
 
@@ -174,7 +171,7 @@ Mesh read_ascii(const InputFile& file) {
       expect(state == State::in_solid, "'endfacet' before the next 'facet'");
       state = State::in_facet;
       facet_line = n;
-      polygon.clear();
+      corners = 0;
     } else if (iequals(keyword, "outer") || iequals(keyword, "endloop")) {
       expect(state == State::in_facet, "'facet' first");
     } else if (iequals(keyword, "vertex")) {
@@ -187,14 +184,15 @@ Mesh read_ascii(const InputFile& file) {
                                       quote(line)));
         }
       }
-      polygon.push_back(welder.add(position));
+      sink.corner(position);
+      ++corners;
     } else if (iequals(keyword, "endfacet")) {
       expect(state == State::in_facet, "'facet' before 'endfacet'");
-      if (polygon.size() < 3) {
+      if (corners < 3) {
         bad_input(file, fmt::format("line {}: the facet has {} vertices; a triangle needs 3",
-                                    facet_line, polygon.size()));
+                                    facet_line, corners));
       }
-      append_fan(mesh.triangles, polygon.data(), polygon.size());
+      sink.facet(corners);
       state = State::in_solid;
     } else {
       bad_input(file, fmt::format("line {}: unknown ASCII STL keyword {}", n, quote(keyword)));
@@ -206,7 +204,6 @@ Mesh read_ascii(const InputFile& file) {
   }
   // A missing final `endsolid` is common enough (hand edits, truncating tools) that we accept
   // it when every facet is complete.
-  return std::move(mesh);
 }
 
 // The first word, after any blank space, is "solid", and the first 1024 bytes hold no NUL.
@@ -224,15 +221,252 @@ bool looks_ascii(const InputFile& file) {
   return file.head(1024).find('\0') == std::string::npos;
 }
 
-}  // namespace
-
-Mesh read_stl(const InputFile& file) {
+// The parse read_stl and the pass reader (StlPasses) share, so that both see the same corners
+// and errors. The sink takes
+//   void begin(facets, exact) before the facets (binary: the header's count; ASCII: a guess)
+//   void corner(position)     each corner, in file order
+//   void facet(corners)       after each facet's corners (at least 3; binary: 3)
+template <class Sink>
+void parse_stl(const InputFile& file, Sink& sink) {
   if (file.size() >= kHeaderSize + 4) {
     const std::string head = file.head(kHeaderSize + 4);
     const std::uint64_t count = head.size() == kHeaderSize + 4 ? load<std::uint32_t>(head.data() + kHeaderSize, false) : 0;
-    if (head.size() == kHeaderSize + 4 && file.size() == kHeaderSize + 4 + count * kFacetSize) return read_binary(file);
+    if (head.size() == kHeaderSize + 4 && file.size() == kHeaderSize + 4 + count * kFacetSize) {
+      parse_binary(file, sink);
+      return;
+    }
   }
-  return looks_ascii(file) ? read_ascii(file) : read_binary(file);
+  if (looks_ascii(file)) {
+    parse_ascii(file, sink);
+  } else {
+    parse_binary(file, sink);
+  }
+}
+
+// read_stl's sink: corners welded as they come (Welder), facets fanned.
+struct StlMesh {
+  explicit StlMesh(const InputFile& f) : file(f) {}
+  void begin(std::uint64_t facets, bool exact) {
+    // A closed triangle mesh has about half as many vertices as triangles.
+    welder.emplace(file, static_cast<std::size_t>(facets / 2) + 16);
+    if (exact) welder->mesh().triangles.reserve(static_cast<std::size_t>(facets));
+  }
+  void corner(const Vec3f& position) { polygon.push_back(welder->add(position)); }
+  void facet(std::size_t corners) {
+    if (corners == 3) {
+      welder->mesh().triangles.push_back({polygon[0], polygon[1], polygon[2]});
+    } else {
+      append_fan(welder->mesh().triangles, polygon.data(), polygon.size());
+    }
+    polygon.clear();
+  }
+  const InputFile& file;
+  std::optional<Welder> welder;
+  std::vector<std::uint32_t> polygon;
+};
+
+}  // namespace
+
+Mesh read_stl(const InputFile& file) {
+  StlMesh sink(file);
+  parse_stl(file, sink);
+  return std::move(sink.welder->mesh());
+}
+
+namespace {
+
+// ---- reading in passes ------------------------------------------------------------------
+//
+// StlPasses welds the corners in bounded memory, to exactly read_stl's vertices: Welder gives
+// each distinct position (by its bits) the index of its first appearance in corner order, so
+// the vertices are the distinct positions ordered by the first corner that holds each. Three
+// external sorts (ExternalSorter) find that without holding the mesh:
+//   1. the corners by (position, corner): each run of one position starts with its first
+//      corner f; every corner is paired with its f, and each f with its position;
+//   2. the (f, corner) pairs by f, and the (f, position) pairs by f: the k-th distinct f is
+//      vertex k, and its position the k-th position; each corner gets its vertex;
+//   3. the (corner, vertex) pairs by corner: the facets' corners again, in file order, fanned
+//      as read_stl fans them.
+// The welded positions and triangles go to a temporary file, which each pass reads back.
+
+// A corner's number in file order, shifted left once, its lowest bit set on a facet's first
+// corner (ASCII facets may have more than three).
+struct KeyCorner {
+  std::uint32_t key[3];
+  std::uint32_t lo, hi;  // the corner number, low and high words
+  std::uint64_t corner() const noexcept { return std::uint64_t{hi} << 32 | lo; }
+};
+struct KeyCornerLess {
+  bool operator()(const KeyCorner& a, const KeyCorner& b) const noexcept {
+    if (a.key[0] != b.key[0]) return a.key[0] < b.key[0];
+    if (a.key[1] != b.key[1]) return a.key[1] < b.key[1];
+    if (a.key[2] != b.key[2]) return a.key[2] < b.key[2];
+    return a.corner() < b.corner();
+  }
+};
+struct FirstCorner {
+  std::uint64_t first, corner;
+};
+struct FirstCornerLess {
+  bool operator()(const FirstCorner& a, const FirstCorner& b) const noexcept {
+    return a.first != b.first ? a.first < b.first : a.corner < b.corner;
+  }
+};
+struct FirstPosition {
+  std::uint32_t lo, hi;  // the first corner
+  Vec3f position;
+  std::uint64_t first() const noexcept { return std::uint64_t{hi} << 32 | lo; }
+};
+struct FirstPositionLess {
+  bool operator()(const FirstPosition& a, const FirstPosition& b) const noexcept { return a.first() < b.first(); }
+};
+struct CornerVertex {
+  std::uint64_t corner;
+  std::uint32_t vertex, unused;
+};
+struct CornerVertexLess {
+  bool operator()(const CornerVertex& a, const CornerVertex& b) const noexcept { return a.corner < b.corner; }
+};
+static_assert(sizeof(KeyCorner) == 20 && sizeof(FirstCorner) == 16 && sizeof(FirstPosition) == 20 &&
+              sizeof(CornerVertex) == 16);
+
+std::string temp_directory(const MeshPassOptions& options) {
+  if (!options.temp_directory.empty()) return options.temp_directory;
+  if (const char* tmp = std::getenv("TMPDIR"); tmp != nullptr && *tmp != '\0') return tmp;
+  return "/tmp";
+}
+
+class StlPasses final : public MeshPasses {
+ public:
+  StlPasses(const InputFile& file, const MeshPassOptions& options)
+      : mesh_(temp_directory(options), "welding the STL mesh's corners") {
+    const std::uint64_t budget = options.memory_budget != 0 ? options.memory_budget : std::uint64_t{64} << 20;
+    const std::string directory = temp_directory(options);
+    const std::string purpose = "welding the STL mesh's corners";
+
+    // The corners, by position.
+    ExternalSorter<KeyCorner, KeyCornerLess> by_position(budget / 2, directory, purpose);
+    struct Corners {
+      ExternalSorter<KeyCorner, KeyCornerLess>& out;
+      std::uint64_t next = 0, facets = 0, triangles = 0;
+      bool starts = true;
+      void begin(std::uint64_t, bool) {}
+      void corner(const Vec3f& p) {
+        const std::uint64_t number = next++ << 1 | (starts ? 1 : 0);
+        starts = false;
+        out.add({{std::bit_cast<std::uint32_t>(p[0]), std::bit_cast<std::uint32_t>(p[1]),
+                  std::bit_cast<std::uint32_t>(p[2])},
+                 static_cast<std::uint32_t>(number),
+                 static_cast<std::uint32_t>(number >> 32)});
+      }
+      void facet(std::size_t corners) {
+        ++facets;
+        triangles += corners - 2;
+        starts = true;
+      }
+    } corners{by_position};
+    parse_stl(file, corners);
+    facets_ = corners.facets;
+    triangles_ = corners.triangles;
+
+    // Each corner with the first corner of its position, each first corner with its position.
+    ExternalSorter<FirstCorner, FirstCornerLess> by_first(budget / 4, directory, purpose);
+    ExternalSorter<FirstPosition, FirstPositionLess> positions(budget / 4, directory, purpose);
+    {
+      bool any = false;
+      std::uint32_t key[3] = {};
+      std::uint64_t first = 0;
+      by_position.each([&](const KeyCorner& c) {
+        if (!any || c.key[0] != key[0] || c.key[1] != key[1] || c.key[2] != key[2]) {
+          any = true;
+          std::copy(c.key, c.key + 3, key);
+          first = c.corner() >> 1;
+          positions.add({static_cast<std::uint32_t>(first), static_cast<std::uint32_t>(first >> 32),
+                         Vec3f{std::bit_cast<float>(key[0]), std::bit_cast<float>(key[1]), std::bit_cast<float>(key[2])}});
+        }
+        by_first.add({first, c.corner()});
+      });
+    }
+    vertices_ = positions.size();
+    // Welder hands out indices below 0xffffffff only: read_stl's error past them.
+    if (vertices_ > 0xffffffffu) check_vertex_count(file, std::uint64_t{1} << 32);
+
+    // The vertices, in order of their first corners: read_stl's positions.
+    {
+      std::vector<Vec3f> chunk;
+      chunk.reserve(PassChunks::kChunk);
+      positions.each([&](const FirstPosition& v) {
+        chunk.push_back(v.position);
+        if (chunk.size() == PassChunks::kChunk) {
+          mesh_.append(chunk.data(), chunk.size() * sizeof(Vec3f));
+          chunk.clear();
+        }
+      });
+      mesh_.append(chunk.data(), chunk.size() * sizeof(Vec3f));
+    }
+
+    // Each corner's vertex, then the corners in file order, fanned into triangles.
+    ExternalSorter<CornerVertex, CornerVertexLess> by_corner(budget / 2, directory, purpose);
+    {
+      std::uint64_t vertex = 0, first = 0;
+      bool any = false;
+      by_first.each([&](const FirstCorner& c) {
+        if (any && c.first != first) ++vertex;
+        any = true;
+        first = c.first;
+        by_corner.add({c.corner, static_cast<std::uint32_t>(vertex), 0});
+      });
+    }
+    {
+      std::vector<Triangle> chunk;
+      chunk.reserve(PassChunks::kChunk + 64);
+      std::vector<std::uint32_t> polygon;
+      auto fan = [&] {
+        for (std::size_t i = 1; i + 1 < polygon.size(); ++i) chunk.push_back({polygon[0], polygon[i], polygon[i + 1]});
+        polygon.clear();
+        if (chunk.size() >= PassChunks::kChunk) {
+          mesh_.append(chunk.data(), chunk.size() * sizeof(Triangle));
+          chunk.clear();
+        }
+      };
+      by_corner.each([&](const CornerVertex& c) {
+        if ((c.corner & 1) != 0) fan();
+        polygon.push_back(c.vertex);
+      });
+      fan();
+      mesh_.append(chunk.data(), chunk.size() * sizeof(Triangle));
+    }
+  }
+
+  std::uint64_t vertex_count() const override { return vertices_; }
+  std::uint64_t face_count() const override { return facets_; }
+  std::uint64_t mesh_vertex_bytes() const override { return sizeof(Vec3f); }
+  void read(const PlyPassReader::Chunks& chunks) const override {
+    std::vector<Vec3f> positions(static_cast<std::size_t>(std::min<std::uint64_t>(vertices_, PassChunks::kChunk)));
+    for (std::uint64_t first = 0; first < vertices_; first += PassChunks::kChunk) {
+      const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(PassChunks::kChunk, vertices_ - first));
+      mesh_.read_at(first * sizeof(Vec3f), positions.data(), n * sizeof(Vec3f));
+      chunks.vertices(first, positions.data(), n);
+    }
+    std::vector<Vec3f>().swap(positions);
+    std::vector<Triangle> triangles(static_cast<std::size_t>(std::min<std::uint64_t>(triangles_, PassChunks::kChunk)));
+    const std::uint64_t base = vertices_ * sizeof(Vec3f);
+    for (std::uint64_t first = 0; first < triangles_; first += PassChunks::kChunk) {
+      const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(PassChunks::kChunk, triangles_ - first));
+      mesh_.read_at(base + first * sizeof(Triangle), triangles.data(), n * sizeof(Triangle));
+      chunks.triangles(first, triangles.data(), n);
+    }
+  }
+
+ private:
+  TempFile mesh_;  // the welded positions, then the triangles
+  std::uint64_t vertices_ = 0, facets_ = 0, triangles_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<MeshPasses> stl_passes(const InputFile& file, const MeshPassOptions& options) {
+  return std::make_unique<StlPasses>(file, options);
 }
 
 void write_stl_header(OutputBuffer& out, std::uint64_t triangle_count, const AtomicFile& file) {

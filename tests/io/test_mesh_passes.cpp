@@ -1,11 +1,13 @@
-// MeshPassReader: every PLY, OFF, OBJ and GLB fixture (good, malformed, the fuzzers' findings)
+// MeshPassReader: every PLY, OFF, OBJ, GLB and STL fixture (good, malformed, the fuzzers' findings)
 // read in passes gives read_mesh's positions and triangles, in input order, in consecutive chunks
 // of at most 65536, or fails with read_mesh's error (code, file, problem, hint), whatever the
 // chunk size of the file window; a pass can be repeated; OBJ's relative indices, polygons and
 // corner forms, OFF's polygons and comments, GLB's primitives, strides and index types are read
 // as read_mesh reads them; the vertices of a file that lists them first all come before the
-// first triangle; other formats are refused.
+// first triangle; an STL's corners welded on disk in runs give read_stl's vertices and
+// triangles exactly, binary and ASCII; other formats are refused.
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -192,15 +194,135 @@ TEST(MeshPasses, GlbPrimitivesStridesAndIndexTypesAreReadMeshs) {
   EXPECT_EQ(reader.face_count(), big.triangles.size());
 }
 
+// ---- STL: the corners welded on disk ---------------------------------------------------------
+
+// A MeshPassReader whose STL weld holds at most `kBudget` bytes of records (the sorter's least,
+// 4096 records, per sort): a mesh of more corners than that is sorted in several runs on disk.
+struct SmallBudgetReader : MeshPassReader {
+  static constexpr std::uint64_t kBudget = 64 << 10;
+  explicit SmallBudgetReader(const fs::path& path) : MeshPassReader(path, {kBudget, ""}) {}
+};
+
+std::string read_in_small_passes(const fs::path& path) { return read_in_passes_of<SmallBudgetReader>(path, nullptr, nullptr); }
+
+// A closed grid of quads on a torus, `n` by `n`, as triangles, each vertex repeated in every
+// triangle that holds it, as STL stores it; positions from a float grid, so that neighbours
+// differ in their low bits only; a few exact copies of a vertex far apart in the file, signed
+// zeros (+0 and -0 stay apart), and a triangle repeated.
+Mesh torus_soup(std::size_t n) {
+  Mesh mesh;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      const double u = 6.283185307179586 * static_cast<double>(i) / static_cast<double>(n);
+      const double v = 6.283185307179586 * static_cast<double>(j) / static_cast<double>(n);
+      mesh.positions.push_back({static_cast<float>((2 + std::cos(v)) * std::cos(u)),
+                                static_cast<float>((2 + std::cos(v)) * std::sin(u)), static_cast<float>(std::sin(v))});
+    }
+  mesh.positions[0] = {0.0f, 0.0f, 0.0f};
+  mesh.positions[n + 1] = {-0.0f, 0.0f, 0.0f};
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      const auto at = [&](std::size_t a, std::size_t b) { return static_cast<std::uint32_t>((a % n) * n + b % n); };
+      mesh.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      mesh.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  mesh.triangles.push_back(mesh.triangles[7]);
+  return mesh;
+}
+
+std::string ascii_stl(const Mesh& mesh, std::size_t polygon_every) {
+  std::string text = "solid torus\n";
+  auto vertex = [&](std::uint32_t v) {
+    const Vec3f& p = mesh.positions[v];
+    text += fmt::format("      vertex {} {} {}\n", p[0], p[1], p[2]);
+  };
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    text += "  facet normal 0 0 1\n    outer loop\n";
+    for (std::uint32_t v : mesh.triangles[t]) vertex(v);
+    // Now and then a quad: the triangle's fourth corner, fanned by read_stl.
+    if (polygon_every != 0 && t % polygon_every == 0) vertex(mesh.triangles[(t + 1) % mesh.triangles.size()][2]);
+    text += "    endloop\n  endfacet\n";
+  }
+  return text + "endsolid torus\n";
+}
+
+TEST(MeshPasses, EveryStlFixtureReadsAsReadMeshDoes) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::recursive_directory_iterator(mesh_data("")))
+    if (e.is_regular_file() && e.path().extension() == ".stl") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  ASSERT_GT(files.size(), 20u);
+  std::size_t meshes = 0, errors = 0;
+  for (const fs::path& file : files) {
+    EXPECT_TRUE(mesh_reads_in_passes(file)) << file;
+    std::uint64_t whole_bytes = 0;
+    const std::string whole = read_whole(file, &whole_bytes);
+    (whole.starts_with("mesh") ? meshes : errors) += 1;
+    for (std::size_t chunk : {std::size_t{3}, std::size_t{0}}) {
+      const ChunkSize scope(chunk);
+      std::uint64_t pass_bytes = 0;
+      EXPECT_EQ(read_in_passes(file, &pass_bytes), whole) << file << ", chunks of " << chunk;
+      EXPECT_EQ(read_in_small_passes(file), whole) << file << ", chunks of " << chunk;
+      if (whole.starts_with("mesh")) {
+        EXPECT_EQ(pass_bytes, whole_bytes) << file;
+      }
+    }
+  }
+  EXPECT_GT(meshes, 5u);
+  EXPECT_GT(errors, 4u);
+}
+
+// More corners than the budget holds: sorted in runs on disk, merged, and the vertices and
+// triangles still read_stl's, binary and ASCII (with quads), in chunks of at most 65536, the
+// temporary files gone once the reader is.
+TEST(MeshPasses, StlWeldedOnDiskGivesReadStlsVerticesAndTriangles) {
+  ScratchDir dir;
+  const fs::path tmp = dir / "tmp";
+  fs::create_directories(tmp);
+  const Mesh soup = torus_soup(200);  // 80001 triangles, 240003 corners: 59 runs of 4096
+  MeshWriteOptions binary;
+  binary.format = MeshFormat::stl;
+  write_mesh(soup, dir / "torus.stl", binary);
+  write_bytes(dir / "torus_ascii.stl", ascii_stl(soup, 97));
+  for (const char* name : {"torus.stl", "torus_ascii.stl"}) {
+    const std::string whole = read_whole(dir / name);
+    ASSERT_TRUE(whole.starts_with("mesh 40000:")) << name << ": " << whole.substr(0, 200);
+    EXPECT_EQ(read_in_passes(dir / name), whole) << name;
+    EXPECT_EQ(read_in_small_passes(dir / name), whole) << name;
+    {
+      const MeshPassReader reader(dir / name, {SmallBudgetReader::kBudget, tmp.string()});
+      EXPECT_EQ(reader.format(), MeshFormat::stl);
+      EXPECT_EQ(reader.vertex_count(), 40000u);
+      EXPECT_EQ(reader.face_count(), soup.triangles.size()) << name;  // facets, quads counted once
+      EXPECT_EQ(reader.mesh_vertex_bytes(), 12u);
+      EXPECT_TRUE(fs::is_empty(tmp)) << "the files are unnamed: nothing is listed";
+    }
+    EXPECT_TRUE(fs::is_empty(tmp));
+  }
+}
+
+TEST(MeshPasses, StlTemporaryFilesInAMissingDirectoryAreAnOutputError) {
+  ScratchDir dir;
+  try {
+    const MeshPassReader reader(mesh_data("stl/binary_cube.stl"), {0, (dir / "missing").string()});
+    FAIL() << "no directory to write to";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::output);
+    EXPECT_EQ(e.context(), (dir / "missing").string());
+    EXPECT_EQ(e.problem().rfind("cannot create the temporary file for welding the STL mesh's corners: ", 0), 0u)
+        << e.problem();
+  }
+}
+
 TEST(MeshPasses, OtherFormatsAreRefused) {
-  const fs::path stl = mesh_data("stl/binary_cube.stl");
-  ASSERT_TRUE(fs::exists(stl));
-  EXPECT_FALSE(mesh_reads_in_passes(stl));
+  const fs::path vtp = mesh_data("vtk/sphere_ascii.vtp");
+  ASSERT_TRUE(fs::exists(vtp));
+  EXPECT_FALSE(mesh_reads_in_passes(vtp));
   EXPECT_TRUE(mesh_reads_in_passes(mesh_data("off/cube_comments.off")));
   EXPECT_FALSE(mesh_reads_in_passes(mesh_data("missing.off")));
   try {
-    const MeshPassReader reader(stl);
-    FAIL() << "an STL file is not read in passes";
+    const MeshPassReader reader(vtp);
+    FAIL() << "a VTP file is not read in passes";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::bad_input);
     EXPECT_EQ(e.problem(), "this mesh format is not read in passes");

@@ -1,0 +1,194 @@
+// saddle — sorting more records than memory holds (private to src/io): runs sorted within a
+// byte budget are written to an unnamed temporary file and merged. The STL pass reader welds
+// corners with it (mesh_stl.cpp).
+#pragma once
+
+#include <algorithm>
+#include <cerrno>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <system_error>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include "saddle/error.hpp"
+
+namespace saddle::io {
+
+// A temporary file, unlinked as soon as it is created (no exit leaves it behind), written at
+// its end and read at offsets. Errors are Error(output) naming the directory and `purpose`.
+class TempFile {
+ public:
+  TempFile(std::string directory, std::string purpose) : directory_(std::move(directory)), purpose_(std::move(purpose)) {
+    std::string pattern = (std::filesystem::path(directory_) / "saddle-temp-XXXXXX").string();
+    fd_ = ::mkstemp(pattern.data());
+    if (fd_ < 0) {
+      throw Error(ErrorCode::output, directory_,
+                  fmt::format("cannot create the temporary file for {}: {}", purpose_,
+                              std::system_category().message(errno)),
+                  "set TMPDIR to a writable directory");
+    }
+    ::unlink(pattern.c_str());
+  }
+  ~TempFile() { ::close(fd_); }
+  TempFile(const TempFile&) = delete;
+  TempFile& operator=(const TempFile&) = delete;
+
+  std::uint64_t size() const noexcept { return size_; }
+  void append(const void* data, std::size_t n) {
+    const char* p = static_cast<const char*>(data);
+    while (n > 0) {
+      const ssize_t wrote = ::pwrite(fd_, p, n, static_cast<off_t>(size_));
+      if (wrote < 0 && errno == EINTR) continue;
+      if (wrote <= 0) {
+        const bool full = wrote < 0 && (errno == ENOSPC || errno == EDQUOT);
+        throw Error(ErrorCode::output, directory_,
+                    full ? fmt::format("the disk is full: {} needs more temporary file here", purpose_)
+                         : fmt::format("writing the temporary file for {} failed: {}", purpose_,
+                                       std::system_category().message(errno)),
+                    "set TMPDIR to a directory with more free space");
+      }
+      p += wrote;
+      size_ += static_cast<std::uint64_t>(wrote);
+      n -= static_cast<std::size_t>(wrote);
+    }
+  }
+  void read_at(std::uint64_t offset, void* data, std::size_t n) const {
+    char* p = static_cast<char*>(data);
+    while (n > 0) {
+      const ssize_t got = ::pread(fd_, p, n, static_cast<off_t>(offset));
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) {
+        throw Error(ErrorCode::output, directory_,
+                    fmt::format("reading the temporary file for {} back failed: {}", purpose_,
+                                got == 0 ? std::string("it is shorter than written")
+                                         : std::system_category().message(errno)));
+      }
+      p += got;
+      offset += static_cast<std::uint64_t>(got);
+      n -= static_cast<std::size_t>(got);
+    }
+  }
+
+ private:
+  std::string directory_, purpose_;
+  int fd_ = -1;
+  std::uint64_t size_ = 0;
+};
+
+// Sorts the records add()ed by `Less` (a strict total order: ties are never equal records of
+// different content, so the order is deterministic) and hands them out in that order once,
+// through each(). Holds at most `budget_bytes` of records (at least 4096 records): a sorter
+// whose records fit never touches the disk; otherwise each full buffer is sorted and written
+// as a run of a TempFile in `directory`, and each() merges the runs through one read buffer
+// each (the budget shared among them, 64 KiB at least).
+template <class Record, class Less>
+class ExternalSorter {
+  static_assert(std::is_trivially_copyable_v<Record>);
+
+ public:
+  ExternalSorter(std::uint64_t budget_bytes, std::string directory, std::string purpose)
+      : capacity_(std::max<std::size_t>(4096, static_cast<std::size_t>(budget_bytes / sizeof(Record)))),
+        budget_(std::max<std::uint64_t>(budget_bytes, 4096 * sizeof(Record))),
+        directory_(std::move(directory)),
+        purpose_(std::move(purpose)) {}
+
+  void add(const Record& record) {
+    if (buffer_.size() == capacity_) spill();
+    if (buffer_.capacity() == 0) buffer_.reserve(capacity_);
+    buffer_.push_back(record);
+    ++count_;
+  }
+  std::uint64_t size() const noexcept { return count_; }
+
+  // Calls visit(record) for every record, in order; the sorter is empty afterwards.
+  template <class Visit>
+  void each(Visit&& visit) {
+    std::sort(buffer_.begin(), buffer_.end(), Less{});
+    if (runs_.empty()) {
+      for (const Record& record : buffer_) visit(record);
+      release();
+      return;
+    }
+    if (!buffer_.empty()) spill();
+    release();
+    merge(visit);
+    runs_.clear();
+    file_.reset();
+    count_ = 0;
+  }
+
+ private:
+  struct Run {
+    std::uint64_t at, end;  // byte offsets of the records still unread
+    std::vector<Record> buffer;
+    std::size_t next = 0;
+  };
+
+  void release() {
+    std::vector<Record>().swap(buffer_);
+  }
+  void spill() {
+    if (!file_) file_ = std::make_unique<TempFile>(directory_, purpose_);
+    std::sort(buffer_.begin(), buffer_.end(), Less{});
+    const std::uint64_t at = file_->size();
+    file_->append(buffer_.data(), buffer_.size() * sizeof(Record));
+    runs_.push_back({at, file_->size(), {}, 0});
+    buffer_.clear();
+  }
+  bool refill(Run& run) {
+    if (run.at == run.end) return false;
+    const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(run.buffer.capacity(), (run.end - run.at) / sizeof(Record)));
+    run.buffer.resize(n);
+    file_->read_at(run.at, run.buffer.data(), n * sizeof(Record));
+    run.at += n * sizeof(Record);
+    run.next = 0;
+    return true;
+  }
+  template <class Visit>
+  void merge(Visit& visit) {
+    const std::size_t per_run = std::max<std::size_t>(
+        (std::size_t{64} << 10) / sizeof(Record) + 1, static_cast<std::size_t>(budget_ / sizeof(Record) / runs_.size()));
+    for (Run& run : runs_) {
+      run.buffer.reserve(per_run);
+      refill(run);
+    }
+    // A binary heap of the runs by their next record (the least on top).
+    std::vector<std::size_t> heap;
+    for (std::size_t i = 0; i < runs_.size(); ++i) {
+      if (!runs_[i].buffer.empty()) heap.push_back(i);
+    }
+    const auto greater = [&](std::size_t a, std::size_t b) {
+      return Less{}(runs_[b].buffer[runs_[b].next], runs_[a].buffer[runs_[a].next]);
+    };
+    std::make_heap(heap.begin(), heap.end(), greater);
+    while (!heap.empty()) {
+      std::pop_heap(heap.begin(), heap.end(), greater);
+      Run& run = runs_[heap.back()];
+      visit(run.buffer[run.next]);
+      if (++run.next == run.buffer.size() && !refill(run)) {
+        heap.pop_back();
+        continue;
+      }
+      std::push_heap(heap.begin(), heap.end(), greater);
+    }
+  }
+
+  std::size_t capacity_;
+  std::uint64_t budget_;
+  std::string directory_, purpose_;
+  std::vector<Record> buffer_;
+  std::vector<Run> runs_;
+  std::unique_ptr<TempFile> file_;
+  std::uint64_t count_ = 0;
+};
+
+}  // namespace saddle::io
