@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -108,20 +109,70 @@ std::uint64_t streamed_held_bytes(const Mesh& mesh, const SlabSource& source) {
 
 int print_report(const VerifyReport& report, const VerifyArgs& args);
 
+bool spill_forced() {
+  const char* forced = std::getenv("SADDLE_VERIFY_SPILL");
+  return forced != nullptr && std::string(forced) == "1";
+}
+
 // It is spilled without being read whole first when its arrays would take more than half the
 // limit, or when holding them with what the held checks need at least (the program, the
-// volume's reader, OBJ's and GLB's growth while read, a slab's fixed 64 MiB) would not fit;
-// SADDLE_VERIFY_SPILL=1 spills every mesh that reads in passes (tests).
+// volume's reader, OBJ's, GLB's and STL's growth while read and STL's weld table, a slab's
+// fixed 64 MiB) would not fit; SADDLE_VERIFY_SPILL=1 spills every mesh that reads in passes
+// (tests).
 bool spill_first(const MeshPassReader& reader, const SlabSource& source, std::uint64_t limit) {
-  if (const char* forced = std::getenv("SADDLE_VERIFY_SPILL"); forced && std::string(forced) == "1") return true;
+  if (spill_forced()) return true;
   const std::uint64_t arrays = 12 * reader.vertex_count() + 12 * reader.face_count();
   if (arrays > limit / 2) return true;
   const std::uint64_t mesh = reader.mesh_vertex_bytes() * reader.vertex_count() + 12 * reader.face_count();
-  // OBJ and GLB grow their arrays while read (reading_extra_bytes): half the mesh more at the
-  // last growth.
-  const std::uint64_t growth = reader.format() == MeshFormat::obj || reader.format() == MeshFormat::glb ? mesh / 2 : 0;
-  const std::uint64_t held = mesh + growth + source.working_bytes() + (std::uint64_t{32} << 20) + (std::uint64_t{64} << 20);
+  // OBJ, GLB and STL grow their arrays while read (reading_extra_bytes): half the mesh more at
+  // the last growth; STL's weld table besides.
+  const MeshFormat format = reader.format();
+  const std::uint64_t growth =
+      format == MeshFormat::obj || format == MeshFormat::glb || format == MeshFormat::stl ? mesh / 2 : 0;
+  const std::uint64_t table = format == MeshFormat::stl ? 24 * reader.vertex_count() : 0;
+  const std::uint64_t held =
+      mesh + growth + table + source.working_bytes() + (std::uint64_t{32} << 20) + (std::uint64_t{64} << 20);
   return held > limit;
+}
+
+// Where the spill and an STL's weld put their temporary files: $TMPDIR, or /tmp.
+std::string spill_directory() {
+  const char* tmp = std::getenv("TMPDIR");
+  return tmp != nullptr && *tmp != '\0' ? tmp : "/tmp";
+}
+
+// An STL mesh is welded on disk before it can be read in passes (MeshPassReader), which costs a
+// sort of its corners; one that surely fits held is read whole without it: the held bound of
+// spill_first with the most triangles and vertices the file's size allows (binary: the
+// header's count and three vertices per triangle; ASCII: a corner per 13 bytes, the shortest
+// "vertex 0 0 0" line).
+bool stl_surely_fits_whole(const std::string& path, const SlabSource& source, std::uint64_t limit) {
+  if (spill_forced() || mesh_format_from_path(path) != MeshFormat::stl) return false;
+  std::error_code error;
+  const std::uint64_t size = std::filesystem::file_size(path, error);
+  if (error) return false;
+  std::uint64_t triangles = size / 13, vertices = size / 13;
+  char head[84] = {};
+  std::ifstream in(path, std::ios::binary);
+  if (size >= 84 && in.read(head, 84)) {
+    std::uint32_t count = 0;
+    std::memcpy(&count, head + 80, 4);  // little-endian, as the format (and every host saddle runs on)
+    if (size == 84 + 50 * std::uint64_t{count}) {
+      triangles = count;
+      vertices = 3 * std::uint64_t{count};
+    }
+  }
+  const std::uint64_t arrays = 12 * vertices + 12 * triangles;
+  const std::uint64_t held = arrays + arrays / 2 + 24 * vertices + source.working_bytes() + (std::uint64_t{96} << 20);
+  return arrays <= limit / 2 && held <= limit;
+}
+
+// What an STL's weld may hold: half of the limit left besides the program and the volume's
+// reader (at least 1 MiB, at most 512 MiB).
+MeshPassOptions pass_options(const SlabSource& source, std::uint64_t limit) {
+  const std::uint64_t held = source.working_bytes() + (std::uint64_t{36} << 20);
+  const std::uint64_t budget = limit > held ? (limit - held) / 2 : 0;
+  return {std::clamp<std::uint64_t>(budget, std::uint64_t{1} << 20, std::uint64_t{512} << 20), spill_directory()};
 }
 
 // The spilled verification: the mesh is read in passes, each slab's part of it written to an
@@ -129,8 +180,7 @@ bool spill_first(const MeshPassReader& reader, const SlabSource& source, std::ui
 // (4 bytes each), the spill buffers and one slab, besides the program and the volume's reader.
 int verify_spilling(const VerifyArgs& args, SlabSource& source, VerifyOptions options, std::uint64_t limit,
                     const MeshPassReader& reader) {
-  const char* tmp = std::getenv("TMPDIR");
-  const std::string directory = tmp != nullptr && *tmp != '\0' ? tmp : "/tmp";
+  const std::string directory = spill_directory();
   eprint("saddle: note: {}: the mesh ({} vertices, {} faces) is spilled to a temporary file in {} while it is "
          "checked, not held in memory\n",
          args.mesh, reader.vertex_count(), reader.face_count(), directory);
@@ -289,13 +339,14 @@ int run_verify(const VerifyArgs& args) {
     std::vector<NamedFile> inputs = volume_inputs(args.volume, source->info().files);
     inputs.push_back(mesh_input);
     require_outputs_spare_inputs(outputs, inputs);
-    // A mesh that reads in passes (PLY, OFF, OBJ, GLB) tells its size before it is held (a
-    // header; OBJ, GLB: one pass over the file): one that would take much of the limit is spilled to disk
-    // instead of held; one in another format that alone exceeds the limit is refused before it
-    // is read where its header tells (none of those formats' headers is read here).
+    // A mesh that reads in passes (PLY, OFF, OBJ, GLB, STL) tells its size before it is held (a
+    // header; OBJ, GLB: one pass over the file; STL: the weld on disk, skipped for a file small
+    // enough to fit held whatever it holds): one that would take much of the limit is spilled
+    // to disk instead of held; one in another format is read whole first.
+    const bool passes = mesh_reads_in_passes(args.mesh);
     std::unique_ptr<MeshPassReader> reader;
-    if (mesh_reads_in_passes(args.mesh)) {
-      reader = std::make_unique<MeshPassReader>(args.mesh);
+    if (passes && !stl_surely_fits_whole(args.mesh, *source, limit)) {
+      reader = std::make_unique<MeshPassReader>(args.mesh, pass_options(*source, limit));
       if (spill_first(*reader, *source, limit)) return verify_spilling(args, *source, options, limit, *reader);
     }
     {
@@ -308,7 +359,7 @@ int run_verify(const VerifyArgs& args) {
       const std::uint64_t reading = held + reading_extra_bytes(args.mesh, mesh, size_error ? 0 : file);
       const std::uint64_t needed =
           std::max(reading, held + verify_streaming_minimum(source->geometry(), mesh, options));
-      if (needed > limit && !reader) {
+      if (needed > limit && !passes) {
         const MeshCounts read_counts{mesh.positions.size(), mesh.triangles.size()};
         if (mesh_bytes(mesh) > limit) refuse_mesh(args.mesh, read_counts, mesh_bytes(mesh), needed, limit);
         refuse_limit(args.mesh, needed, limit);
@@ -325,6 +376,7 @@ int run_verify(const VerifyArgs& args) {
         return print_report(report, args);
       }
     }
+    if (!reader) reader = std::make_unique<MeshPassReader>(args.mesh, pass_options(*source, limit));
     return verify_spilling(args, *source, options, limit, *reader);
   }
 
