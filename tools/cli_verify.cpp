@@ -116,10 +116,10 @@ bool spill_forced() {
 
 // It is spilled without being read whole first when its arrays would take more than half the
 // limit, or when holding them with what the held checks need at least (the program, the
-// volume's reader, OBJ's, GLB's and STL's growth while read and STL's weld table, a slab's
-// fixed 64 MiB) would not fit; SADDLE_VERIFY_SPILL=1 spills every mesh that reads in passes
+// volume's reader, OBJ's, GLB's and STL's growth while read, STL's weld table, VTP's mapped
+// file, a slab's fixed 64 MiB) would not fit; SADDLE_VERIFY_SPILL=1 spills every mesh that reads in passes
 // (tests).
-bool spill_first(const MeshPassReader& reader, const SlabSource& source, std::uint64_t limit) {
+bool spill_first(const std::string& path, const MeshPassReader& reader, const SlabSource& source, std::uint64_t limit) {
   if (spill_forced()) return true;
   const std::uint64_t arrays = 12 * reader.vertex_count() + 12 * reader.face_count();
   if (arrays > limit / 2) return true;
@@ -130,8 +130,16 @@ bool spill_first(const MeshPassReader& reader, const SlabSource& source, std::ui
   const std::uint64_t growth =
       format == MeshFormat::obj || format == MeshFormat::glb || format == MeshFormat::stl ? mesh / 2 : 0;
   const std::uint64_t table = format == MeshFormat::stl ? 24 * reader.vertex_count() : 0;
-  const std::uint64_t held =
-      mesh + growth + table + source.working_bytes() + (std::uint64_t{32} << 20) + (std::uint64_t{64} << 20);
+  // A VTP read whole maps the file and decodes each array beside the mesh (counted as the
+  // file and half the mesh more).
+  std::uint64_t mapped = 0;
+  if (format == MeshFormat::vtp) {
+    std::error_code error;
+    mapped = std::filesystem::file_size(path, error) + mesh / 2;
+    if (error) mapped = mesh;
+  }
+  const std::uint64_t held = mesh + growth + table + mapped + reader.held_bytes() + source.working_bytes() +
+                             (std::uint64_t{32} << 20) + (std::uint64_t{64} << 20);
   return held > limit;
 }
 
@@ -184,9 +192,9 @@ int verify_spilling(const VerifyArgs& args, SlabSource& source, VerifyOptions op
   eprint("saddle: note: {}: the mesh ({} vertices, {} faces) is spilled to a temporary file in {} while it is "
          "checked, not held in memory\n",
          args.mesh, reader.vertex_count(), reader.face_count(), directory);
-  // The program (32 MiB, as streamed_held_bytes), the volume's decoder and the mesh reader's
-  // window and chunks (counted as 4 MiB).
-  const std::uint64_t held = source.working_bytes() + (std::uint64_t{36} << 20);
+  // The program (32 MiB, as streamed_held_bytes), the volume's decoder, the mesh reader's
+  // window and chunks (counted as 4 MiB) and what the reader holds throughout (a VTP's XML).
+  const std::uint64_t held = source.working_bytes() + (std::uint64_t{36} << 20) + reader.held_bytes();
   VerifyMeshPasses passes;
   passes.name = args.mesh;
   passes.vertices = reader.vertex_count();
@@ -339,15 +347,15 @@ int run_verify(const VerifyArgs& args) {
     std::vector<NamedFile> inputs = volume_inputs(args.volume, source->info().files);
     inputs.push_back(mesh_input);
     require_outputs_spare_inputs(outputs, inputs);
-    // A mesh that reads in passes (PLY, OFF, OBJ, GLB, STL) tells its size before it is held (a
-    // header; OBJ, GLB: one pass over the file; STL: the weld on disk, skipped for a file small
-    // enough to fit held whatever it holds): one that would take much of the limit is spilled
-    // to disk instead of held; one in another format is read whole first.
+    // A mesh that reads in passes (every format: PLY, OFF, OBJ, GLB, STL, VTP) tells its size
+    // before it is held (a header; OBJ, GLB, VTP: one pass over the file; STL: the weld on disk,
+    // skipped for a file small enough to fit held whatever it holds): one that would take much
+    // of the limit is spilled to disk instead of held.
     const bool passes = mesh_reads_in_passes(args.mesh);
     std::unique_ptr<MeshPassReader> reader;
     if (passes && !stl_surely_fits_whole(args.mesh, *source, limit)) {
       reader = std::make_unique<MeshPassReader>(args.mesh, pass_options(*source, limit));
-      if (spill_first(*reader, *source, limit)) return verify_spilling(args, *source, options, limit, *reader);
+      if (spill_first(args.mesh, *reader, *source, limit)) return verify_spilling(args, *source, options, limit, *reader);
     }
     {
       // The minimum depends on where the triangles lie: judged once the mesh is read. A mesh

@@ -20,8 +20,8 @@ struct MeshPassOptions {
   std::string temp_directory;
 };
 
-// Any mesh file that can be read in passes, as PlyPassReader reads a PLY: PLY, OFF, OBJ, GLB
-// and STL (mesh_reads_in_passes). Each read() hands out the positions and triangles read_mesh gives
+// Any mesh file that can be read in passes, as PlyPassReader reads a PLY: PLY, OFF, OBJ, GLB,
+// STL and VTP (mesh_reads_in_passes). Each read() hands out the positions and triangles read_mesh gives
 // (polygons fanned as read_mesh fans them, OBJ's negative indices resolved), in input order,
 // in consecutive chunks of at most 65536, or throws read_mesh's Error for the file. The
 // constructor reads a PLY's or OFF's header, and an OBJ or GLB file once through (an OBJ's counts
@@ -30,7 +30,10 @@ struct MeshPassOptions {
 // through by the constructor, which welds its corners as read_stl does within options (the
 // welded mesh, 12 bytes per vertex and per triangle, goes to an unnamed temporary file there;
 // Error(output) naming the directory when it cannot be written) and each read() reads that
-// back. A read holds the file's window (about 1 MiB; a GLB: its JSON and the mapped pages of
+// back. A VTP's constructor parses its XML (held, with its DOM, for the reader's life: the whole
+// mesh where its arrays are inline, ascii or binary; a few KiB before appended data) and
+// decodes every array through once, finding read_mesh's errors; a pass decodes the arrays a
+// piece at a time (appended data: the mapped pages behind given back). A read holds the file's window (about 1 MiB; a GLB: its JSON and the mapped pages of
 // about 1 MiB of the accessor being read, those behind it given back) and two chunks.
 class MeshPassReader {
  public:
@@ -45,6 +48,9 @@ class MeshPassReader {
   std::uint64_t face_count() const noexcept;  // faces (polygons) in the file
   // Bytes per vertex of read_mesh's Mesh for this file: 12, 12 more with normals, 4 with values.
   std::uint64_t mesh_vertex_bytes() const noexcept;
+  // Bytes the reader holds for its whole life besides a read's window and chunks: a VTP's XML
+  // and DOM (counted as three times the XML's size); 0 for the other formats.
+  std::uint64_t held_bytes() const noexcept;
   void read(const Chunks& chunks) const;
 
  private:
@@ -52,7 +58,7 @@ class MeshPassReader {
   std::unique_ptr<Impl> impl_;
 };
 // Whether MeshPassReader reads `path`: its format (from the extension, or from its first
-// bytes where the extension names none, as read_mesh decides) is PLY, OFF, OBJ, GLB or STL. False for
+// bytes where the extension names none, as read_mesh decides) is PLY, OFF, OBJ, GLB, STL or VTP. False for
 // a file that cannot be opened (read_mesh then names the problem).
 bool mesh_reads_in_passes(const std::filesystem::path& path);
 

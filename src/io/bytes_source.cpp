@@ -415,4 +415,17 @@ void Base64Reader::read_exact(void* dst, std::uint64_t n, std::string_view what)
   }
 }
 
+std::uint64_t Base64Reader::read_some(void* dst, std::uint64_t n) {
+  auto* out = static_cast<unsigned char*>(dst);
+  std::uint64_t done = 0;
+  while (done < n) {
+    if (pending_pos_ == pending_count_) {
+      if (!decode_quantum()) break;
+      continue;
+    }
+    out[done++] = pending_[pending_pos_++];
+  }
+  return done;
+}
+
 }  // namespace saddle::io_detail

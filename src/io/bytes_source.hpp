@@ -137,6 +137,11 @@ class Base64Reader {
   Base64Reader(std::string_view text, std::string context, std::uint64_t text_offset);
   // Decodes exactly `n` bytes into `dst` or throws Error(bad_input) naming the file offset.
   void read_exact(void* dst, std::uint64_t n, std::string_view what);
+  // Decodes up to `n` bytes into `dst`: fewer only where the text ends. Throws read_exact's
+  // errors for malformed text.
+  std::uint64_t read_some(void* dst, std::uint64_t n);
+  // Characters of the text consumed so far.
+  std::size_t position() const noexcept { return pos_; }
   // An upper bound on the bytes still decodable (3 per 4 remaining characters).
   std::uint64_t max_remaining() const noexcept { return (text_.size() - pos_) / 4 * 3 + 3; }
 

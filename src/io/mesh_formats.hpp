@@ -375,6 +375,9 @@ class MeshPasses {
   virtual std::uint64_t face_count() const = 0;       // faces (polygons) in the file
   virtual std::uint64_t mesh_vertex_bytes() const = 0;  // read_mesh's bytes per vertex
   virtual void read(const PlyPassReader::Chunks& chunks) const = 0;
+  // Bytes the reader holds for as long as it lives, besides a pass's window and chunks (a
+  // VTP's XML and its DOM).
+  virtual std::uint64_t held_bytes() const { return 0; }
 };
 // Each reads what it needs of `file` now (a header; OBJ and GLB: one pass, which finds the
 // counts and read_mesh's errors), throwing read_mesh's error when that is malformed.
@@ -383,6 +386,9 @@ std::unique_ptr<MeshPasses> obj_passes(const InputFile& file);
 std::unique_ptr<MeshPasses> glb_passes(const InputFile& file);
 // STL: one pass parses the corners and welds them, within options' budget, to read_stl's
 // vertices and triangles in a temporary file (mesh_stl.cpp), which each read() reads back.
+// VTP: the XML parsed and held, every array decoded through once (mesh_vtp.cpp); a pass decodes
+// the appended or inline arrays a piece at a time.
+std::unique_ptr<MeshPasses> vtp_passes(const InputFile& file);
 std::unique_ptr<MeshPasses> stl_passes(const InputFile& file, const MeshPassOptions& options);
 
 // Gathers what a parser hands out vertex by vertex and polygon by polygon into chunks: the

@@ -1,6 +1,7 @@
 // saddle — MeshPassReader: a mesh file read in passes, whatever its format (PLY through
-// PlyPassReader, OFF, OBJ, GLB and STL through the parsers read_mesh uses, mesh_off.cpp,
-// mesh_obj.cpp, mesh_glb.cpp and mesh_stl.cpp), for verifying a mesh larger than memory.
+// PlyPassReader, OFF, OBJ, GLB, STL and VTP through the parsers read_mesh uses, mesh_off.cpp,
+// mesh_obj.cpp, mesh_glb.cpp, mesh_stl.cpp and mesh_vtp.cpp), for verifying a mesh larger
+// than memory.
 #include "io/mesh_formats.hpp"
 #include "saddle/mesh_passes.hpp"
 
@@ -10,7 +11,7 @@ namespace {
 
 bool reads_in_passes(MeshFormat format) {
   return format == MeshFormat::ply || format == MeshFormat::off || format == MeshFormat::obj ||
-         format == MeshFormat::glb || format == MeshFormat::stl;
+         format == MeshFormat::glb || format == MeshFormat::stl || format == MeshFormat::vtp;
 }
 
 class PlyPasses final : public MeshPasses {
@@ -33,7 +34,7 @@ struct MeshPassReader::Impl {
     const std::optional<MeshFormat> found = io::mesh_file_format(file, path);
     if (!found || !io::reads_in_passes(*found)) {
       throw Error(ErrorCode::bad_input, file.name(), "this mesh format is not read in passes",
-                  "PLY, OFF, OBJ, GLB and STL meshes are");
+                  "PLY, OFF, OBJ, GLB, STL and VTP meshes are");
     }
     format = *found;
     switch (format) {
@@ -41,6 +42,7 @@ struct MeshPassReader::Impl {
       case MeshFormat::off: passes = io::off_passes(file); break;
       case MeshFormat::glb: passes = io::glb_passes(file); break;
       case MeshFormat::stl: passes = io::stl_passes(file, options); break;
+      case MeshFormat::vtp: passes = io::vtp_passes(file); break;
       default: passes = io::obj_passes(file); break;
     }
   }
@@ -57,6 +59,7 @@ MeshFormat MeshPassReader::format() const noexcept { return impl_->format; }
 std::uint64_t MeshPassReader::vertex_count() const noexcept { return impl_->passes->vertex_count(); }
 std::uint64_t MeshPassReader::face_count() const noexcept { return impl_->passes->face_count(); }
 std::uint64_t MeshPassReader::mesh_vertex_bytes() const noexcept { return impl_->passes->mesh_vertex_bytes(); }
+std::uint64_t MeshPassReader::held_bytes() const noexcept { return impl_->passes->held_bytes(); }
 void MeshPassReader::read(const Chunks& chunks) const { impl_->passes->read(chunks); }
 
 bool mesh_reads_in_passes(const std::filesystem::path& path) {

@@ -265,12 +265,7 @@ class VtpReader {
   template <class Sink>
   void values(const pugi::xml_node& array, std::uint64_t count, Sink&& sink) const {
     const std::string name = quote(array.attribute("Name").value());
-    const NumberType* type = nullptr;
-    for (const NumberType& t : kNumberTypes) {
-      if (t.name == array.attribute("type").value()) type = &t;
-    }
-    if (type == nullptr) fail(fmt::format("DataArray {} has unknown type {}", name, quote(array.attribute("type").value())));
-    if (count > (std::uint64_t{1} << 40)) fail(fmt::format("DataArray {} would hold {} values", name, count));
+    const NumberType* type = number_type(array, name, count);
     const std::string_view format = array.attribute("format").value();
     if (format == "ascii") {
       TokenStream tokens(array.child_value());
@@ -309,103 +304,316 @@ class VtpReader {
     }
   }
 
-  // Where an array's encoded bytes are: a raw region of the file, or base64 text.
+  // Where an array's encoded bytes are: a raw region of the file, or base64 text; read as the
+  // logical reads of the whole array (its header words, its bytes), each in pieces, with the
+  // mapped pages behind given back (InputFile::release).
   struct Source {
+    const InputFile* file = nullptr;
     std::string_view raw;  // raw bytes from here to the end of the file, or empty
     std::optional<io_detail::Base64Reader> text;
-    std::size_t used = 0;
+    std::string_view text_bytes;  // the base64 text, for giving its pages back
+    std::size_t used = 0, released = 0;
     std::uint64_t remaining() const { return text ? text->max_remaining() : raw.size() - used; }
-    bool read(unsigned char* dst, std::uint64_t n) {
+    // Bytes [done, done + n) of a logical read of `total` bytes: false where raw bytes run out;
+    // base64 text that ends is read_exact's error for the whole read.
+    bool read(unsigned char* dst, std::uint64_t n, std::uint64_t done, std::uint64_t total) {
       if (text) {
-        text->read_exact(dst, n, "the array");
+        const std::uint64_t got = text->read_some(dst, n);
+        if (got < n) {
+          bad_input(*file, fmt::format("truncated: the base64 text ends after {} of the {} bytes of the array",
+                                       done + got, total));
+        }
+        give_back(text_bytes, text->position());
         return true;
       }
       if (n > raw.size() - used) return false;
       std::memcpy(dst, raw.data() + used, static_cast<std::size_t>(n));
       used += static_cast<std::size_t>(n);
+      give_back(raw, used);
       return true;
+    }
+    bool read(unsigned char* dst, std::uint64_t n) { return read(dst, n, 0, n); }
+    // Gives back the mapped pages of `bytes` before `at`, a MiB at a time.
+    void give_back(std::string_view bytes, std::size_t at) {
+      constexpr std::size_t kStep = std::size_t{1} << 20;
+      if (at - released < kStep) return;
+      file->release(bytes.data() + released, at - released);
+      released = at;
     }
   };
 
-  std::vector<unsigned char> decode(const pugi::xml_node& array, std::string_view format, std::uint64_t expected,
-                                    const std::string& name) const {
-    Source source;
-    std::string appended_text;
-    if (format == "binary") {
-      source.text.emplace(array.child_value(), file_.name(), 0);
-    } else if (format == "appended") {
-      std::uint64_t offset = 0;
-      if (!appended_base_ || !parse_number(array.attribute("offset").value(), offset)) {
-        fail(fmt::format("DataArray {} is appended, but {}", name,
-                         appended_base_ ? "its offset is not a byte offset" : "there is no <AppendedData>"));
-      }
-      const std::string_view rest = file_.bytes().substr(static_cast<std::size_t>(*appended_base_));
-      if (offset > rest.size()) fail(fmt::format("DataArray {}: offset {} is past the end of the appended data", name, offset));
-      const std::string_view encoding = appended_.attribute("encoding").value();
-      if (encoding == "raw") {
-        source.raw = rest.substr(static_cast<std::size_t>(offset));
-      } else if (encoding == "base64") {
-        const std::string_view text = rest.substr(0, rest.find('<'));
-        if (offset > text.size()) fail(fmt::format("DataArray {}: offset {} is past the end of the appended data", name, offset));
-        source.text.emplace(text.substr(static_cast<std::size_t>(offset)), file_.name(), *appended_base_ + offset);
+ public:
+  // One array's bytes (format binary or appended), decoded a piece at a time: the header
+  // words are read and checked by the constructor, read() hands out the `expected` bytes in
+  // order, inflating a vtkZLibDataCompressor block at a time (a block of any size inflated
+  // incrementally), with decode()'s errors for the whole array.
+  class ArrayBytes {
+   public:
+    ArrayBytes(const VtpReader& r, const pugi::xml_node& array, std::string_view format, std::uint64_t expected,
+               std::string name)
+        : r_(r), name_(std::move(name)), expected_(expected) {
+      source_.file = &r.file_;
+      if (format == "binary") {
+        source_.text_bytes = array.child_value();
+        source_.text.emplace(source_.text_bytes, r.file_.name(), 0);
+      } else if (format == "appended") {
+        std::uint64_t offset = 0;
+        if (!r.appended_base_ || !parse_number(array.attribute("offset").value(), offset)) {
+          r.fail(fmt::format("DataArray {} is appended, but {}", name_,
+                             r.appended_base_ ? "its offset is not a byte offset" : "there is no <AppendedData>"));
+        }
+        const std::string_view rest = r.file_.bytes().substr(static_cast<std::size_t>(*r.appended_base_));
+        if (offset > rest.size()) fail(fmt::format("offset {} is past the end of the appended data", offset));
+        const std::string_view encoding = r.appended_.attribute("encoding").value();
+        if (encoding == "raw") {
+          source_.raw = rest.substr(static_cast<std::size_t>(offset));
+        } else if (encoding == "base64") {
+          const std::string_view text = rest.substr(0, rest.find('<'));
+          r.file_.release(text.data(), text.size());  // the search touched it all
+          if (offset > text.size()) fail(fmt::format("offset {} is past the end of the appended data", offset));
+          source_.text_bytes = text.substr(static_cast<std::size_t>(offset));
+          source_.text.emplace(source_.text_bytes, r.file_.name(), *r.appended_base_ + offset);
+        } else {
+          r.fail(fmt::format("<AppendedData encoding={}> must be raw or base64", quote(encoding)));
+        }
       } else {
-        fail(fmt::format("<AppendedData encoding={}> must be raw or base64", quote(encoding)));
+        r.fail(fmt::format("DataArray {} has format {}; expected ascii, binary or appended", name_, quote(format)));
       }
-    } else {
-      fail(fmt::format("DataArray {} has format {}; expected ascii, binary or appended", name, quote(format)));
+
+      if (!r.zlib_) {
+        const std::uint64_t size = words(1, "the byte count")[0];
+        if (size != expected) fail_whole(fmt::format("holds {} bytes, {} were expected", size, expected));
+        if (size > source_.remaining()) fail(fmt::format("its {} bytes run past the end of the file", size));
+        return;
+      }
+      const std::vector<std::uint64_t> head = words(3, "the compression header");
+      const std::uint64_t blocks = head[0], block = head[1];
+      last_ = head[2];
+      block_size_ = block;
+      if (blocks > 0 && (block == 0 || last_ > block || blocks > (std::uint64_t{1} << 40) / block)) {
+        fail(fmt::format("compression header has {} blocks of {} bytes, the last of {}", blocks, block, last_));
+      }
+      const std::uint64_t inflated = blocks == 0 ? 0 : (blocks - 1) * block + (last_ == 0 ? block : last_);
+      if (inflated != expected) fail_whole(fmt::format("inflates to {} bytes, {} were expected", inflated, expected));
+      sizes_ = words(blocks, "the compressed block sizes");
+      for (std::uint64_t size : sizes_) {
+        if (size > source_.remaining() - compressed_) fail("the compressed blocks run past the end of the file");
+        compressed_ += size;
+      }
+      if (expected / io_detail::max_inflate_ratio > compressed_ + 1) {
+        fail(fmt::format("{} compressed bytes cannot inflate to {}", compressed_, expected));
+      }
+    }
+    ~ArrayBytes() {
+      if (in_block_) inflateEnd(&stream_);
+    }
+    ArrayBytes(const ArrayBytes&) = delete;
+    ArrayBytes& operator=(const ArrayBytes&) = delete;
+
+    // Reads the compressed bytes through without inflating them: base64 text that ends before
+    // them is an error before any block's (as decode() reads them all first). Once, before read().
+    void check_packed() {
+      if (!r_.zlib_ || !source_.text) return;
+      std::vector<unsigned char> piece(kPiece);
+      for (std::uint64_t done = 0; done < compressed_;) {
+        const std::uint64_t n = std::min<std::uint64_t>(kPiece, compressed_ - done);
+        source_.read(piece.data(), n, done, compressed_);
+        done += n;
+      }
     }
 
-    auto words = [&](std::uint64_t n, std::string_view what) {
-      if (n > source.remaining() / header_size_) fail(fmt::format("DataArray {}: {} run past the end of its data", name, what));
-      std::vector<unsigned char> raw(static_cast<std::size_t>(n * header_size_));
-      if (!source.read(raw.data(), raw.size())) fail(fmt::format("DataArray {}: {} run past the end of its data", name, what));
+    // The next min(n, bytes left) bytes into `out`; returns how many.
+    std::size_t read(unsigned char* out, std::size_t n) {
+      n = static_cast<std::size_t>(std::min<std::uint64_t>(n, expected_ - handed_));
+      if (!r_.zlib_) {
+        if (!source_.read(out, n, handed_, expected_)) fail(fmt::format("its {} bytes run past the end of the file", expected_));
+      } else {
+        inflate_into(out, n);
+      }
+      handed_ += n;
+      return n;
+    }
+
+   private:
+    static constexpr std::size_t kPiece = std::size_t{1} << 18;
+
+    [[noreturn]] void fail(const std::string& problem) const { r_.fail(fmt::format("DataArray {}: {}", name_, problem)); }
+    [[noreturn]] void fail_whole(const std::string& problem) const { r_.fail(fmt::format("DataArray {} {}", name_, problem)); }
+
+    std::vector<std::uint64_t> words(std::uint64_t n, std::string_view what) {
+      const std::size_t size = r_.header_size_;
+      if (n > source_.remaining() / size) fail(fmt::format("{} run past the end of its data", what));
+      std::vector<unsigned char> raw(static_cast<std::size_t>(n * size));
+      if (!source_.read(raw.data(), raw.size())) fail(fmt::format("{} run past the end of its data", what));
       std::vector<std::uint64_t> out(static_cast<std::size_t>(n));
       for (std::size_t i = 0; i < out.size(); ++i) {
-        const char* p = reinterpret_cast<const char*>(raw.data()) + i * header_size_;
-        out[i] = header_size_ == 8 ? load<std::uint64_t>(p, big_) : load<std::uint32_t>(p, big_);
+        const char* p = reinterpret_cast<const char*>(raw.data()) + i * size;
+        out[i] = size == 8 ? load<std::uint64_t>(p, r_.big_) : load<std::uint32_t>(p, r_.big_);
       }
       return out;
-    };
+    }
 
-    std::vector<unsigned char> out;
-    if (!zlib_) {
-      const std::uint64_t size = words(1, "the byte count")[0];
-      if (size != expected) fail(fmt::format("DataArray {} holds {} bytes, {} were expected", name, size, expected));
-      if (size > source.remaining()) fail(fmt::format("DataArray {}: its {} bytes run past the end of the file", name, size));
-      out.resize(static_cast<std::size_t>(size));
-      if (!source.read(out.data(), size)) fail(fmt::format("DataArray {}: its {} bytes run past the end of the file", name, size));
-      return out;
+    [[noreturn]] void corrupt() const {
+      fail(fmt::format("compressed block {} is corrupt or does not inflate to {} bytes", block_, want_));
     }
-    const std::vector<std::uint64_t> head = words(3, "the compression header");
-    const std::uint64_t blocks = head[0], block = head[1], last = head[2];
-    if (blocks > 0 && (block == 0 || last > block || blocks > (std::uint64_t{1} << 40) / block)) {
-      fail(fmt::format("DataArray {}: compression header has {} blocks of {} bytes, the last of {}", name, blocks, block, last));
-    }
-    const std::uint64_t inflated = blocks == 0 ? 0 : (blocks - 1) * block + (last == 0 ? block : last);
-    if (inflated != expected) fail(fmt::format("DataArray {} inflates to {} bytes, {} were expected", name, inflated, expected));
-    const std::vector<std::uint64_t> sizes = words(blocks, "the compressed block sizes");
-    std::uint64_t compressed = 0;
-    for (std::uint64_t s : sizes) {
-      if (s > source.remaining() - compressed) fail(fmt::format("DataArray {}: the compressed blocks run past the end of the file", name));
-      compressed += s;
-    }
-    if (expected / io_detail::max_inflate_ratio > compressed + 1) {
-      fail(fmt::format("DataArray {}: {} compressed bytes cannot inflate to {}", name, compressed, expected));
-    }
-    std::vector<unsigned char> packed(static_cast<std::size_t>(compressed));
-    if (!source.read(packed.data(), compressed)) fail(fmt::format("DataArray {}: the compressed blocks run past the end of the file", name));
-    out.resize(static_cast<std::size_t>(expected));
-    std::uint64_t in = 0, at = 0;
-    for (std::size_t b = 0; b < sizes.size(); ++b) {
-      const std::uint64_t want = b + 1 == sizes.size() && last != 0 ? last : block;
-      uLongf produced = static_cast<uLongf>(want);
-      const int rc = uncompress(out.data() + at, &produced, packed.data() + in, static_cast<uLong>(sizes[b]));
-      if (rc != Z_OK || produced != want) {
-        fail(fmt::format("DataArray {}: compressed block {} is corrupt or does not inflate to {} bytes", name, b, want));
+
+    // Inflates exactly n bytes into out, across blocks; a block inflates to its size exactly
+    // (a byte more, or its stream ending short of it or of its compressed bytes, is corrupt).
+    void inflate_into(unsigned char* out, std::size_t n) {
+      std::size_t produced = 0;
+      while (produced < n || (in_block_ && out_left_ == 0)) {
+        if (!in_block_) {
+          if (block_ >= sizes_.size()) break;
+          stream_ = z_stream{};
+          if (inflateInit(&stream_) != Z_OK) corrupt();
+          in_block_ = true;
+          in_left_ = sizes_[block_];
+          want_ = block_ + 1 == sizes_.size() && last_ != 0 ? last_ : block_size_;
+          out_left_ = want_;
+        }
+        if (stream_.avail_in == 0 && in_left_ > 0) {
+          const std::size_t k = static_cast<std::size_t>(std::min<std::uint64_t>(kPiece, in_left_));
+          input_.resize(k);
+          source_.read(input_.data(), k, packed_done_, compressed_);
+          packed_done_ += k;
+          in_left_ -= k;
+          stream_.next_in = input_.data();
+          stream_.avail_in = static_cast<uInt>(k);
+        }
+        unsigned char spare = 0;
+        const std::size_t room = static_cast<std::size_t>(std::min<std::uint64_t>(out_left_, n - produced));
+        const std::size_t give = std::min<std::size_t>(room, std::size_t{1} << 30);
+        stream_.next_out = give > 0 ? out + produced : &spare;
+        stream_.avail_out = static_cast<uInt>(give > 0 ? give : 1);
+        const uInt before = stream_.avail_out;
+        const int rc = ::inflate(&stream_, Z_NO_FLUSH);
+        const std::size_t made = before - stream_.avail_out;
+        if (give == 0 && made > 0) corrupt();  // more than the block's size
+        produced += made;
+        out_left_ -= made;
+        if (rc == Z_STREAM_END) {
+          if (out_left_ != 0) corrupt();
+          inflateEnd(&stream_);
+          in_block_ = false;
+          // Bytes of the block past its stream are ignored, as uncompress() ignores them.
+          skip(in_left_);
+          in_left_ = 0;
+          ++block_;
+          continue;
+        }
+        if (rc == Z_BUF_ERROR && stream_.avail_in == 0 && in_left_ == 0) corrupt();  // the input ended
+        if (rc != Z_OK && rc != Z_BUF_ERROR) corrupt();
       }
-      in += sizes[b];
-      at += want;
+      if (produced < n) corrupt();
     }
+
+    void skip(std::uint64_t n) {
+      while (n > 0) {
+        const std::size_t k = static_cast<std::size_t>(std::min<std::uint64_t>(kPiece, n));
+        input_.resize(k);
+        source_.read(input_.data(), k, packed_done_, compressed_);
+        packed_done_ += k;
+        n -= k;
+      }
+    }
+
+    const VtpReader& r_;
+    std::string name_;
+    std::uint64_t expected_;
+    Source source_;
+    std::vector<std::uint64_t> sizes_;
+    std::uint64_t compressed_ = 0, block_size_ = 0, last_ = 0;
+    std::uint64_t handed_ = 0, packed_done_ = 0;
+    // The block being inflated.
+    z_stream stream_{};
+    bool in_block_ = false;
+    std::size_t block_ = 0;
+    std::uint64_t in_left_ = 0, out_left_ = 0, want_ = 0;
+    std::vector<unsigned char> input_;
+  };
+
+  // An array's values one at a time, decoded a piece at a time: values()'s values and errors.
+  class Values {
+   public:
+    Values(const VtpReader& r, const pugi::xml_node& array, std::uint64_t count)
+        : r_(r), name_(quote(array.attribute("Name").value())), count_(count) {
+      type_ = r.number_type(array, name_, count);
+      const std::string_view format = array.attribute("format").value();
+      if (format == "ascii") {
+        tokens_.emplace(array.child_value());
+      } else {
+        bytes_.emplace(r, array, format, count * type_->size, name_);
+        buffer_.resize(kBuffer);
+      }
+    }
+    double next() {
+      const std::uint64_t i = index_++;
+      if (tokens_) {
+        std::string_view token;
+        double v = 0;
+        if (!tokens_->next(token) || !parse_number(token, v)) {
+          r_.fail(fmt::format("DataArray {}: value {} of {} is missing or not a number", name_, i, count_));
+        }
+        return v;
+      }
+      if (at_ == have_) {
+        have_ = bytes_->read(buffer_.data(), buffer_.size());
+        at_ = 0;
+      }
+      const double v = r_.widen(*type_, reinterpret_cast<const char*>(buffer_.data()) + at_);
+      at_ += type_->size;
+      return v;
+    }
+
+   private:
+    static constexpr std::size_t kBuffer = std::size_t{1} << 16;  // a multiple of every type's size
+    const VtpReader& r_;
+    std::string name_;
+    std::uint64_t count_, index_ = 0;
+    const NumberType* type_ = nullptr;
+    std::optional<TokenStream> tokens_;
+    std::optional<ArrayBytes> bytes_;
+    std::vector<unsigned char> buffer_;
+    std::size_t at_ = 0, have_ = 0;
+  };
+
+  // Decodes an array whole, as read_vtp's values() does, discarding its bytes: its errors, no
+  // values looked at (ascii: nothing to decode).
+  void check_bytes(const pugi::xml_node& array, std::uint64_t count) const {
+    const std::string name = quote(array.attribute("Name").value());
+    const NumberType* type = number_type(array, name, count);
+    const std::string_view format = array.attribute("format").value();
+    if (format == "ascii") return;
+    {
+      ArrayBytes packed(*this, array, format, count * type->size, name);
+      packed.check_packed();
+    }
+    ArrayBytes bytes(*this, array, format, count * type->size, name);
+    std::vector<unsigned char> piece(std::size_t{1} << 16);
+    while (bytes.read(piece.data(), piece.size()) > 0) {
+    }
+  }
+
+  const NumberType* number_type(const pugi::xml_node& array, const std::string& name, std::uint64_t count) const {
+    const NumberType* type = nullptr;
+    for (const NumberType& t : kNumberTypes) {
+      if (t.name == array.attribute("type").value()) type = &t;
+    }
+    if (type == nullptr) fail(fmt::format("DataArray {} has unknown type {}", name, quote(array.attribute("type").value())));
+    if (count > (std::uint64_t{1} << 40)) fail(fmt::format("DataArray {} would hold {} values", name, count));
+    return type;
+  }
+
+ private:
+  std::vector<unsigned char> decode(const pugi::xml_node& array, std::string_view format, std::uint64_t expected,
+                                    const std::string& name) const {
+    {
+      ArrayBytes packed(*this, array, format, expected, name);
+      packed.check_packed();
+    }
+    ArrayBytes bytes(*this, array, format, expected, name);
+    std::vector<unsigned char> out(static_cast<std::size_t>(expected));
+    bytes.read(out.data(), out.size());
     return out;
   }
 
@@ -441,52 +649,77 @@ void require_components(const VtpReader& r, const pugi::xml_node& array, std::in
 
 }  // namespace
 
+namespace {
+
+// A .vtp file's XML parsed, its single piece found and checked: what read_vtp and the pass
+// reader (VtpPasses) start from, with the same errors. Raw appended bytes are not XML: only the
+// text before the '_' that opens them is parsed (and held, with its DOM).
+struct VtpDocument {
+  explicit VtpDocument(const InputFile& file) {
+    const std::string_view bytes = file.bytes();
+    const std::size_t tag = bytes.find("<AppendedData");
+    if (tag != std::string_view::npos) {
+      const std::size_t close = bytes.find('>', tag);
+      const std::size_t marker = close == std::string_view::npos ? close : bytes.find_first_not_of(" \t\r\n", close + 1);
+      if (marker == std::string_view::npos || bytes[marker] != '_') {
+        bad_input(file, fmt::format("<AppendedData> at byte {} does not start with '_'", tag));
+      }
+      appended_base = marker + 1;
+      xml.assign(bytes.substr(0, close + 1));
+      xml += "</AppendedData></VTKFile>";
+      file.release(bytes.data(), marker);
+    } else {
+      xml.assign(bytes);
+      file.release(bytes.data(), bytes.size());
+    }
+    const pugi::xml_parse_result parsed = doc.load_buffer(xml.data(), xml.size(), pugi::parse_default, pugi::encoding_utf8);
+    if (!parsed) bad_input(file, fmt::format("XML error near byte {}: {}", parsed.offset, parsed.description()));
+    root = doc.child("VTKFile");
+    if (!root) bad_input(file, "not a VTK XML file: there is no <VTKFile> element");
+    if (std::string_view(root.attribute("type").value()) != "PolyData") {
+      bad_input(file, fmt::format("<VTKFile type={}> is not PolyData; saddle reads .vtp surfaces",
+                                  quote(root.attribute("type").value())));
+    }
+    reader.emplace(file, root, appended_base);
+    const VtpReader& r = *reader;
+    const pugi::xml_node poly = root.child("PolyData");
+    std::size_t pieces = 0;
+    for (pugi::xml_node p = poly.child("Piece"); p; p = p.next_sibling("Piece")) ++pieces;
+    if (pieces != 1) {
+      r.fail(fmt::format("the PolyData has {} pieces; saddle reads single-piece .vtp files", pieces),
+             pieces > 1 ? "merge the pieces (e.g. with ParaView's Merge Blocks, saved as one piece)" : "");
+    }
+    piece = poly.child("Piece");
+    for (const char* other : {"NumberOfVerts", "NumberOfLines", "NumberOfStrips"}) {
+      if (const std::uint64_t n = count_attribute(r, piece, other); n > 0) {
+        r.fail(fmt::format("the piece has {} {}; saddle reads surfaces of polygons only", n,
+                           std::string_view(other).substr(8)),
+               "keep only the polygons (ParaView: Extract Surface, then Triangulate)");
+      }
+    }
+    points = count_attribute(r, piece, "NumberOfPoints");
+    polys = count_attribute(r, piece, "NumberOfPolys");
+    check_vertex_count(file, points);
+  }
+  VtpDocument(const VtpDocument&) = delete;
+  VtpDocument& operator=(const VtpDocument&) = delete;
+
+  std::string xml;
+  pugi::xml_document doc;
+  std::optional<std::uint64_t> appended_base;
+  pugi::xml_node root, piece;
+  std::optional<VtpReader> reader;
+  std::uint64_t points = 0, polys = 0;
+};
+
+}  // namespace
+
 Mesh read_vtp(const InputFile& file) {
   const std::string_view bytes = file.bytes();
-  // Raw appended bytes are not XML: only the text before the '_' that opens them is parsed.
-  std::string xml;
-  std::optional<std::uint64_t> appended_base;
-  const std::size_t tag = bytes.find("<AppendedData");
-  if (tag != std::string_view::npos) {
-    const std::size_t close = bytes.find('>', tag);
-    const std::size_t marker = close == std::string_view::npos ? close : bytes.find_first_not_of(" \t\r\n", close + 1);
-    if (marker == std::string_view::npos || bytes[marker] != '_') {
-      bad_input(file, fmt::format("<AppendedData> at byte {} does not start with '_'", tag));
-    }
-    appended_base = marker + 1;
-    xml.assign(bytes.substr(0, close + 1));
-    xml += "</AppendedData></VTKFile>";
-  } else {
-    xml.assign(bytes);
-  }
-  pugi::xml_document doc;
-  const pugi::xml_parse_result parsed = doc.load_buffer(xml.data(), xml.size(), pugi::parse_default, pugi::encoding_utf8);
-  if (!parsed) bad_input(file, fmt::format("XML error near byte {}: {}", parsed.offset, parsed.description()));
-  const pugi::xml_node root = doc.child("VTKFile");
-  if (!root) bad_input(file, "not a VTK XML file: there is no <VTKFile> element");
-  if (std::string_view(root.attribute("type").value()) != "PolyData") {
-    bad_input(file, fmt::format("<VTKFile type={}> is not PolyData; saddle reads .vtp surfaces",
-                                quote(root.attribute("type").value())));
-  }
-  const VtpReader r(file, root, appended_base);
-  const pugi::xml_node poly = root.child("PolyData");
-  std::size_t pieces = 0;
-  for (pugi::xml_node p = poly.child("Piece"); p; p = p.next_sibling("Piece")) ++pieces;
-  if (pieces != 1) {
-    r.fail(fmt::format("the PolyData has {} pieces; saddle reads single-piece .vtp files", pieces),
-           pieces > 1 ? "merge the pieces (e.g. with ParaView's Merge Blocks, saved as one piece)" : "");
-  }
-  const pugi::xml_node piece = poly.child("Piece");
-  for (const char* other : {"NumberOfVerts", "NumberOfLines", "NumberOfStrips"}) {
-    if (const std::uint64_t n = count_attribute(r, piece, other); n > 0) {
-      r.fail(fmt::format("the piece has {} {}; saddle reads surfaces of polygons only", n,
-                         std::string_view(other).substr(8)),
-             "keep only the polygons (ParaView: Extract Surface, then Triangulate)");
-    }
-  }
-  const std::uint64_t points = count_attribute(r, piece, "NumberOfPoints");
-  const std::uint64_t polys = count_attribute(r, piece, "NumberOfPolys");
-  check_vertex_count(file, points);
+  const VtpDocument document(file);
+  const VtpReader& r = *document.reader;
+  const pugi::xml_node piece = document.piece;
+  const std::uint64_t points = document.points, polys = document.polys;
 
   Mesh mesh;
   if (points > 0) {
@@ -536,5 +769,112 @@ Mesh read_vtp(const InputFile& file) {
   }
   return mesh;
 }
+
+namespace {
+
+// The pass reader: the arrays decoded a piece at a time (VtpReader::Values) instead of whole.
+// The constructor checks the file as read_vtp reads it, in its order: each array decoded through
+// (its bytes' errors) before its values are looked at (the offsets' order, the connectivity's
+// range), so that every error is read_vtp's; a pass then reads the points, and the offsets and
+// the connectivity side by side, handing out chunks.
+class VtpPasses final : public MeshPasses {
+ public:
+  explicit VtpPasses(const InputFile& file) : document_(file) {
+    const VtpReader& r = *document_.reader;
+    const pugi::xml_node piece = document_.piece;
+    const std::uint64_t points = document_.points, polys = document_.polys, size = file.size();
+    if (points > 0) {
+      points_ = piece.child("Points").child("DataArray");
+      if (!points_) r.fail("the piece has points but no <Points> DataArray");
+      require_components(r, points_, 3);
+      r.check_bytes(points_, points * 3);
+      VtpReader::Values values(r, points_, points * 3);
+      for (std::uint64_t i = 0; i < points * 3; ++i) values.next();
+    }
+    if (polys > 0) {
+      const pugi::xml_node cells = piece.child("Polys");
+      if (polys > size) r.fail(fmt::format("the piece declares {} polygons in a file of {} bytes", polys, size));
+      offsets_ = named_array(r, cells, "offsets", "<Polys>");
+      r.check_bytes(offsets_, polys);
+      VtpReader::Values offsets(r, offsets_, polys);
+      std::uint64_t last = 0;
+      for (std::uint64_t i = 0; i < polys; ++i) {
+        const double v = offsets.next();
+        if (!(v >= 0 && v <= 9.0e15) || (i > 0 && v < double(last))) {
+          r.fail(fmt::format("Polys offsets[{}] = {} does not follow the cell before", i, v));
+        }
+        last = static_cast<std::uint64_t>(v);
+      }
+      corners_ = last;
+      if (corners_ > size) r.fail(fmt::format("the polygons have {} corners in a file of {} bytes", corners_, size));
+      connectivity_ = named_array(r, cells, "connectivity", "<Polys>");
+      r.check_bytes(connectivity_, corners_);
+      VtpReader::Values connectivity(r, connectivity_, corners_);
+      for (std::uint64_t i = 0; i < corners_; ++i) {
+        const double v = connectivity.next();
+        if (!(v >= 0 && v < double(points))) {
+          r.fail(fmt::format("Polys connectivity[{}] = {} is not one of the {} points", i, v, points));
+        }
+      }
+    }
+    const pugi::xml_node point_data = piece.child("PointData");
+    if (const std::string_view normals = point_data.attribute("Normals").value(); !normals.empty() && points > 0) {
+      const pugi::xml_node array = named_array(r, point_data, normals, "<PointData>");
+      require_components(r, array, 3);
+      r.check_bytes(array, points * 3);
+      VtpReader::Values values(r, array, points * 3);
+      for (std::uint64_t i = 0; i < points * 3; ++i) values.next();
+      vertex_bytes_ += 12;
+    }
+    if (const std::string_view scalars = point_data.attribute("Scalars").value(); !scalars.empty() && points > 0) {
+      const pugi::xml_node array = named_array(r, point_data, scalars, "<PointData>");
+      if (array.attribute("NumberOfComponents").as_llong(1) == 1) {
+        r.check_bytes(array, points);
+        VtpReader::Values values(r, array, points);
+        for (std::uint64_t i = 0; i < points; ++i) values.next();
+        vertex_bytes_ += 4;
+      }
+    }
+  }
+
+  std::uint64_t vertex_count() const override { return document_.points; }
+  std::uint64_t face_count() const override { return document_.polys; }
+  std::uint64_t mesh_vertex_bytes() const override { return vertex_bytes_; }
+  std::uint64_t held_bytes() const override { return 3 * document_.xml.size(); }
+  void read(const PlyPassReader::Chunks& chunks) const override {
+    const VtpReader& r = *document_.reader;
+    PassChunks out(chunks);
+    if (document_.points > 0) {
+      VtpReader::Values values(r, points_, document_.points * 3);
+      for (std::uint64_t v = 0; v < document_.points; ++v) {
+        Vec3f p;
+        for (float& c : p) c = to_float(values.next());
+        out.vertex(p);
+      }
+    }
+    if (document_.polys > 0) {
+      VtpReader::Values offsets(r, offsets_, document_.polys);
+      VtpReader::Values connectivity(r, connectivity_, corners_);
+      std::vector<std::uint32_t> polygon;
+      std::uint64_t begin = 0;
+      for (std::uint64_t i = 0; i < document_.polys; ++i) {
+        const auto end = static_cast<std::uint64_t>(offsets.next());
+        polygon.clear();
+        for (; begin < end; ++begin) polygon.push_back(static_cast<std::uint32_t>(connectivity.next()));
+        out.polygon(polygon.data(), polygon.size());
+      }
+    }
+    out.finish();
+  }
+
+ private:
+  VtpDocument document_;
+  pugi::xml_node points_, offsets_, connectivity_;
+  std::uint64_t corners_ = 0, vertex_bytes_ = 12;
+};
+
+}  // namespace
+
+std::unique_ptr<MeshPasses> vtp_passes(const InputFile& file) { return std::make_unique<VtpPasses>(file); }
 
 }  // namespace saddle::io

@@ -1,7 +1,8 @@
-// saddle verify --memory-limit of OFF and OBJ meshes larger than the limit allows to hold: a
+// saddle verify --memory-limit of OFF, OBJ, STL and VTP meshes larger than the limit allows to hold: a
 // gyroid's mesh verified at another threshold (its cells disagree with the truth's partition
 // everywhere) is spilled to disk and checked a z-slab at a time, with the peak resident memory
-// (the kernel's ru_maxrss of the children of this test executable, which runs nothing else)
+// (the kernel's ru_maxrss of the children of this test executable, which runs nothing else; for
+// the STL, its weld on disk included)
 // under the limit, and the report, text and JSON, is the in-memory one — as for PLY
 // (cli_verify_broken_stream_test).
 #include <cstdlib>
@@ -20,11 +21,11 @@ namespace {
 
 using CliVerifySpillFormatsMemory = CliTest;
 
-TEST_F(CliVerifySpillFormatsMemory, OffAndObjMeshesAreCheckedSpilledWithinTheLimit) {
+TEST_F(CliVerifySpillFormatsMemory, OffObjStlAndVtpMeshesAreCheckedSpilledWithinTheLimit) {
   if (kSanitizedBuild) GTEST_SKIP() << "peak resident memory is not the program's under a sanitizer";
   write_gyroid_in_layers(path("g.raw"), 128);
   const std::vector<std::string> volume{"g.raw", "--dims", "128", "128", "128", "--type", "uint8"};
-  const std::vector<std::string> meshes{"g.off", "g.obj"};
+  const std::vector<std::string> meshes{"g.off", "g.obj", "g.stl", "g.vtp"};
   for (const std::string& mesh : meshes) {
     const CliResult made = run(concat(concat({"extract"}, volume), {"--iso", "127.5", "-o", mesh, "--memory-limit", "64M", "-q"}));
     ASSERT_EQ(made.status, 0) << made.err;
@@ -33,7 +34,8 @@ TEST_F(CliVerifySpillFormatsMemory, OffAndObjMeshesAreCheckedSpilledWithinTheLim
     return run(concat(concat(concat({"verify"}, volume), {mesh, "--iso", "150"}), extra));
   };
   // The in-memory checks need about 190M; under 128M the mesh (23M of arrays) is spilled and
-  // checked a slab at a time (an OBJ, which grows its arrays while read, before it is held).
+  // checked a slab at a time (an OBJ, which grows its arrays while read, before it is held; an
+  // STL once its corners are welded on disk).
   std::filesystem::create_directories(path("tmp"));
   ::setenv("TMPDIR", path("tmp").c_str(), 1);
   std::vector<CliResult> limited;

@@ -1,11 +1,13 @@
-// MeshPassReader: every PLY, OFF, OBJ, GLB and STL fixture (good, malformed, the fuzzers' findings)
+// MeshPassReader: every PLY, OFF, OBJ, GLB, STL and VTP fixture (good, malformed, the fuzzers' findings)
 // read in passes gives read_mesh's positions and triangles, in input order, in consecutive chunks
 // of at most 65536, or fails with read_mesh's error (code, file, problem, hint), whatever the
 // chunk size of the file window; a pass can be repeated; OBJ's relative indices, polygons and
 // corner forms, OFF's polygons and comments, GLB's primitives, strides and index types are read
 // as read_mesh reads them; the vertices of a file that lists them first all come before the
 // first triangle; an STL's corners welded on disk in runs give read_stl's vertices and
-// triangles exactly, binary and ASCII; other formats are refused.
+// triangles exactly, binary and ASCII; a VTP's arrays decoded a piece at a time give
+// read_vtp's mesh or error in every encoding, for every prefix and corrupted byte; a file of no
+// mesh format is refused.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -314,15 +316,87 @@ TEST(MeshPasses, StlTemporaryFilesInAMissingDirectoryAreAnOutputError) {
   }
 }
 
-TEST(MeshPasses, OtherFormatsAreRefused) {
-  const fs::path vtp = mesh_data("vtk/sphere_ascii.vtp");
-  ASSERT_TRUE(fs::exists(vtp));
-  EXPECT_FALSE(mesh_reads_in_passes(vtp));
+// ---- VTP: the arrays decoded a piece at a time ------------------------------------------------
+
+// VTK's own files in each encoding (ascii, base64 binary with zlib and UInt32 headers, appended
+// base64 without compression, appended raw with zlib), a hand-built big-endian one whose arrays
+// are one zlib block each (Float64, Int64, Int32), saddle's own with normals and values, and a
+// mesh of many 32 KiB blocks.
+std::vector<fs::path> vtp_files(const ScratchDir& dir) {
+  std::vector<fs::path> files;
+  for (const char* name : {"sphere_ascii.vtp", "sphere_binary_zlib32.vtp", "sphere_appended_base64.vtp",
+                           "sphere_appended_raw_zlib.vtp", "one_block_be.vtp"})
+    files.push_back(mesh_data(std::string("vtk/") + name));
+  Mesh cube = cube_mesh();
+  cube.normals.assign(8, Vec3f{0, 0, 1});
+  cube.values.assign(8, 0.5f);
+  write_mesh(cube, dir / "cube.vtp");
+  write_mesh(torus_soup(200), dir / "torus.vtp");
+  files.push_back(dir / "cube.vtp");
+  files.push_back(dir / "torus.vtp");
+  return files;
+}
+
+TEST(MeshPasses, EveryVtpEncodingReadsAsReadMeshDoes) {
+  ScratchDir dir;
+  for (const fs::path& file : vtp_files(dir)) {
+    ASSERT_TRUE(fs::exists(file)) << file;
+    EXPECT_TRUE(mesh_reads_in_passes(file)) << file;
+    std::uint64_t whole_bytes = 0, pass_bytes = 0;
+    const std::string whole = read_whole(file, &whole_bytes);
+    EXPECT_TRUE(whole.starts_with("mesh")) << file << ": " << whole;
+    EXPECT_EQ(read_in_passes(file, &pass_bytes), whole) << file;
+    EXPECT_EQ(pass_bytes, whole_bytes) << file;
+  }
+  EXPECT_TRUE(read_whole(mesh_data("vtk/one_block_be.vtp")).starts_with("mesh 6000:"));
+  const MeshPassReader reader(mesh_data("vtk/one_block_be.vtp"));
+  EXPECT_EQ(reader.format(), MeshFormat::vtp);
+  EXPECT_EQ(reader.vertex_count(), 6000u);
+  EXPECT_EQ(reader.face_count(), 7009u);
+  EXPECT_EQ(MeshPassReader(dir / "cube.vtp").mesh_vertex_bytes(), 28u);
+}
+
+// Every prefix of a file and every byte corrupted: the pass reader gives read_mesh's mesh or its
+// error (code, file, problem, hint), whichever the constructor or a pass meets first.
+TEST(MeshPasses, VtpPrefixesAndCorruptionsGiveReadMeshsErrors) {
+  const ScratchDir dir(true);
+  Mesh cube = cube_mesh();
+  cube.normals.assign(8, Vec3f{0, 0, 1});
+  cube.values.assign(8, 0.5f);
+  write_mesh(cube, dir / "cube.vtp");
+  std::size_t errors = 0;
+  for (const fs::path& file : {fs::path(dir / "cube.vtp"), mesh_data("vtk/sphere_binary_zlib32.vtp"),
+                               mesh_data("vtk/sphere_appended_base64.vtp"), mesh_data("vtk/sphere_ascii.vtp")}) {
+    const std::string bytes = read_bytes(file);
+    const fs::path edited = dir / "edited.vtp";
+    auto same = [&](const std::string& content, const std::string& what) {
+      write_bytes(edited, content);
+      const std::string whole = read_whole(edited);
+      errors += whole.starts_with("error") ? 1 : 0;
+      EXPECT_EQ(read_in_passes(edited), whole) << file << " " << what;
+    };
+    for (std::size_t n = 0; n < bytes.size(); n += 7) same(bytes.substr(0, n), "cut at " + std::to_string(n));
+    for (std::size_t n = 0; n < bytes.size(); ++n) {
+      for (char c : {'\xff', '9'}) {
+        std::string corrupt = bytes;
+        corrupt[n] = c;
+        same(corrupt, "byte " + std::to_string(n) + " as " + std::to_string(static_cast<int>(c)));
+      }
+      if (HasFailure()) return;
+    }
+  }
+  EXPECT_GT(errors, 1000u);
+}
+
+TEST(MeshPasses, FilesOfNoMeshFormatAreRefused) {
+  const fs::path text = mesh_data("vtk/sphere_points.txt");
+  ASSERT_TRUE(fs::exists(text));
+  EXPECT_FALSE(mesh_reads_in_passes(text));
   EXPECT_TRUE(mesh_reads_in_passes(mesh_data("off/cube_comments.off")));
   EXPECT_FALSE(mesh_reads_in_passes(mesh_data("missing.off")));
   try {
-    const MeshPassReader reader(vtp);
-    FAIL() << "a VTP file is not read in passes";
+    const MeshPassReader reader(text);
+    FAIL() << "a text file is not a mesh";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::bad_input);
     EXPECT_EQ(e.problem(), "this mesh format is not read in passes");
