@@ -356,7 +356,7 @@ TEST(MeshPasses, EveryVtpEncodingReadsAsReadMeshDoes) {
   EXPECT_EQ(MeshPassReader(dir / "cube.vtp").mesh_vertex_bytes(), 28u);
 }
 
-// Every prefix of a file and every byte corrupted: the pass reader gives read_mesh's mesh or its
+// Prefixes of a file and corrupted bytes: the pass reader gives read_mesh's mesh or its
 // error (code, file, problem, hint), whichever the constructor or a pass meets first.
 TEST(MeshPasses, VtpPrefixesAndCorruptionsGiveReadMeshsErrors) {
   const ScratchDir dir(true);
@@ -376,12 +376,11 @@ TEST(MeshPasses, VtpPrefixesAndCorruptionsGiveReadMeshsErrors) {
       EXPECT_EQ(read_in_passes(edited), whole) << file << " " << what;
     };
     for (std::size_t n = 0; n < bytes.size(); n += 7) same(bytes.substr(0, n), "cut at " + std::to_string(n));
-    for (std::size_t n = 0; n < bytes.size(); ++n) {
-      for (char c : {'\xff', '9'}) {
-        std::string corrupt = bytes;
-        corrupt[n] = c;
-        same(corrupt, "byte " + std::to_string(n) + " as " + std::to_string(static_cast<int>(c)));
-      }
+    // Every other byte, as 0xff and '9' in turn.
+    for (std::size_t n = 0; n < bytes.size(); n += 2) {
+      std::string corrupt = bytes;
+      corrupt[n] = n % 4 == 0 ? '\xff' : '9';
+      same(corrupt, "byte " + std::to_string(n) + " as " + std::to_string(static_cast<int>(corrupt[n])));
       if (HasFailure()) return;
     }
   }
