@@ -27,7 +27,11 @@ TEST_F(CliVerifySpillFormatsMemory, OffObjStlAndVtpMeshesAreCheckedSpilledWithin
   const std::vector<std::string> volume{"g.raw", "--dims", "128", "128", "128", "--type", "uint8"};
   const std::vector<std::string> meshes{"g.off", "g.obj", "g.stl", "g.vtp"};
   for (const std::string& mesh : meshes) {
-    const CliResult made = run(concat(concat({"extract"}, volume), {"--iso", "127.5", "-o", mesh, "--memory-limit", "64M", "-q"}));
+    // VTP is written from a held mesh only (its XML gives every array's offset first).
+    const CliResult made = run(concat(concat({"extract"}, volume),
+                                      mesh.ends_with(".vtp") ? std::vector<std::string>{"--iso", "127.5", "-o", mesh, "-q"}
+                                                             : std::vector<std::string>{"--iso", "127.5", "-o", mesh,
+                                                                                        "--memory-limit", "64M", "-q"}));
     ASSERT_EQ(made.status, 0) << made.err;
   }
   auto verify = [&](const std::string& mesh, std::vector<std::string> extra) {

@@ -43,7 +43,7 @@ std::string ascii_stl_of(const std::string& stl) {
   return text + "endsolid bucky\n";
 }
 
-TEST_F(CliVerifySpillFormats, ASpilledOffObjGlbOrStlMeshGivesTheInMemoryReportAndLeavesNothing) {
+TEST_F(CliVerifySpillFormats, ASpilledOffObjGlbStlOrVtpMeshGivesTheInMemoryReportAndLeavesNothing) {
   ASSERT_EQ(run(concat({"extract", kBucky, "-o", "b.ply", "-q", "--iso", "127.5"}, kLayout)).status, 0);
   ASSERT_EQ(run(concat({"extract", kBucky, "-o", "b.stl", "-q", "--iso", "127.5"}, kLayout)).status, 0);
   write_file(path("ascii.stl"), ascii_stl_of(read_file(path("b.stl"))));
