@@ -51,17 +51,20 @@ TEST_F(CliVerifyMemory, AFailingMeshFailsAlikeUnderALimit) {
 }
 
 TEST_F(CliVerifyMemory, ATooSmallLimitIsExit4NamingAMinimumThatWorks) {
-  // A mesh held whole (a PLY, OFF or OBJ that does not fit held is spilled instead:
-  // cli_verify_spill_test, cli_verify_spill_formats_test).
+  // Every mesh format that does not fit held is spilled (an STL welded on disk first:
+  // cli_verify_spill_test, cli_verify_spill_formats_test): the minimum named is the spilled one.
   const CliResult r = verify("good.stl", {"--memory-limit", "1M", "--json", "report.json"});
   EXPECT_EQ(r.status, 4) << r.out << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
-  ASSERT_EQ(lines(r.err).size(), 1u) << r.err;
+  ASSERT_EQ(lines(r.err).size(), 2u) << r.err;
+  EXPECT_EQ(lines(r.err)[0].rfind("saddle: note: good.stl: the mesh (5648 vertices, 10970 faces) is spilled", 0), 0u)
+      << r.err;
   const std::regex message(
-      "saddle: error: good\\.stl: verifying needs about ([0-9]+M) of memory \\(volume, mesh and checks\\), over "
-      "--memory-limit 1M \\(hint: use --memory-limit ([0-9]+M) or more\\)\n");
+      "saddle: error: good\\.stl: verifying the mesh spilled to disk needs about ([0-9]+M) of memory \\(.*\\), over "
+      "the limit of 1M \\(hint: a limit of ([0-9]+M) is the least that could do; the mesh's slabs come on top\\)");
   std::smatch m;
-  ASSERT_TRUE(std::regex_match(r.err, m, message)) << r.err;
+  const std::string second = lines(r.err)[1];
+  ASSERT_TRUE(std::regex_match(second, m, message)) << r.err;
   EXPECT_EQ(m[1].str(), m[2].str());
   EXPECT_FALSE(std::filesystem::exists(path("report.json"))) << "nothing is written";
 
