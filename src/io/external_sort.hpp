@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <system_error>
@@ -89,7 +90,8 @@ class TempFile {
 // through each(). Holds at most `budget_bytes` of records (at least 4096 records): a sorter
 // whose records fit never touches the disk; otherwise each full buffer is sorted and written
 // as a run of a TempFile in `directory`, and each() merges the runs through one read buffer
-// each (the budget shared among them, 64 KiB at least).
+// each (half the budget shared among them, 64 KiB at least; more runs than that allows are
+// merged in rounds, into longer runs).
 template <class Record, class Less>
 class ExternalSorter {
   static_assert(std::is_trivially_copyable_v<Record>);
@@ -120,7 +122,28 @@ class ExternalSorter {
     }
     if (!buffer_.empty()) spill();
     release();
-    merge(visit);
+    // At most `fan_in` runs are merged at once, so that their read buffers (64 KiB at least)
+    // stay within the budget: more runs are first merged, fan_in at a time, into longer runs
+    // at the end of the file.
+    const std::size_t fan_in = std::max<std::size_t>(2, static_cast<std::size_t>(budget_ / 2 / (std::size_t{64} << 10)));
+    while (runs_.size() > fan_in) {
+      std::vector<Run> group(std::make_move_iterator(runs_.begin()),
+                             std::make_move_iterator(runs_.begin() + static_cast<std::ptrdiff_t>(fan_in)));
+      runs_.erase(runs_.begin(), runs_.begin() + static_cast<std::ptrdiff_t>(fan_in));
+      std::vector<Record> out;
+      out.reserve(std::max<std::size_t>(1, static_cast<std::size_t>(budget_ / 2 / sizeof(Record))));
+      const std::uint64_t at = file_->size();
+      merge(group, [&](const Record& record) {
+        out.push_back(record);
+        if (out.size() == out.capacity()) {
+          file_->append(out.data(), out.size() * sizeof(Record));
+          out.clear();
+        }
+      });
+      file_->append(out.data(), out.size() * sizeof(Record));
+      runs_.push_back({at, file_->size(), {}, 0});
+    }
+    merge(runs_, visit);
     runs_.clear();
     file_.reset();
     count_ = 0;
@@ -153,26 +176,28 @@ class ExternalSorter {
     run.next = 0;
     return true;
   }
+  // Merges `runs` (their records read through a buffer each, half the budget shared among
+  // them) into visit(record), in order.
   template <class Visit>
-  void merge(Visit& visit) {
+  void merge(std::vector<Run>& runs, Visit&& visit) {
     const std::size_t per_run = std::max<std::size_t>(
-        (std::size_t{64} << 10) / sizeof(Record) + 1, static_cast<std::size_t>(budget_ / sizeof(Record) / runs_.size()));
-    for (Run& run : runs_) {
+        (std::size_t{64} << 10) / sizeof(Record) + 1, static_cast<std::size_t>(budget_ / 2 / sizeof(Record) / runs.size()));
+    for (Run& run : runs) {
       run.buffer.reserve(per_run);
       refill(run);
     }
     // A binary heap of the runs by their next record (the least on top).
     std::vector<std::size_t> heap;
-    for (std::size_t i = 0; i < runs_.size(); ++i) {
-      if (!runs_[i].buffer.empty()) heap.push_back(i);
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      if (!runs[i].buffer.empty()) heap.push_back(i);
     }
     const auto greater = [&](std::size_t a, std::size_t b) {
-      return Less{}(runs_[b].buffer[runs_[b].next], runs_[a].buffer[runs_[a].next]);
+      return Less{}(runs[b].buffer[runs[b].next], runs[a].buffer[runs[a].next]);
     };
     std::make_heap(heap.begin(), heap.end(), greater);
     while (!heap.empty()) {
       std::pop_heap(heap.begin(), heap.end(), greater);
-      Run& run = runs_[heap.back()];
+      Run& run = runs[heap.back()];
       visit(run.buffer[run.next]);
       if (++run.next == run.buffer.size() && !refill(run)) {
         heap.pop_back();

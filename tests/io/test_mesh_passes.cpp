@@ -281,7 +281,8 @@ TEST(MeshPasses, StlWeldedOnDiskGivesReadStlsVerticesAndTriangles) {
   ScratchDir dir;
   const fs::path tmp = dir / "tmp";
   fs::create_directories(tmp);
-  const Mesh soup = torus_soup(200);  // 80001 triangles, 240003 corners: 59 runs of 4096
+  // 80001 triangles, 240003 corners: 59 runs of 4096, merged two at a time in rounds.
+  const Mesh soup = torus_soup(200);
   MeshWriteOptions binary;
   binary.format = MeshFormat::stl;
   write_mesh(soup, dir / "torus.stl", binary);
