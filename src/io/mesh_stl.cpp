@@ -9,6 +9,8 @@
 // STL stores every triangle's corners separately. A Mesh is indexed, so the reader welds
 // corners whose positions are bitwise identical (the exact copies a writer makes of a shared
 // vertex); nearly-equal positions stay apart, since merging them would change the geometry.
+// The pass reader (StlPasses) welds the same way on disk, by external sorts, for a mesh larger
+// than memory.
 // Telling the two encodings apart: a binary file's size is exactly 84 + 50 * count; an ASCII
 // file starts with "solid" and holds no NUL byte (some binary writers also begin their header
 // with "solid", so the word alone decides nothing).

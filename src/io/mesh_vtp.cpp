@@ -28,7 +28,10 @@
 // formats ascii, binary (base64) and appended (raw or base64), each with or without
 // vtkZLibDataCompressor, header_type UInt32 or UInt64, either byte order. Verts, Lines and
 // Strips are refused: they are not a surface saddle can check. Every count and offset from
-// the file is checked against the bytes that are there before anything is allocated.
+// the file is checked against the bytes that are there before anything is allocated. Each
+// array is decoded a piece at a time (VtpReader::ArrayBytes: base64 text or raw bytes, zlib
+// blocks inflated incrementally), which the pass reader (VtpPasses) uses to read a mesh larger
+// than memory without holding its arrays.
 #include <atomic>
 #include <bit>
 #include <cstring>
