@@ -355,6 +355,13 @@ TEST(MeshPasses, EveryVtpEncodingReadsAsReadMeshDoes) {
   EXPECT_EQ(reader.vertex_count(), 6000u);
   EXPECT_EQ(reader.face_count(), 7009u);
   EXPECT_EQ(MeshPassReader(dir / "cube.vtp").mesh_vertex_bytes(), 28u);
+  // The XML is held, with its DOM: the whole file where the arrays are inline, the few KiB
+  // before appended data otherwise.
+  const fs::path ascii = mesh_data("vtk/sphere_ascii.vtp");
+  EXPECT_GE(MeshPassReader(ascii).held_bytes(), 2 * fs::file_size(ascii));
+  EXPECT_GT(fs::file_size(dir / "torus.vtp"), 500000u);
+  EXPECT_LT(MeshPassReader(dir / "torus.vtp").held_bytes(), 8192u);
+  EXPECT_EQ(MeshPassReader(mesh_data("off/cube_comments.off")).held_bytes(), 0u);
 }
 
 // Prefixes of a file and corrupted bytes: the pass reader gives read_mesh's mesh or its
