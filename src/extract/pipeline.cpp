@@ -1372,6 +1372,7 @@ int workers_that_fit(int workers) {
 int worker_count(int requested) {
   // More workers than hardware threads gain nothing; TBB would cap them anyway (and say so
   // on stderr). The mesh does not depend on the count.
+  if (requested == 1) return 1;  // without asking TBB (its first question starts it)
   const int hw = tbb::info::default_concurrency();
   return workers_that_fit(requested > 0 ? std::min(requested, hw) : hw);
 }
@@ -1424,7 +1425,25 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
   std::optional<tbb::global_control> forced_workers;
   if (partition.slabs > 0)
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
-  ArenaLease arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
+  // One worker: the calling thread runs both passes itself, outside TBB. Its first call in a
+  // process then skips TBB's start (loading its allocator, probing the system: about 130
+  // system calls and their page faults), and no call enters an arena. The mesh is the same.
+  const int workers = partition.slabs > 0 ? partition.slabs : worker_count(options.threads);
+  const bool serial = partition.slabs <= 0 && workers == 1;
+  std::optional<ArenaLease> arena;
+  if (!serial) arena.emplace(workers);
+  auto in_workers = [&](auto&& body) {
+    if (arena)
+      arena->execute(body);
+    else
+      body();
+  };
+  auto layer_ranges = [&](std::int64_t layers, const auto& body) {
+    if (serial)
+      body(std::int64_t{0}, layers);
+    else
+      for_layer_ranges(layers, partition.slabs, body);
+  };
   WorkspaceLease lease(workspaces ? *workspaces : shared_workspaces());
   Workspace& ws = *lease;
   Mesh mesh;
@@ -1436,7 +1455,8 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
     Kernel<T> kernel(volume, iso, options, rows, carriers);
     kernel.set_layout(layout, volume);
     const std::int64_t layers = kernel.cell_layers();
-    ws.prepare(layers, arena.workers(), volume.dims[0], volume.dims[1]);
+    ws.prepare(layers, workers, volume.dims[0], volume.dims[1]);
+    auto scratch = [&]() -> WorkerScratch& { return serial ? ws.scratch[0] : local_scratch(ws); };
     std::vector<LayerCounts>& counts = ws.counts;
     std::vector<std::vector<CellRecord>>& records = ws.records;
     std::atomic<std::int64_t> done{0};
@@ -1446,10 +1466,10 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
       const std::int64_t d = done.fetch_add(1, std::memory_order_relaxed) + 1;
       return poll.poll(base + weight * static_cast<double>(d) / static_cast<double>(layers + 1));
     };
-    arena.execute([&] {
-      for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
+    in_workers([&] {
+      layer_ranges(layers, [&](std::int64_t k0, std::int64_t k1) {
         for (std::int64_t k = k0; k < k1 && !poll.stopped(); ++k) {
-          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], local_scratch(ws));
+          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], scratch());
           if (!next_layer(0.0, 0.4)) return;
         }
       });
@@ -1493,10 +1513,10 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
                   "use a machine with more memory, or crop or downsample the volume");
     }
     done = 0;
-    arena.execute([&] {
-      for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
+    in_workers([&] {
+      layer_ranges(layers, [&](std::int64_t k0, std::int64_t k1) {
         if (poll.stopped()) return;
-        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, local_scratch(ws),
+        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch(),
                          [&] { return next_layer(0.4, 0.6); });
       });
     });
