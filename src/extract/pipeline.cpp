@@ -468,6 +468,41 @@ class Kernel {
     return m;
   }
 
+  // Whether long spans take their bit rows straight from the samples (float_bits) instead of
+  // colour bytes packed by pack_bits: contiguous float rows where SSE2 is there.
+  bool direct_bits() const {
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) return sx_ == 1;
+#endif
+    return false;
+  }
+#if defined(__SSE2__)
+  // pack_bits(colour_row(...)) for a contiguous float row, without the bytes: bit i of
+  // words[i / 64] = black(row[i]) for every sample i < i1 of the words that hold samples
+  // [i0, i1), sixteen samples a compare-and-pack at a time (the same comparison as black()).
+  void float_bits(const T* row, std::uint64_t* words, std::int64_t i0, std::int64_t i1) const {
+    const __m128 t = _mm_set1_ps(black_.flo);
+    for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
+      const std::int64_t lo = 64 * w, n = std::min<std::int64_t>(64, i1 - lo);
+      const float* r = row + lo;
+      std::uint64_t m = 0;
+      std::int64_t q = 0;
+      for (; q + 16 <= n; q += 16) {
+        const __m128i a = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q), t));
+        const __m128i b = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 4), t));
+        const __m128i c = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 8), t));
+        const __m128i d = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 12), t));
+        const __m128i bytes = _mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d));
+        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_epi8(bytes))) << q;
+      }
+      for (; q + 4 <= n; q += 4)
+        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(r + q), t)))) << q;
+      for (; q < n; ++q) m |= std::uint64_t{r[q] >= black_.flo} << q;
+      words[w] = m;
+    }
+  }
+#endif
+
   // A span [i0, i1) of at most kShortSpanCells cells (the octree's cell rows leave spans of a
   // brick or two, where the byte loops of colour_row and pack_bits cost more than their
   // cells): the four sample rows' colours as bit masks, the cells with corners of both colours
@@ -520,6 +555,7 @@ class Kernel {
     std::uint8_t* s3 = masks + 3 * (nx_ + 8);
     const accel::BrickSpan* prev_first = nullptr;
     const accel::BrickSpan* prev_last = nullptr;
+    const bool direct = direct_bits();
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
       const accel::BrickSpan* first = rows_.first(j, k);
       const accel::BrickSpan* last = rows_.last(j, k);
@@ -546,16 +582,29 @@ class Kernel {
           short_span(r00, r10, r01, r11, s0, s1, s2, s3, reuse, i0, i1, j, f);
           continue;
         }
-        if (!reuse) {
-          colour_row(r00, b0, i0, i1 + 1);
-          colour_row(r01, b2, i0, i1 + 1);
-          pack_bits(b0, m0, i0, i1 + 1);
-          pack_bits(b2, m2, i0, i1 + 1);
+        if (direct) {
+#if defined(__SSE2__)
+          if constexpr (std::is_same_v<T, float>) {
+            if (!reuse) {
+              float_bits(r00, m0, i0, i1 + 1);
+              float_bits(r01, m2, i0, i1 + 1);
+            }
+            float_bits(r10, m1, i0, i1 + 1);
+            float_bits(r11, m3, i0, i1 + 1);
+          }
+#endif
+        } else {
+          if (!reuse) {
+            colour_row(r00, b0, i0, i1 + 1);
+            colour_row(r01, b2, i0, i1 + 1);
+            pack_bits(b0, m0, i0, i1 + 1);
+            pack_bits(b2, m2, i0, i1 + 1);
+          }
+          colour_row(r10, b1, i0, i1 + 1);
+          colour_row(r11, b3, i0, i1 + 1);
+          pack_bits(b1, m1, i0, i1 + 1);
+          pack_bits(b3, m3, i0, i1 + 1);
         }
-        colour_row(r10, b1, i0, i1 + 1);
-        colour_row(r11, b3, i0, i1 + 1);
-        pack_bits(b1, m1, i0, i1 + 1);
-        pack_bits(b3, m3, i0, i1 + 1);
         for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
           // Corner bits of cells 64w .. 64w + 63: the samples at i (x) and at i + 1 (y).
           const std::uint64_t x0 = m0[w], x1 = m1[w], x2 = m2[w], x3 = m3[w];
@@ -567,10 +616,19 @@ class Kernel {
           if (64 * w < i0) crossed &= ~std::uint64_t{0} << (i0 - 64 * w);
           if (64 * w + 64 > i1) crossed &= ~(~std::uint64_t{0} << (i1 - 64 * w));
           while (crossed) {
-            const std::int64_t i = 64 * w + std::countr_zero(crossed);
+            const int d = std::countr_zero(crossed);
+            const std::int64_t i = 64 * w + d;
             crossed &= crossed - 1;
-            f(i, j, static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
-                                          b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7));
+            if (!direct) {
+              f(i, j, static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
+                                            b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7));
+            } else if (d < 63) {
+              // The same colouring from the bit rows: corners i and i + 1 are bits d and d + 1.
+              f(i, j, static_cast<unsigned>((x0 >> d & 3) | (x1 >> d & 3) << 2 | (x2 >> d & 3) << 4 | (x3 >> d & 3) << 6));
+            } else {
+              f(i, j, static_cast<unsigned>(x0 >> 63 | (y0 >> 63) << 1 | (x1 >> 63) << 2 | (y1 >> 63) << 3 |
+                                            (x2 >> 63) << 4 | (y2 >> 63) << 5 | (x3 >> 63) << 6 | (y3 >> 63) << 7));
+            }
           }
         }
       }
