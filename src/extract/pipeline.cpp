@@ -283,6 +283,7 @@ class Kernel {
     stride_[0] = sx_;
     stride_[1] = sy_;
     stride_[2] = sz_;
+    plain_corner_ = !carriers_ && axis_frame_ && !opt_.normals;
   }
 
   std::int64_t cell_layers() const { return nz_ - 1; }
@@ -800,6 +801,44 @@ class Kernel {
     return owned;
   }
 
+  // write_edge_vertex<false> for the edges of a cell's corner 0 (`bits`, the cell away from the
+  // upper faces) when plain_corner_ holds (no normals, no carriers, an axis-aligned frame): the
+  // same arithmetic and bits, with the axis a template argument (the edge's coordinates in
+  // registers instead of an indexed array), the corner's sample, its fixed coordinates and the
+  // members read once per cell. Returns `next`.
+  [[gnu::always_inline]] std::uint64_t write_plain_corner(std::int64_t i, std::int64_t j, std::int64_t k, unsigned bits,
+                                                          const T* p, std::uint64_t next, std::uint32_t* out,
+                                                          Mesh& mesh) const {
+    const std::int64_t st[3] = {sx_, sy_, sz_};
+    const std::uint64_t vout0 = vout0_;
+    const double t = t_;
+    Vec3f* const positions = mesh.positions.data();
+    float* const values = opt_.values ? mesh.values.data() : nullptr;
+    const double c[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
+    const double off[3] = {frame_.offset[0], frame_.offset[1], frame_.offset[2]};
+    const double sc[3] = {frame_.scale[0], frame_.scale[1], frame_.scale[2]};
+    // world()'s coordinates of the corner: an edge vertex differs from them on its own axis only.
+    const Vec3f corner = {static_cast<float>(off[0] + c[0] * sc[0]), static_cast<float>(off[1] + c[1] * sc[1]),
+                          static_cast<float>(off[2] + c[2] * sc[2])};
+    const double f0 = static_cast<double>(p[0]);
+    auto edge = [&]<int A>(std::integral_constant<int, A>) {
+      if (!(bits & edge_bit(4 * A))) return;
+      const auto id = static_cast<std::uint32_t>(next++);
+      out[A] = id;
+      const double f1 = static_cast<double>(p[st[A]]);
+      const double s = std::clamp((t - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+      const std::size_t at = id - vout0;
+      Vec3f q = corner;
+      q[A] = static_cast<float>(off[A] + (c[A] + s) * sc[A]);
+      positions[at] = q;
+      if (values) values[at] = static_cast<float>(f0 + s * (f1 - f0));
+    };
+    edge(std::integral_constant<int, 0>{});
+    edge(std::integral_constant<int, 1>{});
+    edge(std::integral_constant<int, 2>{});
+    return next;
+  }
+
   // Numbers the crossed edges owned by the crossed cells of layer k, from `base`, into point
   // layers k (`ids`) and k+1 (`ids_above`, used by the last cell layer only); writes the
   // vertices into `mesh` when given (the layer's owner), in extract_array_order's layout when
@@ -838,6 +877,12 @@ class Kernel {
           }
         }
 #endif
+        if constexpr (!kArray) {
+          if (plain_corner_) {
+            next = write_plain_corner(i, j, k, bits, p, next, layer[0] + slot0, *mesh);
+            continue;
+          }
+        }
         std::array<double, 3> g0{};
         if (opt_.normals) g0 = inner ? inner_gradient(p) : gradient(i, j, k);
         std::uint32_t* out = layer[0] + slot0;
@@ -1168,6 +1213,7 @@ class Kernel {
   bool axis_frame_ = false;
   bool unit_scale_ = false;  // spacing 1 on every axis (normal_from skips dividing by it)
   bool identity_inverse_ = false;  // frame_.inverse is the identity (normal_from skips the product)
+  bool plain_corner_ = false;  // write_plain_corner writes the corners of number_layer_as<false>
   std::int64_t stride_[3];   // sx_, sy_, sz_ by axis
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
