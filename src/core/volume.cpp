@@ -12,6 +12,10 @@
 #include <new>
 #include <type_traits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "saddle/error.hpp"
 #include "saddle/progress.hpp"
 #include "core/dispatch.hpp"
@@ -285,7 +289,23 @@ void scan_finite(const VolumeView& v, std::string_view context, ProgressPoll* po
           if (poll && ++blocks % 64 == 0 && !poll->poll(poll->in_stage())) return false;
           Bits bad = 0;
           if (stride == 1) {
-            for (std::int64_t i = b; i < e; ++i) {
+            std::int64_t i = b;
+#if defined(__SSE2__)
+            if constexpr (sizeof(T) == 4) {
+              // The same test, sixteen samples per step: four words at a time, the flags ORed.
+              const __m128i mag = _mm_set1_epi32(magnitude), big = _mm_set1_epi32(largest);
+              __m128i any = _mm_setzero_si128();
+              for (; i + 16 <= e; i += 16) {
+                const auto* q = reinterpret_cast<const __m128i*>(p + i);
+                const __m128i x0 = _mm_and_si128(_mm_loadu_si128(q), mag), x1 = _mm_and_si128(_mm_loadu_si128(q + 1), mag);
+                const __m128i x2 = _mm_and_si128(_mm_loadu_si128(q + 2), mag), x3 = _mm_and_si128(_mm_loadu_si128(q + 3), mag);
+                any = _mm_or_si128(any, _mm_or_si128(_mm_or_si128(_mm_cmpgt_epi32(x0, big), _mm_cmpgt_epi32(x1, big)),
+                                                     _mm_or_si128(_mm_cmpgt_epi32(x2, big), _mm_cmpgt_epi32(x3, big))));
+              }
+              bad |= static_cast<Bits>(_mm_movemask_epi8(any) != 0);
+            }
+#endif
+            for (; i < e; ++i) {
               Bits x;
               std::memcpy(&x, p + i, sizeof x);
               bad |= static_cast<Bits>((x & magnitude) > largest);
