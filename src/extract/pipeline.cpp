@@ -620,16 +620,18 @@ class Kernel {
             const int d = std::countr_zero(crossed);
             const std::int64_t i = 64 * w + d;
             crossed &= crossed - 1;
+            unsigned c;
             if (!direct) {
-              f(i, j, static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
-                                            b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7));
+              c = static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
+                                        b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
             } else if (d < 63) {
               // The same colouring from the bit rows: corners i and i + 1 are bits d and d + 1.
-              f(i, j, static_cast<unsigned>((x0 >> d & 3) | (x1 >> d & 3) << 2 | (x2 >> d & 3) << 4 | (x3 >> d & 3) << 6));
+              c = static_cast<unsigned>((x0 >> d & 3) | (x1 >> d & 3) << 2 | (x2 >> d & 3) << 4 | (x3 >> d & 3) << 6);
             } else {
-              f(i, j, static_cast<unsigned>(x0 >> 63 | (y0 >> 63) << 1 | (x1 >> 63) << 2 | (y1 >> 63) << 3 |
-                                            (x2 >> 63) << 4 | (y2 >> 63) << 5 | (x3 >> 63) << 6 | (y3 >> 63) << 7));
+              c = static_cast<unsigned>(x0 >> 63 | (y0 >> 63) << 1 | (x1 >> 63) << 2 | (y1 >> 63) << 3 |
+                                        (x2 >> 63) << 4 | (y2 >> 63) << 5 | (x3 >> 63) << 6 | (y3 >> 63) << 7);
             }
+            f(i, j, c);  // one call site: the counting lambda is inlined once here
           }
         }
       }
