@@ -283,6 +283,7 @@ class Kernel {
     stride_[0] = sx_;
     stride_[1] = sy_;
     stride_[2] = sz_;
+    plain_corner_ = !carriers_ && axis_frame_ && !opt_.normals;
   }
 
   std::int64_t cell_layers() const { return nz_ - 1; }
@@ -468,6 +469,41 @@ class Kernel {
     return m;
   }
 
+  // Whether long spans take their bit rows straight from the samples (float_bits) instead of
+  // colour bytes packed by pack_bits: contiguous float rows where SSE2 is there.
+  bool direct_bits() const {
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, float>) return sx_ == 1;
+#endif
+    return false;
+  }
+#if defined(__SSE2__)
+  // pack_bits(colour_row(...)) for a contiguous float row, without the bytes: bit i of
+  // words[i / 64] = black(row[i]) for every sample i < i1 of the words that hold samples
+  // [i0, i1), sixteen samples a compare-and-pack at a time (the same comparison as black()).
+  void float_bits(const T* row, std::uint64_t* words, std::int64_t i0, std::int64_t i1) const {
+    const __m128 t = _mm_set1_ps(black_.flo);
+    for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
+      const std::int64_t lo = 64 * w, n = std::min<std::int64_t>(64, i1 - lo);
+      const float* r = row + lo;
+      std::uint64_t m = 0;
+      std::int64_t q = 0;
+      for (; q + 16 <= n; q += 16) {
+        const __m128i a = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q), t));
+        const __m128i b = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 4), t));
+        const __m128i c = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 8), t));
+        const __m128i d = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 12), t));
+        const __m128i bytes = _mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d));
+        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_epi8(bytes))) << q;
+      }
+      for (; q + 4 <= n; q += 4)
+        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(r + q), t)))) << q;
+      for (; q < n; ++q) m |= std::uint64_t{r[q] >= black_.flo} << q;
+      words[w] = m;
+    }
+  }
+#endif
+
   // A span [i0, i1) of at most kShortSpanCells cells (the octree's cell rows leave spans of a
   // brick or two, where the byte loops of colour_row and pack_bits cost more than their
   // cells): the four sample rows' colours as bit masks, the cells with corners of both colours
@@ -520,6 +556,7 @@ class Kernel {
     std::uint8_t* s3 = masks + 3 * (nx_ + 8);
     const accel::BrickSpan* prev_first = nullptr;
     const accel::BrickSpan* prev_last = nullptr;
+    const bool direct = direct_bits();
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
       const accel::BrickSpan* first = rows_.first(j, k);
       const accel::BrickSpan* last = rows_.last(j, k);
@@ -546,16 +583,29 @@ class Kernel {
           short_span(r00, r10, r01, r11, s0, s1, s2, s3, reuse, i0, i1, j, f);
           continue;
         }
-        if (!reuse) {
-          colour_row(r00, b0, i0, i1 + 1);
-          colour_row(r01, b2, i0, i1 + 1);
-          pack_bits(b0, m0, i0, i1 + 1);
-          pack_bits(b2, m2, i0, i1 + 1);
+        if (direct) {
+#if defined(__SSE2__)
+          if constexpr (std::is_same_v<T, float>) {
+            if (!reuse) {
+              float_bits(r00, m0, i0, i1 + 1);
+              float_bits(r01, m2, i0, i1 + 1);
+            }
+            float_bits(r10, m1, i0, i1 + 1);
+            float_bits(r11, m3, i0, i1 + 1);
+          }
+#endif
+        } else {
+          if (!reuse) {
+            colour_row(r00, b0, i0, i1 + 1);
+            colour_row(r01, b2, i0, i1 + 1);
+            pack_bits(b0, m0, i0, i1 + 1);
+            pack_bits(b2, m2, i0, i1 + 1);
+          }
+          colour_row(r10, b1, i0, i1 + 1);
+          colour_row(r11, b3, i0, i1 + 1);
+          pack_bits(b1, m1, i0, i1 + 1);
+          pack_bits(b3, m3, i0, i1 + 1);
         }
-        colour_row(r10, b1, i0, i1 + 1);
-        colour_row(r11, b3, i0, i1 + 1);
-        pack_bits(b1, m1, i0, i1 + 1);
-        pack_bits(b3, m3, i0, i1 + 1);
         for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
           // Corner bits of cells 64w .. 64w + 63: the samples at i (x) and at i + 1 (y).
           const std::uint64_t x0 = m0[w], x1 = m1[w], x2 = m2[w], x3 = m3[w];
@@ -567,10 +617,21 @@ class Kernel {
           if (64 * w < i0) crossed &= ~std::uint64_t{0} << (i0 - 64 * w);
           if (64 * w + 64 > i1) crossed &= ~(~std::uint64_t{0} << (i1 - 64 * w));
           while (crossed) {
-            const std::int64_t i = 64 * w + std::countr_zero(crossed);
+            const int d = std::countr_zero(crossed);
+            const std::int64_t i = 64 * w + d;
             crossed &= crossed - 1;
-            f(i, j, static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
-                                          b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7));
+            unsigned c;
+            if (!direct) {
+              c = static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
+                                        b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
+            } else if (d < 63) {
+              // The same colouring from the bit rows: corners i and i + 1 are bits d and d + 1.
+              c = static_cast<unsigned>((x0 >> d & 3) | (x1 >> d & 3) << 2 | (x2 >> d & 3) << 4 | (x3 >> d & 3) << 6);
+            } else {
+              c = static_cast<unsigned>(x0 >> 63 | (y0 >> 63) << 1 | (x1 >> 63) << 2 | (y1 >> 63) << 3 |
+                                        (x2 >> 63) << 4 | (y2 >> 63) << 5 | (x3 >> 63) << 6 | (y3 >> 63) << 7);
+            }
+            f(i, j, c);  // one call site: the counting lambda is inlined once here
           }
         }
       }
@@ -742,6 +803,44 @@ class Kernel {
     return owned;
   }
 
+  // write_edge_vertex<false> for the edges of a cell's corner 0 (`bits`, the cell away from the
+  // upper faces) when plain_corner_ holds (no normals, no carriers, an axis-aligned frame): the
+  // same arithmetic and bits, with the axis a template argument (the edge's coordinates in
+  // registers instead of an indexed array), the corner's sample, its fixed coordinates and the
+  // members read once per cell. Returns `next`.
+  [[gnu::always_inline]] std::uint64_t write_plain_corner(std::int64_t i, std::int64_t j, std::int64_t k, unsigned bits,
+                                                          const T* p, std::uint64_t next, std::uint32_t* out,
+                                                          Mesh& mesh) const {
+    const std::int64_t st[3] = {sx_, sy_, sz_};
+    const std::uint64_t vout0 = vout0_;
+    const double t = t_;
+    Vec3f* const positions = mesh.positions.data();
+    float* const values = opt_.values ? mesh.values.data() : nullptr;
+    const double c[3] = {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)};
+    const double off[3] = {frame_.offset[0], frame_.offset[1], frame_.offset[2]};
+    const double sc[3] = {frame_.scale[0], frame_.scale[1], frame_.scale[2]};
+    // world()'s coordinates of the corner: an edge vertex differs from them on its own axis only.
+    const Vec3f corner = {static_cast<float>(off[0] + c[0] * sc[0]), static_cast<float>(off[1] + c[1] * sc[1]),
+                          static_cast<float>(off[2] + c[2] * sc[2])};
+    const double f0 = static_cast<double>(p[0]);
+    auto edge = [&]<int A>(std::integral_constant<int, A>) {
+      if (!(bits & edge_bit(4 * A))) return;
+      const auto id = static_cast<std::uint32_t>(next++);
+      out[A] = id;
+      const double f1 = static_cast<double>(p[st[A]]);
+      const double s = std::clamp((t - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+      const std::size_t at = id - vout0;
+      Vec3f q = corner;
+      q[A] = static_cast<float>(off[A] + (c[A] + s) * sc[A]);
+      positions[at] = q;
+      if (values) values[at] = static_cast<float>(f0 + s * (f1 - f0));
+    };
+    edge(std::integral_constant<int, 0>{});
+    edge(std::integral_constant<int, 1>{});
+    edge(std::integral_constant<int, 2>{});
+    return next;
+  }
+
   // Numbers the crossed edges owned by the crossed cells of layer k, from `base`, into point
   // layers k (`ids`) and k+1 (`ids_above`, used by the last cell layer only); writes the
   // vertices into `mesh` when given (the layer's owner), in extract_array_order's layout when
@@ -806,6 +905,12 @@ class Kernel {
           }
         }
 #endif
+        if constexpr (!kArray) {
+          if (plain_corner_) {
+            next = write_plain_corner(i, j, k, bits, p, next, layer[0] + slot0, *mesh);
+            continue;
+          }
+        }
         std::array<double, 3> g0{};
         if (opt_.normals) g0 = inner ? inner_gradient(p) : gradient(i, j, k);
         std::uint32_t* out = layer[0] + slot0;
@@ -1150,6 +1255,7 @@ class Kernel {
   bool axis_frame_ = false;
   bool unit_scale_ = false;  // spacing 1 on every axis (normal_from skips dividing by it)
   bool identity_inverse_ = false;  // frame_.inverse is the identity (normal_from skips the product)
+  bool plain_corner_ = false;  // write_plain_corner writes the corners of number_layer_as<false>
   std::int64_t stride_[3];   // sx_, sy_, sz_ by axis
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
@@ -1412,6 +1518,7 @@ int workers_that_fit(int workers) {
 int worker_count(int requested) {
   // More workers than hardware threads gain nothing; TBB would cap them anyway (and say so
   // on stderr). The mesh does not depend on the count.
+  if (requested == 1) return 1;  // without asking TBB (its first question starts it)
   const int hw = tbb::info::default_concurrency();
   return workers_that_fit(requested > 0 ? std::min(requested, hw) : hw);
 }
@@ -1464,7 +1571,25 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
   std::optional<tbb::global_control> forced_workers;
   if (partition.slabs > 0)
     forced_workers.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(partition.slabs));
-  ArenaLease arena(partition.slabs > 0 ? partition.slabs : worker_count(options.threads));
+  // One worker: the calling thread runs both passes itself, outside TBB. Its first call in a
+  // process then skips TBB's start (loading its allocator, probing the system: about 130
+  // system calls and their page faults), and no call enters an arena. The mesh is the same.
+  const int workers = partition.slabs > 0 ? partition.slabs : worker_count(options.threads);
+  const bool serial = partition.slabs <= 0 && workers == 1;
+  std::optional<ArenaLease> arena;
+  if (!serial) arena.emplace(workers);
+  auto in_workers = [&](auto&& body) {
+    if (arena)
+      arena->execute(body);
+    else
+      body();
+  };
+  auto layer_ranges = [&](std::int64_t layers, const auto& body) {
+    if (serial)
+      body(std::int64_t{0}, layers);
+    else
+      for_layer_ranges(layers, partition.slabs, body);
+  };
   WorkspaceLease lease(workspaces ? *workspaces : shared_workspaces());
   Workspace& ws = *lease;
   Mesh mesh;
@@ -1476,7 +1601,8 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
     Kernel<T> kernel(volume, iso, options, rows, carriers);
     kernel.set_layout(layout, volume);
     const std::int64_t layers = kernel.cell_layers();
-    ws.prepare(layers, arena.workers(), volume.dims[0], volume.dims[1]);
+    ws.prepare(layers, workers, volume.dims[0], volume.dims[1]);
+    auto scratch = [&]() -> WorkerScratch& { return serial ? ws.scratch[0] : local_scratch(ws); };
     std::vector<LayerCounts>& counts = ws.counts;
     std::vector<std::vector<CellRecord>>& records = ws.records;
     std::atomic<std::int64_t> done{0};
@@ -1486,10 +1612,10 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
       const std::int64_t d = done.fetch_add(1, std::memory_order_relaxed) + 1;
       return poll.poll(base + weight * static_cast<double>(d) / static_cast<double>(layers + 1));
     };
-    arena.execute([&] {
-      for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
+    in_workers([&] {
+      layer_ranges(layers, [&](std::int64_t k0, std::int64_t k1) {
         for (std::int64_t k = k0; k < k1 && !poll.stopped(); ++k) {
-          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], local_scratch(ws));
+          kernel.count_layer(k, counts[static_cast<std::size_t>(k)], records[static_cast<std::size_t>(k)], scratch());
           if (!next_layer(0.0, 0.4)) return;
         }
       });
@@ -1533,10 +1659,10 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
                   "use a machine with more memory, or crop or downsample the volume");
     }
     done = 0;
-    arena.execute([&] {
-      for_layer_ranges(layers, partition.slabs, [&](std::int64_t k0, std::int64_t k1) {
+    in_workers([&] {
+      layer_ranges(layers, [&](std::int64_t k0, std::int64_t k1) {
         if (poll.stopped()) return;
-        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, local_scratch(ws),
+        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch(),
                          [&] { return next_layer(0.4, 0.6); });
       });
     });
