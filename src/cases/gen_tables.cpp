@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < t.pool.size(); ++i) std::fprintf(f, "%s%u,", i % 24 ? "" : "\n  ", t.pool[i]);
   std::fprintf(f, "\n};\nconstexpr std::uint16_t kMasks[%zu] = {", t.masks.size() + 1);
   for (std::size_t i = 0; i < t.masks.size(); ++i) std::fprintf(f, "%s%u,", i % 16 ? "" : "\n  ", t.masks[i]);
+  std::fprintf(f, "0};\nconstexpr std::uint16_t kApart[%zu] = {", t.apart.size() + 1);
+  for (std::size_t i = 0; i < t.apart.size(); ++i) std::fprintf(f, "%s%u,", i % 16 ? "" : "\n  ", t.apart[i]);
   std::fprintf(f, "0};\nconstexpr std::uint32_t kMc[256] = {");
   for (std::size_t i = 0; i < 256; ++i) std::fprintf(f, "%s%uu,", i % 12 ? "" : "\n  ", t.mc[i]);
   std::fprintf(f, "\n};\nconstexpr std::uint32_t kGreedy[256] = {");

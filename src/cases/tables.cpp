@@ -9,7 +9,7 @@ namespace {
 }  // namespace
 
 const Tables& Tables::get() {
-  static const Tables tables(kInfo, kEntries, sizeof(kEntries) / sizeof(kEntries[0]), kPool, kMasks, kMc, kGreedy,
+  static const Tables tables(kInfo, kEntries, sizeof(kEntries) / sizeof(kEntries[0]), kPool, kMasks, kApart, kMc, kGreedy,
                              kFallbacks);
   return tables;
 }

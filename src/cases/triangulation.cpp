@@ -336,6 +336,57 @@ Analysis analyse(unsigned black_mask, unsigned face_join_black, unsigned interio
   return r;
 }
 
+bool edge_triangles_apart(const std::array<std::uint8_t, 3>& a, const std::array<std::uint8_t, 3>& b) {
+  // The vertices of a and b other than a common one (at most one), and the common one.
+  std::uint8_t only_a[3], only_b[3];
+  int na = 0, nb = 0, common = -1, shared = 0;
+  for (const std::uint8_t v : a) {
+    if (v >= cube::kEdges) return false;
+    if (v == b[0] || v == b[1] || v == b[2]) {
+      common = v;
+      ++shared;
+    } else {
+      only_a[na++] = v;
+    }
+  }
+  for (const std::uint8_t v : b) {
+    if (v >= cube::kEdges) return false;
+    if (v != a[0] && v != a[1] && v != a[2]) only_b[nb++] = v;
+  }
+  if (shared > 1 || na + shared != 3 || nb + shared != 3) return false;  // a common edge, or a repeated id
+  // n . x, in units of 1/M (M = kEdgeMarginInverse), of the vertex on edge e at parameter
+  // u in [1/M, 1 - 1/M]: M n . c0 + u M n_axis, so its range is M n . c0 plus the range of
+  // {1, M - 1} n_axis.
+  constexpr int M = kEdgeMarginInverse;
+  struct Range {
+    int lo, hi;
+  };
+  auto range = [](int e, const int* n) {
+    const auto c0 = cube::corner_position(cube::edge_corners(e)[0]);
+    const int base = M * (n[0] * c0[0] + n[1] * c0[1] + n[2] * c0[2]);
+    const int m = n[cube::edge_axis(e)];
+    return Range{base + std::min(m, (M - 1) * m), base + std::max(m, (M - 1) * m)};
+  };
+  for (int n0 = -1; n0 <= 1; ++n0)
+    for (int n1 = -1; n1 <= 1; ++n1)
+      for (int n2 = -1; n2 <= 1; ++n2) {
+        const int n[3] = {n0, n1, n2};
+        if (n0 == 0 && n1 == 0 && n2 == 0) continue;  // n and -n both tried: each order below
+        int a_lo = std::numeric_limits<int>::max(), b_hi = std::numeric_limits<int>::min();
+        for (int k = 0; k < na; ++k) a_lo = std::min(a_lo, range(only_a[k], n).lo);
+        for (int k = 0; k < nb; ++k) b_hi = std::max(b_hi, range(only_b[k], n).hi);
+        if (common < 0) {
+          // Every vertex of b below every vertex of a, by at least one unit.
+          if (b_hi < a_lo) return true;
+        } else {
+          // a's other vertices above the common one and b's below it, by a unit each.
+          const Range c = range(common, n);
+          if (c.hi < a_lo && b_hi < c.lo) return true;
+        }
+      }
+  return false;
+}
+
 Analysis analyse_entry(unsigned black_mask, unsigned face_join_black, unsigned interior, bool triangulate) {
   Analysis a = analyse(black_mask, face_join_black, interior, triangulate);
   for (unsigned fallback : {interior & 3u, interior & 12u, 0u}) {
@@ -374,6 +425,12 @@ TableData generate_tables() {
                                                      [](const std::vector<int>& comp) { return comp.size() > 1; })));
     masks_.insert(masks_.end(), a.interior.begin(), a.interior.end());
     for (const auto& tri : a.triangles) pool_.insert(pool_.end(), tri.begin(), tri.end());
+    for (std::size_t n = 0; n < a.triangles.size(); ++n) {
+      std::uint16_t apart = 0;
+      for (std::size_t m = n + 1; m < a.triangles.size() && m < 16; ++m)
+        if (edge_triangles_apart(a.triangles[n], a.triangles[m])) apart = static_cast<std::uint16_t>(apart | (1u << m));
+      t.apart.push_back(apart);
+    }
     entries_.push_back(e);
   };
   for (unsigned c = 0; c < 256; ++c) {

@@ -655,7 +655,12 @@ class Kernel {
         grouped |= fan;
       }
     }
-    if (topology::intersecting_pairs(g.positions.data(), tris, grouped ? group : nullptr, e.count, 1) == 0) return false;
+    // Pairs the tables prove apart for every edge position, where this volume's rounding keeps
+    // their margin (static_apart_), are not tested.
+    static_assert(kEdgeClamp * cases::kEdgeMarginInverse == 1.0, "the tables' apart pairs assume this clamp");
+    const std::uint16_t* apart = static_apart_ ? tables_.apart(e) : nullptr;
+    if (topology::intersecting_pairs(g.positions.data(), tris, grouped ? group : nullptr, apart, e.count, 1) == 0)
+      return false;
     const cases::CaseInfo& ci = tables_.info(c);
     unsigned faces = 0;
     for (int f = 0; f < 6; ++f)
@@ -1122,6 +1127,14 @@ class Kernel {
   std::optional<array_values::Spreads<T>> spreads_;  // with layout_: scikit-image's values
   std::int64_t z0_ = 0;           // point layer at data_ (run_slabs; 0 in memory)
   std::uint64_t vout0_ = 0, tout0_ = 0;  // first vertex and triangle the mesh arrays hold
+  // reembed may skip the pairs the tables prove apart (cases::Tables::apart): world() is
+  // offset + x * scale rounded to float, and that rounding keeps their index-space margin
+  // (topology::apart_margin_holds). Frames with a rotation are always tested.
+  bool static_apart_ = [this] {
+    constexpr std::array<double, 9> identity{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const std::int64_t extent[3] = {nx_, ny_, nz_};
+    return frame_.rotation == identity && topology::apart_margin_holds(frame_.offset.data(), frame_.scale.data(), extent);
+  }();
 };
 
 }  // namespace

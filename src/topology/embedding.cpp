@@ -337,6 +337,11 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std
 
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
                                std::size_t count, std::size_t limit) {
+  return intersecting_pairs(positions, tris, group, nullptr, count, limit);
+}
+
+std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
+                               const std::uint16_t* apart, std::size_t count, std::size_t limit) {
   std::size_t pairs = 0;
   constexpr std::size_t kFiltered = 64;
   if (count > kFiltered) {
@@ -357,14 +362,33 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, con
     }
     return filters[i];
   };
-  for (std::size_t i = 0; i < count; ++i)
+  for (std::size_t i = 0; i < count; ++i) {
+    const std::uint32_t skip = apart ? apart[i] : 0u;
     for (std::size_t j = i + 1; j < count; ++j) {
+      if (j < 16 && ((skip >> j) & 1u)) continue;
       if (group && group[i] != 0 && group[i] == group[j]) continue;
       if (!boxes_overlap(filters[i].box, filters[j].box)) continue;
       if (certainly_apart(positions, tris[i], filter(i), tris[j], filter(j))) continue;
       if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     }
+  }
   return pairs;
+}
+
+bool apart_margin_holds(const double* offset, const double* scale, const std::int64_t* extent) {
+  // Per axis, the written coordinate float(o + x s) differs from the exact o + x s by at most
+  // 2^-23 (|o| + |s| X) + 2^-140 for x in [0, X]: the double product and sum err by 2^-53 of
+  // their magnitudes each, the conversion to float by 2^-24 of its result (2^-150 below the
+  // normal range). In index units that is that bound divided by |s|; a direction with
+  // coefficients in {-1, 0, 1} adds at most the three. The test keeps a factor 2 to the
+  // half-gap 1/512, so the rounding of this sum itself cannot matter.
+  double along = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double o = std::abs(offset[a]), s = std::abs(scale[a]), x = static_cast<double>(extent[a]);
+    if (!std::isfinite(o) || !std::isfinite(s) || !(s > 0.0) || !(x >= 0.0)) return false;
+    along += (0x1p-23 * (o + s * x) + 0x1p-140) / s;
+  }
+  return along <= 1.0 / 1024.0;
 }
 
 }  // namespace saddle::topology

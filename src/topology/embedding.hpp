@@ -86,4 +86,19 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
                                std::size_t count, std::size_t limit);
 
+// The same where, besides, bit j of `apart[i]` (j > i, j < 16; `apart` may be null) says that
+// triangles i and j are known apart (cases::Tables::apart under apart_margin_holds): such
+// pairs are not tested either. The count is intersecting_pairs' whenever that is true.
+std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
+                               const std::uint16_t* apart, std::size_t count, std::size_t limit);
+
+// True when float rounding of the positions float(offset[a] + x[a] * scale[a]) (computed in
+// double, as the extractor's axis-aligned frames compute them), for index coordinates x[a] in
+// [0, extent[a]], moves no point by 1/1024 or more of index units along any direction with
+// coefficients in {-1, 0, 1}: then two sets of vertices that such a direction separates by
+// 1/256 in index space (cases::edge_triangles_apart) stay strictly on the two sides of one
+// plane in the mesh's frame, and their triangles are apart (docs/algorithms.md, "Embedding").
+// False for a zero, infinite or NaN scale or offset.
+bool apart_margin_holds(const double* offset, const double* scale, const std::int64_t* extent);
+
 }  // namespace saddle::topology

@@ -36,6 +36,7 @@ TEST(CaseTables, CompiledTablesEqualTheGeneratedOnes) {
     ASSERT_EQ(a.check, b.check) << i;
     for (unsigned k = 0; k < 3u * a.count; ++k) ASSERT_EQ(t.triangles(a)[k], fresh.pool[3 * b.first + k]) << i;
     for (unsigned k = 0; k < a.interior_count; ++k) ASSERT_EQ(t.interior(a)[k], fresh.masks[b.interior_first + k]) << i;
+    for (unsigned k = 0; k < a.count; ++k) ASSERT_EQ(t.apart(a)[k], fresh.apart[b.first + k]) << i;
   }
 }
 
