@@ -262,28 +262,40 @@ bool certainly_apart(const Vec3f* pos, const LocalTri& a, const TriangleFilter& 
   return sides_miss(a, side_a, b, fb.mask) && sides_miss(b, side_b, a, fa.mask);
 }
 
-bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t n) {
+namespace {
+
+// fan_certainly_embedded (closed) and open_fan_certainly_embedded: `n` triangles, and for an
+// open fan n + 1 loop vertices v[0..n] and n wedges (v[k], v[k+1]); for a closed one n of each,
+// the last wedge (v[n-1], v[0]).
+bool fan_certified(const Vec3f* pos, const LocalTri* tris, std::size_t n, bool closed) {
   constexpr std::size_t kMaxFan = 32;
-  if (n < 3 || n > kMaxFan) return false;
+  if (n < (closed ? 3u : 1u) || n > kMaxFan) return false;
   // The shape: triangle k = (c, v[k+1], v[k]), the v distinct and other than c.
   const std::uint8_t c = tris[0][0];
-  std::uint8_t v[kMaxFan];
+  std::uint8_t v[kMaxFan + 1];
   if (c >= 64) return false;
   std::uint64_t seen = std::uint64_t{1} << c;
   for (std::size_t k = 0; k < n; ++k) {
     const LocalTri& t = tris[k];
-    if (t[0] != c || t[1] != tris[(k + 1) % n][2] || t[2] >= 64) return false;
+    const bool chained = closed ? t[1] == tris[(k + 1) % n][2] : (k + 1 == n || t[1] == tris[k + 1][2]);
+    if (t[0] != c || !chained || t[2] >= 64) return false;
     const std::uint64_t bit = std::uint64_t{1} << t[2];
     if (seen & bit) return false;
     seen |= bit;
     v[k] = t[2];
   }
+  const std::size_t loop = closed ? n : n + 1;  // loop vertices
+  if (!closed) {
+    const std::uint8_t last = tris[n - 1][1];
+    if (last >= 64 || (seen & (std::uint64_t{1} << last))) return false;
+    v[n] = last;
+  }
   // Project along the fan's normal (the sum of its wedges' cross products, as computed: any
   // direction is sound, this one is the likeliest to certify). Each wedge's cross product is
   // kept with its terms' magnitudes for the wedge's own test below.
   const Vec3f& pc = pos[c];
-  double d[kMaxFan][3];
-  for (std::size_t k = 0; k < n; ++k)
+  double d[kMaxFan + 1][3];
+  for (std::size_t k = 0; k < loop; ++k)
     for (std::size_t a = 0; a < 3; ++a) d[k][a] = double(pos[v[k]][a]) - pc[a];
   double cross[kMaxFan][3], magnitude[kMaxFan][3];
   double normal[3] = {0, 0, 0};
@@ -298,7 +310,7 @@ bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t 
     pm[2] = std::abs(xy) + std::abs(yx);
   };
   for (std::size_t k = 0; k < n; ++k) {
-    minors(d[k], d[(k + 1) % n], cross[k], magnitude[k]);
+    minors(d[k], d[(k + 1) % loop], cross[k], magnitude[k]);
     for (std::size_t a = 0; a < 3; ++a) normal[a] += cross[k][a];
   }
   // Orientation of (c, p, q) seen along the normal: the sign of normal . ((p - c) x (q - c)),
@@ -324,11 +336,24 @@ bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t 
   // lie in a closed wedge k in [1, n - 2], and wedges 1 and n - 2 cannot hold it (v[0] is on the
   // wrong side of their spoke to v[1], v[n-1], by wedges 0 and n - 1). Wedge k holds it iff
   // orient(c, v[k], v[0]) and orient(c, v[0], v[k+1]) are both of `turn`'s sign or zero.
-  for (std::size_t k = 2; k + 2 < n; ++k) {
+  // Open: the angles add up to less than 2 pi unless the direction of v[0] lies in a closed
+  // wedge k in [2, n - 1] (wedges 0 and 1 end before 2 pi, each angle being below pi).
+  const std::size_t end = closed ? n - 2 : n;
+  for (std::size_t k = 2; k < end; ++k) {
     const bool outside = turn_of(k, 0) == -turn || turn_of(0, k + 1) == -turn;
     if (!outside) return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t n) {
+  return fan_certified(pos, tris, n, true);
+}
+
+bool open_fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t n) {
+  return fan_certified(pos, tris, n, false);
 }
 
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std::size_t count, std::size_t limit) {

@@ -75,6 +75,14 @@ bool certainly_apart(const Vec3f* positions, const LocalTri& a, const TriangleFi
 // "Embedding").
 bool fan_certainly_embedded(const Vec3f* positions, const LocalTri* tris, std::size_t n);
 
+// The same for an open fan around an apex c, as the tables fan a disc from one of its vertices:
+// triangle k = (c, v[k+1], v[k]) for k < n, n >= 1, over n + 1 distinct loop vertices v (ids
+// below 64, other than c). The certificate: every wedge (c, v[k], v[k+1]) turns the same way
+// seen along the fan's normal, as above, and their angles add up to less than 2 pi (the
+// direction of v[0] certainly in none of the closed wedges 2 .. n-1), so the projected wedges
+// have disjoint interiors and meet only in the spoke two consecutive ones share, or in c.
+bool open_fan_certainly_embedded(const Vec3f* positions, const LocalTri* tris, std::size_t n);
+
 // Number of intersecting pairs among `count` triangles over `positions`, stopping once
 // `limit` pairs are found.
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std::size_t count,

@@ -4,7 +4,9 @@
 // (a loop of edge vertices around an interior vertex), random ones in a cell, lattice points
 // (coplanar and collinear corners), fans far from the origin (coarse float positions), flat fans
 // nudged by a few ulps, and loops that wind around the centre more than once. intersecting_pairs
-// with the certified fans grouped must count what the exact test of every pair counts.
+// with the certified fans grouped must count what the exact test of every pair counts. The same
+// for open fans (open_fan_certainly_embedded: a disc fanned from one of its vertices), with
+// spirals that turn more than once and flat ones that close up exactly.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -167,6 +169,116 @@ TEST(FanCertificate, GroupedPairsCountWhatTheExactTestOfEveryPairCounts) {
     const std::size_t exact = exact_pairs(p, t);
     ASSERT_EQ(intersecting_pairs(p.data(), t.data(), group.data(), t.size(), ~std::size_t{0}), exact) << trial;
     ASSERT_EQ(intersecting_pairs(p.data(), t.data(), group.data(), t.size(), 1), std::min<std::size_t>(exact, 1));
+    with_crossings += exact > 0;
+  }
+  EXPECT_GT(grouped, 1500);
+  EXPECT_GT(with_crossings, 100);
+}
+
+// Triangle k = (c, v[k+1], v[k]) for k < n over loop ids 0..n: the shape of an open fan, the
+// apex c = kCentre standing for the disc's vertex the tables fan from.
+std::vector<LocalTri> open_fan(std::size_t n) {
+  std::vector<LocalTri> t(n);
+  for (std::size_t k = 0; k < n; ++k)
+    t[k] = {kCentre, static_cast<std::uint8_t>(k + 1), static_cast<std::uint8_t>(k)};
+  return t;
+}
+
+TEST(OpenFanCertificate, CertifiesOnlyFansWithoutAnIntersectingPair) {
+  // The positions of the closed fans' trials over n + 1 loop vertices: kind 0 then spans less
+  // than a full turn, kind 5 two or three turns (a spiral, folded onto itself when flat).
+  std::mt19937 rng(1415);
+  std::uniform_int_distribution<int> size(1, 11);
+  long certified[6] = {0, 0, 0, 0, 0, 0}, tried[6] = {0, 0, 0, 0, 0, 0}, crossing[6] = {0, 0, 0, 0, 0, 0};
+  for (int trial = 0; trial < 12000; ++trial) {
+    const int kind = trial % 6;
+    const auto n = static_cast<std::size_t>(size(rng));
+    const auto p = positions(rng, kind, n + 1);
+    const auto t = open_fan(n);
+    ++tried[kind];
+    const std::size_t exact = exact_pairs(p, t);
+    crossing[kind] += exact > 0;
+    if (!open_fan_certainly_embedded(p.data(), t.data(), n)) continue;
+    ++certified[kind];
+    ASSERT_EQ(exact, 0u) << "kind " << kind << " n " << n << " trial " << trial;
+  }
+  EXPECT_GT(certified[0], tried[0] * 9 / 10);
+  EXPECT_GT(certified[3], tried[3] / 2);
+  EXPECT_GT(certified[4], tried[4] / 2);
+  EXPECT_GT(certified[1], 0);
+  // The trials hold fans that do cross, which a wrong certificate would pass.
+  EXPECT_GT(crossing[5], tried[5] / 10);
+  EXPECT_GT(crossing[1], tried[1] / 10);
+}
+
+TEST(OpenFanCertificate, NeverCertifiesAFlatFanOfAFullTurnOrMore) {
+  // Flat open fans whose wedges (each under pi) add up to 2 pi exactly — the last spoke on the
+  // first one's ray, farther out, so the first and last triangles overlap along it — or more.
+  for (const auto& [n, total] : std::vector<std::pair<std::size_t, double>>{{3, 1.0}, {4, 1.0}, {5, 1.0}, {3, 1.2}, {6, 1.7}, {9, 2.5}}) {
+    std::vector<Vec3f> p(kCentre + 1, Vec3f{0, 0, 0});
+    for (std::size_t k = 0; k <= n; ++k) {
+      const double a = 2 * std::numbers::pi * total * double(k) / double(n);
+      const double r = 1.0 + 0.5 * double(k) / double(n);
+      // Exact multiples of a quarter turn where they fall on one (the closing ray of total 1).
+      const double c = std::fmod(total * double(k) / double(n), 1.0) == 0.0 ? 1.0 : std::cos(a);
+      const double s = std::fmod(total * double(k) / double(n), 1.0) == 0.0 ? 0.0 : std::sin(a);
+      p[k] = {static_cast<float>(r * c), static_cast<float>(r * s), 0.0f};
+    }
+    const auto t = open_fan(n);
+    ASSERT_GT(exact_pairs(p, t), 0u) << n << " " << total;
+    EXPECT_FALSE(open_fan_certainly_embedded(p.data(), t.data(), n)) << n << " " << total;
+  }
+}
+
+TEST(OpenFanCertificate, TakesOnlyTheShapeOfAnOpenFan) {
+  std::mt19937 rng(8);
+  const std::size_t n = 4;
+  std::vector<Vec3f> p;
+  do p = positions(rng, 0, n + 1);
+  while (!open_fan_certainly_embedded(p.data(), open_fan(n).data(), n));
+  auto t = open_fan(n);
+  t[2][0] = 3;  // a triangle not on the apex
+  EXPECT_FALSE(open_fan_certainly_embedded(p.data(), t.data(), n));
+  t = open_fan(n);
+  t[1][1] = 4;  // the chain broken
+  EXPECT_FALSE(open_fan_certainly_embedded(p.data(), t.data(), n));
+  t = open_fan(n);
+  t[3] = {kCentre, 0, 3};  // the last vertex is the first: a closed fan, not an open one
+  EXPECT_FALSE(open_fan_certainly_embedded(p.data(), t.data(), n));
+  t = open_fan(n);
+  t[3] = {kCentre, kCentre, 3};  // the apex as a loop vertex
+  EXPECT_FALSE(open_fan_certainly_embedded(p.data(), t.data(), n));
+  EXPECT_FALSE(open_fan_certainly_embedded(p.data(), t.data(), 0));
+  p[kCentre] = p[2];  // collapsed: the apex on a loop vertex
+  EXPECT_FALSE(open_fan_certainly_embedded(p.data(), open_fan(n).data(), n));
+}
+
+TEST(OpenFanCertificate, GroupedPairsCountWhatTheExactTestOfEveryPairCounts) {
+  std::mt19937 rng(2025);
+  std::uniform_int_distribution<int> size(1, 8), extra(0, 8), id(0, 15);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  long grouped = 0, with_crossings = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    const auto n = static_cast<std::size_t>(size(rng));
+    auto p = positions(rng, trial % 5 == 1 ? 1 : trial % 5 == 2 ? 5 : 0, n + 1);
+    p.resize(16);
+    for (std::size_t k = n + 1; k < 16; ++k)
+      if (k != kCentre) p[k] = {unit(rng), unit(rng), unit(rng)};
+    std::vector<LocalTri> t = open_fan(n);
+    for (int e = extra(rng); e > 0; --e) {
+      LocalTri x{};
+      do
+        for (auto& v : x) v = static_cast<std::uint8_t>(id(rng));
+      while (x[0] == x[1] || x[1] == x[2] || x[0] == x[2]);
+      t.push_back(x);
+    }
+    std::vector<std::uint8_t> group(t.size(), 0);
+    if (open_fan_certainly_embedded(p.data(), t.data(), n)) {
+      std::fill(group.begin(), group.begin() + static_cast<std::ptrdiff_t>(n), std::uint8_t{1});
+      ++grouped;
+    }
+    const std::size_t exact = exact_pairs(p, t);
+    ASSERT_EQ(intersecting_pairs(p.data(), t.data(), group.data(), t.size(), ~std::size_t{0}), exact) << trial;
     with_crossings += exact > 0;
   }
   EXPECT_GT(grouped, 1500);
