@@ -5,6 +5,7 @@
 #include <CGAL/intersections.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace saddle::topology {
@@ -375,11 +376,45 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, con
         if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     return pairs;
   }
+  // The pairs to test, as masks: per triangle i, the later triangles j that are neither in its
+  // certified group nor known apart from it. Often none are left, or few triangles have any.
+  std::uint64_t need[kFiltered];
+  {
+    std::uint8_t ids[kFiltered];
+    std::uint64_t members[kFiltered];
+    std::size_t slot[kFiltered], groups = 0;
+    if (group)
+      for (std::size_t i = 0; i < count; ++i) {
+        if (group[i] == 0) continue;
+        std::size_t k = 0;
+        while (k < groups && ids[k] != group[i]) ++k;
+        if (k == groups) {
+          ids[groups] = group[i];
+          members[groups++] = 0;
+        }
+        members[k] |= std::uint64_t{1} << i;
+        slot[i] = k;
+      }
+    const std::uint64_t all = count == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << count) - 1;
+    for (std::size_t i = 0; i < count; ++i) {
+      std::uint64_t later = all & ~((std::uint64_t{2} << i) - 1);
+      if (group && group[i] != 0) later &= ~members[slot[i]];
+      if (apart) later &= ~std::uint64_t{apart[i]};  // bits 0..15 only
+      need[i] = later;
+    }
+  }
+  std::uint64_t involved = 0;
+  for (std::size_t i = 0; i < count; ++i)
+    if (need[i]) involved |= need[i] | std::uint64_t{1} << i;
+  if (involved == 0) return 0;
   // Boxes first; a triangle's plane only once one of its pairs gets past the boxes (many
-  // never do, or sit in a certified group).
+  // never do).
   TriangleFilter filters[kFiltered];
   std::uint64_t planes = 0;  // bit i: filters[i] complete
-  for (std::size_t i = 0; i < count; ++i) filters[i].box = box_of(positions[tris[i][0]], positions[tris[i][1]], positions[tris[i][2]]);
+  for (std::uint64_t m = involved; m; m &= m - 1) {
+    const auto i = static_cast<std::size_t>(std::countr_zero(m));
+    filters[i].box = box_of(positions[tris[i][0]], positions[tris[i][1]], positions[tris[i][2]]);
+  }
   auto filter = [&](std::size_t i) -> const TriangleFilter& {
     if (!((planes >> i) & 1u)) {
       filters[i] = triangle_filter(positions, tris[i]);
@@ -387,16 +422,13 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, con
     }
     return filters[i];
   };
-  for (std::size_t i = 0; i < count; ++i) {
-    const std::uint32_t skip = apart ? apart[i] : 0u;
-    for (std::size_t j = i + 1; j < count; ++j) {
-      if (j < 16 && ((skip >> j) & 1u)) continue;
-      if (group && group[i] != 0 && group[i] == group[j]) continue;
+  for (std::size_t i = 0; i < count; ++i)
+    for (std::uint64_t m = need[i]; m; m &= m - 1) {
+      const auto j = static_cast<std::size_t>(std::countr_zero(m));
       if (!boxes_overlap(filters[i].box, filters[j].box)) continue;
       if (certainly_apart(positions, tris[i], filter(i), tris[j], filter(j))) continue;
       if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     }
-  }
   return pairs;
 }
 
