@@ -640,9 +640,8 @@ class Kernel {
     const std::uint8_t* t = tables_.triangles(e);
     for (unsigned n = 0; n < e.count; ++n, t += 3) tris[n] = {t[0], t[1], t[2]};
     // A centre vertex's fan (a run of triangles that start with it), or a disc's open fan from
-    // one of its vertices (three triangles or more: with two, their one pair is cheaper to test),
-    // certified embedded at these positions needs no pair test within it
-    // (topology::fan_certainly_embedded, open_fan_certainly_embedded).
+    // one of its vertices (two triangles or more), certified embedded at these positions needs
+    // no pair test within it (topology::fan_certainly_embedded, open_fan_certainly_embedded).
     std::uint8_t group[topology::kMaxCellTriangles];
     bool grouped = false;
     {
@@ -652,7 +651,7 @@ class Kernel {
         for (b = a + 1; b < e.count && tris[b][0] == centre; ++b) {
         }
         const bool fan = centre >= cases::kInterior ? topology::fan_certainly_embedded(g.positions.data(), tris + a, b - a)
-                         : b - a >= 3            ? topology::open_fan_certainly_embedded(g.positions.data(), tris + a, b - a)
+                         : b - a >= 2            ? topology::open_fan_certainly_embedded(g.positions.data(), tris + a, b - a)
                                                  : false;
         std::fill(group + a, group + b, fan ? next_group : std::uint8_t{0});
         next_group = static_cast<std::uint8_t>(next_group + fan);
