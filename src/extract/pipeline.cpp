@@ -700,23 +700,31 @@ class Kernel {
     topology::LocalTri tris[topology::kMaxCellTriangles];
     const std::uint8_t* t = tables_.triangles(e);
     for (unsigned n = 0; n < e.count; ++n, t += 3) tris[n] = {t[0], t[1], t[2]};
-    // A centre vertex's fan (a run of triangles that start with it) certified embedded at these
-    // positions needs no pair test within it (topology::fan_certainly_embedded).
+    // A centre vertex's fan (a run of triangles that start with it), or a disc's open fan from
+    // one of its vertices (two triangles or more), certified embedded at these positions needs
+    // no pair test within it (topology::fan_certainly_embedded, open_fan_certainly_embedded).
     std::uint8_t group[topology::kMaxCellTriangles];
     bool grouped = false;
-    if (e.interior_count) {
+    {
       std::uint8_t next_group = 1;
       for (unsigned a = 0, b; a < e.count; a = b) {
         const std::uint8_t centre = tris[a][0];
         for (b = a + 1; b < e.count && tris[b][0] == centre; ++b) {
         }
-        const bool fan = centre >= cases::kInterior && topology::fan_certainly_embedded(g.positions.data(), tris + a, b - a);
+        const bool fan = centre >= cases::kInterior ? topology::fan_certainly_embedded(g.positions.data(), tris + a, b - a)
+                         : b - a >= 2            ? topology::open_fan_certainly_embedded(g.positions.data(), tris + a, b - a)
+                                                 : false;
         std::fill(group + a, group + b, fan ? next_group : std::uint8_t{0});
         next_group = static_cast<std::uint8_t>(next_group + fan);
         grouped |= fan;
       }
     }
-    if (topology::intersecting_pairs(g.positions.data(), tris, grouped ? group : nullptr, e.count, 1) == 0) return false;
+    // Pairs the tables prove apart for every edge position, where this volume's rounding keeps
+    // their margin (static_apart_), are not tested.
+    static_assert(kEdgeClamp * cases::kEdgeMarginInverse == 1.0, "the tables' apart pairs assume this clamp");
+    const std::uint16_t* apart = static_apart_ ? tables_.apart(e) : nullptr;
+    if (topology::intersecting_pairs(g.positions.data(), tris, grouped ? group : nullptr, apart, e.count, 1) == 0)
+      return false;
     const cases::CaseInfo& ci = tables_.info(c);
     unsigned faces = 0;
     for (int f = 0; f < 6; ++f)
@@ -1268,6 +1276,14 @@ class Kernel {
   std::optional<array_values::Spreads<T>> spreads_;  // with layout_: scikit-image's values
   std::int64_t z0_ = 0;           // point layer at data_ (run_slabs; 0 in memory)
   std::uint64_t vout0_ = 0, tout0_ = 0;  // first vertex and triangle the mesh arrays hold
+  // reembed may skip the pairs the tables prove apart (cases::Tables::apart): world() is
+  // offset + x * scale rounded to float, and that rounding keeps their index-space margin
+  // (topology::apart_margin_holds). Frames with a rotation are always tested.
+  bool static_apart_ = [this] {
+    constexpr std::array<double, 9> identity{1, 0, 0, 0, 1, 0, 0, 0, 1};
+    const std::int64_t extent[3] = {nx_, ny_, nz_};
+    return frame_.rotation == identity && topology::apart_margin_holds(frame_.offset.data(), frame_.scale.data(), extent);
+  }();
 };
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <CGAL/intersections.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace saddle::topology {
@@ -262,28 +263,40 @@ bool certainly_apart(const Vec3f* pos, const LocalTri& a, const TriangleFilter& 
   return sides_miss(a, side_a, b, fb.mask) && sides_miss(b, side_b, a, fa.mask);
 }
 
-bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t n) {
+namespace {
+
+// fan_certainly_embedded (closed) and open_fan_certainly_embedded: `n` triangles, and for an
+// open fan n + 1 loop vertices v[0..n] and n wedges (v[k], v[k+1]); for a closed one n of each,
+// the last wedge (v[n-1], v[0]).
+bool fan_certified(const Vec3f* pos, const LocalTri* tris, std::size_t n, bool closed) {
   constexpr std::size_t kMaxFan = 32;
-  if (n < 3 || n > kMaxFan) return false;
+  if (n < (closed ? 3u : 1u) || n > kMaxFan) return false;
   // The shape: triangle k = (c, v[k+1], v[k]), the v distinct and other than c.
   const std::uint8_t c = tris[0][0];
-  std::uint8_t v[kMaxFan];
+  std::uint8_t v[kMaxFan + 1];
   if (c >= 64) return false;
   std::uint64_t seen = std::uint64_t{1} << c;
   for (std::size_t k = 0; k < n; ++k) {
     const LocalTri& t = tris[k];
-    if (t[0] != c || t[1] != tris[(k + 1) % n][2] || t[2] >= 64) return false;
+    const bool chained = closed ? t[1] == tris[(k + 1) % n][2] : (k + 1 == n || t[1] == tris[k + 1][2]);
+    if (t[0] != c || !chained || t[2] >= 64) return false;
     const std::uint64_t bit = std::uint64_t{1} << t[2];
     if (seen & bit) return false;
     seen |= bit;
     v[k] = t[2];
   }
+  const std::size_t loop = closed ? n : n + 1;  // loop vertices
+  if (!closed) {
+    const std::uint8_t last = tris[n - 1][1];
+    if (last >= 64 || (seen & (std::uint64_t{1} << last))) return false;
+    v[n] = last;
+  }
   // Project along the fan's normal (the sum of its wedges' cross products, as computed: any
   // direction is sound, this one is the likeliest to certify). Each wedge's cross product is
   // kept with its terms' magnitudes for the wedge's own test below.
   const Vec3f& pc = pos[c];
-  double d[kMaxFan][3];
-  for (std::size_t k = 0; k < n; ++k)
+  double d[kMaxFan + 1][3];
+  for (std::size_t k = 0; k < loop; ++k)
     for (std::size_t a = 0; a < 3; ++a) d[k][a] = double(pos[v[k]][a]) - pc[a];
   double cross[kMaxFan][3], magnitude[kMaxFan][3];
   double normal[3] = {0, 0, 0};
@@ -298,7 +311,7 @@ bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t 
     pm[2] = std::abs(xy) + std::abs(yx);
   };
   for (std::size_t k = 0; k < n; ++k) {
-    minors(d[k], d[(k + 1) % n], cross[k], magnitude[k]);
+    minors(d[k], d[(k + 1) % loop], cross[k], magnitude[k]);
     for (std::size_t a = 0; a < 3; ++a) normal[a] += cross[k][a];
   }
   // Orientation of (c, p, q) seen along the normal: the sign of normal . ((p - c) x (q - c)),
@@ -324,11 +337,24 @@ bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t 
   // lie in a closed wedge k in [1, n - 2], and wedges 1 and n - 2 cannot hold it (v[0] is on the
   // wrong side of their spoke to v[1], v[n-1], by wedges 0 and n - 1). Wedge k holds it iff
   // orient(c, v[k], v[0]) and orient(c, v[0], v[k+1]) are both of `turn`'s sign or zero.
-  for (std::size_t k = 2; k + 2 < n; ++k) {
+  // Open: the angles add up to less than 2 pi unless the direction of v[0] lies in a closed
+  // wedge k in [2, n - 1] (wedges 0 and 1 end before 2 pi, each angle being below pi).
+  const std::size_t end = closed ? n - 2 : n;
+  for (std::size_t k = 2; k < end; ++k) {
     const bool outside = turn_of(k, 0) == -turn || turn_of(0, k + 1) == -turn;
     if (!outside) return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t n) {
+  return fan_certified(pos, tris, n, true);
+}
+
+bool open_fan_certainly_embedded(const Vec3f* pos, const LocalTri* tris, std::size_t n) {
+  return fan_certified(pos, tris, n, false);
 }
 
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std::size_t count, std::size_t limit) {
@@ -337,6 +363,11 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std
 
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
                                std::size_t count, std::size_t limit) {
+  return intersecting_pairs(positions, tris, group, nullptr, count, limit);
+}
+
+std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
+                               const std::uint16_t* apart, std::size_t count, std::size_t limit) {
   std::size_t pairs = 0;
   constexpr std::size_t kFiltered = 64;
   if (count > kFiltered) {
@@ -345,11 +376,45 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, con
         if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     return pairs;
   }
+  // The pairs to test, as masks: per triangle i, the later triangles j that are neither in its
+  // certified group nor known apart from it. Often none are left, or few triangles have any.
+  std::uint64_t need[kFiltered];
+  {
+    std::uint8_t ids[kFiltered];
+    std::uint64_t members[kFiltered];
+    std::size_t slot[kFiltered], groups = 0;
+    if (group)
+      for (std::size_t i = 0; i < count; ++i) {
+        if (group[i] == 0) continue;
+        std::size_t k = 0;
+        while (k < groups && ids[k] != group[i]) ++k;
+        if (k == groups) {
+          ids[groups] = group[i];
+          members[groups++] = 0;
+        }
+        members[k] |= std::uint64_t{1} << i;
+        slot[i] = k;
+      }
+    const std::uint64_t all = count == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << count) - 1;
+    for (std::size_t i = 0; i < count; ++i) {
+      std::uint64_t later = all & ~((std::uint64_t{2} << i) - 1);
+      if (group && group[i] != 0) later &= ~members[slot[i]];
+      if (apart) later &= ~std::uint64_t{apart[i]};  // bits 0..15 only
+      need[i] = later;
+    }
+  }
+  std::uint64_t involved = 0;
+  for (std::size_t i = 0; i < count; ++i)
+    if (need[i]) involved |= need[i] | std::uint64_t{1} << i;
+  if (involved == 0) return 0;
   // Boxes first; a triangle's plane only once one of its pairs gets past the boxes (many
-  // never do, or sit in a certified group).
+  // never do).
   TriangleFilter filters[kFiltered];
   std::uint64_t planes = 0;  // bit i: filters[i] complete
-  for (std::size_t i = 0; i < count; ++i) filters[i].box = box_of(positions[tris[i][0]], positions[tris[i][1]], positions[tris[i][2]]);
+  for (std::uint64_t m = involved; m; m &= m - 1) {
+    const auto i = static_cast<std::size_t>(std::countr_zero(m));
+    filters[i].box = box_of(positions[tris[i][0]], positions[tris[i][1]], positions[tris[i][2]]);
+  }
   auto filter = [&](std::size_t i) -> const TriangleFilter& {
     if (!((planes >> i) & 1u)) {
       filters[i] = triangle_filter(positions, tris[i]);
@@ -358,13 +423,29 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, con
     return filters[i];
   };
   for (std::size_t i = 0; i < count; ++i)
-    for (std::size_t j = i + 1; j < count; ++j) {
-      if (group && group[i] != 0 && group[i] == group[j]) continue;
+    for (std::uint64_t m = need[i]; m; m &= m - 1) {
+      const auto j = static_cast<std::size_t>(std::countr_zero(m));
       if (!boxes_overlap(filters[i].box, filters[j].box)) continue;
       if (certainly_apart(positions, tris[i], filter(i), tris[j], filter(j))) continue;
       if (intersect(positions, tris[i], tris[j]) && ++pairs >= limit) return pairs;
     }
   return pairs;
+}
+
+bool apart_margin_holds(const double* offset, const double* scale, const std::int64_t* extent) {
+  // Per axis, the written coordinate float(o + x s) differs from the exact o + x s by at most
+  // 2^-23 (|o| + |s| X) + 2^-140 for x in [0, X]: the double product and sum err by 2^-53 of
+  // their magnitudes each, the conversion to float by 2^-24 of its result (2^-150 below the
+  // normal range). In index units that is that bound divided by |s|; a direction with
+  // coefficients in {-1, 0, 1} adds at most the three. The test keeps a factor 2 to the
+  // half-gap 1/512, so the rounding of this sum itself cannot matter.
+  double along = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double o = std::abs(offset[a]), s = std::abs(scale[a]), x = static_cast<double>(extent[a]);
+    if (!std::isfinite(o) || !std::isfinite(s) || !(s > 0.0) || !(x >= 0.0)) return false;
+    along += (0x1p-23 * (o + s * x) + 0x1p-140) / s;
+  }
+  return along <= 1.0 / 1024.0;
 }
 
 }  // namespace saddle::topology

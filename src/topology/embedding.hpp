@@ -75,6 +75,14 @@ bool certainly_apart(const Vec3f* positions, const LocalTri& a, const TriangleFi
 // "Embedding").
 bool fan_certainly_embedded(const Vec3f* positions, const LocalTri* tris, std::size_t n);
 
+// The same for an open fan around an apex c, as the tables fan a disc from one of its vertices:
+// triangle k = (c, v[k+1], v[k]) for k < n, n >= 1, over n + 1 distinct loop vertices v (ids
+// below 64, other than c). The certificate: every wedge (c, v[k], v[k+1]) turns the same way
+// seen along the fan's normal, as above, and their angles add up to less than 2 pi (the
+// direction of v[0] certainly in none of the closed wedges 2 .. n-1), so the projected wedges
+// have disjoint interiors and meet only in the spoke two consecutive ones share, or in c.
+bool open_fan_certainly_embedded(const Vec3f* positions, const LocalTri* tris, std::size_t n);
+
 // Number of intersecting pairs among `count` triangles over `positions`, stopping once
 // `limit` pairs are found.
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std::size_t count,
@@ -85,5 +93,20 @@ std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, std
 // tested. The count is intersecting_pairs' whenever every group is certified.
 std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
                                std::size_t count, std::size_t limit);
+
+// The same where, besides, bit j of `apart[i]` (j > i, j < 16; `apart` may be null) says that
+// triangles i and j are known apart (cases::Tables::apart under apart_margin_holds): such
+// pairs are not tested either. The count is intersecting_pairs' whenever that is true.
+std::size_t intersecting_pairs(const Vec3f* positions, const LocalTri* tris, const std::uint8_t* group,
+                               const std::uint16_t* apart, std::size_t count, std::size_t limit);
+
+// True when float rounding of the positions float(offset[a] + x[a] * scale[a]) (computed in
+// double, as the extractor's axis-aligned frames compute them), for index coordinates x[a] in
+// [0, extent[a]], moves no point by 1/1024 or more of index units along any direction with
+// coefficients in {-1, 0, 1}: then two sets of vertices that such a direction separates by
+// 1/256 in index space (cases::edge_triangles_apart) stay strictly on the two sides of one
+// plane in the mesh's frame, and their triangles are apart (docs/algorithms.md, "Embedding").
+// False for a zero, infinite or NaN scale or offset.
+bool apart_margin_holds(const double* offset, const double* scale, const std::int64_t* extent);
 
 }  // namespace saddle::topology
