@@ -62,8 +62,9 @@ class AtomicFile {
   AtomicFile& operator=(const AtomicFile&) = delete;
 
   // Appends bytes. Small writes are gathered in an internal buffer (1 MiB); large ones go to
-  // the file directly, so writers that prepare big chunks pay no extra copy. Throws
-  // Error(output) on any write failure (full disk, file size limit, I/O error).
+  // the file directly. Every write call is made from a small buffer the thread reuses (256 KiB,
+  // atomic_file.cpp says why), into which the bytes are copied first. Throws Error(output) on
+  // any write failure (full disk, file size limit, I/O error).
   void write(const void* data, std::size_t size);
   void write(std::string_view text) { write(text.data(), text.size()); }
 

@@ -223,6 +223,38 @@ TEST(AtomicWrite, LargeAndSmallWritesKeepTheirOrder) {
   EXPECT_EQ(read_bytes(dir / "mix.bin"), expected);
 }
 
+// Every write call goes through a 256 KiB buffer of the calling thread (atomic_file.cpp):
+// writes of any length, appended or at offsets, from two threads at once into two files, give
+// exactly their bytes.
+TEST(AtomicWrite, WritesLongerThanTheBounceBufferKeepEveryByte) {
+  ScratchDir dir;
+  const auto pattern = [](std::size_t n, unsigned seed) {
+    std::string s(n, '\0');
+    for (std::size_t i = 0; i < n; ++i) s[i] = static_cast<char>((i * 2654435761u + seed) >> 13);
+    return s;
+  };
+  const auto write_one = [&](const fs::path& path, unsigned seed, std::string& expected) {
+    io::write_file_atomically(path, [&](io::AtomicFile& out) {
+      const std::string head = pattern((5 << 20) + 4097, seed);
+      out.write(head);  // appended, 20 pieces and a short one
+      const std::string placed = pattern((1 << 18) * 3 + 1, seed + 1);
+      out.write_at(placed.data(), placed.size(), 1000);  // over the head, at an unaligned offset
+      const std::string tail = pattern(777, seed + 2);
+      out.write(tail);
+      expected = head;
+      expected.replace(1000, placed.size(), placed);
+      expected += tail;
+      EXPECT_EQ(out.bytes_written(), head.size() + placed.size() + tail.size());
+    });
+  };
+  std::string a, b;
+  std::thread other([&] { write_one(dir / "b.bin", 7, b); });
+  write_one(dir / "a.bin", 3, a);
+  other.join();
+  EXPECT_EQ(read_bytes(dir / "a.bin"), a);
+  EXPECT_EQ(read_bytes(dir / "b.bin"), b);
+}
+
 TEST(AtomicWrite, SymbolicLinkIsFollowedAndKept) {
   ScratchDir dir;
   fs::create_directory(dir / "real");
