@@ -687,8 +687,9 @@ namespace saddle::io {
 // ---- writer -------------------------------------------------------------------------------
 
 // Binary records are encoded a batch at a time into the output buffer; when a vertex record
-// is the position alone, the positions go to the file straight from the mesh's memory (no
-// copy at all), in slices so that the progress observer still moves.
+// is the position alone, the positions go to the file from the mesh's memory without being
+// encoded (AtomicFile copies them through its small write buffer), in slices so that the
+// progress observer still moves.
 void write_ply_binary_body(const Mesh& mesh, OutputBuffer& out) {
   const encode::PlyLayout layout = encode::PlyLayout::of(mesh);
   const std::size_t vertices = mesh.vertex_count();
