@@ -691,11 +691,16 @@ class Kernel {
       g.edge_local[edge][static_cast<std::size_t>(slot.axis)] += u;
     }
     const std::uint16_t* masks = tables_.interior(e);
+    // The table's interior vertices must keep topology::kInteriorSeparation from each other;
+    // where two do not, the cell is re-triangulated as if its triangles crossed.
+    double interior_at[cases::kMaxInterior][3];
+    bool separated = true;
     for (unsigned n = 0; n < e.interior_count; ++n) {
-      double p[3];
+      double* p = interior_at[n];
       interior_point(s, masks[n], p);
       g.positions[cases::kInterior + n] =
           world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
+      for (unsigned m = 0; m < n; ++m) separated &= topology::interior_separated(p, interior_at[m]);
     }
     topology::LocalTri tris[topology::kMaxCellTriangles];
     const std::uint8_t* t = tables_.triangles(e);
@@ -723,7 +728,7 @@ class Kernel {
     // their margin (static_apart_), are not tested.
     static_assert(kEdgeClamp * cases::kEdgeMarginInverse == 1.0, "the tables' apart pairs assume this clamp");
     const std::uint16_t* apart = static_apart_ ? tables_.apart(e) : nullptr;
-    if (topology::intersecting_pairs(g.positions.data(), tris, grouped ? group : nullptr, apart, e.count, 1) == 0)
+    if (separated && topology::intersecting_pairs(g.positions.data(), tris, grouped ? group : nullptr, apart, e.count, 1) == 0)
       return false;
     const cases::CaseInfo& ci = tables_.info(c);
     unsigned faces = 0;

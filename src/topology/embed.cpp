@@ -348,6 +348,7 @@ class Search {
       if (budget_ <= 0) return false;
       if (tris_.size() + c.tris.size() > kMaxCellTriangles) continue;
       if (interior_.size() + c.interior.size() > kMaxInterior) continue;
+      if (!separated(c)) continue;
       const int base = kInterior + static_cast<int>(interior_.size());
       for (std::size_t k = 0; k < c.positions.size(); ++k) g_.positions[static_cast<std::size_t>(base) + k] = c.positions[k];
       const std::size_t mark = tris_.size();
@@ -366,6 +367,20 @@ class Search {
       filters_.resize(mark);
     }
     return false;
+  }
+
+  // Do c's interior vertices keep kInteriorSeparation from each other and from those of the
+  // components already placed? Two Newton projections can end on nearly one surface point
+  // (ring vertices started from two loop vertices next to one sample), which float32 would
+  // round to one position far from the origin.
+  bool separated(const Candidate& c) const {
+    for (std::size_t a = 0; a < c.interior.size(); ++a) {
+      for (std::size_t b = 0; b < a; ++b)
+        if (!interior_separated(c.interior[a].data(), c.interior[b].data())) return false;
+      for (const P3& q : interior_)
+        if (!interior_separated(c.interior[a].data(), q.data())) return false;
+    }
+    return true;
   }
 
   // Does any triangle from `mark` on meet any other triangle?

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 
@@ -49,6 +50,22 @@ struct CellGeometry {
 // kMaxCellTriangles triangles and kMaxInterior interior vertices. Returns false when the
 // bounded search finds none; `out` then holds the candidate with the fewest crossing pairs.
 bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out);
+
+// Two interior vertices of one cell are at least this far apart along some axis (cell
+// coordinates: their Chebyshev distance is >= kInteriorSeparation), four times the 1/256 clamp.
+// Where spacing/256 is at least the float32 resolution of the coordinates (hypothesis (H) of
+// docs/algorithms.md) that is four units in the last place or more, so after rounding the
+// written positions differ by more than the 2 units `saddle verify` welds: the mesh never
+// holds two near-coincident interior vertices, whatever the origin. Edge vertices need no such
+// bound (they lie on distinct edges, clamped 1/256 inside them, and interior vertices 1/256
+// inside the cell).
+constexpr double kInteriorSeparation = 1.0 / 64.0;
+
+// Whether cell points a and b keep kInteriorSeparation along some axis.
+inline bool interior_separated(const double* a, const double* b) {
+  return std::abs(a[0] - b[0]) >= kInteriorSeparation || std::abs(a[1] - b[1]) >= kInteriorSeparation ||
+         std::abs(a[2] - b[2]) >= kInteriorSeparation;
+}
 
 // Moves cell point p onto the surface {s = 0} of the trilinear interpolant by Newton steps
 // along the gradient, kept inside the cell by `clamp` (the pipeline's rule for its interior
