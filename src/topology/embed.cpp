@@ -60,7 +60,10 @@ LocalTri tri(int a, int b, int c) {
 
 class Builder {
  public:
-  explicit Builder(CellGeometry& g) : g_(g) {}
+  // merge_rings: a tube's ring drops a vertex that would end closer than
+  // kInteriorSeparation to the ring vertex before it (a second try, for cells where no
+  // candidate keeps its interior vertices apart).
+  Builder(CellGeometry& g, bool merge_rings) : g_(g), merge_rings_(merge_rings) {}
 
   // Position of a vertex id while building a candidate (edge vertex or own interior one).
   const Vec3f& pos(const Candidate& c, int id) const {
@@ -291,6 +294,7 @@ class Builder {
         for (std::size_t k = 0; k < 3; ++k) cb[k] += g_.edge_local[static_cast<std::size_t>(e)][k] / double(b.size());
       Candidate base;
       std::vector<int> ring_forward;
+      std::vector<P3> ring_points;
       for (int k = 0; k < n; ++k) {
         const P3& pa = g_.edge_local[static_cast<std::size_t>(a[static_cast<std::size_t>(k)])];
         P3 q;
@@ -310,7 +314,23 @@ class Builder {
         } else {
           for (std::size_t c = 0; c < 3; ++c) q[c] = pa[c] + frac * (cb[c] - ca[c]);
         }
-        ring_forward.push_back(add_interior(base, q));
+        if (!merge_rings_) {
+          ring_forward.push_back(add_interior(base, q));
+          continue;
+        }
+        project_to_surface(g_.s, kClamp, q.data());
+        if (!ring_points.empty() && !interior_separated(q.data(), ring_points.back().data())) continue;
+        ring_points.push_back(q);
+      }
+      if (merge_rings_) {
+        if (ring_points.size() >= 2 && !interior_separated(ring_points.back().data(), ring_points.front().data()))
+          ring_points.pop_back();
+        if (ring_points.size() < 3 || ring_points.size() == static_cast<std::size_t>(n)) continue;
+        for (const P3& q : ring_points) {
+          base.interior.push_back(q);
+          base.positions.push_back(g_.world(q));
+          ring_forward.push_back(kOwn + static_cast<int>(base.interior.size()) - 1);
+        }
       }
       std::vector<int> ring_backward(ring_forward.rbegin(), ring_forward.rend());
       std::rotate(ring_backward.begin(), ring_backward.end() - 1, ring_backward.end());
@@ -325,12 +345,13 @@ class Builder {
 
  private:
   CellGeometry& g_;
+  bool merge_rings_;
 };
 
 class Search {
  public:
-  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands, long& budget)
-      : g_(g), cands_(cands), budget_(budget) {}
+  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands, long& budget, bool separate)
+      : g_(g), cands_(cands), budget_(budget), separate_(separate) {}
 
   bool run(CellMesh& out) {
     if (!dfs(0)) return false;
@@ -348,7 +369,7 @@ class Search {
       if (budget_ <= 0) return false;
       if (tris_.size() + c.tris.size() > kMaxCellTriangles) continue;
       if (interior_.size() + c.interior.size() > kMaxInterior) continue;
-      if (!separated(c)) continue;
+      if (separate_ && !separated(c)) continue;
       const int base = kInterior + static_cast<int>(interior_.size());
       for (std::size_t k = 0; k < c.positions.size(); ++k) g_.positions[static_cast<std::size_t>(base) + k] = c.positions[k];
       const std::size_t mark = tris_.size();
@@ -401,6 +422,7 @@ class Search {
   std::vector<topology::TriangleFilter> filters_;  // of tris_
   std::vector<P3> interior_;
   long& budget_;
+  bool separate_;
 };
 
 }  // namespace
@@ -411,20 +433,29 @@ void project_to_surface(const double* s, double clamp, double* p) {
 }
 
 bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
-  Builder b(g);
-  std::vector<std::vector<Candidate>> cands(a.components.size());
-  long budget = kBudget;
-  for (int stage = 0; stage < 4; ++stage) {
-    for (std::size_t k = 0; k < a.components.size(); ++k) {
-      const auto& comp = a.components[k];
-      if (comp.size() == 1)
-        b.disc(a.loops[static_cast<std::size_t>(comp[0])], cands[k], stage);
-      else
-        b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands[k], stage);
+  // Three tries, each with its own budget: the candidates whose interior vertices keep
+  // kInteriorSeparation; the same with tube rings whose close vertices are merged (only
+  // ring candidates differ); and, should both find nothing, every candidate (embedded, with
+  // interior vertices possibly near-coincident, rather than the table's crossing triangles).
+  // A cell the first try settles never runs the others.
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    if (attempt == 1 && std::none_of(a.components.begin(), a.components.end(), [](const auto& c) { return c.size() == 2; }))
+      continue;
+    Builder b(g, attempt == 1);
+    std::vector<std::vector<Candidate>> cands(a.components.size());
+    long budget = kBudget;
+    for (int stage = 0; stage < 4; ++stage) {
+      for (std::size_t k = 0; k < a.components.size(); ++k) {
+        const auto& comp = a.components[k];
+        if (comp.size() == 1)
+          b.disc(a.loops[static_cast<std::size_t>(comp[0])], cands[k], stage);
+        else
+          b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands[k], stage);
+      }
+      Search search(g, cands, budget, attempt < 2);
+      if (search.run(out)) return true;
+      if (budget <= 0) break;
     }
-    Search search(g, cands, budget);
-    if (search.run(out)) return true;
-    if (budget <= 0) return false;
   }
   return false;
 }

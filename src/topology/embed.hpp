@@ -47,8 +47,9 @@ struct CellGeometry {
 
 // Searches for triangles of configuration `a` (a valid analysis of the cell's colouring and
 // decisions) that are pairwise disjoint except at shared vertices and edges, with at most
-// kMaxCellTriangles triangles and kMaxInterior interior vertices. Returns false when the
-// bounded search finds none; `out` then holds the candidate with the fewest crossing pairs.
+// kMaxCellTriangles triangles and kMaxInterior interior vertices, preferring candidates whose
+// interior vertices keep kInteriorSeparation (below) from each other. Returns false when the
+// bounded search finds none.
 bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out);
 
 // Two interior vertices of one cell are at least this far apart along some axis (cell
