@@ -350,26 +350,40 @@ class Builder {
 
 class Search {
  public:
-  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands, long& budget, bool separate)
-      : g_(g), cands_(cands), budget_(budget), separate_(separate) {}
+  // Combinations whose interior vertices keep kInteriorSeparation are searched for; the first
+  // embedded one that does not is kept in `fallback` (when `fallback_found` is still false)
+  // and the search goes on.
+  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands, long& budget, CellMesh& fallback,
+         bool& fallback_found)
+      : g_(g), cands_(cands), budget_(budget), fallback_(fallback), fallback_found_(fallback_found) {}
 
   bool run(CellMesh& out) {
-    if (!dfs(0)) return false;
-    out.count = static_cast<std::uint8_t>(tris_.size());
-    std::copy(tris_.begin(), tris_.end(), out.tris.begin());
-    out.interior_count = static_cast<std::uint8_t>(interior_.size());
-    std::copy(interior_.begin(), interior_.end(), out.interior.begin());
+    if (!dfs(0, true)) return false;
+    store(out);
     return true;
   }
 
  private:
-  bool dfs(std::size_t comp) {
-    if (comp == cands_.size()) return true;
+  void store(CellMesh& out) const {
+    out.count = static_cast<std::uint8_t>(tris_.size());
+    std::copy(tris_.begin(), tris_.end(), out.tris.begin());
+    out.interior_count = static_cast<std::uint8_t>(interior_.size());
+    std::copy(interior_.begin(), interior_.end(), out.interior.begin());
+  }
+
+  bool dfs(std::size_t comp, bool apart) {
+    if (comp == cands_.size()) {
+      if (apart) return true;
+      if (!fallback_found_) store(fallback_);
+      fallback_found_ = true;
+      return false;
+    }
     for (const Candidate& c : cands_[comp]) {
       if (budget_ <= 0) return false;
       if (tris_.size() + c.tris.size() > kMaxCellTriangles) continue;
       if (interior_.size() + c.interior.size() > kMaxInterior) continue;
-      if (separate_ && !separated(c)) continue;
+      // Once a fallback is kept only combinations that keep the separation are of use.
+      if (fallback_found_ && !(apart && separated(c))) continue;
       const int base = kInterior + static_cast<int>(interior_.size());
       for (std::size_t k = 0; k < c.positions.size(); ++k) g_.positions[static_cast<std::size_t>(base) + k] = c.positions[k];
       const std::size_t mark = tris_.size();
@@ -380,8 +394,9 @@ class Search {
         filters_.push_back(topology::triangle_filter(g_.positions.data(), t));
       }
       if (!crosses(mark)) {
+        const bool c_apart = apart && separated(c);
         interior_.insert(interior_.end(), c.interior.begin(), c.interior.end());
-        if (dfs(comp + 1)) return true;
+        if (dfs(comp + 1, c_apart)) return true;
         interior_.resize(interior_.size() - c.interior.size());
       }
       tris_.resize(mark);
@@ -422,7 +437,8 @@ class Search {
   std::vector<topology::TriangleFilter> filters_;  // of tris_
   std::vector<P3> interior_;
   long& budget_;
-  bool separate_;
+  CellMesh& fallback_;
+  bool& fallback_found_;
 };
 
 }  // namespace
@@ -433,14 +449,17 @@ void project_to_surface(const double* s, double clamp, double* p) {
 }
 
 bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
-  // Three tries, each with its own budget: the candidates whose interior vertices keep
-  // kInteriorSeparation; the same with tube rings whose close vertices are merged (only
-  // ring candidates differ); and, should both find nothing, every candidate (embedded, with
-  // interior vertices possibly near-coincident, rather than the table's crossing triangles).
-  // A cell the first try settles never runs the others.
-  for (int attempt = 0; attempt < 3; ++attempt) {
+  // The stages search for combinations whose interior vertices keep kInteriorSeparation,
+  // keeping the first embedded one that does not. Where none keeps it and the budget is not
+  // spent, a second search (its own budget) has tube rings whose close vertices are merged;
+  // failing that, the kept combination is taken (embedded, rather than the table's crossing
+  // triangles). A cell whose first embedded combination keeps the separation gets that one,
+  // after the same pair tests as without the bound.
+  CellMesh fallback;
+  bool fallback_found = false;
+  for (int attempt = 0; attempt < 2; ++attempt) {
     if (attempt == 1 && std::none_of(a.components.begin(), a.components.end(), [](const auto& c) { return c.size() == 2; }))
-      continue;
+      break;
     Builder b(g, attempt == 1);
     std::vector<std::vector<Candidate>> cands(a.components.size());
     long budget = kBudget;
@@ -452,12 +471,15 @@ bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
         else
           b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands[k], stage);
       }
-      Search search(g, cands, budget, attempt < 2);
+      Search search(g, cands, budget, fallback, fallback_found);
       if (search.run(out)) return true;
       if (budget <= 0) break;
     }
+    if (budget <= 0) break;
   }
-  return false;
+  if (!fallback_found) return false;
+  out = fallback;
+  return true;
 }
 
 }  // namespace saddle::topology
