@@ -60,7 +60,10 @@ LocalTri tri(int a, int b, int c) {
 
 class Builder {
  public:
-  explicit Builder(CellGeometry& g) : g_(g) {}
+  // merge_rings: a tube's ring drops a vertex that would end closer than
+  // kInteriorSeparation to the ring vertex before it (a second try, for cells where no
+  // candidate keeps its interior vertices apart).
+  Builder(CellGeometry& g, bool merge_rings) : g_(g), merge_rings_(merge_rings) {}
 
   // Position of a vertex id while building a candidate (edge vertex or own interior one).
   const Vec3f& pos(const Candidate& c, int id) const {
@@ -291,6 +294,7 @@ class Builder {
         for (std::size_t k = 0; k < 3; ++k) cb[k] += g_.edge_local[static_cast<std::size_t>(e)][k] / double(b.size());
       Candidate base;
       std::vector<int> ring_forward;
+      std::vector<P3> ring_points;
       for (int k = 0; k < n; ++k) {
         const P3& pa = g_.edge_local[static_cast<std::size_t>(a[static_cast<std::size_t>(k)])];
         P3 q;
@@ -310,7 +314,23 @@ class Builder {
         } else {
           for (std::size_t c = 0; c < 3; ++c) q[c] = pa[c] + frac * (cb[c] - ca[c]);
         }
-        ring_forward.push_back(add_interior(base, q));
+        if (!merge_rings_) {
+          ring_forward.push_back(add_interior(base, q));
+          continue;
+        }
+        project_to_surface(g_.s, kClamp, q.data());
+        if (!ring_points.empty() && !interior_separated(q.data(), ring_points.back().data())) continue;
+        ring_points.push_back(q);
+      }
+      if (merge_rings_) {
+        if (ring_points.size() >= 2 && !interior_separated(ring_points.back().data(), ring_points.front().data()))
+          ring_points.pop_back();
+        if (ring_points.size() < 3 || ring_points.size() == static_cast<std::size_t>(n)) continue;
+        for (const P3& q : ring_points) {
+          base.interior.push_back(q);
+          base.positions.push_back(g_.world(q));
+          ring_forward.push_back(kOwn + static_cast<int>(base.interior.size()) - 1);
+        }
       }
       std::vector<int> ring_backward(ring_forward.rbegin(), ring_forward.rend());
       std::rotate(ring_backward.begin(), ring_backward.end() - 1, ring_backward.end());
@@ -325,29 +345,45 @@ class Builder {
 
  private:
   CellGeometry& g_;
+  bool merge_rings_;
 };
 
 class Search {
  public:
-  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands, long& budget)
-      : g_(g), cands_(cands), budget_(budget) {}
+  // Combinations whose interior vertices keep kInteriorSeparation are searched for; the first
+  // embedded one that does not is kept in `fallback` (when `fallback_found` is still false)
+  // and the search goes on.
+  Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands, long& budget, CellMesh& fallback,
+         bool& fallback_found)
+      : g_(g), cands_(cands), budget_(budget), fallback_(fallback), fallback_found_(fallback_found) {}
 
   bool run(CellMesh& out) {
-    if (!dfs(0)) return false;
-    out.count = static_cast<std::uint8_t>(tris_.size());
-    std::copy(tris_.begin(), tris_.end(), out.tris.begin());
-    out.interior_count = static_cast<std::uint8_t>(interior_.size());
-    std::copy(interior_.begin(), interior_.end(), out.interior.begin());
+    if (!dfs(0, true)) return false;
+    store(out);
     return true;
   }
 
  private:
-  bool dfs(std::size_t comp) {
-    if (comp == cands_.size()) return true;
+  void store(CellMesh& out) const {
+    out.count = static_cast<std::uint8_t>(tris_.size());
+    std::copy(tris_.begin(), tris_.end(), out.tris.begin());
+    out.interior_count = static_cast<std::uint8_t>(interior_.size());
+    std::copy(interior_.begin(), interior_.end(), out.interior.begin());
+  }
+
+  bool dfs(std::size_t comp, bool apart) {
+    if (comp == cands_.size()) {
+      if (apart) return true;
+      if (!fallback_found_) store(fallback_);
+      fallback_found_ = true;
+      return false;
+    }
     for (const Candidate& c : cands_[comp]) {
       if (budget_ <= 0) return false;
       if (tris_.size() + c.tris.size() > kMaxCellTriangles) continue;
       if (interior_.size() + c.interior.size() > kMaxInterior) continue;
+      // Once a fallback is kept only combinations that keep the separation are of use.
+      if (fallback_found_ && !(apart && separated(c))) continue;
       const int base = kInterior + static_cast<int>(interior_.size());
       for (std::size_t k = 0; k < c.positions.size(); ++k) g_.positions[static_cast<std::size_t>(base) + k] = c.positions[k];
       const std::size_t mark = tris_.size();
@@ -358,14 +394,29 @@ class Search {
         filters_.push_back(topology::triangle_filter(g_.positions.data(), t));
       }
       if (!crosses(mark)) {
+        const bool c_apart = apart && separated(c);
         interior_.insert(interior_.end(), c.interior.begin(), c.interior.end());
-        if (dfs(comp + 1)) return true;
+        if (dfs(comp + 1, c_apart)) return true;
         interior_.resize(interior_.size() - c.interior.size());
       }
       tris_.resize(mark);
       filters_.resize(mark);
     }
     return false;
+  }
+
+  // Do c's interior vertices keep kInteriorSeparation from each other and from those of the
+  // components already placed? Two Newton projections can end on nearly one surface point
+  // (ring vertices started from two loop vertices next to one sample), which float32 would
+  // round to one position far from the origin.
+  bool separated(const Candidate& c) const {
+    for (std::size_t a = 0; a < c.interior.size(); ++a) {
+      for (std::size_t b = 0; b < a; ++b)
+        if (!interior_separated(c.interior[a].data(), c.interior[b].data())) return false;
+      for (const P3& q : interior_)
+        if (!interior_separated(c.interior[a].data(), q.data())) return false;
+    }
+    return true;
   }
 
   // Does any triangle from `mark` on meet any other triangle?
@@ -386,6 +437,8 @@ class Search {
   std::vector<topology::TriangleFilter> filters_;  // of tris_
   std::vector<P3> interior_;
   long& budget_;
+  CellMesh& fallback_;
+  bool& fallback_found_;
 };
 
 }  // namespace
@@ -396,22 +449,37 @@ void project_to_surface(const double* s, double clamp, double* p) {
 }
 
 bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
-  Builder b(g);
-  std::vector<std::vector<Candidate>> cands(a.components.size());
-  long budget = kBudget;
-  for (int stage = 0; stage < 4; ++stage) {
-    for (std::size_t k = 0; k < a.components.size(); ++k) {
-      const auto& comp = a.components[k];
-      if (comp.size() == 1)
-        b.disc(a.loops[static_cast<std::size_t>(comp[0])], cands[k], stage);
-      else
-        b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands[k], stage);
+  // The stages search for combinations whose interior vertices keep kInteriorSeparation,
+  // keeping the first embedded one that does not. Where none keeps it and the budget is not
+  // spent, a second search (its own budget) has tube rings whose close vertices are merged;
+  // failing that, the kept combination is taken (embedded, rather than the table's crossing
+  // triangles). A cell whose first embedded combination keeps the separation gets that one,
+  // after the same pair tests as without the bound.
+  CellMesh fallback;
+  bool fallback_found = false;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (attempt == 1 && std::none_of(a.components.begin(), a.components.end(), [](const auto& c) { return c.size() == 2; }))
+      break;
+    Builder b(g, attempt == 1);
+    std::vector<std::vector<Candidate>> cands(a.components.size());
+    long budget = kBudget;
+    for (int stage = 0; stage < 4; ++stage) {
+      for (std::size_t k = 0; k < a.components.size(); ++k) {
+        const auto& comp = a.components[k];
+        if (comp.size() == 1)
+          b.disc(a.loops[static_cast<std::size_t>(comp[0])], cands[k], stage);
+        else
+          b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands[k], stage);
+      }
+      Search search(g, cands, budget, fallback, fallback_found);
+      if (search.run(out)) return true;
+      if (budget <= 0) break;
     }
-    Search search(g, cands, budget);
-    if (search.run(out)) return true;
-    if (budget <= 0) return false;
+    if (budget <= 0) break;
   }
-  return false;
+  if (!fallback_found) return false;
+  out = fallback;
+  return true;
 }
 
 }  // namespace saddle::topology
