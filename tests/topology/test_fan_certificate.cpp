@@ -79,6 +79,23 @@ std::vector<Vec3f> positions(std::mt19937& rng, int kind, std::size_t n) {
   return p;
 }
 
+// The rest of a cell-like set around a fan over ids 0..used-1 and kCentre: ids used..15 uniform
+// in the cell, and 0 to 8 triangles over random ids (three distinct) appended to the fan's.
+void add_random_rest(std::mt19937& rng, std::size_t used, std::vector<Vec3f>& p, std::vector<LocalTri>& t) {
+  std::uniform_int_distribution<int> extra(0, 8), id(0, 15);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  p.resize(16);
+  for (std::size_t k = used; k < 16; ++k)
+    if (k != kCentre) p[k] = {unit(rng), unit(rng), unit(rng)};
+  for (int e = extra(rng); e > 0; --e) {
+    LocalTri x{};
+    do
+      for (auto& v : x) v = static_cast<std::uint8_t>(id(rng));
+    while (x[0] == x[1] || x[1] == x[2] || x[0] == x[2]);
+    t.push_back(x);
+  }
+}
+
 TEST(FanCertificate, CertifiesOnlyFansWithoutAnIntersectingPair) {
   std::mt19937 rng(1414);
   std::uniform_int_distribution<int> size(3, 12);
@@ -144,23 +161,13 @@ TEST(FanCertificate, GroupedPairsCountWhatTheExactTestOfEveryPairCounts) {
   // A cell-like set: a centre fan and random triangles over the loop and a few more vertices;
   // the fan grouped when certified.
   std::mt19937 rng(2024);
-  std::uniform_int_distribution<int> size(3, 10), extra(0, 8), id(0, 15);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::uniform_int_distribution<int> size(3, 10);
   long grouped = 0, with_crossings = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     const auto n = static_cast<std::size_t>(size(rng));
     auto p = positions(rng, trial % 5 == 1 ? 1 : 0, n);
-    p.resize(16);
-    for (std::size_t k = n; k < 16; ++k)
-      if (k != kCentre) p[k] = {unit(rng), unit(rng), unit(rng)};
     std::vector<LocalTri> t = fan(n);
-    for (int e = extra(rng); e > 0; --e) {
-      LocalTri x{};
-      do
-        for (auto& v : x) v = static_cast<std::uint8_t>(id(rng));
-      while (x[0] == x[1] || x[1] == x[2] || x[0] == x[2]);
-      t.push_back(x);
-    }
+    add_random_rest(rng, n, p, t);
     std::vector<std::uint8_t> group(t.size(), 0);
     if (fan_certainly_embedded(p.data(), t.data(), n)) {
       std::fill(group.begin(), group.begin() + static_cast<std::ptrdiff_t>(n), std::uint8_t{1});
@@ -255,23 +262,13 @@ TEST(OpenFanCertificate, TakesOnlyTheShapeOfAnOpenFan) {
 
 TEST(OpenFanCertificate, GroupedPairsCountWhatTheExactTestOfEveryPairCounts) {
   std::mt19937 rng(2025);
-  std::uniform_int_distribution<int> size(1, 8), extra(0, 8), id(0, 15);
-  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  std::uniform_int_distribution<int> size(1, 8);
   long grouped = 0, with_crossings = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     const auto n = static_cast<std::size_t>(size(rng));
     auto p = positions(rng, trial % 5 == 1 ? 1 : trial % 5 == 2 ? 5 : 0, n + 1);
-    p.resize(16);
-    for (std::size_t k = n + 1; k < 16; ++k)
-      if (k != kCentre) p[k] = {unit(rng), unit(rng), unit(rng)};
     std::vector<LocalTri> t = open_fan(n);
-    for (int e = extra(rng); e > 0; --e) {
-      LocalTri x{};
-      do
-        for (auto& v : x) v = static_cast<std::uint8_t>(id(rng));
-      while (x[0] == x[1] || x[1] == x[2] || x[0] == x[2]);
-      t.push_back(x);
-    }
+    add_random_rest(rng, n + 1, p, t);
     std::vector<std::uint8_t> group(t.size(), 0);
     if (open_fan_certainly_embedded(p.data(), t.data(), n)) {
       std::fill(group.begin(), group.begin() + static_cast<std::ptrdiff_t>(n), std::uint8_t{1});
