@@ -249,6 +249,8 @@ class Kernel {
         rows_(rows),
         tables_(Tables::get()),
         custom_(static_cast<std::size_t>(std::max<std::int64_t>(nz_ - 1, 0))),
+        interior_memo_(custom_.size()),
+        interior_memo_next_(custom_.size(), 0),
         carriers_(carriers) {
     for (int n = 0; n < 8; ++n) {
       const auto p = cube::corner_position(n);
@@ -314,7 +316,10 @@ class Kernel {
     tout0_ = first_triangle;
   }
   // Frees what the counting pass kept for cell layer k once it is meshed.
-  void release_layer(std::int64_t k) const { std::vector<topology::CellMesh>().swap(custom_[static_cast<std::size_t>(k)]); }
+  void release_layer(std::int64_t k) const {
+    std::vector<topology::CellMesh>().swap(custom_[static_cast<std::size_t>(k)]);
+    std::vector<InteriorMemo>().swap(interior_memo_[static_cast<std::size_t>(k)]);
+  }
 
   // What a cell of one colouring adds to its layer's counts when its entry needs no values
   // (every colouring for mc and greedy, the unambiguous ones for saddle): one lookup in place
@@ -329,6 +334,14 @@ class Kernel {
 
   using Scratch = WorkerScratch;
 
+  // An interior vertex of a table entry, placed by reembed (interior_point) in cell `pos`
+  // (i + nx * j of its layer) for the entry's edge mask `edges`.
+  struct InteriorMemo {
+    double p[3];
+    std::uint32_t pos;
+    std::uint16_t edges;
+  };
+
   // ---- pass 1: counting -------------------------------------------------------------
   void count_layer(std::int64_t k, LayerCounts& result, std::vector<CellRecord>& records, Scratch& scratch) const {
     LayerCounts out;  // a local, so that the counters stay in registers
@@ -337,6 +350,9 @@ class Kernel {
     records.reserve(scratch.records_hint + scratch.records_hint / 8);
     auto& custom = custom_[static_cast<std::size_t>(k)];
     custom.clear();
+    auto& memo = interior_memo_[static_cast<std::size_t>(k)];
+    memo.clear();
+    interior_memo_next_[static_cast<std::size_t>(k)] = 0;
     scratch.prepare(nx_);
     const bool last_layer = k + 2 == nz_;
     for_cells(k, scratch.colour.data(), scratch.bits.data(), scratch.masks.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
@@ -356,7 +372,7 @@ class Kernel {
       double s[8];
       load(i, j, k, s);
       const std::uint32_t index = decide(c, s);
-      if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom)) {
+      if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom, memo)) {
         const topology::CellMesh& m = custom.back();
         records.push_back({pos, c | static_cast<std::uint32_t>(custom.size() - 1) << 8 | CellRecord::kCustom});
         out.triangles += m.count;
@@ -674,7 +690,7 @@ class Kernel {
   // appended to `custom`. True then. Runs only for entries with several sheets, a tube or an
   // interior vertex (Entry::check).
   bool reembed(std::int64_t i, std::int64_t j, std::int64_t k, unsigned c, const double* s, std::uint32_t index,
-               std::vector<topology::CellMesh>& custom) const {
+               std::vector<topology::CellMesh>& custom, std::vector<InteriorMemo>& memo) const {
     const Entry& e = tables_.entry_at(index);
     topology::CellGeometry g;
     g.s = s;
@@ -693,14 +709,20 @@ class Kernel {
     const std::uint16_t* masks = tables_.interior(e);
     // The table's interior vertices must keep topology::kInteriorSeparation from each other;
     // where two do not, the cell is re-triangulated as if its triangles crossed.
-    double interior_at[cases::kMaxInterior][3];
+    // They are kept in `memo` for the fill, which takes them back instead of repeating the
+    // Newton steps, unless the cell is re-triangulated.
+    const std::size_t memo_mark = memo.size();
+    const auto cell = static_cast<std::uint32_t>(i + nx_ * j);
     bool separated = true;
     for (unsigned n = 0; n < e.interior_count; ++n) {
-      double* p = interior_at[n];
+      InteriorMemo& placed = memo.emplace_back();
+      placed.pos = cell;
+      placed.edges = masks[n];
+      double* p = placed.p;
       interior_point(s, masks[n], p);
       g.positions[cases::kInterior + n] =
           world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
-      for (unsigned m = 0; m < n; ++m) separated &= topology::interior_separated(p, interior_at[m]);
+      for (unsigned m = 0; m < n; ++m) separated &= topology::interior_separated(p, memo[memo_mark + m].p);
     }
     topology::LocalTri tris[topology::kMaxCellTriangles];
     const std::uint8_t* t = tables_.triangles(e);
@@ -742,6 +764,7 @@ class Kernel {
     topology::CellMesh m;
     if (!a.valid || !topology::embed_cell(a, g, m)) return false;
     custom.push_back(m);
+    memo.resize(memo_mark);
     return true;
   }
 
@@ -1149,8 +1172,22 @@ class Kernel {
   void write_interior(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, std::uint16_t edges,
                       std::uint32_t id, Mesh& mesh) const {
     double p[3];
-    interior_point(s, edges, p);
+    if (!take_interior(i, j, k, edges, p)) interior_point(s, edges, p);
     write_interior_at(i, j, k, s, p, id, mesh);
+  }
+
+  // The next interior vertex the counting pass kept for layer k, when it is this one (cell and
+  // edge mask): interior_point's result for it, computed from the same values.
+  bool take_interior(std::int64_t i, std::int64_t j, std::int64_t k, std::uint16_t edges, double* p) const {
+    const auto layer = static_cast<std::size_t>(k);
+    const std::vector<InteriorMemo>& memo = interior_memo_[layer];
+    std::size_t& next = interior_memo_next_[layer];
+    if (next == memo.size()) return false;
+    const InteriorMemo& m = memo[next];
+    if (m.pos != static_cast<std::uint32_t>(i + nx_ * j) || m.edges != edges) return false;
+    std::copy(m.p, m.p + 3, p);
+    ++next;
+    return true;
   }
 
   // Where write_interior puts the interior vertex of `edges`, in cell coordinates.
@@ -1273,6 +1310,11 @@ class Kernel {
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
+  // Per cell layer, the interior vertices reembed placed for cells that keep their table
+  // entry, in record order (written by the task that counts the layer), and how many of them
+  // the task that fills it has taken (write_interior).
+  mutable std::vector<std::vector<InteriorMemo>> interior_memo_;
+  mutable std::vector<std::size_t> interior_memo_next_;
   Carriers* carriers_;  // nullptr unless a later pass moves vertices
   const array_values::Layout* layout_ = nullptr;  // set_layout
   bool array_corner_ = false;  // set_layout: write_array_corner writes layout_'s corners
