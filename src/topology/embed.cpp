@@ -32,7 +32,87 @@ struct Candidate {
   std::vector<LocalTri> tris;
   std::vector<P3> interior;      // cell coordinates
   std::vector<Vec3f> positions;  // as written
+  std::uint32_t key_base = 0;  // interior vertex k has key key_base + k (VertexKeys)
   double score = 0;
+};
+
+// Names for the points a cell's search places: an edge vertex is its id, and every interior
+// vertex a Builder places gets a number of its own, kept by the copies of its candidate. Within
+// one embed_cell call a key stands for one position, so a triangle's three keys fix its
+// geometry and its pair tests' answers (PairMemo), whatever ids the search gives it.
+// A candidate's interior vertices (at most kMaxInterior + 1: a centre and its ring) take
+// consecutive keys from a block of their own.
+struct VertexKeys {
+  static constexpr std::uint32_t kBlock = 16;
+  static_assert(kMaxInterior + 1 <= kBlock);
+  std::uint32_t next = kInterior;
+  // The key of c's next interior vertex.
+  std::uint32_t take(Candidate& c) {
+    if (c.interior.empty()) {
+      c.key_base = next;
+      next += kBlock;
+    }
+    return c.key_base + static_cast<std::uint32_t>(c.interior.size());
+  }
+};
+
+// Three vertex keys of 21 bits each (kept below 2^21 by embed_cell).
+using TriangleKey = std::uint64_t;
+constexpr TriangleKey triangle_key(std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+  return TriangleKey{a} | TriangleKey{b} << 21 | TriangleKey{c} << 42;
+}
+
+// What the search has learnt of the pairs of triangles of one cell, by their keys: whether
+// the two intersect. The search tries the same triangles in many combinations (the zips of a
+// tube share most of their steps; each stage searches the earlier stages' candidates again;
+// in white noise 48³ 22 k of its 52 k pair tests are distinct): each answer is computed once.
+// Open addressing, doubled when half full; a key of 0 (no triangle has three equal vertices)
+// marks an empty slot.
+class PairMemo {
+ public:
+  // The cached answer for pair (a, b): 0 unknown, 1 apart, 2 intersecting.
+  int find(TriangleKey a, TriangleKey b) const {
+    if (pairs_.empty()) return 0;
+    const std::size_t mask = pairs_.size() - 1;
+    for (std::size_t at = slot(a, b) & mask;; at = (at + 1) & mask) {
+      const Pair& p = pairs_[at];
+      if (p.a == 0) return 0;
+      if ((p.a & kKey) == a && p.b == b) return p.a >> 63 ? 2 : 1;
+    }
+  }
+  // Records the answer for a pair find did not know.
+  void store(TriangleKey a, TriangleKey b, bool intersect) {
+    if (2 * (pair_count_ + 1) > pairs_.size()) grow(pairs_, [](const Pair& p) { return slot(p.a & kKey, p.b); });
+    const std::size_t mask = pairs_.size() - 1;
+    std::size_t at = slot(a, b) & mask;
+    while (pairs_[at].a != 0) at = (at + 1) & mask;
+    pairs_[at] = {a | (intersect ? ~kKey : 0), b};
+    ++pair_count_;
+  }
+ private:
+  static constexpr TriangleKey kKey = ~TriangleKey{0} >> 1;  // Pair::a: the key; bit 63, intersecting
+  struct Pair {
+    TriangleKey a = 0, b = 0;
+  };
+  static std::size_t slot(TriangleKey a, TriangleKey b) {
+    const std::uint64_t h = (a * 0x9E3779B97F4A7C15ull) ^ (b * 0xC2B2AE3D27D4EB4Full);
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+  template <class Hash>
+  static void grow(std::vector<Pair>& table, Hash hash) {
+    std::vector<Pair> old(std::max<std::size_t>(64, 2 * table.size()));
+    old.swap(table);
+    const std::size_t mask = table.size() - 1;
+    for (const Pair& e : old)
+      if (e.a != 0) {
+        std::size_t at = hash(e) & mask;
+        while (table[at].a != 0) at = (at + 1) & mask;
+        table[at] = e;
+      }
+  }
+
+  std::vector<Pair> pairs_;
+  std::size_t pair_count_ = 0;
 };
 
 // Bit b of kShareFace[a]: cell edges a and b lie on a common face (their segment is a chord).
@@ -63,7 +143,7 @@ class Builder {
   // merge_rings: a tube's ring drops a vertex that would end closer than
   // kInteriorSeparation to the ring vertex before it (a second try, for cells where no
   // candidate keeps its interior vertices apart).
-  Builder(CellGeometry& g, bool merge_rings) : g_(g), merge_rings_(merge_rings) {}
+  Builder(CellGeometry& g, bool merge_rings, VertexKeys& keys) : g_(g), merge_rings_(merge_rings), keys_(keys) {}
 
   // Position of a vertex id while building a candidate (edge vertex or own interior one).
   const Vec3f& pos(const Candidate& c, int id) const {
@@ -74,6 +154,7 @@ class Builder {
   }
   int add_interior(Candidate& c, P3 p) const {
     project_to_surface(g_.s, kClamp, p.data());
+    keys_.take(c);
     c.interior.push_back(p);
     c.positions.push_back(g_.world(p));
     return kOwn + static_cast<int>(c.interior.size()) - 1;
@@ -155,49 +236,109 @@ class Builder {
 
   // All zips of the annulus between loops a and b (a forward, b backward; see
   // triangulation.cpp), best score first, at most `keep`. The search walks indices i (up from
-  // a start in [0, na)) and j (down from a start in [0, nb)); the loop vertices, the diagonals'
-  // squared lengths and whether a diagonal is a face chord are looked up in tables of the
-  // wrapped indices, and the paths found (na + nb triangles each) are stored end to end.
-  // The zips found, best first: path k (na + nb triangles) at paths[order[k] * path_size].
+  // a start in [0, na)) and j (down from a start in [0, nb)); the diagonals' squared lengths
+  // and whether a diagonal is a face chord are looked up in tables of the wrapped indices. A
+  // path found is kept as its start and its steps (bit t set: step t advances i), and only the
+  // zips attached to a candidate are spelt out as triangles.
   struct ZipSet {
+    const std::vector<int>* a = nullptr;  // the loops, which outlive the set
+    const std::vector<int>* b = nullptr;
     std::vector<double> scores;
-    std::vector<LocalTri> paths;
-    std::vector<std::size_t> order;
-    std::size_t path_size = 0;
+    std::vector<std::uint32_t> starts;  // i * nb + j
+    std::vector<std::uint32_t> steps;
+    std::vector<std::size_t> order;  // best first
   };
 
   std::vector<Candidate> zips(const Candidate& base, const std::vector<int>& a, const std::vector<int>& b,
                               std::size_t keep, std::size_t cap) const {
     std::vector<Candidate> out;
-    attach(base, zip_set(base, a, b, cap), keep, out);
+    attach(base, zip_set(base, a, b, cap, keep), keep, out);
     return out;
   }
 
   // base followed by each of the first `keep` zips of `z`, appended to out.
   static void attach(const Candidate& base, const ZipSet& z, std::size_t keep, std::vector<Candidate>& out) {
+    const std::vector<int>& a = *z.a;
+    const std::vector<int>& b = *z.b;
+    const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
+    auto A = [&](int i) { return a[static_cast<std::size_t>(i % na)]; };
+    auto B = [&](int j) { return b[static_cast<std::size_t>((j + nb) % nb)]; };
     for (std::size_t k = 0; k < z.order.size() && k < keep; ++k) {
+      const std::size_t path = z.order[k];
       Candidate c = base;
-      const auto from = z.paths.begin() + static_cast<std::ptrdiff_t>(z.order[k] * z.path_size);
-      c.tris.insert(c.tris.end(), from, from + static_cast<std::ptrdiff_t>(z.path_size));
-      c.score = base.score + z.scores[z.order[k]];
+      c.tris.reserve(c.tris.size() + static_cast<std::size_t>(na + nb));
+      int i = static_cast<int>(z.starts[path]) / nb, j = static_cast<int>(z.starts[path]) % nb;
+      for (int t = 0; t < na + nb; ++t)
+        if ((z.steps[path] >> t) & 1u) {
+          c.tris.push_back(tri(A(i + 1), A(i), B(j)));
+          ++i;
+        } else {
+          c.tris.push_back(tri(B(j), B(j - 1), A(i)));
+          --j;
+        }
+      c.score = base.score + z.scores[path];
       out.push_back(std::move(c));
     }
   }
 
-  // The zips themselves; `base` gives only the positions of its interior vertices.
-  ZipSet zip_set(const Candidate& base, const std::vector<int>& a, const std::vector<int>& b, std::size_t cap) const {
+  // The depth-first walk of zip_set: from (i, j) after sa steps in a and sb in b, the path's
+  // score so far and its steps.
+  struct ZipWalk {
+    int na, nb;
+    const int* wrap_a;  // i % na for i in [0, 2 na)
+    const int* wrap_b;  // (j + nb) % nb for j + nb in [0, 2 nb)
+    const double* length;
+    const std::uint8_t* blocked;
+    std::uint8_t* open;
+    std::size_t cap;
+    std::size_t explored = 0;  // steps explored, bounded too: dead ends cost as much as paths
+    std::uint32_t start = 0;
+    ZipSet* z;
+
+    bool spent() const { return z->scores.size() >= cap || explored >= 8 * cap; }
+    void walk(int i, int j, int sa, int sb, double score, std::uint32_t steps) {
+      if (z->scores.size() >= cap || ++explored > 8 * cap) return;
+      if (sa == na && sb == nb) {
+        z->scores.push_back(score);
+        z->starts.push_back(start);
+        z->steps.push_back(steps);
+        return;
+      }
+      const bool last = sa + sb + 1 == na + nb;
+      if (sa < na) {
+        const auto d = static_cast<std::size_t>(wrap_a[i + 1] * nb + wrap_b[j + nb]);
+        if (last || (!blocked[d] && !open[d])) {
+          open[d] = 1;
+          walk(i + 1, j, sa + 1, sb, score + length[d], steps | 1u << (sa + sb));
+          if (!last) open[d] = 0;
+        }
+      }
+      if (sb < nb) {
+        const auto d = static_cast<std::size_t>(wrap_a[i] * nb + wrap_b[j - 1 + nb]);
+        if (last || (!blocked[d] && !open[d])) {
+          open[d] = 1;
+          walk(i, j - 1, sa, sb + 1, score + length[d], steps);
+          if (!last) open[d] = 0;
+        }
+      }
+    }
+  };
+
+  // The zips themselves, the best `keep` of the first `cap` found in order; `base` gives only
+  // the positions of its interior vertices.
+  ZipSet zip_set(const Candidate& base, const std::vector<int>& a, const std::vector<int>& b, std::size_t cap,
+                 std::size_t keep) const {
     const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
-    // A(i) for i in [0, 2 na), B(j) for j in [-nb, nb): i up to i0 + na - 1, j down to j0 - nb.
-    std::vector<int> ids_a(static_cast<std::size_t>(2 * na)), wrap_a(static_cast<std::size_t>(2 * na));
-    std::vector<int> ids_b(static_cast<std::size_t>(2 * nb)), wrap_b(static_cast<std::size_t>(2 * nb));
-    for (int i = 0; i < 2 * na; ++i) {
-      wrap_a[static_cast<std::size_t>(i)] = i % na;
-      ids_a[static_cast<std::size_t>(i)] = a[static_cast<std::size_t>(i % na)];
-    }
-    for (int j = -nb; j < nb; ++j) {
-      wrap_b[static_cast<std::size_t>(j + nb)] = (j + nb) % nb;
-      ids_b[static_cast<std::size_t>(j + nb)] = b[static_cast<std::size_t>((j + nb) % nb)];
-    }
+    ZipSet z;
+    z.a = &a;
+    z.b = &b;
+    // A loop holds at most the 12 edge vertices, a ring at most kMaxInterior vertices: a zip's
+    // steps fit 32 bits, the wrapped indices the tables below.
+    if (na > kInterior || nb > kInterior) return z;
+    static_assert(2 * kInterior <= 32, "a zip's steps fit 32 bits");
+    int wrap_a[2 * kInterior], wrap_b[2 * kInterior];
+    for (int i = 0; i < 2 * na; ++i) wrap_a[i] = i % na;
+    for (int j = -nb; j < nb; ++j) wrap_b[j + nb] = (j + nb) % nb;
     const auto cells = static_cast<std::size_t>(na * nb);
     std::vector<double> length(cells);      // d2 of diagonal (A(i), B(j)), by wrapped (i, j)
     std::vector<std::uint8_t> blocked(cells);  // a face chord
@@ -207,62 +348,26 @@ class Builder {
         length[static_cast<std::size_t>(i * nb + j)] = d2(pos(base, va), pos(base, vb));
         blocked[static_cast<std::size_t>(i * nb + j)] = chord(va, vb);
       }
-    auto A = [&](int i) { return ids_a[static_cast<std::size_t>(i)]; };
-    auto B = [&](int j) { return ids_b[static_cast<std::size_t>(j + nb)]; };
-    auto diag = [&](int i, int j) {
-      return static_cast<std::size_t>(wrap_a[static_cast<std::size_t>(i)] * nb + wrap_b[static_cast<std::size_t>(j + nb)]);
-    };
-    ZipSet z;
-    z.path_size = static_cast<std::size_t>(na + nb);
-    const std::size_t path_size = z.path_size;
-    std::vector<double>& scores = z.scores;
-    std::vector<LocalTri>& paths = z.paths;
-    std::vector<LocalTri> path;
-    path.reserve(path_size);
     std::vector<std::uint8_t> open(cells, 0);
-    // Steps explored, bounded too: dead ends (chords, reopened diagonals) cost as much as paths.
-    std::size_t steps = 0;
-    auto search = [&](auto&& self, int i, int j, int sa, int sb, double score) -> void {
-      if (scores.size() >= cap || ++steps > 8 * cap) return;
-      if (sa == na && sb == nb) {
-        scores.push_back(score);
-        paths.insert(paths.end(), path.begin(), path.end());
-        return;
-      }
-      const bool last = sa + sb + 1 == na + nb;
-      if (sa < na) {
-        const std::size_t d = diag(i + 1, j);
-        if (last || (!blocked[d] && !open[d])) {
-          path.push_back(tri(A(i + 1), A(i), B(j)));
-          open[d] = 1;
-          self(self, i + 1, j, sa + 1, sb, score + length[d]);
-          if (!last) open[d] = 0;
-          path.pop_back();
-        }
-      }
-      if (sb < nb) {
-        const std::size_t d = diag(i, j - 1);
-        if (last || (!blocked[d] && !open[d])) {
-          path.push_back(tri(B(j), B(j - 1), A(i)));
-          open[d] = 1;
-          self(self, i, j - 1, sa, sb + 1, score + length[d]);
-          if (!last) open[d] = 0;
-          path.pop_back();
-        }
-      }
-    };
+    ZipWalk w{na, nb, wrap_a, wrap_b, length.data(), blocked.data(), open.data(), cap, 0, 0, &z};
     // Once the paths or the steps are spent every further start returns at once: stop there.
-    auto spent = [&] { return scores.size() >= cap || steps >= 8 * cap; };
-    for (int i = 0; i < na && !spent(); ++i)
-      for (int j = 0; j < nb && !spent(); ++j)
+    for (int i = 0; i < na && !w.spent(); ++i)
+      for (int j = 0; j < nb && !w.spent(); ++j)
         if (!blocked[static_cast<std::size_t>(i * nb + j)]) {
           std::fill(open.begin(), open.end(), std::uint8_t{0});
           open[static_cast<std::size_t>(i * nb + j)] = 1;
-          search(search, i, j, 0, 0, length[static_cast<std::size_t>(i * nb + j)]);
+          w.start = static_cast<std::uint32_t>(i * nb + j);
+          w.walk(i, j, 0, 0, length[static_cast<std::size_t>(i * nb + j)], 0);
         }
-    z.order.resize(scores.size());
+    // The first `keep` of a stable sort by score: ties in the order found.
+    z.order.resize(z.scores.size());
     std::iota(z.order.begin(), z.order.end(), std::size_t{0});
-    std::stable_sort(z.order.begin(), z.order.end(), [&](std::size_t x, std::size_t y) { return scores[x] < scores[y]; });
+    const std::size_t kept = std::min(keep, z.order.size());
+    std::partial_sort(z.order.begin(), z.order.begin() + static_cast<std::ptrdiff_t>(kept), z.order.end(),
+                      [&](std::size_t x, std::size_t y) {
+                        return z.scores[x] < z.scores[y] || (z.scores[x] == z.scores[y] && x < y);
+                      });
+    z.order.resize(kept);
     return z;
   }
 
@@ -327,6 +432,7 @@ class Builder {
           ring_points.pop_back();
         if (ring_points.size() < 3 || ring_points.size() == static_cast<std::size_t>(n)) continue;
         for (const P3& q : ring_points) {
+          keys_.take(base);
           base.interior.push_back(q);
           base.positions.push_back(g_.world(q));
           ring_forward.push_back(kOwn + static_cast<int>(base.interior.size()) - 1);
@@ -338,7 +444,7 @@ class Builder {
       if (first.empty()) continue;
       // The zips from the ring to b depend on the ring's positions only, which every candidate
       // of `first` shares with base: found once, attached to each.
-      const ZipSet second = zip_set(base, ring_forward, b, 64);
+      const ZipSet second = zip_set(base, ring_forward, b, 64, 4);
       for (const Candidate& f : first) attach(f, second, 4, out);
     }
   }
@@ -346,6 +452,7 @@ class Builder {
  private:
   CellGeometry& g_;
   bool merge_rings_;
+  VertexKeys& keys_;
 };
 
 class Search {
@@ -354,8 +461,10 @@ class Search {
   // embedded one that does not is kept in `fallback` (when `fallback_found` is still false)
   // and the search goes on.
   Search(CellGeometry& g, const std::vector<std::vector<Candidate>>& cands, long& budget, CellMesh& fallback,
-         bool& fallback_found)
-      : g_(g), cands_(cands), budget_(budget), fallback_(fallback), fallback_found_(fallback_found) {}
+         bool& fallback_found, PairMemo* memo)
+      : g_(g), cands_(cands), budget_(budget), fallback_(fallback), fallback_found_(fallback_found), memo_(memo) {
+    for (std::size_t id = 0; id < key_of_.size(); ++id) key_of_[id] = static_cast<std::uint32_t>(id);
+  }
 
   bool run(CellMesh& out) {
     if (!dfs(0, true)) return false;
@@ -385,13 +494,21 @@ class Search {
       // Once a fallback is kept only combinations that keep the separation are of use.
       if (fallback_found_ && !(apart && separated(c))) continue;
       const int base = kInterior + static_cast<int>(interior_.size());
-      for (std::size_t k = 0; k < c.positions.size(); ++k) g_.positions[static_cast<std::size_t>(base) + k] = c.positions[k];
+      for (std::size_t k = 0; k < c.positions.size(); ++k) {
+        g_.positions[static_cast<std::size_t>(base) + k] = c.positions[k];
+        key_of_[static_cast<std::size_t>(base) + k] = c.key_base + static_cast<std::uint32_t>(k);
+      }
       const std::size_t mark = tris_.size();
       for (LocalTri t : c.tris) {
         for (auto& id : t)
           if (id >= kOwn) id = static_cast<std::uint8_t>(base + (id - kOwn));
         tris_.push_back(t);
-        filters_.push_back(topology::triangle_filter(g_.positions.data(), t));
+        const TriangleKey key = triangle_key(key_of_[t[0]], key_of_[t[1]], key_of_[t[2]]);
+        keys_.push_back(key);
+        // The box now, the plane once a pair needs it (plane()): most never do.
+        topology::TriangleFilter& f = filters_.emplace_back();
+        f.box = topology::box_of(g_.positions[t[0]], g_.positions[t[1]], g_.positions[t[2]]);
+        planes_.push_back(0);
       }
       if (!crosses(mark)) {
         const bool c_apart = apart && separated(c);
@@ -401,6 +518,8 @@ class Search {
       }
       tris_.resize(mark);
       filters_.resize(mark);
+      planes_.resize(mark);
+      keys_.resize(mark);
     }
     return false;
   }
@@ -419,14 +538,30 @@ class Search {
     return true;
   }
 
+  // Triangle i's full filter (topology::triangle_filter).
+  const topology::TriangleFilter& plane(std::size_t i) {
+    if (!planes_[i]) {
+      filters_[i] = topology::triangle_filter(g_.positions.data(), tris_[i]);
+      planes_[i] = 1;
+    }
+    return filters_[i];
+  }
+
   // Does any triangle from `mark` on meet any other triangle?
   bool crosses(std::size_t mark) {
     for (std::size_t i = mark; i < tris_.size(); ++i)
       for (std::size_t j = 0; j < i; ++j) {
         if (!topology::boxes_overlap(filters_[i].box, filters_[j].box)) continue;
         --budget_;
-        if (topology::certainly_apart(g_.positions.data(), tris_[i], filters_[i], tris_[j], filters_[j])) continue;
-        if (topology::triangles_intersect(g_.positions.data(), tris_[i], tris_[j])) return true;
+        const int known = memo_ ? memo_->find(keys_[i], keys_[j]) : 0;
+        if (known != 0) {
+          if (known == 2) return true;
+          continue;
+        }
+        const bool meet = !topology::certainly_apart(g_.positions.data(), tris_[i], plane(i), tris_[j], plane(j)) &&
+                          topology::triangles_intersect(g_.positions.data(), tris_[i], tris_[j]);
+        if (memo_) memo_->store(keys_[i], keys_[j], meet);
+        if (meet) return true;
       }
     return false;
   }
@@ -434,11 +569,15 @@ class Search {
   CellGeometry& g_;
   const std::vector<std::vector<Candidate>>& cands_;
   std::vector<LocalTri> tris_;
-  std::vector<topology::TriangleFilter> filters_;  // of tris_
+  std::vector<topology::TriangleFilter> filters_;  // of tris_: boxes, and planes where planes_
+  std::vector<std::uint8_t> planes_;
+  std::vector<TriangleKey> keys_;                  // of tris_
+  std::array<std::uint32_t, kInterior + kMaxInterior> key_of_{};  // vertex keys by id
   std::vector<P3> interior_;
   long& budget_;
   CellMesh& fallback_;
   bool& fallback_found_;
+  PairMemo* memo_;  // null: every test computed
 };
 
 }  // namespace
@@ -457,10 +596,12 @@ bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
   // after the same pair tests as without the bound.
   CellMesh fallback;
   bool fallback_found = false;
+  VertexKeys keys;
+  PairMemo memo;
   for (int attempt = 0; attempt < 2; ++attempt) {
     if (attempt == 1 && std::none_of(a.components.begin(), a.components.end(), [](const auto& c) { return c.size() == 2; }))
       break;
-    Builder b(g, attempt == 1);
+    Builder b(g, attempt == 1, keys);
     std::vector<std::vector<Candidate>> cands(a.components.size());
     long budget = kBudget;
     for (int stage = 0; stage < 4; ++stage) {
@@ -471,7 +612,9 @@ bool embed_cell(const Analysis& a, CellGeometry& g, CellMesh& out) {
         else
           b.tube(a.loops[static_cast<std::size_t>(comp[0])], a.loops[static_cast<std::size_t>(comp[1])], cands[k], stage);
       }
-      Search search(g, cands, budget, fallback, fallback_found);
+      // Keys fit triangle_key's 21 bits, far more interior vertices than a search places; were
+      // they to run out, the search would go on without the memo.
+      Search search(g, cands, budget, fallback, fallback_found, keys.next < (1u << 21) ? &memo : nullptr);
       if (search.run(out)) return true;
       if (budget <= 0) break;
     }
