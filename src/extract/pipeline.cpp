@@ -694,6 +694,7 @@ class Kernel {
     const Entry& e = tables_.entry_at(index);
     topology::CellGeometry g;
     g.s = s;
+    double edge_u[12];  // the crossed edges' parameters, for g.edge_local when re-triangulating
     for (unsigned bits = kCrossed[c]; bits; bits &= bits - 1) {
       const auto edge = static_cast<std::size_t>(std::countr_zero(bits));
       const EdgeSlot& slot = kSlots[edge];
@@ -703,8 +704,7 @@ class Kernel {
       double p[3] = {static_cast<double>(pi), static_cast<double>(pj), static_cast<double>(pk)};
       p[slot.axis] += u;
       g.positions[edge] = world(p[0], p[1], p[2]);
-      g.edge_local[edge] = {double(slot.dx), double(slot.dy), double(slot.dz)};
-      g.edge_local[edge][static_cast<std::size_t>(slot.axis)] += u;
+      edge_u[edge] = u;
     }
     const std::uint16_t* masks = tables_.interior(e);
     // The table's interior vertices must keep topology::kInteriorSeparation from each other;
@@ -758,6 +758,12 @@ class Kernel {
       if ((ci.ambiguous >> f) & 1u) faces |= static_cast<unsigned>(topology::face_joins_black(s, f)) << f;
     const unsigned interior = ci.needs_interior ? topology::interior_connections(s) : 0u;
     const cases::Analysis& a = cached_analysis(c, faces, interior);
+    for (unsigned bits = kCrossed[c]; bits; bits &= bits - 1) {
+      const auto edge = static_cast<std::size_t>(std::countr_zero(bits));
+      const EdgeSlot& slot = kSlots[edge];
+      g.edge_local[edge] = {double(slot.dx), double(slot.dy), double(slot.dz)};
+      g.edge_local[edge][static_cast<std::size_t>(slot.axis)] += edge_u[edge];
+    }
     g.world = [&](const std::array<double, 3>& p) {
       return world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
     };
