@@ -261,21 +261,28 @@ class Builder {
     const std::vector<int>& a = *z.a;
     const std::vector<int>& b = *z.b;
     const int na = static_cast<int>(a.size()), nb = static_cast<int>(b.size());
-    auto A = [&](int i) { return a[static_cast<std::size_t>(i % na)]; };
-    auto B = [&](int j) { return b[static_cast<std::size_t>((j + nb) % nb)]; };
+    // i stays in [0, 2 na), j in [-nb, nb).
+    auto A = [&](int i) { return a[static_cast<std::size_t>(i >= na ? i - na : i)]; };
+    auto B = [&](int j) { return b[static_cast<std::size_t>(j < 0 ? j + nb : j)]; };
+    LocalTri tris[2 * kInterior];
     for (std::size_t k = 0; k < z.order.size() && k < keep; ++k) {
       const std::size_t path = z.order[k];
-      Candidate c = base;
-      c.tris.reserve(c.tris.size() + static_cast<std::size_t>(na + nb));
       int i = static_cast<int>(z.starts[path]) / nb, j = static_cast<int>(z.starts[path]) % nb;
       for (int t = 0; t < na + nb; ++t)
         if ((z.steps[path] >> t) & 1u) {
-          c.tris.push_back(tri(A(i + 1), A(i), B(j)));
+          tris[t] = tri(A(i + 1), A(i), B(j));
           ++i;
         } else {
-          c.tris.push_back(tri(B(j), B(j - 1), A(i)));
+          tris[t] = tri(B(j), B(j - 1), A(i));
           --j;
         }
+      Candidate c;
+      c.tris.reserve(base.tris.size() + static_cast<std::size_t>(na + nb));  // one allocation
+      c.tris = base.tris;
+      c.tris.insert(c.tris.end(), tris, tris + na + nb);
+      c.interior = base.interior;
+      c.positions = base.positions;
+      c.key_base = base.key_base;
       c.score = base.score + z.scores[path];
       out.push_back(std::move(c));
     }
@@ -464,6 +471,11 @@ class Search {
          bool& fallback_found, PairMemo* memo)
       : g_(g), cands_(cands), budget_(budget), fallback_(fallback), fallback_found_(fallback_found), memo_(memo) {
     for (std::size_t id = 0; id < key_of_.size(); ++id) key_of_[id] = static_cast<std::uint32_t>(id);
+    // A combination holds at most kMaxCellTriangles (dfs): no reallocation while searching.
+    tris_.reserve(kMaxCellTriangles);
+    filters_.reserve(kMaxCellTriangles);
+    planes_.reserve(kMaxCellTriangles);
+    keys_.reserve(kMaxCellTriangles);
   }
 
   bool run(CellMesh& out) {
