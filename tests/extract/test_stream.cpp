@@ -109,6 +109,17 @@ TEST_F(Stream, SameBytesAsInMemoryForEverySlabSizeAndThreadCount) {
   expect_same_files(dir_, volume, {0.0}, options, {1, 2, 3, 5, 20, 21, 22, 1000}, {1, 2}, "smoothed noise");
 }
 
+// The fill takes the interior vertices the embedding check placed while counting (kept per
+// cell layer, released with it): out-of-core slabs and other thread counts write the bytes of
+// the in-memory run where many cells hold interior vertices.
+TEST_F(Stream, SameBytesWhereTheCheckPlacesInteriorVertices) {
+  const Volume volume = testing::white_noise(20, 5);
+  ExtractStats stats;
+  const Mesh mesh = extract(volume, 0.0, ExtractOptions{}, &stats);
+  ASSERT_GT(stats.interior_vertices, 200u) << "white noise 20: too few interior vertices to exercise the check";
+  expect_same_files(dir_, volume, {0.0}, ExtractOptions{}, kSlabSizes, {1, 2}, "white noise");
+}
+
 TEST_F(Stream, SameBytesWithNormalsAndValues) {
   const Volume volume = testing::gyroid(20, 2.0);
   ExtractOptions options;
