@@ -292,44 +292,51 @@ class Builder {
   // score so far and its steps.
   struct ZipWalk {
     int na, nb;
-    const int* wrap_a;  // i % na for i in [0, 2 na)
+    const int* row_a;   // (i % na) * nb for i in [0, 2 na)
     const int* wrap_b;  // (j + nb) % nb for j + nb in [0, 2 nb)
     const double* length;
     const std::uint8_t* blocked;
     std::uint8_t* open;
-    std::size_t cap;
-    std::size_t explored = 0;  // steps explored, bounded too: dead ends cost as much as paths
+    std::size_t cap, limit;    // paths, and steps explored: dead ends cost as much as paths
+    std::size_t found = 0, explored = 0;
     std::uint32_t start = 0;
     ZipSet* z;
 
-    bool spent() const { return z->scores.size() >= cap || explored >= 8 * cap; }
-    void walk(int i, int j, int sa, int sb, double score, std::uint32_t steps) {
-      if (z->scores.size() >= cap || ++explored > 8 * cap) return;
+    bool spent() const { return found >= cap || explored >= limit; }
+    // A step to (i, j): counted and followed unless the paths or the steps are spent; a
+    // complete path is kept.
+    [[gnu::always_inline]] void visit(int i, int j, int sa, int sb, double score, std::uint32_t steps) {
+      if (found >= cap || ++explored > limit) return;
       if (sa == na && sb == nb) {
         z->scores.push_back(score);
         z->starts.push_back(start);
         z->steps.push_back(steps);
+        ++found;
         return;
       }
+      walk(i, j, sa, sb, score, steps);
+    }
+    void walk(int i, int j, int sa, int sb, double score, std::uint32_t steps) {
       const bool last = sa + sb + 1 == na + nb;
       if (sa < na) {
-        const auto d = static_cast<std::size_t>(wrap_a[i + 1] * nb + wrap_b[j + nb]);
+        const auto d = static_cast<std::size_t>(row_a[i + 1] + wrap_b[j + nb]);
         if (last || (!blocked[d] && !open[d])) {
           open[d] = 1;
-          walk(i + 1, j, sa + 1, sb, score + length[d], steps | 1u << (sa + sb));
+          visit(i + 1, j, sa + 1, sb, score + length[d], steps | 1u << (sa + sb));
           if (!last) open[d] = 0;
         }
       }
       if (sb < nb) {
-        const auto d = static_cast<std::size_t>(wrap_a[i] * nb + wrap_b[j - 1 + nb]);
+        const auto d = static_cast<std::size_t>(row_a[i] + wrap_b[j - 1 + nb]);
         if (last || (!blocked[d] && !open[d])) {
           open[d] = 1;
-          walk(i, j - 1, sa, sb + 1, score + length[d], steps);
+          visit(i, j - 1, sa, sb + 1, score + length[d], steps);
           if (!last) open[d] = 0;
         }
       }
     }
   };
+
 
   // The zips themselves, the best `keep` of the first `cap` found in order; `base` gives only
   // the positions of its interior vertices.
@@ -343,8 +350,8 @@ class Builder {
     // steps fit 32 bits, the wrapped indices the tables below.
     if (na > kInterior || nb > kInterior) return z;
     static_assert(2 * kInterior <= 32, "a zip's steps fit 32 bits");
-    int wrap_a[2 * kInterior], wrap_b[2 * kInterior];
-    for (int i = 0; i < 2 * na; ++i) wrap_a[i] = i % na;
+    int row_a[2 * kInterior], wrap_b[2 * kInterior];
+    for (int i = 0; i < 2 * na; ++i) row_a[i] = (i % na) * nb;
     for (int j = -nb; j < nb; ++j) wrap_b[j + nb] = (j + nb) % nb;
     const auto cells = static_cast<std::size_t>(na * nb);
     std::vector<double> length(cells);      // d2 of diagonal (A(i), B(j)), by wrapped (i, j)
@@ -356,7 +363,10 @@ class Builder {
         blocked[static_cast<std::size_t>(i * nb + j)] = chord(va, vb);
       }
     std::vector<std::uint8_t> open(cells, 0);
-    ZipWalk w{na, nb, wrap_a, wrap_b, length.data(), blocked.data(), open.data(), cap, 0, 0, &z};
+    z.scores.reserve(cap);
+    z.starts.reserve(cap);
+    z.steps.reserve(cap);
+    ZipWalk w{na, nb, row_a, wrap_b, length.data(), blocked.data(), open.data(), cap, 8 * cap, 0, 0, 0, &z};
     // Once the paths or the steps are spent every further start returns at once: stop there.
     for (int i = 0; i < na && !w.spent(); ++i)
       for (int j = 0; j < nb && !w.spent(); ++j)
@@ -364,7 +374,7 @@ class Builder {
           std::fill(open.begin(), open.end(), std::uint8_t{0});
           open[static_cast<std::size_t>(i * nb + j)] = 1;
           w.start = static_cast<std::uint32_t>(i * nb + j);
-          w.walk(i, j, 0, 0, length[static_cast<std::size_t>(i * nb + j)], 0);
+          w.visit(i, j, 0, 0, length[static_cast<std::size_t>(i * nb + j)], 0);
         }
     // The first `keep` of a stable sort by score: ties in the order found.
     z.order.resize(z.scores.size());
