@@ -38,8 +38,10 @@ struct Candidate {
 
 // Names for the points a cell's search places: an edge vertex is its id, and every interior
 // vertex a Builder places gets a number of its own, kept by the copies of its candidate. Within
-// one embed_cell call a key stands for one position, so a triangle's three keys fix its
-// geometry and its pair tests' answers (PairMemo), whatever ids the search gives it.
+// one embed_cell call a key stands for one position, and within one combination for one id,
+// so a pair's keys fix its positions and which vertices the two share, all that the pair
+// tests look at (ids only compared with each other): its answer (PairMemo) is the same
+// whatever ids the search gives it (an interior vertex's id depends on the components before).
 // A candidate's interior vertices (at most kMaxInterior + 1: a centre and its ring) take
 // consecutive keys from a block of their own.
 struct VertexKeys {
