@@ -12,13 +12,17 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <condition_variable>
 #include <cstring>
+#include <mutex>
 #include <system_error>
+#include <thread>
 
 #include <fmt/format.h>
 
 #include "saddle/error.hpp"
 #include "saddle/io.hpp"
+#include "saddle/mesh.hpp"
 
 namespace saddle::io {
 namespace {
@@ -184,6 +188,146 @@ void remove_unfinished_outputs() noexcept {
 
 namespace saddle::io {
 
+// The queue of write_in_background(): kSlots buffers of kSlotBytes used in turn. The caller
+// fills the slot after the last queued one and queues it; the thread writes the oldest, in one
+// call. Only the thread touches the descriptor and on_disk_ while it runs. A slot is larger
+// than the bounce buffer of the plain writes: the thread's copy reads bytes another core wrote
+// whatever the size, and each slot costs a hand-over (with 256 KiB slots, writing the 386 MB
+// PLY of bench/README.md's gyroid 512³ took about 15,000 futex calls under load, with 1 MiB
+// slots about 4,000).
+struct AtomicFile::Background {
+  static constexpr int kSlots = 4;
+  static constexpr std::size_t kSlotBytes = std::size_t{1} << 20;
+  Background() { detail::advise_huge_pages(memory.get(), kSlots * kSlotBytes); }
+  std::unique_ptr<char[]> memory{new char[kSlots * kSlotBytes]};
+  std::size_t size[kSlots] = {};
+  int first = 0;         // the oldest queued slot
+  int queued = 0;        // slots queued and not yet written
+  bool stop = false;     // no more slots will come
+  // Who waits for the other, so that a slot is handed over without a wake-up call when no one
+  // sleeps (most of the time one side is busy).
+  bool thread_waits = false, caller_waits = false;
+  bool abandon = false;  // drop what is queued (the file is being discarded)
+  int error = 0;         // errno of the failed write; nothing more is written after it
+  std::size_t error_at = 0;  // on_disk_ when it failed
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::thread thread;
+  char* slot(int i) noexcept { return memory.get() + static_cast<std::size_t>(i) * kSlotBytes; }
+};
+
+void AtomicFile::write_in_background() {
+  if (background_ || fd_ < 0 || committed_) return;
+  auto background = std::make_unique<Background>();
+  background_ = std::move(background);
+  try {
+    background_->thread = std::thread([this] { write_loop(); });
+  } catch (const std::system_error&) {
+    background_.reset();  // no thread (a thread or address-space limit): write on the caller
+  }
+}
+
+void AtomicFile::write_loop() noexcept {
+  Background& b = *background_;
+  std::unique_lock<std::mutex> lock(b.mutex);
+  for (;;) {
+    while (b.queued == 0 && !b.stop) {
+      b.thread_waits = true;
+      b.changed.wait(lock);
+      b.thread_waits = false;
+    }
+    if (b.queued == 0 || b.abandon) return;
+    const int i = b.first;
+    const std::size_t size = b.size[i];
+    const bool write_it = b.error == 0;
+    lock.unlock();
+    int error = 0;
+    for (std::size_t done = 0; write_it && done < size;) {
+      const ssize_t n = ::write(fd_, b.slot(i) + done, size - done);
+      if (n <= 0) {
+        const int e = n < 0 ? errno : ENOSPC;  // a zero-byte write makes no progress: disk full
+        if (e == EINTR) continue;
+        error = e;
+        break;
+      }
+      done += static_cast<std::size_t>(n);
+      on_disk_ += static_cast<std::size_t>(n);
+    }
+    lock.lock();
+    if (error != 0 && b.error == 0) {
+      b.error = error;
+      b.error_at = on_disk_;
+    }
+    b.first = (b.first + 1) % Background::kSlots;
+    --b.queued;
+    if (b.caller_waits) b.changed.notify_all();
+  }
+}
+
+void AtomicFile::queue_fully(const char* data, std::size_t size) {
+  Background& b = *background_;
+  while (size > 0) {
+    const std::size_t piece = std::min(size, Background::kSlotBytes);
+    int i = 0;
+    {
+      std::unique_lock<std::mutex> lock(b.mutex);
+      while (b.queued == Background::kSlots && b.error == 0) {
+        b.caller_waits = true;
+        b.changed.wait(lock);
+        b.caller_waits = false;
+      }
+      if (b.error != 0) {
+        const int e = b.error;
+        const std::size_t at = b.error_at;
+        lock.unlock();
+        fail(fmt::format("writing failed after {} bytes", at), e);
+      }
+      i = (b.first + b.queued) % Background::kSlots;
+    }
+    // The slot after the queued ones is the caller's until it is queued.
+    std::memcpy(b.slot(i), data, piece);
+    bool wake = false;
+    {
+      const std::lock_guard<std::mutex> lock(b.mutex);
+      b.size[i] = piece;
+      ++b.queued;
+      wake = b.thread_waits;
+    }
+    if (wake) b.changed.notify_all();
+    data += piece;
+    size -= piece;
+  }
+}
+
+void AtomicFile::drain() {
+  if (!background_) return;
+  Background& b = *background_;
+  std::unique_lock<std::mutex> lock(b.mutex);
+  while (b.queued > 0 && b.error == 0) {
+    b.caller_waits = true;
+    b.changed.wait(lock);
+    b.caller_waits = false;
+  }
+  if (b.error != 0) {
+    const int e = b.error;
+    const std::size_t at = b.error_at;
+    lock.unlock();
+    fail(fmt::format("writing failed after {} bytes", at), e);
+  }
+}
+
+void AtomicFile::stop_background(bool abandon) noexcept {
+  if (!background_) return;
+  {
+    const std::lock_guard<std::mutex> lock(background_->mutex);
+    background_->stop = true;
+    background_->abandon = abandon;
+  }
+  background_->changed.notify_all();
+  background_->thread.join();
+  background_.reset();
+}
+
 AtomicFile::AtomicFile(int fd, std::string name)
     : target_(std::move(name)), final_(target_), temporary_(target_), fd_(fd), direct_(true),
       borrowed_(true) {
@@ -258,6 +402,7 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::discard() noexcept {
+  stop_background(true);  // before the descriptor closes under the thread
   if (fd_ >= 0) {
     if (!borrowed_) ::close(fd_);
     fd_ = -1;
@@ -282,6 +427,10 @@ void AtomicFile::fail(const std::string& problem, int error_number) {
 }
 
 void AtomicFile::write_fully(const char* data, std::size_t size) {
+  if (background_) {
+    queue_fully(data, size);
+    return;
+  }
   char* bounce = bounce_buffer();
   while (size > 0) {
     const std::size_t piece = std::min(size, kBounceBytes);
@@ -330,6 +479,7 @@ void AtomicFile::write_at(const void* data, std::size_t size, std::uint64_t offs
   if (committed_ || fd_ < 0 || !positional()) {
     throw Error(ErrorCode::internal, target_.string(), "positional write after commit or failure, or to a stream");
   }
+  drain();  // the file's bytes in order: the queued appends first
   const char* bytes = static_cast<const char*>(data);
   total_ += size;
   char* bounce = bounce_buffer();
@@ -357,7 +507,7 @@ void AtomicFile::move_range(std::uint64_t from, std::uint64_t to, std::uint64_t 
   if (committed_ || fd_ < 0 || !positional()) {
     throw Error(ErrorCode::internal, target_.string(), "move within a file after commit or failure, or in a stream");
   }
-  flush_buffer();  // the buffer carries the pieces below
+  flush();  // the buffer carries the pieces below
   if (from == to || size == 0) return;
   // Moving up, the last piece goes first, so that no piece overwrites bytes still to move.
   const std::uint64_t step = kBufferSize;
@@ -386,7 +536,7 @@ void AtomicFile::copy_from(const fs::path& source, std::uint64_t size, std::uint
   if (committed_ || fd_ < 0 || !positional()) {
     throw Error(ErrorCode::internal, target_.string(), "positional copy after commit or failure, or to a stream");
   }
-  flush_buffer();  // the buffer carries the pieces of the fallback
+  flush();  // the buffer carries the pieces of the fallback
   const int in = ::open(source.c_str(), O_RDONLY | O_CLOEXEC);
   if (in < 0) {
     const int e = errno;
@@ -437,7 +587,7 @@ void AtomicFile::truncate(std::uint64_t size) {
   if (committed_ || fd_ < 0 || !positional()) {
     throw Error(ErrorCode::internal, target_.string(), "truncating after commit or failure, or a stream");
   }
-  flush_buffer();
+  flush();
   if (::ftruncate(fd_, static_cast<off_t>(size)) != 0) {
     const int e = errno;
     fail(fmt::format("cannot set the file's size to {} bytes", size), e);
@@ -448,7 +598,8 @@ void AtomicFile::commit() {
   if (committed_ || fd_ < 0) {
     throw Error(ErrorCode::internal, target_.string(), "commit called twice or after a failure");
   }
-  flush_buffer();
+  flush();
+  stop_background(false);  // nothing queued any more
   if (borrowed_) {
     fd_ = -1;
     committed_ = true;

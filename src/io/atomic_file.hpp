@@ -70,7 +70,18 @@ class AtomicFile {
 
   // Hands every byte accepted so far to the kernel, so that the temporary file can be read
   // back (a streaming writer's spool). Throws Error(output) as write() does.
-  void flush() { flush_buffer(); }
+  void flush() {
+    flush_buffer();
+    drain();
+  }
+
+  // From now on the write calls of write() run on a thread of their own, while the caller goes
+  // on encoding: write() copies the bytes into one of a few small buffers (kBounceBytes each,
+  // atomic_file.cpp) and returns, and the thread hands the full ones to the kernel in order.
+  // A write error is reported (as Error(output), the same message) by the next write(),
+  // flush() or commit(). The positional calls below, flush() and commit() wait for the queued
+  // bytes first. Does nothing when no thread can be started (the writes stay on the caller).
+  void write_in_background();
 
   // Positional writing, for writers that place sections at offsets they compute (the streaming
   // mesh writer, mesh_stream.hpp). Only a temporary file can be written at offsets: a device,
@@ -104,8 +115,15 @@ class AtomicFile {
   void set_observer(std::function<void(std::size_t)> observer) { observer_ = std::move(observer); }
 
  private:
+  struct Background;
   void flush_buffer();
   void write_fully(const char* data, std::size_t size);
+  void queue_fully(const char* data, std::size_t size);
+  // Waits until the background thread has written every queued byte; reports its error.
+  void drain();
+  // Ends the background thread (after the queued bytes unless `abandon`), back to plain writes.
+  void stop_background(bool abandon) noexcept;
+  void write_loop() noexcept;
   [[noreturn]] void fail(const std::string& problem, int error_number);
   void discard() noexcept;
 
@@ -122,6 +140,7 @@ class AtomicFile {
   std::size_t total_ = 0;    // accepted by write()
   std::size_t on_disk_ = 0;  // handed to the kernel successfully
   std::function<void(std::size_t)> observer_;
+  std::unique_ptr<Background> background_;  // set by write_in_background()
 };
 
 // Runs `produce` on an AtomicFile for `target`, then commits. If `produce` throws (anything),

@@ -308,17 +308,20 @@ void store_le(char* p, T value) noexcept {
 
 // ---- output -----------------------------------------------------------------------------
 
-// Gathers output in a few megabytes of memory and hands it to the AtomicFile in large
+// Gathers output in about a megabyte of memory and hands it to the AtomicFile in large
 // writes: binary records are packed with memcpy into a claimed span, text goes through
 // fmt::format_to. Both keep the cost per number far below the cost of a syscall.
 class OutputBuffer {
  public:
-  static constexpr std::size_t kFlushAt = std::size_t{4} << 20;
+  static constexpr std::size_t kFlushAt = std::size_t{1} << 20;
 
   explicit OutputBuffer(AtomicFile& file) : file_(file) { buffer_.reserve(kFlushAt + 4096); }
 
-  // A writable span of `n` bytes at the end of the buffer.
+  // A writable span of `n` bytes at the end of the buffer. What the buffer holds is handed on
+  // first when the span would not fit in its room, which it would otherwise grow into fresh
+  // (page-faulting) memory while copying itself.
   char* claim(std::size_t n) {
+    if (buffer_.size() + n > buffer_.capacity() && buffer_.size() > 0) flush();
     const std::size_t old = buffer_.size();
     buffer_.resize(old + n);
     return buffer_.data() + old;
@@ -439,8 +442,14 @@ class PassChunks {
 };
 
 // Writers receive a mesh already checked by write_mesh (normals and values empty or one per
-// vertex, every triangle index < vertex_count()).
-void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii);
+// vertex, every triangle index < vertex_count()); write_ply with `check_indices` checks the
+// indices itself, a batch at a time just before encoding it (check_triangle_indices), which
+// spares write_mesh a pass over the whole triangle array when a failure can only discard a
+// temporary file.
+void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii, bool check_indices = false);
+// Throws write_mesh's Error(usage) naming `context` when a triangle in [first, last) refers to
+// a vertex the mesh does not have.
+void check_triangle_indices(const Mesh& mesh, std::size_t first, std::size_t last, const std::filesystem::path& context);
 void write_obj(const Mesh& mesh, AtomicFile& file);
 void write_stl(const Mesh& mesh, AtomicFile& file);
 void write_off(const Mesh& mesh, AtomicFile& file);

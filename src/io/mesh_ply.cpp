@@ -690,7 +690,7 @@ namespace saddle::io {
 // is the position alone, the positions go to the file from the mesh's memory without being
 // encoded (AtomicFile copies them through its small write buffer), in slices so that the
 // progress observer still moves.
-void write_ply_binary_body(const Mesh& mesh, OutputBuffer& out) {
+void write_ply_binary_body(const Mesh& mesh, OutputBuffer& out, const AtomicFile* check_for) {
   const encode::PlyLayout layout = encode::PlyLayout::of(mesh);
   const std::size_t vertices = mesh.vertex_count();
   if (layout.positions_only() && encode::kLittleEndianHost) {
@@ -709,8 +709,12 @@ void write_ply_binary_body(const Mesh& mesh, OutputBuffer& out) {
   }
   const std::size_t face_record = layout.face_record();
   const std::size_t triangles = mesh.triangle_count();
-  for (std::size_t first = 0; first < triangles; first += kRecordsPerBatch) {
-    const std::size_t last = std::min(triangles, first + kRecordsPerBatch);
+  // Batches small enough that the indices checked are still in the cache when they are
+  // encoded, and the encoded bytes when they are handed on.
+  constexpr std::size_t kFaceBatch = std::size_t{1} << 14;
+  for (std::size_t first = 0; first < triangles; first += kFaceBatch) {
+    const std::size_t last = std::min(triangles, first + kFaceBatch);
+    if (check_for != nullptr) check_triangle_indices(mesh, first, last, check_for->target());
     encode::ply_binary_faces(mesh, layout, first, last, out.claim((last - first) * face_record));
     out.flush_if_full();
   }
@@ -734,14 +738,15 @@ void write_ply_header(OutputBuffer& out, std::uint64_t vertices, std::uint64_t f
                      writer_banner());
 }
 
-void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii) {
+void write_ply(const Mesh& mesh, AtomicFile& file, bool ascii, bool check_indices) {
   OutputBuffer out(file);
   write_ply_header(out, mesh.vertex_count(), mesh.triangle_count(), mesh.has_normals(), mesh.has_values(),
                    mesh.has_components(), ascii);
   if (ascii) {
+    if (check_indices) check_triangle_indices(mesh, 0, mesh.triangle_count(), file.target());
     write_ply_ascii_body(mesh, out);
   } else {
-    write_ply_binary_body(mesh, out);
+    write_ply_binary_body(mesh, out, check_indices ? &file : nullptr);
   }
   out.flush();
 }

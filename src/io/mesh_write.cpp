@@ -24,7 +24,9 @@ std::string_view writer_banner() noexcept {
 
 namespace {
 
-void check_mesh(const Mesh& mesh, const std::filesystem::path& path) {
+// The arrays agree with each other (normals, values and component ids empty or one per vertex
+// and triangle).
+void check_mesh_arrays(const Mesh& mesh, const std::filesystem::path& path) {
   const std::size_t vertices = mesh.vertex_count();
   if (mesh.has_normals() && mesh.normals.size() != vertices) {
     throw Error(ErrorCode::usage, path.string(),
@@ -46,23 +48,11 @@ void check_mesh(const Mesh& mesh, const std::filesystem::path& path) {
                             mesh.triangle_count()),
                 "component ids must be empty or one per vertex and one per triangle");
   }
-  // One pass over the indices costs far less than writing them; it guarantees that every file
-  // saddle writes can be read back.
-  const auto bad = std::find_if(mesh.triangles.begin(), mesh.triangles.end(),
-                                [vertices](const Triangle& t) {
-                                  return t[0] >= vertices || t[1] >= vertices || t[2] >= vertices;
-                                });
-  if (bad != mesh.triangles.end()) {
-    const std::uint32_t index = std::max({(*bad)[0], (*bad)[1], (*bad)[2]});
-    throw Error(ErrorCode::usage, path.string(),
-                fmt::format("triangle {} refers to vertex {}, but the mesh has {} vertices",
-                            bad - mesh.triangles.begin(), index, vertices));
-  }
 }
 
-void write_format(const Mesh& mesh, MeshFormat format, bool ascii, AtomicFile& file) {
+void write_format(const Mesh& mesh, MeshFormat format, bool ascii, AtomicFile& file, bool check_indices) {
   switch (format) {
-    case MeshFormat::ply: write_ply(mesh, file, ascii); return;
+    case MeshFormat::ply: write_ply(mesh, file, ascii, check_indices); return;
     case MeshFormat::obj: write_obj(mesh, file); return;
     case MeshFormat::stl: write_stl(mesh, file); return;
     case MeshFormat::off: write_off(mesh, file); return;
@@ -71,7 +61,29 @@ void write_format(const Mesh& mesh, MeshFormat format, bool ascii, AtomicFile& f
   }
 }
 
+// Outputs of at least this many bytes are written with write_in_background(): the encoding
+// (and the copy into the write buffers) on the caller, the write calls on a thread of their
+// own. Below it the thread would cost more than it saves.
+constexpr std::uint64_t kBackgroundBytes = std::uint64_t{8} << 20;
+
 }  // namespace
+
+// One pass over the indices costs far less than writing them; it guarantees that every file
+// saddle writes can be read back.
+void check_triangle_indices(const Mesh& mesh, std::size_t first, std::size_t last, const std::filesystem::path& context) {
+  const std::size_t vertices = mesh.vertex_count();
+  const Triangle* begin = mesh.triangles.data();
+  const Triangle* bad = std::find_if(begin + first, begin + last, [vertices](const Triangle& t) {
+    return t[0] >= vertices || t[1] >= vertices || t[2] >= vertices;
+  });
+  if (bad != begin + last) {
+    const std::uint32_t index = std::max({(*bad)[0], (*bad)[1], (*bad)[2]});
+    throw Error(ErrorCode::usage, context.string(),
+                fmt::format("triangle {} refers to vertex {}, but the mesh has {} vertices", bad - begin, index,
+                            vertices));
+  }
+}
+
 }  // namespace io
 
 std::optional<MeshFormat> mesh_format_from_path(const std::filesystem::path& path) {
@@ -97,11 +109,21 @@ void write_mesh(const Mesh& mesh, const std::filesystem::path& path,
                             path.extension().string()),
                 "use one of .ply, .obj, .stl, .off, .vtp, .glb");
   }
-  io::check_mesh(mesh, path);
-  io::WriteProgress progress(options.progress, io::estimated_file_bytes(mesh, *format, options.ascii));
+  io::check_mesh_arrays(mesh, path);
+  // A binary PLY checks its indices batch by batch as it encodes them (the triangles are read
+  // once, not twice) when a bad one can only discard the temporary file; a device or a FIFO
+  // takes the bytes as they come, so there, and for the other formats, every index is checked
+  // before the first byte.
+  const bool check_while_writing = *format == MeshFormat::ply && !options.ascii && !resolve_output(path).in_place;
+  if (!check_while_writing) io::check_triangle_indices(mesh, 0, mesh.triangle_count(), path);
+  const std::uint64_t expected = io::estimated_file_bytes(mesh, *format, options.ascii);
+  io::WriteProgress progress(options.progress, expected);
   io::write_file_atomically(path, [&](io::AtomicFile& file) {
+    const bool checked_here = check_while_writing && file.positional();
+    if (check_while_writing && !checked_here) io::check_triangle_indices(mesh, 0, mesh.triangle_count(), path);
+    if (expected >= io::kBackgroundBytes) file.write_in_background();
     progress.attach(file);
-    io::write_format(mesh, *format, options.ascii, file);
+    io::write_format(mesh, *format, options.ascii, file, checked_here);
   });
   progress.done();
 }
@@ -112,12 +134,14 @@ void write_mesh_to_descriptor(const Mesh& mesh, int fd, const std::string& name,
     throw Error(ErrorCode::usage, name, "no mesh format given for a destination without a name",
                 "set MeshWriteOptions::format (saddle extract: --format)");
   }
-  io::check_mesh(mesh, name);
-  io::WriteProgress progress(options.progress,
-                            io::estimated_file_bytes(mesh, *options.format, options.ascii));
+  io::check_mesh_arrays(mesh, name);
+  io::check_triangle_indices(mesh, 0, mesh.triangle_count(), name);
+  const std::uint64_t expected = io::estimated_file_bytes(mesh, *options.format, options.ascii);
+  io::WriteProgress progress(options.progress, expected);
   io::AtomicFile file(fd, name);
+  if (expected >= io::kBackgroundBytes) file.write_in_background();
   progress.attach(file);
-  io::write_format(mesh, *options.format, options.ascii, file);
+  io::write_format(mesh, *options.format, options.ascii, file, false);
   file.commit();
   progress.done();
 }

@@ -243,6 +243,21 @@ TEST(MeshWritePly, BinaryWithoutOptionalPropertiesHasOnlyPositions) {
   expect_ply_matches(mesh, ply);
 }
 
+// Outputs of 8 MiB and more are written by a thread of their own from a few buffers used in
+// turn (AtomicFile::write_in_background): the bytes must come out in order, whole.
+TEST(MeshWritePly, LargeBinaryWrittenInTheBackgroundIsByteExact) {
+  ScratchDir dir;
+  for (const bool attributes : {false, true}) {
+    const Mesh mesh = awkward_mesh(attributes, attributes, true, 300000, 600000);
+    write_mesh(mesh, dir / "m.ply");
+    const std::string bytes = read_bytes(dir / "m.ply");
+    ASSERT_GT(bytes.size(), std::size_t{8} << 20);
+    const IndependentPly ply = parse_ply(bytes);
+    expect_ply_matches(mesh, ply);
+    EXPECT_EQ(dir.entries(), (std::set<std::string>{"m.ply"}));
+  }
+}
+
 TEST(MeshWritePly, AsciiRoundTripsEveryFloatExactly) {
   ScratchDir dir;
   // Shortest round-trip text reads back to the same bits (subnormals, -0, FLT_MAX, inf).
@@ -527,6 +542,54 @@ TEST(MeshWrite, RefusesAMeshWhoseArraysDisagreeAndWritesNothing) {
     }
   }
   EXPECT_TRUE(dir.entries().empty());
+}
+
+// A binary PLY checks its indices while it encodes them, so a bad one deep in a large mesh is
+// found after megabytes are written: the temporary file goes, a file already there stays.
+TEST(MeshWrite, ABadIndexFoundWhileWritingLeavesTheTargetAsItWas) {
+  ScratchDir dir;
+  Mesh mesh = awkward_mesh(false, false, false, 300000, 600000);
+  mesh.triangles[500000][2] = 300000;
+  {
+    std::ofstream mine(dir / "m.ply", std::ios::binary);
+    mine << "mine";
+  }
+  try {
+    write_mesh(mesh, dir / "m.ply");
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::usage);
+    EXPECT_EQ(e.context(), (dir / "m.ply").string());
+    EXPECT_NE(e.problem().find("triangle 500000 refers to vertex 300000, but the mesh has 300000 vertices"),
+              std::string::npos)
+        << e.problem();
+  }
+  EXPECT_EQ(read_bytes(dir / "m.ply"), "mine");
+  EXPECT_EQ(dir.entries(), (std::set<std::string>{"m.ply"}));
+  // Every other format, and ASCII PLY, checks before the first byte: the same words.
+  for (const char* name : {"m.obj", "m.stl", "m.off", "m.vtp", "m.glb"}) {
+    EXPECT_THROW(write_mesh(mesh, dir / name), Error) << name;
+  }
+  MeshWriteOptions ascii;
+  ascii.ascii = true;
+  EXPECT_THROW(write_mesh(mesh, dir / "a.ply", ascii), Error);
+  EXPECT_EQ(dir.entries(), (std::set<std::string>{"m.ply"}));
+}
+
+// The background thread's write error reaches the caller as the plain writes' would.
+TEST(MeshWrite, AFullDiskMetByTheBackgroundWriterIsAnOutputError) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const Mesh mesh = awkward_mesh(false, false, false, 300000, 600000);
+  MeshWriteOptions ply;
+  ply.format = MeshFormat::ply;
+  try {
+    write_mesh(mesh, "/dev/full", ply);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::output);
+    EXPECT_EQ(e.context(), "/dev/full");
+    EXPECT_NE(e.problem().find("writing failed after 0 bytes"), std::string::npos) << e.problem();
+  }
 }
 
 }  // namespace
