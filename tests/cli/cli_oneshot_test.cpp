@@ -1,5 +1,6 @@
 // saddle extract with one threshold scans the volume plainly; with several it builds the
 // min-max octree once. Both paths must write the same bytes, whatever the format or options.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -97,6 +98,46 @@ TEST_F(CliOneShot, OneThresholdNamesTheInputForNanSamples) {
               "samples (hint: replace non-finite values (e.g. with the background value) before extracting)\n");
     EXPECT_EQ(files(), std::vector<std::string>{"inf.raw"}) << r.err;
   }
+}
+
+// A mesh file of 8 MiB or more is encoded on the extracting thread while a thread of its own
+// makes the write calls: the bytes are those of every thread count and of standard output,
+// and a write error is still one line and exit 3 with nothing left behind.
+TEST_F(CliOneShot, LargeMeshWrittenInTheBackgroundIsTheSameEverywhere) {
+  constexpr int n = 128;  // bench/oneshot_bench.py's gyroid, smaller: 8 periods, 128 + 80 g
+  std::string bytes(static_cast<std::size_t>(n) * n * n, '\0');
+  const double f = 2 * 3.14159265358979 * 8 / n;
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const double g = std::sin(x * f) * std::cos(y * f) + std::sin(y * f) * std::cos(z * f) +
+                         std::sin(z * f) * std::cos(x * f);
+        bytes[static_cast<std::size_t>(x + n * (y + n * z))] = static_cast<char>(static_cast<unsigned char>(
+            std::clamp(128 + 80 * g, 0.0, 255.0)));
+      }
+  write_file(path("g.raw"), bytes);
+  const std::vector<std::string> layout{"--dims", "128", "128", "128", "--type", "uint8", "--iso", "128", "--quiet"};
+  std::string first;
+  for (const char* threads : {"1", "2", "3"}) {
+    const CliResult r = run(concat({"extract", "g.raw", "-o", std::string("t") + threads + ".ply", "--threads", threads},
+                                   layout));
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::string mesh = read_file(path(std::string("t") + threads + ".ply"));
+    if (first.empty()) first = mesh;
+    EXPECT_TRUE(mesh == first) << threads << " threads";
+  }
+  ASSERT_GT(first.size(), std::size_t{8} << 20) << "too small to be written in the background";
+  const CliResult piped = run(concat({"extract", "g.raw", "-o", "-", "--format", "ply"}, layout));
+  ASSERT_EQ(piped.status, 0) << piped.err;
+  EXPECT_TRUE(piped.out == first) << piped.out.size() << " bytes on standard output";
+  if (std::filesystem::exists("/dev/full")) {
+    const CliResult full = run(concat({"extract", "g.raw", "-o", "/dev/full", "--format", "ply"}, layout));
+    EXPECT_EQ(full.status, 3);
+    EXPECT_EQ(full.err,
+              "saddle: error: /dev/full: writing failed after 0 bytes: No space left on device (hint: check that "
+              "the directory exists, that you may write to it, and that the disk has space)\n");
+  }
+  EXPECT_EQ(files(), (std::vector<std::string>{"g.raw", "t1.ply", "t2.ply", "t3.ply"}));
 }
 
 }  // namespace
