@@ -63,8 +63,9 @@ class AtomicFile {
 
   // Appends bytes. Small writes are gathered in an internal buffer (1 MiB); large ones go to
   // the file directly. Every write call is made from a small buffer the thread reuses (256 KiB,
-  // atomic_file.cpp says why), into which the bytes are copied first. Throws Error(output) on
-  // any write failure (full disk, file size limit, I/O error).
+  // atomic_file.cpp says why), into which the bytes are copied first, or after
+  // write_in_background() from the queue's buffers. Throws Error(output) on any write failure
+  // (full disk, file size limit, I/O error).
   void write(const void* data, std::size_t size);
   void write(std::string_view text) { write(text.data(), text.size()); }
 
