@@ -15,6 +15,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <mutex>
+#include <new>
 #include <system_error>
 #include <thread>
 
@@ -218,12 +219,17 @@ struct AtomicFile::Background {
 
 void AtomicFile::write_in_background() {
   if (background_ || fd_ < 0 || committed_) return;
-  auto background = std::make_unique<Background>();
-  background_ = std::move(background);
+  // Without the memory or a thread (a thread or address-space limit) the writes stay on the
+  // caller, as they always could.
+  try {
+    background_ = std::make_unique<Background>();
+  } catch (const std::bad_alloc&) {
+    return;
+  }
   try {
     background_->thread = std::thread([this] { write_loop(); });
   } catch (const std::system_error&) {
-    background_.reset();  // no thread (a thread or address-space limit): write on the caller
+    background_.reset();
   }
 }
 
