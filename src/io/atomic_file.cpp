@@ -193,9 +193,9 @@ namespace saddle::io {
 // fills the slot after the last queued one and queues it; the thread writes the oldest, in one
 // call. Only the thread touches the descriptor and on_disk_ while it runs. A slot is larger
 // than the bounce buffer of the plain writes: the thread's copy reads bytes another core wrote
-// whatever the size, and each slot costs a hand-over (with 256 KiB slots, writing the 386 MB
-// PLY of bench/README.md's gyroid 512³ took about 15,000 futex calls under load, with 1 MiB
-// slots about 4,000).
+// whatever the size, and each slot costs a hand-over (writing the 386 MB PLY of
+// bench/README.md's gyroid 512³ under load took about 5,000 futex calls with 256 KiB slots,
+// about 1,500 with 1 MiB slots).
 struct AtomicFile::Background {
   static constexpr int kSlots = 4;
   static constexpr std::size_t kSlotBytes = std::size_t{1} << 20;
