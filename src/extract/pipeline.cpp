@@ -132,6 +132,97 @@ struct BlackTest {
   double dlo = 0;
 };
 
+#if defined(__SSE2__)
+// BlackTest on contiguous samples, sixteen at a time in SSE2 registers: bits(r, n) has bit q
+// set where black(r[q]), for q < n <= 64, reading r[0 .. n) only. The same comparison as
+// BlackTest for every sample type: an integer threshold outside the type's range makes every
+// sample black (or none), and one inside it is compared in the type's lanes (unsigned lanes
+// through a signed compare after flipping their sign bits), float against the smallest float
+// >= t, double against t.
+template <class T>
+class BlackBits {
+ public:
+  explicit BlackBits(const BlackTest<T>& black) : black_(black) {
+    if constexpr (std::is_integral_v<T>) {
+      const std::int64_t lo = black.lo;
+      if (lo <= static_cast<std::int64_t>(std::numeric_limits<T>::min())) {
+        constant_ = ~std::uint64_t{0};
+      } else if (lo > static_cast<std::int64_t>(std::numeric_limits<T>::max())) {
+        constant_ = 0;
+      } else {
+        constant_ = std::nullopt;
+        // black(v) <=> v > lo - 1, lo - 1 within T's range.
+        const std::int64_t below = lo - 1;
+        if constexpr (sizeof(T) == 1) {
+          if constexpr (std::is_unsigned_v<T>) t_ = _mm_set1_epi8(static_cast<char>(lo));  // max(v, lo) == v
+          else t_ = _mm_set1_epi8(static_cast<char>(below));
+        } else if constexpr (sizeof(T) == 2) {
+          t_ = _mm_set1_epi16(static_cast<short>(std::is_unsigned_v<T> ? (below ^ 0x8000) : below));
+        } else {
+          t_ = _mm_set1_epi32(static_cast<int>(std::is_unsigned_v<T> ? (below ^ 0x80000000ll) : below));
+        }
+      }
+    }
+  }
+  std::uint64_t bits(const T* r, std::int64_t n) const {
+    if constexpr (std::is_integral_v<T>) {
+      if (constant_) return n == 64 ? *constant_ : *constant_ & ((std::uint64_t{1} << n) - 1);
+    }
+    std::uint64_t m = 0;
+    std::int64_t q = 0;
+    for (; q + 16 <= n; q += 16) m |= std::uint64_t{sixteen(r + q)} << q;
+    for (; q < n; ++q) m |= std::uint64_t{black_(r[q])} << q;
+    return m;
+  }
+
+ private:
+  static __m128i load(const void* p) { return _mm_loadu_si128(static_cast<const __m128i*>(p)); }
+  unsigned sixteen(const T* p) const {
+    if constexpr (std::is_same_v<T, float>) {
+      const __m128 t = _mm_set1_ps(black_.flo);
+      const __m128i a = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(p), t));
+      const __m128i b = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(p + 4), t));
+      const __m128i c = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(p + 8), t));
+      const __m128i d = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(p + 12), t));
+      return static_cast<unsigned>(_mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d))));
+    } else if constexpr (std::is_same_v<T, double>) {
+      const __m128d t = _mm_set1_pd(black_.dlo);
+      __m128i q[4];
+      for (int h = 0; h < 4; ++h) {
+        // Two compares' 64-bit lanes, whose 32-bit halves are equal, as four 32-bit lanes.
+        const __m128 a = _mm_castpd_ps(_mm_cmpge_pd(_mm_loadu_pd(p + 4 * h), t));
+        const __m128 b = _mm_castpd_ps(_mm_cmpge_pd(_mm_loadu_pd(p + 4 * h + 2), t));
+        q[h] = _mm_castps_si128(_mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)));
+      }
+      return static_cast<unsigned>(
+          _mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(q[0], q[1]), _mm_packs_epi32(q[2], q[3]))));
+    } else if constexpr (sizeof(T) == 1) {
+      const __m128i v = load(p);
+      if constexpr (std::is_unsigned_v<T>)
+        return static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(v, t_), v)));
+      else
+        return static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpgt_epi8(v, t_)));
+    } else if constexpr (sizeof(T) == 2) {
+      const __m128i flip = _mm_set1_epi16(std::is_unsigned_v<T> ? static_cast<short>(0x8000) : short{0});
+      const __m128i a = _mm_cmpgt_epi16(_mm_xor_si128(load(p), flip), t_);
+      const __m128i b = _mm_cmpgt_epi16(_mm_xor_si128(load(p + 8), flip), t_);
+      return static_cast<unsigned>(_mm_movemask_epi8(_mm_packs_epi16(a, b)));
+    } else {
+      const __m128i flip = _mm_set1_epi32(std::is_unsigned_v<T> ? static_cast<int>(0x80000000u) : 0);
+      const __m128i a = _mm_cmpgt_epi32(_mm_xor_si128(load(p), flip), t_);
+      const __m128i b = _mm_cmpgt_epi32(_mm_xor_si128(load(p + 4), flip), t_);
+      const __m128i c = _mm_cmpgt_epi32(_mm_xor_si128(load(p + 8), flip), t_);
+      const __m128i d = _mm_cmpgt_epi32(_mm_xor_si128(load(p + 12), flip), t_);
+      return static_cast<unsigned>(_mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d))));
+    }
+  }
+
+  BlackTest<T> black_;
+  __m128i t_ = _mm_setzero_si128();
+  std::optional<std::uint64_t> constant_;  // integers: every sample black (all ones) or none
+};
+#endif
+
 // Crossed cell edges of each colouring.
 constexpr std::array<std::uint16_t, 256> make_crossed() {
   std::array<std::uint16_t, 256> m{};
@@ -450,18 +541,11 @@ class Kernel {
   }
 
   // The colours of samples [i0, i0 + count) of a row (count <= 64) as the bits of a word. A
-  // float row is compared four samples at a time where whole groups of four lie in the row.
+  // contiguous row is compared sixteen samples at a time (BlackBits).
   std::uint64_t colour_bits(const T* row, std::int64_t i0, std::int64_t count) const {
     std::uint64_t m = 0;
 #if defined(__SSE2__)
-    if constexpr (std::is_same_v<T, float>) {
-      if (sx_ == 1 && i0 + ((count + 3) & ~std::int64_t{3}) <= nx_) {
-        const __m128 t = _mm_set1_ps(black_.flo);
-        for (std::int64_t q = 0; q < count; q += 4)
-          m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(row + i0 + q), t)))) << q;
-        return count == 64 ? m : m & ((std::uint64_t{1} << count) - 1);
-      }
-    }
+    if (sx_ == 1) return BlackBits<T>(black_).bits(row + i0, count);
 #endif
     const BlackTest<T> black = black_;
     const std::int64_t sx = sx_;
@@ -469,37 +553,24 @@ class Kernel {
     return m;
   }
 
-  // Whether long spans take their bit rows straight from the samples (float_bits) instead of
-  // colour bytes packed by pack_bits: contiguous float rows where SSE2 is there.
+  // Whether long spans take their bit rows straight from the samples (sample_bits) instead of
+  // colour bytes packed by pack_bits: contiguous rows where SSE2 is there.
   bool direct_bits() const {
 #if defined(__SSE2__)
-    if constexpr (std::is_same_v<T, float>) return sx_ == 1;
-#endif
+    return sx_ == 1;
+#else
     return false;
+#endif
   }
 #if defined(__SSE2__)
-  // pack_bits(colour_row(...)) for a contiguous float row, without the bytes: bit i of
-  // words[i / 64] = black(row[i]) for every sample i < i1 of the words that hold samples
-  // [i0, i1), sixteen samples a compare-and-pack at a time (the same comparison as black()).
-  void float_bits(const T* row, std::uint64_t* words, std::int64_t i0, std::int64_t i1) const {
-    const __m128 t = _mm_set1_ps(black_.flo);
+  // pack_bits(colour_row(...)) for a contiguous row, without the bytes: bit i of words[i / 64]
+  // = black(row[i]) for every sample i < i1 of the words that hold samples [i0, i1), sixteen
+  // samples a compare at a time (BlackBits: the same comparison as black()).
+  void sample_bits(const BlackBits<T>& black, const T* row, std::uint64_t* words, std::int64_t i0,
+                   std::int64_t i1) const {
     for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
-      const std::int64_t lo = 64 * w, n = std::min<std::int64_t>(64, i1 - lo);
-      const float* r = row + lo;
-      std::uint64_t m = 0;
-      std::int64_t q = 0;
-      for (; q + 16 <= n; q += 16) {
-        const __m128i a = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q), t));
-        const __m128i b = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 4), t));
-        const __m128i c = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 8), t));
-        const __m128i d = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 12), t));
-        const __m128i bytes = _mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d));
-        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_epi8(bytes))) << q;
-      }
-      for (; q + 4 <= n; q += 4)
-        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(r + q), t)))) << q;
-      for (; q < n; ++q) m |= std::uint64_t{r[q] >= black_.flo} << q;
-      words[w] = m;
+      const std::int64_t lo = 64 * w;
+      words[w] = black.bits(row + lo, std::min<std::int64_t>(64, i1 - lo));
     }
   }
 #endif
@@ -557,6 +628,9 @@ class Kernel {
     const accel::BrickSpan* prev_first = nullptr;
     const accel::BrickSpan* prev_last = nullptr;
     const bool direct = direct_bits();
+#if defined(__SSE2__)
+    const BlackBits<T> black(black_);
+#endif
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
       const accel::BrickSpan* first = rows_.first(j, k);
       const accel::BrickSpan* last = rows_.last(j, k);
@@ -585,14 +659,12 @@ class Kernel {
         }
         if (direct) {
 #if defined(__SSE2__)
-          if constexpr (std::is_same_v<T, float>) {
-            if (!reuse) {
-              float_bits(r00, m0, i0, i1 + 1);
-              float_bits(r01, m2, i0, i1 + 1);
-            }
-            float_bits(r10, m1, i0, i1 + 1);
-            float_bits(r11, m3, i0, i1 + 1);
+          if (!reuse) {
+            sample_bits(black, r00, m0, i0, i1 + 1);
+            sample_bits(black, r01, m2, i0, i1 + 1);
           }
+          sample_bits(black, r10, m1, i0, i1 + 1);
+          sample_bits(black, r11, m3, i0, i1 + 1);
 #endif
         } else {
           if (!reuse) {

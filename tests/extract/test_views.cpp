@@ -3,11 +3,15 @@
 // gives byte for byte the mesh of a contiguous copy of the same samples.
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <string>
+#include <type_traits>
 #include <memory>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "core/dispatch.hpp"
 #include "extract/pipeline.hpp"
 #include "extract/strided.hpp"
 #include "extract/volumes.hpp"
@@ -83,6 +87,53 @@ TEST(VolumeViews, ExtractorOnAViewGivesTheExtractorMeshOfTheCopy) {
       expect_identical(ex.extract(iso, options, &a), reference.extract(iso, options, &b), layout.name);
       EXPECT_EQ(a.visited_bricks, b.visited_bricks) << layout.name << ": the octree saw other samples";
     }
+  }
+}
+
+// Contiguous rows are coloured by SSE2 compares in the samples' own type, strided rows by the
+// scalar threshold test (pipeline.cpp, BlackBits and BlackTest). For every sample type, with
+// samples at both ends of the type's range and thresholds on, between and beyond them, a
+// contiguous volume gives the bytes of the same samples read every second element along x:
+// rows of 71 samples (whole 16-sample groups and a scalar tail in two words), 40 (a short span)
+// and 16 (one group).
+TEST(VolumeViews, ContiguousRowsColourAsStridedRowsForEverySampleTypeAndThreshold) {
+  const testing::Layout every_second_x{"every_second_x", {0, 1, 2}, {2, 1, 1}, {false, false, false}};
+  for (ScalarType type : {ScalarType::u8, ScalarType::i8, ScalarType::u16, ScalarType::i16, ScalarType::u32,
+                          ScalarType::i32, ScalarType::f32, ScalarType::f64}) {
+    dispatch_scalar(type, [&](auto tag) {
+      using T = typename decltype(tag)::type;
+      const bool integral = std::is_integral_v<T>;
+      const double lo = integral ? static_cast<double>(std::numeric_limits<T>::lowest()) : -1000.0;
+      const double hi = integral ? static_cast<double>(std::numeric_limits<T>::max()) : 1000.0;
+      const double mid = std::floor(0.5 * lo + 0.5 * hi);
+      const double samples[] = {lo, lo + 1, mid, mid + 1, hi - 1, hi, std::floor(lo + 0.3 * (hi - lo))};
+      int nonempty = 0;
+      for (const Index3 dims : {Index3{71, 9, 6}, Index3{40, 7, 5}, Index3{16, 5, 4}}) {
+        const Volume volume = testing::make_volume(dims, type, [&](auto x, auto y, auto z) {
+          const auto h = static_cast<std::uint32_t>(x * 73856093u ^ y * 19349663u ^ z * 83492791u);
+          return samples[(h >> 3) % 7];
+        });
+        const testing::StridedCopy copy(volume, every_second_x);
+        ASSERT_NE(copy.view().strides[0], 1);
+        for (const double iso : {-1e300, lo - 1, lo, lo + 0.5, lo + 1, mid, mid + 0.5, mid + 1, hi - 1, hi - 0.5, hi,
+                                 hi + 1, 1e300}) {
+          ExtractOptions options;
+          options.normals = true;
+          const Mesh a = extract(volume, iso, options), b = extract(copy.view(), iso, options);
+          const std::string what = std::string(scalar_name(type)) + " " + std::to_string(dims[0]) + " wide at " +
+                                   std::to_string(iso);
+          EXPECT_EQ(a.triangle_count(), b.triangle_count()) << what;
+          EXPECT_TRUE(same_bytes(a.positions, b.positions)) << what << ": positions";
+          EXPECT_TRUE(same_bytes(a.triangles, b.triangles)) << what << ": triangles";
+          EXPECT_TRUE(same_bytes(a.normals, b.normals)) << what << ": normals";
+          // No sample is black beyond the range's ends, every one below them.
+          if (iso < lo || iso > hi) EXPECT_EQ(a.triangle_count(), 0u) << what;
+          nonempty += a.triangle_count() > 0;
+        }
+      }
+      // Every threshold from lo + 0.5 to hi - 0.5 (and lo + 1 .. hi: integers) meets a surface.
+      EXPECT_GE(nonempty, 3 * 7) << scalar_name(type);
+    });
   }
 }
 
