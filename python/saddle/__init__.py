@@ -51,6 +51,8 @@ _SUPPORTED = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32", 
 _SUPPORTED_KINDS = frozenset({("u", 1), ("i", 1), ("u", 2), ("i", 2), ("u", 4), ("i", 4), ("f", 4), ("f", 8),
                               ("b", 1)})
 _IDENTITY = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+# marching_cubes's default spacing: the default object itself needs no conversion.
+_UNIT = (1.0, 1.0, 1.0)
 _METHODS = {"saddle": "saddle", "lewiner": "saddle", "lorensen": "saddle", "greedy": "greedy", "mc": "mc"}
 
 
@@ -84,10 +86,9 @@ def _samples(volume, convert):
         raise ValueError(f"volume: the array has {a.ndim} dimensions; a volume needs 3")
     if not a.flags.aligned:  # samples are read as typed values: a rare unaligned array is copied
         a = a.copy()
-    if a.dtype == _np.bool_:
-        return a.view(_np.uint8)
-    if (a.dtype.kind, a.dtype.itemsize) in _SUPPORTED_KINDS and a.dtype.isnative:
-        return a
+    dt = a.dtype
+    if (dt.kind, dt.itemsize) in _SUPPORTED_KINDS and dt.isnative:
+        return a.view(_np.uint8) if dt.kind == "b" else a
     if not convert:
         raise ValueError(
             f"volume: unsupported sample type {a.dtype} (hint: use one of {', '.join(_SUPPORTED)}, "
@@ -99,7 +100,7 @@ def _samples(volume, convert):
     raise ValueError(f"volume: unsupported sample type {a.dtype}")
 
 
-def marching_cubes(volume, level=None, *, spacing=(1., 1., 1.), gradient_direction='descent',
+def marching_cubes(volume, level=None, *, spacing=_UNIT, gradient_direction='descent',
                    step_size=1, allow_degenerate=True, method='saddle', mask=None, threads=0):
     """Marching cubes algorithm to find surfaces in 3d volumetric data.
 
@@ -214,7 +215,8 @@ def marching_cubes(volume, level=None, *, spacing=(1., 1., 1.), gradient_directi
         raise ValueError('Input volume should be a 3D numpy array.')
     if volume.shape[0] < 2 or volume.shape[1] < 2 or volume.shape[2] < 2:
         raise ValueError("Input array must be at least 2x2x2.")
-    spacing = _triple(spacing, "spacing")
+    if spacing is not _UNIT:
+        spacing = _triple(spacing, "spacing")
     step_size = int(step_size)
     if step_size < 1:
         raise ValueError('step_size must be at least one.')
@@ -227,11 +229,13 @@ def marching_cubes(volume, level=None, *, spacing=(1., 1., 1.), gradient_directi
         if mask.shape != volume.shape:
             raise ValueError('volume and mask must have the same shape.')
         m = mask.view(_np.uint8) if mask.dtype == _np.bool_ else (mask != 0).view(_np.uint8)
-    sub = a[::step_size, ::step_size, ::step_size] if step_size > 1 else a
-    if min(sub.shape) < 2:
-        raise RuntimeError('No surface found at the given iso value.')
-    if m is not None and step_size > 1:
-        m = m[::step_size, ::step_size, ::step_size]   # read at each cell's highest corner
+    sub = a
+    if step_size > 1:   # (the whole array has at least 2 samples along each axis)
+        sub = a[::step_size, ::step_size, ::step_size]
+        if min(sub.shape) < 2:
+            raise RuntimeError('No surface found at the given iso value.')
+        if m is not None:
+            m = m[::step_size, ::step_size, ::step_size]   # read at each cell's highest corner
     _, verts, faces, normals, values = _saddle._marching_cubes(
         a, sub, level, _METHODS[method], step_size, gradient_direction == "descent", m, int(threads))
     if not len(verts):
