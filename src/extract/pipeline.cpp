@@ -133,8 +133,10 @@ struct BlackTest {
 };
 
 #if defined(__SSE2__)
-// BlackTest on contiguous samples, sixteen at a time in SSE2 registers: bits(r, n) has bit q
-// set where black(r[q]), for q < n <= 64, reading r[0 .. n) only. The same comparison as
+// BlackTest on contiguous samples, sixteen at a time in SSE2 registers: bits(r, n, before) has
+// bit q set where black(r[q]), for q < n <= 64, reading r[-before .. n) only: a tail of fewer
+// than sixteen samples is taken from the sixteen that end with it when they lie there, else one
+// sample at a time. The same comparison as
 // BlackTest for every sample type: an integer threshold outside the type's range makes every
 // sample black (or none), and one inside it is compared in the type's lanes (unsigned lanes
 // through a signed compare after flipping their sign bits), float against the smallest float
@@ -164,13 +166,14 @@ class BlackBits {
       }
     }
   }
-  std::uint64_t bits(const T* r, std::int64_t n) const {
+  std::uint64_t bits(const T* r, std::int64_t n, std::int64_t before) const {
     if constexpr (std::is_integral_v<T>) {
       if (constant_) return n == 64 ? *constant_ : *constant_ & ((std::uint64_t{1} << n) - 1);
     }
     std::uint64_t m = 0;
     std::int64_t q = 0;
     for (; q + 16 <= n; q += 16) m |= std::uint64_t{sixteen(r + q)} << q;
+    if (q < n && n - 16 >= -before) return m | std::uint64_t{sixteen(r + n - 16) >> (16 - (n - q))} << q;
     for (; q < n; ++q) m |= std::uint64_t{black_(r[q])} << q;
     return m;
   }
@@ -545,7 +548,7 @@ class Kernel {
   std::uint64_t colour_bits(const T* row, std::int64_t i0, std::int64_t count) const {
     std::uint64_t m = 0;
 #if defined(__SSE2__)
-    if (sx_ == 1) return BlackBits<T>(black_).bits(row + i0, count);
+    if (sx_ == 1) return BlackBits<T>(black_).bits(row + i0, count, i0);
 #endif
     const BlackTest<T> black = black_;
     const std::int64_t sx = sx_;
@@ -570,7 +573,7 @@ class Kernel {
                    std::int64_t i1) const {
     for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
       const std::int64_t lo = 64 * w;
-      words[w] = black.bits(row + lo, std::min<std::int64_t>(64, i1 - lo));
+      words[w] = black.bits(row + lo, std::min<std::int64_t>(64, i1 - lo), lo);
     }
   }
 #endif

@@ -94,8 +94,8 @@ TEST(VolumeViews, ExtractorOnAViewGivesTheExtractorMeshOfTheCopy) {
 // scalar threshold test (pipeline.cpp, BlackBits and BlackTest). For every sample type, with
 // samples at both ends of the type's range and thresholds on, between and beyond them, a
 // contiguous volume gives the bytes of the same samples read every second element along x:
-// rows of 71 samples (whole 16-sample groups and a scalar tail in two words), 40 (a short span)
-// and 16 (one group).
+// rows of 71 samples (whole 16-sample groups and a tail in two words), 40 (a short span with a
+// tail), 16 (one group) and 9 (fewer than a group).
 TEST(VolumeViews, ContiguousRowsColourAsStridedRowsForEverySampleTypeAndThreshold) {
   const testing::Layout every_second_x{"every_second_x", {0, 1, 2}, {2, 1, 1}, {false, false, false}};
   for (ScalarType type : {ScalarType::u8, ScalarType::i8, ScalarType::u16, ScalarType::i16, ScalarType::u32,
@@ -108,7 +108,7 @@ TEST(VolumeViews, ContiguousRowsColourAsStridedRowsForEverySampleTypeAndThreshol
       const double mid = std::floor(0.5 * lo + 0.5 * hi);
       const double samples[] = {lo, lo + 1, mid, mid + 1, hi - 1, hi, std::floor(lo + 0.3 * (hi - lo))};
       int nonempty = 0;
-      for (const Index3 dims : {Index3{71, 9, 6}, Index3{40, 7, 5}, Index3{16, 5, 4}}) {
+      for (const Index3 dims : {Index3{71, 9, 6}, Index3{40, 7, 5}, Index3{16, 5, 4}, Index3{9, 6, 5}}) {
         const Volume volume = testing::make_volume(dims, type, [&](auto x, auto y, auto z) {
           const auto h = static_cast<std::uint32_t>(x * 73856093u ^ y * 19349663u ^ z * 83492791u);
           return samples[(h >> 3) % 7];
@@ -126,13 +126,15 @@ TEST(VolumeViews, ContiguousRowsColourAsStridedRowsForEverySampleTypeAndThreshol
           EXPECT_TRUE(same_bytes(a.positions, b.positions)) << what << ": positions";
           EXPECT_TRUE(same_bytes(a.triangles, b.triangles)) << what << ": triangles";
           EXPECT_TRUE(same_bytes(a.normals, b.normals)) << what << ": normals";
-          // No sample is black beyond the range's ends, every one below them.
-          if (iso < lo || iso > hi) EXPECT_EQ(a.triangle_count(), 0u) << what;
+          // Below the range every sample is black, above it none is: no surface either way.
+          if (iso < lo || iso > hi) {
+            EXPECT_EQ(a.triangle_count(), 0u) << what;
+          }
           nonempty += a.triangle_count() > 0;
         }
       }
       // Every threshold from lo + 0.5 to hi - 0.5 (and lo + 1 .. hi: integers) meets a surface.
-      EXPECT_GE(nonempty, 3 * 7) << scalar_name(type);
+      EXPECT_GE(nonempty, 4 * 7) << scalar_name(type);
     });
   }
 }
