@@ -12,7 +12,9 @@ sees it. Memory is measured twice, in two processes: `extra_mb` after one call o
 tool on an 8^3 volume (the library's code is then paged in and its one-time set-up done, so
 what remains is the call's allocations), and `cold_mb` for the very first call of the process
 (which also counts the pages of the tool's compiled code it is the first to touch: file-backed
-memory that every process using the library shares). Every tool returns what scikit-image
+memory that every process using the library shares; `cold_code_mb` is that part, the growth of
+the resident file-backed pages over the call, and the table's "less code pages" column the
+first call's memory without it). Every tool returns what scikit-image
 returns — vertices, faces, normals as NumPy arrays — so the conversions each needs are timed
 with it:
 
@@ -112,6 +114,13 @@ def peak_rss():
             if line.startswith("VmHWM:"):
                 return int(line.split()[1]) * 1024
 
+def file_rss():
+    # Resident file-backed pages (the code and read-only data of the libraries mapped).
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("RssFile:"):
+                return int(line.split()[1]) * 1024
+
 if %(warm)r:
     # One call on a small volume of the same sample type first (a surface through every
     # cell), so that the code is paged in and one-time set-up done.
@@ -129,9 +138,10 @@ import ctypes
 ctypes.CDLL("libc.so.6").malloc_trim(0)
 with open("/proc/self/clear_refs", "w") as f:
     f.write("5")
-base = rss()
+base, base_file = rss(), file_rss()
 result = run()
 peak = peak_rss()
+code = file_rss() - base_file
 triangles = len(result[1])
 del result
 times = []
@@ -141,7 +151,7 @@ for _ in range(repeat):
     times.append(time.perf_counter() - t)
     del result
 print(json.dumps({"median": statistics.median(times) if times else None, "triangles": triangles,
-                  "extra_mb": (peak - base) / 1e6}))
+                  "extra_mb": (peak - base) / 1e6, "code_mb": code / 1e6}))
 """
 
 
@@ -157,7 +167,8 @@ def child(volume, tool, threads, repeat, warm):
 
 def measure(volume, tool, threads, repeat):
     r = child(volume, tool, threads, repeat, True)
-    r["cold_mb"] = child(volume, tool, threads, 0, False)["extra_mb"]
+    cold = child(volume, tool, threads, 0, False)
+    r["cold_mb"], r["cold_code_mb"] = cold["extra_mb"], cold["code_mb"]
     return r
 
 
@@ -181,6 +192,8 @@ def main():
                   f"{v['median'] * 1e3:.1f} | {k['median'] / s['median']:.1f}x | {s['median'] / v['median']:.2f} | "
                   f"{s['extra_mb']:.1f} / {k['extra_mb']:.1f} / {v['extra_mb']:.1f} | "
                   f"{s['cold_mb']:.1f} / {k['cold_mb']:.1f} / {v['cold_mb']:.1f} | "
+                  f"{s['cold_mb'] - s['cold_code_mb']:.1f} / {k['cold_mb'] - k['cold_code_mb']:.1f} / "
+                  f"{v['cold_mb'] - v['cold_code_mb']:.1f} | "
                   f"{s['triangles']:,} / {k['triangles']:,} / {v['triangles']:,} |", flush=True)
     if "--json" in sys.argv:
         with open(sys.argv[sys.argv.index("--json") + 1], "w") as f:
@@ -190,6 +203,7 @@ def main():
 
 if __name__ == "__main__":
     print("| volume | threads | saddle ms | skimage ms | VTK FE ms | skimage / saddle | saddle / VTK | "
-          "extra MB saddle / skimage / VTK | first-call MB saddle / skimage / VTK | triangles saddle / skimage / VTK |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "extra MB saddle / skimage / VTK | first-call MB saddle / skimage / VTK | "
+          "first-call MB less code pages saddle / skimage / VTK | triangles saddle / skimage / VTK |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     main()
