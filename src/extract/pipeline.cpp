@@ -731,7 +731,7 @@ class Kernel {
     // one of its vertices (two triangles or more), certified embedded at these positions needs
     // no pair test within it (topology::fan_certainly_embedded, open_fan_certainly_embedded).
     std::uint8_t group[topology::kMaxCellTriangles];
-    bool grouped = false;
+    bool grouped = false, whole = true;
     {
       std::uint8_t next_group = 1;
       for (unsigned a = 0, b; a < e.count; a = b) {
@@ -744,7 +744,11 @@ class Kernel {
         std::fill(group + a, group + b, fan ? next_group : std::uint8_t{0});
         next_group = static_cast<std::uint8_t>(next_group + fan);
         grouped |= fan;
+        whole &= fan;
       }
+      // One certified fan holding every triangle leaves no pair to test: intersecting_pairs
+      // would answer 0 without looking at a position.
+      if (separated && whole && next_group == 2) return false;
     }
     // Pairs the tables prove apart for every edge position, where this volume's rounding keeps
     // their margin (static_apart_), are not tested.
