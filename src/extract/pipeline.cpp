@@ -1191,13 +1191,65 @@ class Kernel {
     if (layout_) mesh.values[at] = spreads_->value(array_values::Place{{i, j, k}, -1});
   }
 
+  // fill_cells' common cells from `at` on (table entries without interior vertices, no
+  // carriers): their triangles, each corner's id read from the layers at `lower_at` (the lower
+  // layer's ids, as an address) plus corner_bytes[edge] from the cell's slot. Stops at the first
+  // other cell; returns it (or `end`), `next_tri` moved past the triangles written.
+  template <bool kReverse>
+  [[gnu::always_inline]] const CellRecord* common_cells(const CellRecord* at, const CellRecord* end, std::intptr_t lower_at,
+                                                        const std::intptr_t* corner_bytes, Mesh& mesh,
+                                                        std::uint64_t& next_tri) const {
+    const Tables& tables = tables_;
+    Triangle* const triangles = mesh.triangles.data();
+    const std::uint64_t first = next_tri - tout0_;
+    std::uint64_t tri = first;
+    for (; at != end; ++at) {
+      const CellRecord r = *at;
+      if (r.custom()) break;
+      const Entry& e = tables.entry_at(r.entry());
+      if (e.interior_count) break;
+      const std::intptr_t cell = lower_at + static_cast<std::intptr_t>(3 * sizeof(std::uint32_t) * r.pos);
+      const auto id = [&](std::uint8_t c) { return *reinterpret_cast<const std::uint32_t*>(cell + corner_bytes[c]); };
+      const std::uint8_t* t = tables.triangles(e);
+      std::uint32_t* out = triangles[tri].data();
+      const unsigned count = e.count;
+      for (unsigned n = 0; n < count; ++n, t += 3, out += 3) {
+        out[0] = id(t[0]);
+        out[1] = id(t[kReverse ? 2 : 1]);
+        out[2] = id(t[kReverse ? 1 : 2]);
+      }
+      tri += count;
+    }
+    next_tri += tri - first;
+    return at;
+  }
+
   void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, const std::vector<CellRecord>& records,
                   std::uint64_t interior_base, std::uint64_t tri_base, Mesh& mesh) const {
     std::uint64_t next_interior = interior_base, next_tri = tri_base;
     const std::uint32_t* const layer[2] = {lower.data(), upper.data()};
     const std::int64_t row_slots = lower.slot(0, 1);
+    // The common cell (a table entry without interior vertices, no carriers) reads each
+    // triangle corner's id straight from the layers: corner_bytes[e] is where edge e's id lies
+    // from the cell's slot in the lower layer (slot(i, j) = 3 * pos), in bytes, the upper
+    // layer's ids reached through the distance between the two arrays. No row or column, no
+    // gathering of the twelve ids: one load per corner after its edge number's.
+    std::intptr_t corner_bytes[12];
+    const auto lower_at = reinterpret_cast<std::intptr_t>(layer[0]);
+    const std::intptr_t upper_from_lower = reinterpret_cast<std::intptr_t>(layer[1]) - lower_at;
+    for (std::size_t e = 0; e < 12; ++e)
+      corner_bytes[e] = (kSlots[e].dz ? upper_from_lower : 0) +
+                        static_cast<std::intptr_t>(sizeof(std::uint32_t)) * static_cast<std::intptr_t>(id_offset_[e]);
+    const bool direct = !carriers_;
     RowCursor rows(nx_);
-    for (const CellRecord& r : records) {
+    const CellRecord* const end = records.data() + records.size();
+    for (const CellRecord* at = records.data(); at != end; ++at) {
+      if (direct) {
+        at = reverse_ ? common_cells<true>(at, end, lower_at, corner_bytes, mesh, next_tri)
+                      : common_cells<false>(at, end, lower_at, corner_bytes, mesh, next_tri);
+        if (at == end) break;
+      }
+      const CellRecord& r = *at;
       const std::int64_t i = rows.column(r.pos), j = rows.row();
       std::uint32_t local[cases::kInterior + cases::kMaxInterior];
       // All twelve edges' ids, crossed or not, without a branch (an uncrossed edge's slot holds
