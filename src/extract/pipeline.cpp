@@ -1615,6 +1615,34 @@ void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
       tbb::simple_partitioner());
 }
 
+// The fill pass's ranges of cell layers on several workers (run() without a forced partition):
+// boundaries 0 = b[0] < b[1] < ... < b[n] = layers. A range costs more than its layers (fill_slab
+// numbers the layer above it a second time, and its first layer's edges lack the cell values of
+// the layer below), so there are few of them, four per worker, each of about the same work by
+// the counting pass's counts: a vertex costs about ten times a triangle or a crossed cell's walk.
+// (TBB's partition, which the counting pass keeps, cuts gyroid-128's 127 layers into 32 ranges of
+// 2 to 4 on 2 workers: 5.8% more instructions in all than on 1; 8 ranges cost 1.0%.) The mesh
+// does not depend on the ranges.
+std::vector<std::int64_t> fill_ranges(const std::vector<LayerCounts>& counts, int workers) {
+  const auto layers = static_cast<std::int64_t>(counts.size());
+  auto weight = [](const LayerCounts& c) { return 1 + 10 * (c.edge_vertices + c.interior_vertices) + c.triangles + c.crossed; };
+  std::uint64_t total = 0;
+  for (const LayerCounts& c : counts) total += weight(c);
+  const std::uint64_t ranges = static_cast<std::uint64_t>(std::min<std::int64_t>(layers, 4 * std::int64_t{workers}));
+  std::vector<std::int64_t> bounds{0};
+  std::uint64_t sum = 0, r = 1;
+  for (std::int64_t k = 0; k + 1 < layers && r < ranges; ++k) {
+    sum += weight(counts[static_cast<std::size_t>(k)]);
+    // Layer k closes range r - 1 once the work through it reaches r / ranges of the total.
+    if (sum * ranges >= total * r) {
+      bounds.push_back(k + 1);
+      while (r < ranges && sum * ranges >= total * r) ++r;
+    }
+  }
+  bounds.push_back(layers);
+  return bounds;
+}
+
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
 // task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
@@ -1732,12 +1760,22 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
                   "use a machine with more memory, or crop or downsample the volume");
     }
     done = 0;
+    auto fill = [&](std::int64_t k0, std::int64_t k1) {
+      if (poll.stopped()) return;
+      kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch(), [&] { return next_layer(0.4, 0.6); });
+    };
     in_workers([&] {
-      layer_ranges(layers, [&](std::int64_t k0, std::int64_t k1) {
-        if (poll.stopped()) return;
-        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch(),
-                         [&] { return next_layer(0.4, 0.6); });
-      });
+      if (serial || partition.slabs > 0) {
+        layer_ranges(layers, fill);
+        return;
+      }
+      const std::vector<std::int64_t> bounds = fill_ranges(counts, workers);
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, bounds.size() - 1, 1),
+          [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t s = r.begin(); s < r.end(); ++s) fill(bounds[s], bounds[s + 1]);
+          },
+          tbb::simple_partitioner());
     });
     poll.throw_if_stopped("extract");
     st.visited_bricks = visited;
