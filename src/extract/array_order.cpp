@@ -67,6 +67,42 @@ void require_options(const VolumeView& volume, const ArrayOrderOptions& options)
   }
 }
 
+// require_finite(volume, "volume", poll), the volume's z-layers split among `workers` threads
+// when there are several: the scan reads every sample (4.2 M instructions of a gyroid-128 call),
+// and before the pipeline it would otherwise run on one thread alone. A part that finds a
+// non-finite sample only marks it; the whole scan then names the first one, as on one thread.
+void require_finite_on(const VolumeView& volume, int workers, ProgressPoll& poll) {
+  const std::int64_t nz = volume.dims[2];
+  if (workers <= 1 || !is_floating(volume.type) || nz < 2) {
+    require_finite(volume, "volume", poll);
+    return;
+  }
+  // About four parts per worker, of at most 4 Mi samples each (a stop request is seen between parts).
+  const std::int64_t layer = std::max<std::int64_t>(volume.dims[0] * volume.dims[1], 1);
+  const std::int64_t most = std::max<std::int64_t>((std::int64_t{1} << 22) / layer, 1);
+  const std::int64_t part_layers = std::clamp<std::int64_t>(nz / (4 * std::int64_t{workers}), 1, most);
+  std::atomic<bool> found{false};
+  ArenaLease arena(workers);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::int64_t>(0, nz, part_layers),
+        [&](const tbb::blocked_range<std::int64_t>& r) {
+          if (found.load(std::memory_order_relaxed) || !poll.poll(poll.in_stage())) return;
+          VolumeView part = volume;
+          part.data = volume.data + r.begin() * volume.strides[2] * static_cast<std::int64_t>(scalar_size(volume.type));
+          part.dims[2] = r.end() - r.begin();
+          try {
+            require_finite(part, "volume");
+          } catch (const Error&) {
+            found.store(true, std::memory_order_relaxed);
+          }
+        },
+        tbb::simple_partitioner());
+  });
+  poll.throw_if_stopped("volume");
+  if (found.load(std::memory_order_relaxed)) require_finite(volume, "volume", poll);
+}
+
 }  // namespace
 
 Mesh extract_array_order(const VolumeView& volume, double iso, const ArrayOrderOptions& options,
@@ -79,7 +115,7 @@ Mesh extract_array_order(const VolumeView& volume, double iso, const ArrayOrderO
                             volume.dims[0], volume.dims[1], volume.dims[2]));
   require_valid_view(volume, "volume");
   require_options(volume, options);
-  require_finite(volume, "volume", poll);
+  require_finite_on(volume, pipeline::worker_count(options.threads), poll);
 
   ExtractOptions o;
   o.method = options.method;

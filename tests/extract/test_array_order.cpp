@@ -318,6 +318,36 @@ TEST(ArrayOrder, BadScalesAndMasksAreRefusedNamingThem) {
   EXPECT_THROW((void)extract_array_order(vol.view(), 60.5, o), Error);
 }
 
+// The scan for NaN and infinite samples runs on the call's threads, in parts of z-layers: the
+// error names the first such sample in index order however many threads found one.
+TEST(ArrayOrder, TheFirstNonFiniteSampleIsNamedOnEveryThreadCount) {
+  for (const ScalarType type : {ScalarType::f32, ScalarType::f64}) {
+    Volume vol = wavy(type, {9, 7, 40});
+    const auto put = [&](std::int64_t i, std::int64_t j, std::int64_t k, double x) {
+      const std::size_t at = static_cast<std::size_t>(i + 9 * (j + 7 * k));
+      if (type == ScalarType::f32)
+        vol.data<float>()[at] = static_cast<float>(x);
+      else
+        vol.data<double>()[at] = x;
+    };
+    put(3, 2, 33, std::nan(""));
+    put(2, 1, 20, HUGE_VAL);
+    put(8, 6, 38, -HUGE_VAL);
+    for (const int threads : {1, 2, 3}) {
+      ArrayOrderOptions o;
+      o.threads = threads;
+      try {
+        (void)extract_array_order(vol.view(), 60.5, o);
+        FAIL() << "no error on " << threads << " threads";
+      } catch (const Error& e) {
+        EXPECT_EQ(e.code(), ErrorCode::bad_input);
+        EXPECT_NE(std::string(e.what()).find("sample 1271 at index (i=2, j=1, k=20) is infinite"), std::string::npos)
+            << e.what();
+      }
+    }
+  }
+}
+
 TEST(ArrayOrder, AStopRequestThrowsCancelled) {
   const Volume vol = testing::gyroid(40);
   ArrayOrderOptions o;
