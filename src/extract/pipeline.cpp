@@ -888,26 +888,38 @@ class Kernel {
     }
 #endif
     RowCursor rows(nx_);
+    // What the cells of one row share, taken when the walk enters the row: the samples at its
+    // first cell, whether it lies on an upper face, whether its cells' corners can be interior.
+    std::int64_t row = -1;
+    const T* row_samples = nullptr;
+    bool row_border = false, row_inner = false;
+    const std::int64_t sx = sx_;
     for (const CellRecord& r : records) {
       const std::int64_t i = rows.column(r.pos), j = rows.row();
+      if (j != row) {
+        row = j;
+        row_samples = data_ + index(0, j, k);
+        row_border = last_layer | (j + 2 == ny_);
+        row_inner = (j > 0) & (k > 0);
+      }
+      const T* p = row_samples + i * sx;
 #if defined(__SSE2__)
       if constexpr (kArray) {
         // Up to four cells of the row at once (records come in cell order: those not crossed
         // get values no edge reads).
         if (cells && r.pos >= filled)
-          filled = r.pos + static_cast<std::uint32_t>(layout_->cell_values(data_ + index(i, j, k), nx_ - 1 - i, cells + r.pos));
+          filled = r.pos + static_cast<std::uint32_t>(layout_->cell_values(p, nx_ - 1 - i, cells + r.pos));
       }
 #endif
-      const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
+      const bool border = row_border | (i + 2 == nx_);
       unsigned bits = kCrossed[r.colouring()] & (border ? owned_edges(i, j, k) : kOwnBase);
       if (!bits) continue;
-      const std::int64_t slot0 = ids.slot(i, j);
+      const std::int64_t slot0 = 3 * static_cast<std::int64_t>(r.pos);  // ids.slot(i, j)
       if (!border && mesh) {
         // Away from the upper faces a cell owns the three edges of its corner 0: their vertices
         // share that sample and its gradient, and their far ends are interior points whenever
         // the corner is.
-        const T* p = data_ + index(i, j, k);
-        const bool inner = (i > 0) & (j > 0) & (k > 0);
+        const bool inner = (i > 0) & row_inner;
 #if defined(__SSE2__)
         if constexpr (kArray) {
           if (array_corner_) {
