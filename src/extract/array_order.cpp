@@ -71,9 +71,11 @@ void require_options(const VolumeView& volume, const ArrayOrderOptions& options)
 // when there are several: the scan reads every sample (4.2 M instructions of a gyroid-128 call),
 // and before the pipeline it would otherwise run on one thread alone. A part that finds a
 // non-finite sample only marks it; the whole scan then names the first one, as on one thread.
+// Volumes under 1 Mi samples (a tenth of a millisecond's scan) keep the one-thread scan, which
+// costs no arena entry.
 void require_finite_on(const VolumeView& volume, int workers, ProgressPoll& poll) {
   const std::int64_t nz = volume.dims[2];
-  if (workers <= 1 || !is_floating(volume.type) || nz < 2) {
+  if (workers <= 1 || !is_floating(volume.type) || nz < 2 || volume.sample_count() < (std::uint64_t{1} << 20)) {
     require_finite(volume, "volume", poll);
     return;
   }

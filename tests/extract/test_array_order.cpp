@@ -318,30 +318,35 @@ TEST(ArrayOrder, BadScalesAndMasksAreRefusedNamingThem) {
   EXPECT_THROW((void)extract_array_order(vol.view(), 60.5, o), Error);
 }
 
-// The scan for NaN and infinite samples runs on the call's threads, in parts of z-layers: the
-// error names the first such sample in index order however many threads found one.
+// The scan for NaN and infinite samples runs on the call's threads, in parts of z-layers, for
+// volumes of 1 Mi samples and more: the error names the first such sample in index order however
+// many threads found one.
 TEST(ArrayOrder, TheFirstNonFiniteSampleIsNamedOnEveryThreadCount) {
+  constexpr std::int64_t nx = 64, ny = 64, nz = 257;
   for (const ScalarType type : {ScalarType::f32, ScalarType::f64}) {
-    Volume vol = wavy(type, {9, 7, 40});
+    Volume vol(Index3{nx, ny, nz}, type);
     const auto put = [&](std::int64_t i, std::int64_t j, std::int64_t k, double x) {
-      const std::size_t at = static_cast<std::size_t>(i + 9 * (j + 7 * k));
+      const std::size_t at = static_cast<std::size_t>(i + nx * (j + ny * k));
       if (type == ScalarType::f32)
         vol.data<float>()[at] = static_cast<float>(x);
       else
         vol.data<double>()[at] = x;
     };
-    put(3, 2, 33, std::nan(""));
+    for (std::int64_t k = 0; k < nz; ++k)
+      for (std::int64_t j = 0; j < ny; ++j)
+        for (std::int64_t i = 0; i < nx; ++i) put(i, j, k, double((i + j + k) % 7));
+    put(3, 2, 233, std::nan(""));
     put(2, 1, 20, HUGE_VAL);
-    put(8, 6, 38, -HUGE_VAL);
+    put(63, 63, 250, -HUGE_VAL);
     for (const int threads : {1, 2, 3}) {
       ArrayOrderOptions o;
       o.threads = threads;
       try {
-        (void)extract_array_order(vol.view(), 60.5, o);
+        (void)extract_array_order(vol.view(), 2.5, o);
         FAIL() << "no error on " << threads << " threads";
       } catch (const Error& e) {
         EXPECT_EQ(e.code(), ErrorCode::bad_input);
-        EXPECT_NE(std::string(e.what()).find("sample 1271 at index (i=2, j=1, k=20) is infinite"), std::string::npos)
+        EXPECT_NE(std::string(e.what()).find("sample 81986 at index (i=2, j=1, k=20) is infinite"), std::string::npos)
             << e.what();
       }
     }
