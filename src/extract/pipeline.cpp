@@ -880,10 +880,12 @@ class Kernel {
     float* cells = nullptr;
     const float* cells_below = nullptr;
     std::uint32_t filled = 0;  // cells[pos] holds cell pos's value for the pos of records below this
+    CornerFrame frame{};
     if constexpr (kArray) {
       if (array_corner_ && mesh) {
         cells = ids_above.cells_for(k, ny_);
         cells_below = ids.cells_of(k - 1);
+        frame = corner_frame(*mesh);
       }
     }
 #endif
@@ -925,7 +927,7 @@ class Kernel {
           if (array_corner_) {
             const bool known = inner && cells;
             next = write_array_corner(i, j, k, bits, p, inner, next, layer[0] + slot0, known ? cells + r.pos : nullptr,
-                                      known && cells_below ? cells_below + r.pos : nullptr, *mesh);
+                                      known && cells_below ? cells_below + r.pos : nullptr, frame);
             continue;
           }
         }
@@ -1035,6 +1037,25 @@ class Kernel {
   }
 
 #if defined(__SSE2__)
+  // What write_array_corner reads for every cell, taken once per layer by number_layer_as: in a
+  // local, the compiler keeps these in registers or reloads them from the stack, where read
+  // through the kernel and the mesh they were reloaded and spilled again for every cell.
+  struct CornerFrame {
+    std::int64_t st[3];  // sx_, sy_, sz_
+    std::int64_t nx;
+    std::uint64_t vout0;
+    Vec3f* positions;
+    Vec3f* normals;
+    float* values;
+    double t;
+    float scale;
+    bool scaled;
+  };
+  CornerFrame corner_frame(Mesh& mesh) const {
+    return {{sx_, sy_, sz_}, nx_, vout0_, mesh.positions.data(), mesh.normals.data(), mesh.values.data(), t_,
+            layout_->scale, layout_->scaled};
+  }
+
   // write_edge_vertex<true> for the edges of a cell's corner 0 (`bits`, the cell away from the
   // upper faces), when array_corner_ holds; the same bits, with fewer instructions per vertex:
   // the corner's gradient and its place computed once for its up to three edges, the axis a
@@ -1046,13 +1067,14 @@ class Kernel {
   // cells' around each edge, the bits of inner_value. Returns `next`.
   [[gnu::always_inline]] std::uint64_t write_array_corner(std::int64_t i, std::int64_t j, std::int64_t k, unsigned bits,
                                                           const T* p, bool inner, std::uint64_t next, std::uint32_t* out,
-                                                          const float* cell, const float* cell_below, Mesh& mesh) const {
-    const std::int64_t st[3] = {sx_, sy_, sz_};
-    const std::int64_t nx = nx_;
-    const std::uint64_t vout0 = vout0_;
-    Vec3f* const positions = mesh.positions.data();
-    Vec3f* const normals = mesh.normals.data();
-    float* const values = mesh.values.data();
+                                                          const float* cell, const float* cell_below,
+                                                          const CornerFrame& f) const {
+    const std::int64_t* const st = f.st;
+    const std::int64_t nx = f.nx;
+    const std::uint64_t vout0 = f.vout0;
+    Vec3f* const positions = f.positions;
+    Vec3f* const normals = f.normals;
+    float* const values = f.values;
     __m128d g0zy, g0x;
     if (inner) {
       inner_gradient_zy(p, st, g0zy, g0x);
@@ -1062,8 +1084,8 @@ class Kernel {
       g0x = _mm_set_sd(g[0]);
     }
     const std::int64_t c[3] = {i, j, k};
-    const float scale = layout_->scale;
-    const bool scaled = layout_->scaled;
+    const float scale = f.scale;
+    const bool scaled = f.scaled;
     float corner[3];
     for (int a = 0; a < 3; ++a) {
       corner[a] = static_cast<float>(static_cast<double>(c[a]));
@@ -1075,7 +1097,7 @@ class Kernel {
       out[A] = id;
       const std::int64_t step = st[A];
       const double f0 = static_cast<double>(p[0]), f1 = static_cast<double>(p[step]);
-      const double s = std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+      const double s = std::clamp((f.t - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
       const std::size_t at = id - vout0;
       // world(): the index coordinates, with s added along the edge; then Layout::position.
       float q[3] = {corner[0], corner[1], corner[2]};
