@@ -132,6 +132,100 @@ struct BlackTest {
   double dlo = 0;
 };
 
+#if defined(__SSE2__)
+// BlackTest on contiguous samples, sixteen at a time in SSE2 registers: bits(r, n, before) has
+// bit q set where black(r[q]), for q < n <= 64, reading r[-before .. n) only: a tail of fewer
+// than sixteen samples is taken from the sixteen that end with it when they lie there, else one
+// sample at a time. The same comparison as
+// BlackTest for every sample type: an integer threshold outside the type's range makes every
+// sample black (or none), and one inside it is compared in the type's lanes (unsigned lanes
+// through a signed compare after flipping their sign bits), float against the smallest float
+// >= t, double against t.
+template <class T>
+class BlackBits {
+ public:
+  explicit BlackBits(const BlackTest<T>& black) : black_(black) {
+    if constexpr (std::is_integral_v<T>) {
+      const std::int64_t lo = black.lo;
+      if (lo <= static_cast<std::int64_t>(std::numeric_limits<T>::min())) {
+        constant_ = ~std::uint64_t{0};
+      } else if (lo > static_cast<std::int64_t>(std::numeric_limits<T>::max())) {
+        constant_ = 0;
+      } else {
+        constant_ = std::nullopt;
+        // black(v) <=> v > lo - 1, lo - 1 within T's range.
+        const std::int64_t below = lo - 1;
+        if constexpr (sizeof(T) == 1) {
+          if constexpr (std::is_unsigned_v<T>) t_ = _mm_set1_epi8(static_cast<char>(lo));  // max(v, lo) == v
+          else t_ = _mm_set1_epi8(static_cast<char>(below));
+        } else if constexpr (sizeof(T) == 2) {
+          t_ = _mm_set1_epi16(static_cast<short>(std::is_unsigned_v<T> ? (below ^ 0x8000) : below));
+        } else {
+          t_ = _mm_set1_epi32(static_cast<int>(std::is_unsigned_v<T> ? (below ^ 0x80000000ll) : below));
+        }
+      }
+    }
+  }
+  std::uint64_t bits(const T* r, std::int64_t n, std::int64_t before) const {
+    if constexpr (std::is_integral_v<T>) {
+      if (constant_) return n == 64 ? *constant_ : *constant_ & ((std::uint64_t{1} << n) - 1);
+    }
+    std::uint64_t m = 0;
+    std::int64_t q = 0;
+    for (; q + 16 <= n; q += 16) m |= std::uint64_t{sixteen(r + q)} << q;
+    if (q < n && n - 16 >= -before) return m | std::uint64_t{sixteen(r + n - 16) >> (16 - (n - q))} << q;
+    for (; q < n; ++q) m |= std::uint64_t{black_(r[q])} << q;
+    return m;
+  }
+
+ private:
+  static __m128i load(const void* p) { return _mm_loadu_si128(static_cast<const __m128i*>(p)); }
+  unsigned sixteen(const T* p) const {
+    if constexpr (std::is_same_v<T, float>) {
+      const __m128 t = _mm_set1_ps(black_.flo);
+      const __m128i a = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(p), t));
+      const __m128i b = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(p + 4), t));
+      const __m128i c = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(p + 8), t));
+      const __m128i d = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(p + 12), t));
+      return static_cast<unsigned>(_mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d))));
+    } else if constexpr (std::is_same_v<T, double>) {
+      const __m128d t = _mm_set1_pd(black_.dlo);
+      __m128i q[4];
+      for (int h = 0; h < 4; ++h) {
+        // Two compares' 64-bit lanes, whose 32-bit halves are equal, as four 32-bit lanes.
+        const __m128 a = _mm_castpd_ps(_mm_cmpge_pd(_mm_loadu_pd(p + 4 * h), t));
+        const __m128 b = _mm_castpd_ps(_mm_cmpge_pd(_mm_loadu_pd(p + 4 * h + 2), t));
+        q[h] = _mm_castps_si128(_mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0)));
+      }
+      return static_cast<unsigned>(
+          _mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(q[0], q[1]), _mm_packs_epi32(q[2], q[3]))));
+    } else if constexpr (sizeof(T) == 1) {
+      const __m128i v = load(p);
+      if constexpr (std::is_unsigned_v<T>)
+        return static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(_mm_max_epu8(v, t_), v)));
+      else
+        return static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpgt_epi8(v, t_)));
+    } else if constexpr (sizeof(T) == 2) {
+      const __m128i flip = _mm_set1_epi16(std::is_unsigned_v<T> ? static_cast<short>(0x8000) : short{0});
+      const __m128i a = _mm_cmpgt_epi16(_mm_xor_si128(load(p), flip), t_);
+      const __m128i b = _mm_cmpgt_epi16(_mm_xor_si128(load(p + 8), flip), t_);
+      return static_cast<unsigned>(_mm_movemask_epi8(_mm_packs_epi16(a, b)));
+    } else {
+      const __m128i flip = _mm_set1_epi32(std::is_unsigned_v<T> ? static_cast<int>(0x80000000u) : 0);
+      const __m128i a = _mm_cmpgt_epi32(_mm_xor_si128(load(p), flip), t_);
+      const __m128i b = _mm_cmpgt_epi32(_mm_xor_si128(load(p + 4), flip), t_);
+      const __m128i c = _mm_cmpgt_epi32(_mm_xor_si128(load(p + 8), flip), t_);
+      const __m128i d = _mm_cmpgt_epi32(_mm_xor_si128(load(p + 12), flip), t_);
+      return static_cast<unsigned>(_mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d))));
+    }
+  }
+
+  BlackTest<T> black_;
+  __m128i t_ = _mm_setzero_si128();
+  std::optional<std::uint64_t> constant_;  // integers: every sample black (all ones) or none
+};
+#endif
+
 // Crossed cell edges of each colouring.
 constexpr std::array<std::uint16_t, 256> make_crossed() {
   std::array<std::uint16_t, 256> m{};
@@ -249,6 +343,8 @@ class Kernel {
         rows_(rows),
         tables_(Tables::get()),
         custom_(static_cast<std::size_t>(std::max<std::int64_t>(nz_ - 1, 0))),
+        interior_memo_(custom_.size()),
+        interior_memo_next_(custom_.size(), 0),
         carriers_(carriers) {
     for (int n = 0; n < 8; ++n) {
       const auto p = cube::corner_position(n);
@@ -314,7 +410,10 @@ class Kernel {
     tout0_ = first_triangle;
   }
   // Frees what the counting pass kept for cell layer k once it is meshed.
-  void release_layer(std::int64_t k) const { std::vector<topology::CellMesh>().swap(custom_[static_cast<std::size_t>(k)]); }
+  void release_layer(std::int64_t k) const {
+    std::vector<topology::CellMesh>().swap(custom_[static_cast<std::size_t>(k)]);
+    std::vector<InteriorMemo>().swap(interior_memo_[static_cast<std::size_t>(k)]);
+  }
 
   // What a cell of one colouring adds to its layer's counts when its entry needs no values
   // (every colouring for mc and greedy, the unambiguous ones for saddle): one lookup in place
@@ -329,6 +428,14 @@ class Kernel {
 
   using Scratch = WorkerScratch;
 
+  // An interior vertex of a table entry, placed by reembed (interior_point) in cell `pos`
+  // (i + nx * j of its layer) for the entry's edge mask `edges`.
+  struct InteriorMemo {
+    double p[3];
+    std::uint32_t pos;
+    std::uint16_t edges;
+  };
+
   // ---- pass 1: counting -------------------------------------------------------------
   void count_layer(std::int64_t k, LayerCounts& result, std::vector<CellRecord>& records, Scratch& scratch) const {
     LayerCounts out;  // a local, so that the counters stay in registers
@@ -337,6 +444,9 @@ class Kernel {
     records.reserve(scratch.records_hint + scratch.records_hint / 8);
     auto& custom = custom_[static_cast<std::size_t>(k)];
     custom.clear();
+    auto& memo = interior_memo_[static_cast<std::size_t>(k)];
+    memo.clear();
+    interior_memo_next_[static_cast<std::size_t>(k)] = 0;
     scratch.prepare(nx_);
     const bool last_layer = k + 2 == nz_;
     for_cells(k, scratch.colour.data(), scratch.bits.data(), scratch.masks.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
@@ -356,7 +466,7 @@ class Kernel {
       double s[8];
       load(i, j, k, s);
       const std::uint32_t index = decide(c, s);
-      if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom)) {
+      if (tables_.entry_at(index).check && reembed(i, j, k, c, s, index, custom, memo)) {
         const topology::CellMesh& m = custom.back();
         records.push_back({pos, c | static_cast<std::uint32_t>(custom.size() - 1) << 8 | CellRecord::kCustom});
         out.triangles += m.count;
@@ -450,18 +560,11 @@ class Kernel {
   }
 
   // The colours of samples [i0, i0 + count) of a row (count <= 64) as the bits of a word. A
-  // float row is compared four samples at a time where whole groups of four lie in the row.
+  // contiguous row is compared sixteen samples at a time (BlackBits).
   std::uint64_t colour_bits(const T* row, std::int64_t i0, std::int64_t count) const {
     std::uint64_t m = 0;
 #if defined(__SSE2__)
-    if constexpr (std::is_same_v<T, float>) {
-      if (sx_ == 1 && i0 + ((count + 3) & ~std::int64_t{3}) <= nx_) {
-        const __m128 t = _mm_set1_ps(black_.flo);
-        for (std::int64_t q = 0; q < count; q += 4)
-          m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(row + i0 + q), t)))) << q;
-        return count == 64 ? m : m & ((std::uint64_t{1} << count) - 1);
-      }
-    }
+    if (sx_ == 1) return BlackBits<T>(black_).bits(row + i0, count, i0);
 #endif
     const BlackTest<T> black = black_;
     const std::int64_t sx = sx_;
@@ -469,37 +572,24 @@ class Kernel {
     return m;
   }
 
-  // Whether long spans take their bit rows straight from the samples (float_bits) instead of
-  // colour bytes packed by pack_bits: contiguous float rows where SSE2 is there.
+  // Whether long spans take their bit rows straight from the samples (sample_bits) instead of
+  // colour bytes packed by pack_bits: contiguous rows where SSE2 is there.
   bool direct_bits() const {
 #if defined(__SSE2__)
-    if constexpr (std::is_same_v<T, float>) return sx_ == 1;
-#endif
+    return sx_ == 1;
+#else
     return false;
+#endif
   }
 #if defined(__SSE2__)
-  // pack_bits(colour_row(...)) for a contiguous float row, without the bytes: bit i of
-  // words[i / 64] = black(row[i]) for every sample i < i1 of the words that hold samples
-  // [i0, i1), sixteen samples a compare-and-pack at a time (the same comparison as black()).
-  void float_bits(const T* row, std::uint64_t* words, std::int64_t i0, std::int64_t i1) const {
-    const __m128 t = _mm_set1_ps(black_.flo);
+  // pack_bits(colour_row(...)) for a contiguous row, without the bytes: bit i of words[i / 64]
+  // = black(row[i]) for every sample i < i1 of the words that hold samples [i0, i1), sixteen
+  // samples a compare at a time (BlackBits: the same comparison as black()).
+  void sample_bits(const BlackBits<T>& black, const T* row, std::uint64_t* words, std::int64_t i0,
+                   std::int64_t i1) const {
     for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
-      const std::int64_t lo = 64 * w, n = std::min<std::int64_t>(64, i1 - lo);
-      const float* r = row + lo;
-      std::uint64_t m = 0;
-      std::int64_t q = 0;
-      for (; q + 16 <= n; q += 16) {
-        const __m128i a = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q), t));
-        const __m128i b = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 4), t));
-        const __m128i c = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 8), t));
-        const __m128i d = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 12), t));
-        const __m128i bytes = _mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d));
-        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_epi8(bytes))) << q;
-      }
-      for (; q + 4 <= n; q += 4)
-        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(r + q), t)))) << q;
-      for (; q < n; ++q) m |= std::uint64_t{r[q] >= black_.flo} << q;
-      words[w] = m;
+      const std::int64_t lo = 64 * w;
+      words[w] = black.bits(row + lo, std::min<std::int64_t>(64, i1 - lo), lo);
     }
   }
 #endif
@@ -557,6 +647,9 @@ class Kernel {
     const accel::BrickSpan* prev_first = nullptr;
     const accel::BrickSpan* prev_last = nullptr;
     const bool direct = direct_bits();
+#if defined(__SSE2__)
+    const BlackBits<T> black(black_);
+#endif
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
       const accel::BrickSpan* first = rows_.first(j, k);
       const accel::BrickSpan* last = rows_.last(j, k);
@@ -585,14 +678,12 @@ class Kernel {
         }
         if (direct) {
 #if defined(__SSE2__)
-          if constexpr (std::is_same_v<T, float>) {
-            if (!reuse) {
-              float_bits(r00, m0, i0, i1 + 1);
-              float_bits(r01, m2, i0, i1 + 1);
-            }
-            float_bits(r10, m1, i0, i1 + 1);
-            float_bits(r11, m3, i0, i1 + 1);
+          if (!reuse) {
+            sample_bits(black, r00, m0, i0, i1 + 1);
+            sample_bits(black, r01, m2, i0, i1 + 1);
           }
+          sample_bits(black, r10, m1, i0, i1 + 1);
+          sample_bits(black, r11, m3, i0, i1 + 1);
 #endif
         } else {
           if (!reuse) {
@@ -674,10 +765,11 @@ class Kernel {
   // appended to `custom`. True then. Runs only for entries with several sheets, a tube or an
   // interior vertex (Entry::check).
   bool reembed(std::int64_t i, std::int64_t j, std::int64_t k, unsigned c, const double* s, std::uint32_t index,
-               std::vector<topology::CellMesh>& custom) const {
+               std::vector<topology::CellMesh>& custom, std::vector<InteriorMemo>& memo) const {
     const Entry& e = tables_.entry_at(index);
     topology::CellGeometry g;
     g.s = s;
+    double edge_u[12];  // the crossed edges' parameters, for g.edge_local when re-triangulating
     for (unsigned bits = kCrossed[c]; bits; bits &= bits - 1) {
       const auto edge = static_cast<std::size_t>(std::countr_zero(bits));
       const EdgeSlot& slot = kSlots[edge];
@@ -687,20 +779,25 @@ class Kernel {
       double p[3] = {static_cast<double>(pi), static_cast<double>(pj), static_cast<double>(pk)};
       p[slot.axis] += u;
       g.positions[edge] = world(p[0], p[1], p[2]);
-      g.edge_local[edge] = {double(slot.dx), double(slot.dy), double(slot.dz)};
-      g.edge_local[edge][static_cast<std::size_t>(slot.axis)] += u;
+      edge_u[edge] = u;
     }
     const std::uint16_t* masks = tables_.interior(e);
     // The table's interior vertices must keep topology::kInteriorSeparation from each other;
     // where two do not, the cell is re-triangulated as if its triangles crossed.
-    double interior_at[cases::kMaxInterior][3];
+    // They are kept in `memo` for the fill, which takes them back instead of repeating the
+    // Newton steps, unless the cell is re-triangulated.
+    const std::size_t memo_mark = memo.size();
+    const auto cell = static_cast<std::uint32_t>(i + nx_ * j);
     bool separated = true;
     for (unsigned n = 0; n < e.interior_count; ++n) {
-      double* p = interior_at[n];
+      InteriorMemo& placed = memo.emplace_back();
+      placed.pos = cell;
+      placed.edges = masks[n];
+      double* p = placed.p;
       interior_point(s, masks[n], p);
       g.positions[cases::kInterior + n] =
           world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
-      for (unsigned m = 0; m < n; ++m) separated &= topology::interior_separated(p, interior_at[m]);
+      for (unsigned m = 0; m < n; ++m) separated &= topology::interior_separated(p, memo[memo_mark + m].p);
     }
     topology::LocalTri tris[topology::kMaxCellTriangles];
     const std::uint8_t* t = tables_.triangles(e);
@@ -736,12 +833,19 @@ class Kernel {
       if ((ci.ambiguous >> f) & 1u) faces |= static_cast<unsigned>(topology::face_joins_black(s, f)) << f;
     const unsigned interior = ci.needs_interior ? topology::interior_connections(s) : 0u;
     const cases::Analysis& a = cached_analysis(c, faces, interior);
+    for (unsigned bits = kCrossed[c]; bits; bits &= bits - 1) {
+      const auto edge = static_cast<std::size_t>(std::countr_zero(bits));
+      const EdgeSlot& slot = kSlots[edge];
+      g.edge_local[edge] = {double(slot.dx), double(slot.dy), double(slot.dz)};
+      g.edge_local[edge][static_cast<std::size_t>(slot.axis)] += edge_u[edge];
+    }
     g.world = [&](const std::array<double, 3>& p) {
       return world(static_cast<double>(i) + p[0], static_cast<double>(j) + p[1], static_cast<double>(k) + p[2]);
     };
     topology::CellMesh m;
     if (!a.valid || !topology::embed_cell(a, g, m)) return false;
     custom.push_back(m);
+    memo.resize(memo_mark);
     return true;
   }
 
@@ -1183,8 +1287,22 @@ class Kernel {
   void write_interior(std::int64_t i, std::int64_t j, std::int64_t k, const double* s, std::uint16_t edges,
                       std::uint32_t id, Mesh& mesh) const {
     double p[3];
-    interior_point(s, edges, p);
+    if (!take_interior(i, j, k, edges, p)) interior_point(s, edges, p);
     write_interior_at(i, j, k, s, p, id, mesh);
+  }
+
+  // The next interior vertex the counting pass kept for layer k, when it is this one (cell and
+  // edge mask): interior_point's result for it, computed from the same values.
+  bool take_interior(std::int64_t i, std::int64_t j, std::int64_t k, std::uint16_t edges, double* p) const {
+    const auto layer = static_cast<std::size_t>(k);
+    const std::vector<InteriorMemo>& memo = interior_memo_[layer];
+    std::size_t& next = interior_memo_next_[layer];
+    if (next == memo.size()) return false;
+    const InteriorMemo& m = memo[next];
+    if (m.pos != static_cast<std::uint32_t>(i + nx_ * j) || m.edges != edges) return false;
+    std::copy(m.p, m.p + 3, p);
+    ++next;
+    return true;
   }
 
   // Where write_interior puts the interior vertex of `edges`, in cell coordinates.
@@ -1359,6 +1477,11 @@ class Kernel {
   // Per cell layer, the triangles of the cells whose table triangles cross (written by the
   // one task that counts the layer, read by the fill pass).
   mutable std::vector<std::vector<topology::CellMesh>> custom_;
+  // Per cell layer, the interior vertices reembed placed for cells that keep their table
+  // entry, in record order (written by the task that counts the layer), and how many of them
+  // the task that fills it has taken (write_interior).
+  mutable std::vector<std::vector<InteriorMemo>> interior_memo_;
+  mutable std::vector<std::size_t> interior_memo_next_;
   Carriers* carriers_;  // nullptr unless a later pass moves vertices
   const array_values::Layout* layout_ = nullptr;  // set_layout
   bool array_corner_ = false;  // set_layout: write_array_corner writes layout_'s corners
