@@ -988,40 +988,54 @@ class Kernel {
     float* cells = nullptr;
     const float* cells_below = nullptr;
     std::uint32_t filled = 0;  // cells[pos] holds cell pos's value for the pos of records below this
+    CornerFrame frame{};
     if constexpr (kArray) {
       if (array_corner_ && mesh) {
         cells = ids_above.cells_for(k, ny_);
         cells_below = ids.cells_of(k - 1);
+        frame = corner_frame(*mesh);
       }
     }
 #endif
     RowCursor rows(nx_);
+    // What the cells of one row share, taken when the walk enters the row: the samples at its
+    // first cell, whether it lies on an upper face, whether its cells' corners can be interior.
+    std::int64_t row = -1;
+    const T* row_samples = nullptr;
+    bool row_border = false, row_inner = false;
+    const std::int64_t sx = sx_;
     for (const CellRecord& r : records) {
       const std::int64_t i = rows.column(r.pos), j = rows.row();
+      if (j != row) {
+        row = j;
+        row_samples = data_ + index(0, j, k);
+        row_border = last_layer | (j + 2 == ny_);
+        row_inner = (j > 0) & (k > 0);
+      }
+      const T* p = row_samples + i * sx;
 #if defined(__SSE2__)
       if constexpr (kArray) {
         // Up to four cells of the row at once (records come in cell order: those not crossed
         // get values no edge reads).
         if (cells && r.pos >= filled)
-          filled = r.pos + static_cast<std::uint32_t>(layout_->cell_values(data_ + index(i, j, k), nx_ - 1 - i, cells + r.pos));
+          filled = r.pos + static_cast<std::uint32_t>(layout_->cell_values(p, nx_ - 1 - i, cells + r.pos));
       }
 #endif
-      const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
+      const bool border = row_border | (i + 2 == nx_);
       unsigned bits = kCrossed[r.colouring()] & (border ? owned_edges(i, j, k) : kOwnBase);
       if (!bits) continue;
-      const std::int64_t slot0 = ids.slot(i, j);
+      const std::int64_t slot0 = 3 * static_cast<std::int64_t>(r.pos);  // ids.slot(i, j)
       if (!border && mesh) {
         // Away from the upper faces a cell owns the three edges of its corner 0: their vertices
         // share that sample and its gradient, and their far ends are interior points whenever
         // the corner is.
-        const T* p = data_ + index(i, j, k);
-        const bool inner = (i > 0) & (j > 0) & (k > 0);
+        const bool inner = (i > 0) & row_inner;
 #if defined(__SSE2__)
         if constexpr (kArray) {
           if (array_corner_) {
             const bool known = inner && cells;
             next = write_array_corner(i, j, k, bits, p, inner, next, layer[0] + slot0, known ? cells + r.pos : nullptr,
-                                      known && cells_below ? cells_below + r.pos : nullptr, *mesh);
+                                      known && cells_below ? cells_below + r.pos : nullptr, frame);
             continue;
           }
         }
@@ -1131,6 +1145,25 @@ class Kernel {
   }
 
 #if defined(__SSE2__)
+  // What write_array_corner reads for every cell, taken once per layer by number_layer_as: in a
+  // local, the compiler keeps these in registers or reloads them from the stack, where read
+  // through the kernel and the mesh they were reloaded and spilled again for every cell.
+  struct CornerFrame {
+    std::int64_t st[3];  // sx_, sy_, sz_
+    std::int64_t nx;
+    std::uint64_t vout0;
+    Vec3f* positions;
+    Vec3f* normals;
+    float* values;
+    double t;
+    float scale;
+    bool scaled;
+  };
+  CornerFrame corner_frame(Mesh& mesh) const {
+    return {{sx_, sy_, sz_}, nx_, vout0_, mesh.positions.data(), mesh.normals.data(), mesh.values.data(), t_,
+            layout_->scale, layout_->scaled};
+  }
+
   // write_edge_vertex<true> for the edges of a cell's corner 0 (`bits`, the cell away from the
   // upper faces), when array_corner_ holds; the same bits, with fewer instructions per vertex:
   // the corner's gradient and its place computed once for its up to three edges, the axis a
@@ -1142,13 +1175,14 @@ class Kernel {
   // cells' around each edge, the bits of inner_value. Returns `next`.
   [[gnu::always_inline]] std::uint64_t write_array_corner(std::int64_t i, std::int64_t j, std::int64_t k, unsigned bits,
                                                           const T* p, bool inner, std::uint64_t next, std::uint32_t* out,
-                                                          const float* cell, const float* cell_below, Mesh& mesh) const {
-    const std::int64_t st[3] = {sx_, sy_, sz_};
-    const std::int64_t nx = nx_;
-    const std::uint64_t vout0 = vout0_;
-    Vec3f* const positions = mesh.positions.data();
-    Vec3f* const normals = mesh.normals.data();
-    float* const values = mesh.values.data();
+                                                          const float* cell, const float* cell_below,
+                                                          const CornerFrame& f) const {
+    const std::int64_t* const st = f.st;
+    const std::int64_t nx = f.nx;
+    const std::uint64_t vout0 = f.vout0;
+    Vec3f* const positions = f.positions;
+    Vec3f* const normals = f.normals;
+    float* const values = f.values;
     __m128d g0zy, g0x;
     if (inner) {
       inner_gradient_zy(p, st, g0zy, g0x);
@@ -1158,8 +1192,8 @@ class Kernel {
       g0x = _mm_set_sd(g[0]);
     }
     const std::int64_t c[3] = {i, j, k};
-    const float scale = layout_->scale;
-    const bool scaled = layout_->scaled;
+    const float scale = f.scale;
+    const bool scaled = f.scaled;
     float corner[3];
     for (int a = 0; a < 3; ++a) {
       corner[a] = static_cast<float>(static_cast<double>(c[a]));
@@ -1171,7 +1205,7 @@ class Kernel {
       out[A] = id;
       const std::int64_t step = st[A];
       const double f0 = static_cast<double>(p[0]), f1 = static_cast<double>(p[step]);
-      const double s = std::clamp((t_ - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
+      const double s = std::clamp((f.t - f0) / (f1 - f0), kEdgeClamp, 1.0 - kEdgeClamp);
       const std::size_t at = id - vout0;
       // world(): the index coordinates, with s added along the edge; then Layout::position.
       float q[3] = {corner[0], corner[1], corner[2]};
@@ -1313,13 +1347,65 @@ class Kernel {
     if (layout_) mesh.values[at] = spreads_->value(array_values::Place{{i, j, k}, -1});
   }
 
+  // fill_cells' common cells from `at` on (table entries without interior vertices, no
+  // carriers): their triangles, each corner's id read from the layers at `lower_at` (the lower
+  // layer's ids, as an address) plus corner_bytes[edge] from the cell's slot. Stops at the first
+  // other cell; returns it (or `end`), `next_tri` moved past the triangles written.
+  template <bool kReverse>
+  [[gnu::always_inline]] const CellRecord* common_cells(const CellRecord* at, const CellRecord* end, std::intptr_t lower_at,
+                                                        const std::intptr_t* corner_bytes, Mesh& mesh,
+                                                        std::uint64_t& next_tri) const {
+    const Tables& tables = tables_;
+    Triangle* const triangles = mesh.triangles.data();
+    const std::uint64_t first = next_tri - tout0_;
+    std::uint64_t tri = first;
+    for (; at != end; ++at) {
+      const CellRecord r = *at;
+      if (r.custom()) break;
+      const Entry& e = tables.entry_at(r.entry());
+      if (e.interior_count) break;
+      const std::intptr_t cell = lower_at + static_cast<std::intptr_t>(3 * sizeof(std::uint32_t) * r.pos);
+      const auto id = [&](std::uint8_t c) { return *reinterpret_cast<const std::uint32_t*>(cell + corner_bytes[c]); };
+      const std::uint8_t* t = tables.triangles(e);
+      std::uint32_t* out = triangles[tri].data();
+      const unsigned count = e.count;
+      for (unsigned n = 0; n < count; ++n, t += 3, out += 3) {
+        out[0] = id(t[0]);
+        out[1] = id(t[kReverse ? 2 : 1]);
+        out[2] = id(t[kReverse ? 1 : 2]);
+      }
+      tri += count;
+    }
+    next_tri += tri - first;
+    return at;
+  }
+
   void fill_cells(std::int64_t k, const LayerIds& lower, const LayerIds& upper, const std::vector<CellRecord>& records,
                   std::uint64_t interior_base, std::uint64_t tri_base, Mesh& mesh) const {
     std::uint64_t next_interior = interior_base, next_tri = tri_base;
     const std::uint32_t* const layer[2] = {lower.data(), upper.data()};
     const std::int64_t row_slots = lower.slot(0, 1);
+    // The common cell (a table entry without interior vertices, no carriers) reads each
+    // triangle corner's id straight from the layers: corner_bytes[e] is where edge e's id lies
+    // from the cell's slot in the lower layer (slot(i, j) = 3 * pos), in bytes, the upper
+    // layer's ids reached through the distance between the two arrays. No row or column, no
+    // gathering of the twelve ids: one load per corner after its edge number's.
+    std::intptr_t corner_bytes[12];
+    const auto lower_at = reinterpret_cast<std::intptr_t>(layer[0]);
+    const std::intptr_t upper_from_lower = reinterpret_cast<std::intptr_t>(layer[1]) - lower_at;
+    for (std::size_t e = 0; e < 12; ++e)
+      corner_bytes[e] = (kSlots[e].dz ? upper_from_lower : 0) +
+                        static_cast<std::intptr_t>(sizeof(std::uint32_t)) * static_cast<std::intptr_t>(id_offset_[e]);
+    const bool direct = !carriers_;
     RowCursor rows(nx_);
-    for (const CellRecord& r : records) {
+    const CellRecord* const end = records.data() + records.size();
+    for (const CellRecord* at = records.data(); at != end; ++at) {
+      if (direct) {
+        at = reverse_ ? common_cells<true>(at, end, lower_at, corner_bytes, mesh, next_tri)
+                      : common_cells<false>(at, end, lower_at, corner_bytes, mesh, next_tri);
+        if (at == end) break;
+      }
+      const CellRecord& r = *at;
       const std::int64_t i = rows.column(r.pos), j = rows.row();
       std::uint32_t local[cases::kInterior + cases::kMaxInterior];
       // All twelve edges' ids, crossed or not, without a branch (an uncrossed edge's slot holds
@@ -1690,6 +1776,34 @@ void for_layer_ranges(std::int64_t layers, int slabs, const Body& body) {
       tbb::simple_partitioner());
 }
 
+// The fill pass's ranges of cell layers on several workers (run() without a forced partition):
+// boundaries 0 = b[0] < b[1] < ... < b[n] = layers. A range costs more than its layers (fill_slab
+// numbers the layer above it a second time, and its first layer's edges lack the cell values of
+// the layer below), so there are few of them, four per worker, each of about the same work by
+// the counting pass's counts: a vertex costs about ten times a triangle or a crossed cell's walk.
+// (TBB's partition, which the counting pass keeps, cuts gyroid-128's 127 layers into 32 ranges of
+// 2 to 4 on 2 workers: 5.8% more instructions in all than on 1; 8 ranges cost 1.0%.) The mesh
+// does not depend on the ranges.
+std::vector<std::int64_t> fill_ranges(const std::vector<LayerCounts>& counts, int workers) {
+  const auto layers = static_cast<std::int64_t>(counts.size());
+  auto weight = [](const LayerCounts& c) { return 1 + 10 * (c.edge_vertices + c.interior_vertices) + c.triangles + c.crossed; };
+  std::uint64_t total = 0;
+  for (const LayerCounts& c : counts) total += weight(c);
+  const std::uint64_t ranges = static_cast<std::uint64_t>(std::min<std::int64_t>(layers, 4 * std::int64_t{workers}));
+  std::vector<std::int64_t> bounds{0};
+  std::uint64_t sum = 0, r = 1;
+  for (std::int64_t k = 0; k + 1 < layers && r < ranges; ++k) {
+    sum += weight(counts[static_cast<std::size_t>(k)]);
+    // Layer k closes range r - 1 once the work through it reaches r / ranges of the total.
+    if (sum * ranges >= total * r) {
+      bounds.push_back(k + 1);
+      while (r < ranges && sum * ranges >= total * r) ++r;
+    }
+  }
+  bounds.push_back(layers);
+  return bounds;
+}
+
 // A function-try-block: std::bad_alloc from a TBB task reaches this thread (TBB rethrows a
 // task's exception in the thread that waits for the parallel_for) and becomes one Error.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
@@ -1807,12 +1921,22 @@ Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, co
                   "use a machine with more memory, or crop or downsample the volume");
     }
     done = 0;
+    auto fill = [&](std::int64_t k0, std::int64_t k1) {
+      if (poll.stopped()) return;
+      kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch(), [&] { return next_layer(0.4, 0.6); });
+    };
     in_workers([&] {
-      layer_ranges(layers, [&](std::int64_t k0, std::int64_t k1) {
-        if (poll.stopped()) return;
-        kernel.fill_slab(k0, k1, vbase, tbase, counts, records, mesh, scratch(),
-                         [&] { return next_layer(0.4, 0.6); });
-      });
+      if (serial || partition.slabs > 0) {
+        layer_ranges(layers, fill);
+        return;
+      }
+      const std::vector<std::int64_t> bounds = fill_ranges(counts, workers);
+      tbb::parallel_for(
+          tbb::blocked_range<std::size_t>(0, bounds.size() - 1, 1),
+          [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t s = r.begin(); s < r.end(); ++s) fill(bounds[s], bounds[s + 1]);
+          },
+          tbb::simple_partitioner());
     });
     poll.throw_if_stopped("extract");
     st.visited_bricks = visited;
