@@ -8,7 +8,12 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <cstring>
 #include <limits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/arenas.hpp"
 #include "core/dispatch.hpp"
@@ -29,6 +34,31 @@ inline std::uint8_t code(double v, double lo, double scale) {
 inline double code_scale(double lo, double hi) {
   const double s = 255.0 / (hi - lo);
   return s > 0.0 && s < std::numeric_limits<double>::infinity() ? s : 0.0;
+}
+
+// The cell rows of a brick whose codes (kRowBytes: minimum and maximum code of each row)
+// bracket code c: bit r for row r when codes[2 r] <= c <= codes[2 r + 1].
+inline std::uint64_t bracketing_rows(const std::uint8_t* codes, std::uint8_t c) {
+  std::uint64_t bits = 0;
+#if defined(__SSE2__)
+  // Eight rows a step: bytes <= c and >= c by unsigned maxima, the minimum's test at the even
+  // bytes and the maximum's at the odd ones, then the even bits gathered into eight.
+  const __m128i cv = _mm_set1_epi8(static_cast<char>(c));
+  for (int q = 0; q < 8; ++q) {
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(codes + 16 * q));
+    const __m128i m = _mm_max_epu8(v, cv);
+    const auto le = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(m, cv)));
+    const auto ge = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(m, v)));
+    unsigned x = le & ge >> 1 & 0x5555u;
+    x = (x | x >> 1) & 0x3333u;
+    x = (x | x >> 2) & 0x0F0Fu;
+    x = (x | x >> 4) & 0x00FFu;
+    bits |= std::uint64_t{x} << (8 * q);
+  }
+#else
+  for (int r = 0; r < 64; ++r) bits |= std::uint64_t{codes[2 * r] <= c && c <= codes[2 * r + 1]} << r;
+#endif
+  return bits;
 }
 
 // Per worker, reused across brick layers: the ranges of the sample-row segments of two point
@@ -244,56 +274,34 @@ std::uint64_t MinMaxOctree::query(double t, std::vector<std::uint8_t>& active) c
 }
 
 CellRows MinMaxOctree::cell_rows(double t) const {
-  CellRows rows(dims_, 0);
+  CellRows rows(dims_);
   std::vector<std::uint8_t> active;
-  rows.set_visited_bricks(query(t, active));
-  // Per brick row, its marked bricks, each with the cell rows whose codes bracket t's (bit
-  // jj + kBrick kk).
-  struct Marked {
-    std::int32_t bx;
-    std::uint64_t rows;
-  };
+  const std::uint64_t marked = query(t, active);
+  rows.set_visited_bricks(marked);
+  rows.reserve(static_cast<std::size_t>(marked));
   const std::int64_t nbx = bricks_[0], nby = bricks_[1], nbz = bricks_[2];
-  std::vector<std::uint32_t> first(static_cast<std::size_t>(nby * nbz) + 1, 0);
-  std::vector<Marked> marked;
-  marked.reserve(static_cast<std::size_t>(rows.visited_bricks()));
-  std::size_t adds = 0;
   const Level& base = levels_.front();
   for (std::int64_t g = 0; g < nby * nbz; ++g) {
-    for (std::int64_t bx = 0; bx < nbx; ++bx) {
-      const auto b = static_cast<std::size_t>(bx + nbx * g);
-      if (!active[b]) continue;
-      const double lo = base.lo[b];
-      const std::uint8_t c = code(t, lo, code_scale(lo, base.hi[b]));
-      const std::uint8_t* codes = rows_.data() + b * kRowBytes;
-      std::uint64_t bits = 0;
-      for (std::size_t r = 0; r < kRowBytes / 2; ++r)
-        bits |= std::uint64_t{codes[2 * r] <= c && c <= codes[2 * r + 1]} << r;
-      marked.push_back({static_cast<std::int32_t>(bx), bits});
-      adds += static_cast<std::size_t>(std::popcount(bits));
-    }
-    first[static_cast<std::size_t>(g) + 1] = static_cast<std::uint32_t>(marked.size());
-  }
-  // Each kept cell row of a marked brick adds at most one span.
-  rows.reserve_spans(adds);
-  for (std::int64_t k = 0; k + 1 < dims_[2]; ++k) {
-    rows.open_layer();
-    const std::int64_t kk = k % kBrick, bz = k / kBrick;
-    for (std::int64_t by = 0; by < nby; ++by) {
-      const auto g = static_cast<std::size_t>(by + nby * bz);
-      const std::int64_t j0 = by * kBrick, j1 = std::min(j0 + kBrick, dims_[1] - 1);
-      if (first[g] == first[g + 1]) {
-        rows.open_rows(j1 - j0);
-        continue;
+    const std::uint8_t* a = active.data() + nbx * g;
+    for (std::int64_t bx = 0; bx < nbx;) {
+      // Eight unmarked bricks at once (most of a sparse surface's).
+      if (bx + 8 <= nbx) {
+        std::uint64_t w;
+        std::memcpy(&w, a + bx, 8);
+        if (w == 0) {
+          bx += 8;
+          continue;
+        }
       }
-      for (std::int64_t j = j0; j < j1; ++j) {
-        rows.open_row();
-        const int bit = static_cast<int>((j - j0) + kBrick * kk);
-        for (std::uint32_t m = first[g]; m < first[g + 1]; ++m)
-          if (marked[m].rows >> bit & 1) rows.add(marked[m].bx);
+      if (a[bx]) {
+        const auto b = static_cast<std::size_t>(bx + nbx * g);
+        const double lo = base.lo[b];
+        const std::uint64_t kept = bracketing_rows(rows_.data() + b * kRowBytes, code(t, lo, code_scale(lo, base.hi[b])));
+        if (kept) rows.add(static_cast<std::int32_t>(bx), kept);
       }
+      ++bx;
     }
-    rows.close_layer();
+    rows.close_brick_row();
   }
   return rows;
 }

@@ -76,9 +76,11 @@ using cases::Tables;
 // vertices are kept the same distance inside their cell.
 constexpr double kEdgeClamp = 1.0 / 256.0;
 
-// Spans of at most this many cells are classified from bit masks (Kernel::short_span): their
-// n + 1 sample colours fit one word.
-constexpr std::int64_t kShortSpanCells = 56;
+// The counting pass's unit along x (Kernel::for_cells): bit rows are computed, and kept from
+// one cell row to the next, for chunks of this many cells (two bricks: the sixteen samples of
+// one SSE2 compare-and-pack step).
+constexpr std::int64_t kChunkCells = 16;
+static_assert(kChunkCells == 2 * accel::kBrick);
 
 struct LayerCounts {
   std::uint64_t edge_vertices = 0;      // crossed edges owned by the cells of this layer
@@ -195,9 +197,11 @@ const cases::Analysis& cached_analysis(unsigned c, unsigned faces, unsigned inte
   return *analyses.try_emplace(key, std::move(fresh)).first->second;
 }
 
-// WorkerScratch::colour and WorkerScratch::bits hold four sample rows each.
+// WorkerScratch::colour holds two sample rows of colour bytes, WorkerScratch::bits four sample
+// rows of colour bits, WorkerScratch::chunks three sets of chunk bits (one per kChunkCells cells).
 constexpr std::int64_t scratch_colour_stride(std::int64_t nx) { return 64 * (nx / 64 + 2); }
 constexpr std::int64_t scratch_bit_stride(std::int64_t nx) { return nx / 64 + 2; }
+constexpr std::int64_t scratch_chunk_words(std::int64_t nx) { return (nx / kChunkCells) / 64 + 1; }
 
 // Per-worker buffers, reused across layers and slabs, and kept between runs in a Workspace:
 // O(slice) memory. Their contents carry nothing from one use to the next that a visited cell
@@ -205,26 +209,24 @@ constexpr std::int64_t scratch_bit_stride(std::int64_t nx) { return nx / 64 + 2;
 // so reuse cannot change a mesh.
 struct WorkerScratch {
   LayerIds ids[3];
-  std::vector<std::uint8_t> colour;  // four rows of colour bytes (counting, long spans)
-  std::vector<std::uint64_t> bits;   // and of colour bits
-  // Four rows of the colour masks of short spans (short_span), each padded by a word. Kept
-  // apart from `colour`, whose bytes must stay 0 or 1 for pack_bits.
-  std::vector<std::uint8_t> masks;
+  std::vector<std::uint8_t> colour;   // colour bytes of two rows (counting: rows other than float)
+  std::vector<std::uint64_t> bits;    // four rows of colour bits
+  std::vector<std::uint64_t> chunks;  // the chunks a cell row visits, those the last one did, all
   std::size_t records_hint = 0;      // crossed cells of the last layer counted
   void prepare(std::int64_t nx) {
-    colour.resize(static_cast<std::size_t>(4 * scratch_colour_stride(nx)));
+    colour.resize(static_cast<std::size_t>(2 * scratch_colour_stride(nx)));
     bits.resize(static_cast<std::size_t>(4 * scratch_bit_stride(nx)));
-    masks.resize(static_cast<std::size_t>(4 * (nx + 8)));
+    chunks.resize(static_cast<std::size_t>(3 * scratch_chunk_words(nx)));
   }
   std::uint64_t bytes() const {
-    std::uint64_t b = colour.capacity() + bits.capacity() * sizeof(std::uint64_t) + masks.capacity();
+    std::uint64_t b = colour.capacity() + (bits.capacity() + chunks.capacity()) * sizeof(std::uint64_t);
     for (const LayerIds& i : ids) b += i.capacity() * sizeof(std::uint32_t);
     return b;
   }
   // bytes() once prepared and reset for nx x ny layers.
   static std::uint64_t bytes_for(std::int64_t nx, std::int64_t ny) {
-    return static_cast<std::uint64_t>(4 * scratch_colour_stride(nx) + 4 * scratch_bit_stride(nx) * 8 + 4 * (nx + 8) +
-                                      3 * 3 * nx * ny * 4);
+    return static_cast<std::uint64_t>(2 * scratch_colour_stride(nx) + 4 * scratch_bit_stride(nx) * 8 +
+                                      3 * scratch_chunk_words(nx) * 8 + 3 * 3 * nx * ny * 4);
   }
 };
 
@@ -339,7 +341,7 @@ class Kernel {
     custom.clear();
     scratch.prepare(nx_);
     const bool last_layer = k + 2 == nz_;
-    for_cells(k, scratch.colour.data(), scratch.bits.data(), scratch.masks.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
+    for_cells(k, scratch.colour.data(), scratch.bits.data(), scratch.chunks.data(), [&](std::int64_t i, std::int64_t j, unsigned c) {
       const Colouring& row = colourings_[c];
       const bool border = last_layer | (j + 2 == ny_) | (i + 2 == nx_);
       out.edge_vertices += border ? bit_count(kCrossed[c] & owned_edges(i, j, k)) : row.owned;
@@ -409,13 +411,6 @@ class Kernel {
   // The logical linear index i + nx (j + ny k), whatever the strides: carriers' keys.
   std::int64_t linear(std::int64_t i, std::int64_t j, std::int64_t k) const { return i + nx_ * (j + ny_ * k); }
 
-  // Visits the crossed cells of layer k in the spans of rows_ (the octree's cell rows, or every
-  // row), row by row, with their colouring. In a long span the colours of the four sample rows of
-  // a cell row are computed a row at a time in a loop the compiler vectorises (one byte per
-  // sample), then packed into bit rows (one bit per sample, eight at a time); a cell is crossed
-  // unless its eight corner bits are equal, which word operations decide for 64 cells at once,
-  // so only crossed cells are visited and only their colourings are assembled. Short spans
-  // (a brick or two, left by the octree) go through short_span.
   // 1 where a sample is black, for samples [i0, i1) of a row. The threshold is copied to a
   // local so that the byte stores cannot alias it and the loop vectorises.
   void colour_row(const T* __restrict row, std::uint8_t* __restrict out, std::int64_t i0, std::int64_t i1) const {
@@ -427,212 +422,253 @@ class Kernel {
       for (std::int64_t i = i0; i < i1; ++i) out[i] = black(row[i * sx]);
     }
   }
-  // Bit rows from colour bytes: bit i of words[i / 64] = colour[i], for the words that hold
-  // samples [i0, i1). Bits of other samples in those words are whatever the bytes held (colours
-  // of an earlier row): no cell visited reads them.
-  static void pack_bits(const std::uint8_t* colour, std::uint64_t* words, std::int64_t i0, std::int64_t i1) {
-    for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
-      std::uint64_t bits = 0;
-      for (int q = 0; q < 8; ++q) {
-        std::uint64_t v;
-        std::memcpy(&v, colour + 64 * w + 8 * q, 8);
-        if constexpr (std::endian::native == std::endian::big) v = byteswap(v);
-        // Bytes of 0 or 1: the product moves byte n's bit to bit 56 + n, with no carries.
-        bits |= ((v * 0x0102040810204080ull) >> 56) << (8 * q);
-      }
-      words[w] = bits;
-    }
-  }
   static std::uint64_t byteswap(std::uint64_t w) {
     std::uint64_t r = 0;
     for (int b = 0; b < 8; ++b) r |= ((w >> (8 * b)) & 0xFFu) << (8 * (7 - b));
     return r;
   }
 
-  // The colours of samples [i0, i0 + count) of a row (count <= 64) as the bits of a word. A
-  // float row is compared four samples at a time where whole groups of four lie in the row.
-  std::uint64_t colour_bits(const T* row, std::int64_t i0, std::int64_t count) const {
-    std::uint64_t m = 0;
 #if defined(__SSE2__)
+  // The colours of the sixteen contiguous float samples at r as bits: four compares, packed.
+  static std::uint64_t float_bits16(const float* r, __m128 t) {
+    const __m128i a = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r), t));
+    const __m128i b = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + 4), t));
+    const __m128i c = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + 8), t));
+    const __m128i d = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + 12), t));
+    return static_cast<unsigned>(_mm_movemask_epi8(_mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d))));
+  }
+#endif
+  // Eight colour bytes (0 or 1) as bits.
+  static std::uint64_t byte_bits8(const std::uint8_t* p) {
+    std::uint64_t v;
+    std::memcpy(&v, p, 8);
+    if constexpr (std::endian::native == std::endian::big) v = byteswap(v);
+    // Bytes of 0 or 1: the product moves byte n's bit to bit 56 + n, with no carries.
+    return (v * 0x0102040810204080ull) >> 56;
+  }
+
+  // Bit rows of two sample rows r (0, 1): bit i of words[r][i / 64] = black(rows[r][i]) for the
+  // samples i of [i0, i1), i0 a multiple of kChunkCells; the other bits of those words keep
+  // what they held (the chunks of the row computed before). Whole words are written at once,
+  // sixteen samples otherwise. Contiguous float rows, where SSE2 is there, are compared
+  // sixteen samples a compare-and-pack step; other rows get their colour bytes (colour_row,
+  // into `bytes`: two rows of scratch_colour_stride, bytes 0 or 1 only) packed eight at a time.
+  [[gnu::always_inline]] void row_bits(const T* const rows[2], std::uint64_t* const words[2], std::uint8_t* bytes,
+                                       std::uint64_t i0, std::uint64_t i1) const {
+    const std::int64_t bytes_stride = scratch_colour_stride(nx_);
+    bool direct = false;
+#if defined(__SSE2__)
+    __m128 t = _mm_setzero_ps();
     if constexpr (std::is_same_v<T, float>) {
-      if (sx_ == 1 && i0 + ((count + 3) & ~std::int64_t{3}) <= nx_) {
-        const __m128 t = _mm_set1_ps(black_.flo);
-        for (std::int64_t q = 0; q < count; q += 4)
-          m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(row + i0 + q), t)))) << q;
-        return count == 64 ? m : m & ((std::uint64_t{1} << count) - 1);
+      direct = sx_ == 1;
+      t = _mm_set1_ps(black_.flo);
+      if (direct && i1 == i0 + kChunkCells + 4) {
+        // One chunk and the four samples after it (a run of one chunk, the octree's commonest).
+        const std::uint64_t w = i0 >> 6, s = i0 & 63;
+        for (int r = 0; r < 2; ++r) {
+          const std::uint64_t m =
+              float_bits16(rows[r] + i0, t) |
+              std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(rows[r] + i0 + 16), t)))) << 16;
+          words[r][w] = (words[r][w] & ~(std::uint64_t{0xFFFFF} << s)) | m << s;
+          if (s == 48) words[r][w + 1] = (words[r][w + 1] & ~std::uint64_t{0xF}) | m >> 16;
+        }
+        return;
       }
     }
 #endif
-    const BlackTest<T> black = black_;
-    const std::int64_t sx = sx_;
-    for (std::int64_t d = 0; d < count; ++d) m |= std::uint64_t{black(row[(i0 + d) * sx])} << d;
-    return m;
-  }
-
-  // Whether long spans take their bit rows straight from the samples (float_bits) instead of
-  // colour bytes packed by pack_bits: contiguous float rows where SSE2 is there.
-  bool direct_bits() const {
+    if (!direct)
+      for (int r = 0; r < 2; ++r)
+        colour_row(rows[r], bytes + r * bytes_stride, static_cast<std::int64_t>(i0), static_cast<std::int64_t>(i1));
+    auto bits16 = [&](int r, std::uint64_t i) -> std::uint64_t {
 #if defined(__SSE2__)
-    if constexpr (std::is_same_v<T, float>) return sx_ == 1;
+      if constexpr (std::is_same_v<T, float>)
+        if (direct) return float_bits16(rows[r] + i, t);
 #endif
-    return false;
-  }
-#if defined(__SSE2__)
-  // pack_bits(colour_row(...)) for a contiguous float row, without the bytes: bit i of
-  // words[i / 64] = black(row[i]) for every sample i < i1 of the words that hold samples
-  // [i0, i1), sixteen samples a compare-and-pack at a time (the same comparison as black()).
-  void float_bits(const T* row, std::uint64_t* words, std::int64_t i0, std::int64_t i1) const {
-    const __m128 t = _mm_set1_ps(black_.flo);
-    for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
-      const std::int64_t lo = 64 * w, n = std::min<std::int64_t>(64, i1 - lo);
-      const float* r = row + lo;
+      const std::uint8_t* b = bytes + r * bytes_stride + i;
+      return byte_bits8(b) | byte_bits8(b + 8) << 8;
+    };
+    std::uint64_t i = i0;
+    while (i + kChunkCells <= i1) {
+      const std::uint64_t w = i >> 6, s = i & 63;
+      if (s == 0 && i + 64 <= i1) {
+        for (int r = 0; r < 2; ++r)
+          words[r][w] = bits16(r, i) | bits16(r, i + 16) << 16 | bits16(r, i + 32) << 32 | bits16(r, i + 48) << 48;
+        i += 64;
+        continue;
+      }
+      for (int r = 0; r < 2; ++r) words[r][w] = (words[r][w] & ~(std::uint64_t{0xFFFF} << s)) | bits16(r, i) << s;
+      i += kChunkCells;
+    }
+    if (i == i1) return;
+    // Fewer than sixteen samples left, in one word (i is a multiple of sixteen).
+    const std::uint64_t w = i >> 6, s = i & 63, n = i1 - i;
+    const std::uint64_t low = (std::uint64_t{1} << n) - 1;
+    for (int r = 0; r < 2; ++r) {
       std::uint64_t m = 0;
-      std::int64_t q = 0;
-      for (; q + 16 <= n; q += 16) {
-        const __m128i a = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q), t));
-        const __m128i b = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 4), t));
-        const __m128i c = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 8), t));
-        const __m128i d = _mm_castps_si128(_mm_cmpge_ps(_mm_loadu_ps(r + q + 12), t));
-        const __m128i bytes = _mm_packs_epi16(_mm_packs_epi32(a, b), _mm_packs_epi32(c, d));
-        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_epi8(bytes))) << q;
-      }
-      for (; q + 4 <= n; q += 4)
-        m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(r + q), t)))) << q;
-      for (; q < n; ++q) m |= std::uint64_t{r[q] >= black_.flo} << q;
-      words[w] = m;
-    }
-  }
+      if (direct) {
+#if defined(__SSE2__)
+        if constexpr (std::is_same_v<T, float>) {
+          std::uint64_t q = 0;
+          for (; q + 4 <= n; q += 4)
+            m |= std::uint64_t(static_cast<unsigned>(_mm_movemask_ps(_mm_cmpge_ps(_mm_loadu_ps(rows[r] + i + q), t))))
+                 << q;
+          for (; q < n; ++q) m |= std::uint64_t{rows[r][i + q] >= black_.flo} << q;
+        }
 #endif
-
-  // A span [i0, i1) of at most kShortSpanCells cells (the octree's cell rows leave spans of a
-  // brick or two, where the byte loops of colour_row and pack_bits cost more than their
-  // cells): the four sample rows' colours as bit masks, the cells with corners of both colours
-  // found a word at a time, and only those unpacked. Bits d and d + 1 of mask r are cell
-  // i0 + d's corners on sample row r. The upper rows' masks are kept in b1 and b3 at i0 (spans
-  // of a row are at least a brick apart, and each buffer is padded by a word), where the next row
-  // finds them as its lower ones when it has the same spans.
-  template <class F>
-  void short_span(const T* r00, const T* r10, const T* r01, const T* r11, std::uint8_t* b0, std::uint8_t* b1,
-                  std::uint8_t* b2, std::uint8_t* b3, bool reuse, std::int64_t i0, std::int64_t i1, std::int64_t j,
-                  F& f) const {
-    const std::int64_t n = i1 - i0;
-    std::uint64_t m0, m2;
-    if (reuse) {
-      std::memcpy(&m0, b0 + i0, 8);
-      std::memcpy(&m2, b2 + i0, 8);
-    } else {
-      m0 = colour_bits(r00, i0, n + 1);
-      m2 = colour_bits(r01, i0, n + 1);
-    }
-    const std::uint64_t m1 = colour_bits(r10, i0, n + 1), m3 = colour_bits(r11, i0, n + 1);
-    std::memcpy(b1 + i0, &m1, 8);
-    std::memcpy(b3 + i0, &m3, 8);
-    const std::uint64_t all = m0 & m0 >> 1 & m1 & m1 >> 1 & m2 & m2 >> 1 & m3 & m3 >> 1;
-    const std::uint64_t any = m0 | m0 >> 1 | m1 | m1 >> 1 | m2 | m2 >> 1 | m3 | m3 >> 1;
-    for (std::uint64_t mixed = any & ~all & ((std::uint64_t{1} << n) - 1); mixed; mixed &= mixed - 1) {
-      const int d = std::countr_zero(mixed);
-      const auto c = static_cast<unsigned>((m0 >> d & 3) | (m1 >> d & 3) << 2 | (m2 >> d & 3) << 4 | (m3 >> d & 3) << 6);
-      f(i0 + d, j, c);
+      } else {
+        const std::uint8_t* b = bytes + r * bytes_stride + i;
+        m = (byte_bits8(b) | (n > 8 ? byte_bits8(b + 8) << 8 : 0)) & low;
+      }
+      words[r][w] = (words[r][w] & ~(low << s)) | m << s;
     }
   }
 
-  static std::int64_t colour_stride(std::int64_t nx) { return scratch_colour_stride(nx); }
   static std::int64_t bit_stride(std::int64_t nx) { return scratch_bit_stride(nx); }
 
+  // Calls f(c0, c1) for each run [c0, c1) of consecutive set bits of `x`, whose bit b is chunk
+  // 64 q + b, in increasing order.
   template <class F>
-  void for_cells(std::int64_t k, std::uint8_t* colour, std::uint64_t* bit_rows, std::uint8_t* masks, F&& f) const {
-    const std::int64_t cs = colour_stride(nx_), bs = bit_stride(nx_);
-    std::uint8_t* b0 = colour;
-    std::uint8_t* b1 = colour + cs;
-    std::uint8_t* b2 = colour + 2 * cs;
-    std::uint8_t* b3 = colour + 3 * cs;
+  static void for_runs(std::uint64_t x, std::int64_t q, F&& f) {
+    while (x) {
+      const int c0 = std::countr_zero(x);
+      const std::uint64_t rest = ~(x >> c0);
+      const int n = rest ? std::countr_zero(rest) : 64 - c0;
+      f(64 * q + c0, 64 * q + c0 + n);
+      x = c0 + n >= 64 ? 0 : x & ~std::uint64_t{0} << (c0 + n);
+    }
+  }
+
+  // Visits the crossed cells of layer k that the rows_ visit (every cell, or the bricks the
+  // octree lets through), row by row in increasing x, with their colouring. A cell row visits
+  // chunks of kChunkCells cells (each visited brick's): for those, the colours of its four sample
+  // rows are computed as bit rows (row_bits; a chunk's run also computes the sample after it,
+  // the last cell's upper corner), and a cell is crossed unless its eight corner bits are
+  // equal, which word operations decide for 64 cells at once; only crossed cells are visited
+  // and only their colourings are assembled. The upper sample rows of a cell row are the lower
+  // ones of the next: their chunks are kept, and the next row computes only the chunks it
+  // visits that this one did not. Cells outside the visited chunks are never crossed (rows_
+  // covers every crossed cell), so the chunk masks only keep stale bits out.
+  template <class F>
+  void for_cells(std::int64_t k, std::uint8_t* colour, std::uint64_t* bit_rows, std::uint64_t* chunk_rows, F&& f) const {
+    const std::int64_t bs = bit_stride(nx_), cells = nx_ - 1;
+    if (cells <= 0) return;
     std::uint64_t* m0 = bit_rows;
     std::uint64_t* m1 = bit_rows + bs;
     std::uint64_t* m2 = bit_rows + 2 * bs;
     std::uint64_t* m3 = bit_rows + 3 * bs;
-    std::uint8_t* s0 = masks;
-    std::uint8_t* s1 = masks + (nx_ + 8);
-    std::uint8_t* s2 = masks + 2 * (nx_ + 8);
-    std::uint8_t* s3 = masks + 3 * (nx_ + 8);
-    const accel::BrickSpan* prev_first = nullptr;
-    const accel::BrickSpan* prev_last = nullptr;
-    const bool direct = direct_bits();
+    const std::int64_t chunks = (cells + kChunkCells - 1) / kChunkCells, cw = (chunks + 63) / 64;
+    const std::int64_t words = (cells + 63) / 64;  // of cells
+    std::uint64_t* need = chunk_rows;    // the chunks row j visits
+    std::uint64_t* have = chunk_rows + cw;  // those row j - 1 visited: its upper sample rows hold them
+    std::fill_n(have, cw, std::uint64_t{0});
+    const bool whole = rows_.whole();
+    // Every chunk of a row.
+    std::uint64_t* full = chunk_rows + 2 * cw;
+    std::fill_n(full, cw, ~std::uint64_t{0});
+    if (chunks % 64) full[cw - 1] = (std::uint64_t{1} << (chunks % 64)) - 1;
+    if (whole) std::copy_n(full, cw, need);
+    bool had = false;  // whether `have` holds any chunk
+    std::uint64_t group_rows = 0;
+    // The 16 cells of each chunk of a word's four.
+    static constexpr auto kChunkMasks = [] {
+      std::array<std::uint64_t, 16> m{};
+      for (unsigned n = 0; n < 16; ++n)
+        for (int c = 0; c < 4; ++c)
+          if (n >> c & 1) m[n] |= std::uint64_t{0xFFFF} << (16 * c);
+      return m;
+    }();
     for (std::int64_t j = 0; j + 1 < ny_; ++j) {
-      const accel::BrickSpan* first = rows_.first(j, k);
-      const accel::BrickSpan* last = rows_.last(j, k);
-      // Where row j has row j-1's spans, the upper sample rows of row j-1 are the lower ones
-      // of row j.
-      const bool reuse = j > 0 && std::equal(first, last, prev_first, prev_last);
-      prev_first = first;
-      prev_last = last;
-      if (reuse) {
-        std::swap(b0, b1);
-        std::swap(b2, b3);
-        std::swap(m0, m1);
-        std::swap(m2, m3);
-        std::swap(s0, s1);
-        std::swap(s2, s3);
+      // Row j - 1's upper sample rows are row j's lower ones.
+      std::swap(m0, m1);
+      std::swap(m2, m3);
+      if (!whole) {
+        // The cell rows any brick of this brick row visits.
+        if (j % accel::kBrick == 0) {
+          group_rows = 0;
+          for (const accel::MarkedBrick* b = rows_.begin(j, k); b != rows_.end(j, k); ++b) group_rows |= b->rows;
+        }
+        const int bit = accel::CellRows::row_bit(j, k);
+        if (!(group_rows >> bit & 1)) {
+          if (had) std::fill_n(have, cw, std::uint64_t{0});
+          had = false;
+          continue;
+        }
+        if (cw == 1) need[0] = 0;
+        else std::fill_n(need, cw, std::uint64_t{0});
+        for (const accel::MarkedBrick* b = rows_.begin(j, k); b != rows_.end(j, k); ++b)
+          need[b->bx >> 7] |= (b->rows >> bit & 1) << (b->bx >> 1 & 63);
+        // Where the visited chunks leave gaps of up to three, the row visits the gaps too: a run
+        // costs more than the chunks it would skip (and a dense surface's rows become whole
+        // rows, what a plain scan computes). Extra chunks hold no crossed cell, so the cells
+        // visited stay the same.
+        std::int64_t visited = 0;
+        for (std::int64_t q = 0; q < cw; ++q) {
+          for (int pass = 0; pass < 2; ++pass) {
+            const std::uint64_t x = need[q];
+            need[q] = x | ((x << 1 | x << 2) & (x >> 1 | x >> 2));
+          }
+          visited += std::popcount(need[q]);
+        }
+        // A row that visits three quarters of its chunks visits all of them: one run, whole
+        // words, and the next row's lower sample rows all kept (the plain scan's row).
+        if (4 * visited >= 3 * chunks) std::copy_n(full, cw, need);
       }
       const T* r00 = data_ + index(0, j, k);
       const T* r10 = r00 + sy_;
       const T* r01 = r00 + sz_;
       const T* r11 = r01 + sy_;
-      for (const accel::BrickSpan* s = first; s != last; ++s) {
-        const std::int64_t i0 = s->begin * accel::kBrick, i1 = std::min(s->end * accel::kBrick, nx_ - 1);
-        if (i1 - i0 <= kShortSpanCells) {
-          short_span(r00, r10, r01, r11, s0, s1, s2, s3, reuse, i0, i1, j, f);
-          continue;
+      for (std::int64_t q = 0; q < cw; ++q) {
+        const std::uint64_t upper = need[q], lower = upper & ~have[q];
+        have[q] = upper;
+        // A run of chunks [c0, c1) takes samples 16 c0 .. 16 c1 (the last cell's upper corner),
+        // and up to three after it (one compare of four).
+        const T* const lower_rows[2] = {r00, r01};
+        const T* const upper_rows[2] = {r10, r11};
+        std::uint64_t* const lower_words[2] = {m0, m2};
+        std::uint64_t* const upper_words[2] = {m1, m3};
+        for_runs(lower, q, [&](std::int64_t c0, std::int64_t c1) {
+          row_bits(lower_rows, lower_words, colour, static_cast<std::uint64_t>(kChunkCells * c0),
+                   static_cast<std::uint64_t>(std::min(kChunkCells * c1 + 4, nx_)));
+        });
+        for_runs(upper, q, [&](std::int64_t c0, std::int64_t c1) {
+          row_bits(upper_rows, upper_words, colour, static_cast<std::uint64_t>(kChunkCells * c0),
+                   static_cast<std::uint64_t>(std::min(kChunkCells * c1 + 4, nx_)));
+        });
+      }
+      had = true;
+      // Word w: cells 64 w .. 64 w + 63, chunks 4 w .. 4 w + 3 (bits 4 (w % 16) .. of need[w / 16]).
+      // A plain scan visits every word; otherwise the first word from `from` with a visited chunk.
+      auto next_word = [&](std::int64_t from) -> std::int64_t {
+        if (whole) return from;
+        for (std::int64_t q = from >> 4; q < cw; ++q) {
+          const std::uint64_t x = q == from >> 4 ? need[q] & ~std::uint64_t{0} << (4 * (from & 15)) : need[q];
+          if (x) return 16 * q + std::countr_zero(x) / 4;
         }
-        if (direct) {
-#if defined(__SSE2__)
-          if constexpr (std::is_same_v<T, float>) {
-            if (!reuse) {
-              float_bits(r00, m0, i0, i1 + 1);
-              float_bits(r01, m2, i0, i1 + 1);
-            }
-            float_bits(r10, m1, i0, i1 + 1);
-            float_bits(r11, m3, i0, i1 + 1);
+        return words;
+      };
+      for (std::int64_t w = next_word(0); w < words; w = next_word(w + 1)) {
+        std::uint64_t visit = whole ? ~std::uint64_t{0} : kChunkMasks[need[w >> 4] >> (4 * (w & 15)) & 0xFu];
+        if (64 * w + 64 > cells) visit &= (std::uint64_t{1} << (cells - 64 * w)) - 1;
+        // Corner bits of cells 64w .. 64w + 63: the samples at i (x) and at i + 1 (y).
+        const std::uint64_t x0 = m0[w], x1 = m1[w], x2 = m2[w], x3 = m3[w];
+        const std::uint64_t y0 = x0 >> 1 | m0[w + 1] << 63, y1 = x1 >> 1 | m1[w + 1] << 63;
+        const std::uint64_t y2 = x2 >> 1 | m2[w + 1] << 63, y3 = x3 >> 1 | m3[w + 1] << 63;
+        const std::uint64_t all = x0 & y0 & x1 & y1 & x2 & y2 & x3 & y3;
+        const std::uint64_t any = x0 | y0 | x1 | y1 | x2 | y2 | x3 | y3;
+        std::uint64_t crossed = any & ~all & visit;
+        while (crossed) {
+          const int d = std::countr_zero(crossed);
+          const std::int64_t i = 64 * w + d;
+          crossed &= crossed - 1;
+          unsigned c;
+          if (d < 63) {
+            // Corners i and i + 1 are bits d and d + 1.
+            c = static_cast<unsigned>((x0 >> d & 3) | (x1 >> d & 3) << 2 | (x2 >> d & 3) << 4 | (x3 >> d & 3) << 6);
+          } else {
+            c = static_cast<unsigned>(x0 >> 63 | (y0 >> 63) << 1 | (x1 >> 63) << 2 | (y1 >> 63) << 3 |
+                                      (x2 >> 63) << 4 | (y2 >> 63) << 5 | (x3 >> 63) << 6 | (y3 >> 63) << 7);
           }
-#endif
-        } else {
-          if (!reuse) {
-            colour_row(r00, b0, i0, i1 + 1);
-            colour_row(r01, b2, i0, i1 + 1);
-            pack_bits(b0, m0, i0, i1 + 1);
-            pack_bits(b2, m2, i0, i1 + 1);
-          }
-          colour_row(r10, b1, i0, i1 + 1);
-          colour_row(r11, b3, i0, i1 + 1);
-          pack_bits(b1, m1, i0, i1 + 1);
-          pack_bits(b3, m3, i0, i1 + 1);
-        }
-        for (std::int64_t w = i0 / 64; w <= (i1 - 1) / 64; ++w) {
-          // Corner bits of cells 64w .. 64w + 63: the samples at i (x) and at i + 1 (y).
-          const std::uint64_t x0 = m0[w], x1 = m1[w], x2 = m2[w], x3 = m3[w];
-          const std::uint64_t y0 = x0 >> 1 | m0[w + 1] << 63, y1 = x1 >> 1 | m1[w + 1] << 63;
-          const std::uint64_t y2 = x2 >> 1 | m2[w + 1] << 63, y3 = x3 >> 1 | m3[w + 1] << 63;
-          const std::uint64_t all = x0 & y0 & x1 & y1 & x2 & y2 & x3 & y3;
-          const std::uint64_t any = x0 | y0 | x1 | y1 | x2 | y2 | x3 | y3;
-          std::uint64_t crossed = any & ~all;
-          if (64 * w < i0) crossed &= ~std::uint64_t{0} << (i0 - 64 * w);
-          if (64 * w + 64 > i1) crossed &= ~(~std::uint64_t{0} << (i1 - 64 * w));
-          while (crossed) {
-            const int d = std::countr_zero(crossed);
-            const std::int64_t i = 64 * w + d;
-            crossed &= crossed - 1;
-            unsigned c;
-            if (!direct) {
-              c = static_cast<unsigned>(b0[i] | b0[i + 1] << 1 | b1[i] << 2 | b1[i + 1] << 3 | b2[i] << 4 |
-                                        b2[i + 1] << 5 | b3[i] << 6 | b3[i + 1] << 7);
-            } else if (d < 63) {
-              // The same colouring from the bit rows: corners i and i + 1 are bits d and d + 1.
-              c = static_cast<unsigned>((x0 >> d & 3) | (x1 >> d & 3) << 2 | (x2 >> d & 3) << 4 | (x3 >> d & 3) << 6);
-            } else {
-              c = static_cast<unsigned>(x0 >> 63 | (y0 >> 63) << 1 | (x1 >> 63) << 2 | (y1 >> 63) << 3 |
-                                        (x2 >> 63) << 4 | (y2 >> 63) << 5 | (x3 >> 63) << 6 | (y3 >> 63) << 7);
-            }
-            f(i, j, c);  // one call site: the counting lambda is inlined once here
-          }
+          f(i, j, c);  // one call site: the counting lambda is inlined once here
         }
       }
     }

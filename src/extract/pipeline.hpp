@@ -89,7 +89,7 @@ WorkspacePool& shared_workspaces();
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const std::vector<std::uint8_t>* active,
          ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr,
          WorkspacePool* workspaces = nullptr, const array_values::Layout* layout = nullptr);
-// The same over the cell rows and spans of `rows` (accel/cell_rows.hpp), which must cover
+// The same over the cell rows and bricks of `rows` (accel/cell_rows.hpp), which must cover
 // every crossed cell.
 Mesh run(const VolumeView& volume, double iso, const ExtractOptions& options, const accel::CellRows& rows,
          ExtractStats* stats, const Partition& partition = {}, Carriers* carriers = nullptr,

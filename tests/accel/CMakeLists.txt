@@ -1,3 +1,4 @@
 saddle_add_test(test_accel_octree test_minmax_octree.cpp)
 saddle_add_test(test_accel_row_summary test_row_summary.cpp)
 saddle_add_test(test_accel_query_rows_memory test_query_rows_memory.cpp)
+saddle_add_test(test_accel_query_chunks test_query_chunks.cpp)

@@ -35,13 +35,6 @@ bool row_crossed(const Volume& v, std::int64_t i0, std::int64_t i1, std::int64_t
   return false;
 }
 
-// Whether brick bx is in the spans of row (j, k).
-bool visits(const CellRows& rows, std::int64_t bx, std::int64_t j, std::int64_t k) {
-  for (const accel::BrickSpan* s = rows.first(j, k); s != rows.last(j, k); ++s)
-    if (s->begin <= bx && bx < s->end) return true;
-  return false;
-}
-
 // Integer-valued noise: many samples equal to integer thresholds.
 Volume tied_noise(Index3 dims, std::uint32_t seed) {
   Volume v(dims, ScalarType::i16);
@@ -75,7 +68,7 @@ TEST(RowSummary, KeepsEveryCellRowThatHoldsACrossedCell) {
             for (std::int64_t bx = 0; bx * kBrick < d[0] - 1; ++bx) {
               const std::int64_t i0 = bx * kBrick, i1 = std::min(i0 + kBrick, d[0] - 1);
               if (row_crossed(*v, i0, i1, j, k, t)) {
-                ASSERT_TRUE(visits(rows, bx, j, k)) << "t " << t << ", row " << j << " " << k << ", brick " << bx;
+                ASSERT_TRUE(rows.visits(bx, j, k)) << "t " << t << ", row " << j << " " << k << ", brick " << bx;
               }
             }
       }
@@ -94,12 +87,12 @@ TEST(RowSummary, KeepsOnlyTheCrossedCellLayerOfAPlane) {
   EXPECT_EQ(rows.visited_bricks(), 16u);
   EXPECT_EQ(rows.visited_cells(), 32u * 32u);
   EXPECT_EQ(CellRows::all(v.dims()).visited_cells(), 32u * 32u * 40u);
-  for (std::int64_t j = 0; j < 32; ++j) {
-    EXPECT_EQ(rows.last(j, 20) - rows.first(j, 20), 1);
-    EXPECT_EQ(*rows.first(j, 20), (accel::BrickSpan{0, 4}));
-    EXPECT_EQ(rows.first(j, 19), rows.last(j, 19));
-    EXPECT_EQ(rows.first(j, 21), rows.last(j, 21));
-  }
+  for (std::int64_t j = 0; j < 32; ++j)
+    for (std::int64_t bx = 0; bx < 4; ++bx) {
+      EXPECT_TRUE(rows.visits(bx, j, 20)) << j << " " << bx;
+      EXPECT_FALSE(rows.visits(bx, j, 19)) << j << " " << bx;
+      EXPECT_FALSE(rows.visits(bx, j, 21)) << j << " " << bx;
+    }
 }
 
 TEST(RowSummary, CostsTwoBytesPerRowOfEightCells) {
@@ -161,8 +154,14 @@ TEST(RowSummary, ExtractorMeshIsThePlainScanByteForByteWithLongAndShortSpans) {
   const CellRows rows = octree.cell_rows(0.0);
   for (std::int64_t k = 0; k < 29; ++k)
     for (std::int64_t j = 0; j < 33; ++j)
-      for (const accel::BrickSpan* s = rows.first(j, k); s != rows.last(j, k); ++s)
-        (s->end - s->begin > 7 ? long_span : short_span) = true;
+      for (std::int64_t bx = 0, run = 0; bx <= 19; ++bx) {
+        if (bx < 19 && rows.visits(bx, j, k)) {
+          ++run;
+          continue;
+        }
+        if (run) (run > 8 ? long_span : short_span) = true;  // over a whole 64-cell word, or a chunk or two
+        run = 0;
+      }
   EXPECT_TRUE(long_span && short_span) << "a weak test";
   expect_extractor_is_plain_scan(wide, thresholds(wide, {0.0, 0.4}, 8), "ellipsoid");
 }
