@@ -215,6 +215,18 @@ struct AtomicFile::Background {
   std::condition_variable changed;
   std::thread thread;
   char* slot(int i) noexcept { return memory.get() + static_cast<std::size_t>(i) * kSlotBytes; }
+  // The caller's wait, `lock` held on `mutex`, until at most `most` slots are queued or the
+  // writing thread has failed: that failure's errno (0 if none) and, in `at`, the bytes on disk
+  // before it.
+  int wait_until_queued_at_most(std::unique_lock<std::mutex>& lock, int most, std::size_t& at) {
+    while (queued > most && error == 0) {
+      caller_waits = true;
+      changed.wait(lock);
+      caller_waits = false;
+    }
+    at = error_at;
+    return error;
+  }
 };
 
 void AtomicFile::write_in_background() {
@@ -277,14 +289,8 @@ void AtomicFile::queue_fully(const char* data, std::size_t size) {
     int i = 0;
     {
       std::unique_lock<std::mutex> lock(b.mutex);
-      while (b.queued == Background::kSlots && b.error == 0) {
-        b.caller_waits = true;
-        b.changed.wait(lock);
-        b.caller_waits = false;
-      }
-      if (b.error != 0) {
-        const int e = b.error;
-        const std::size_t at = b.error_at;
+      std::size_t at = 0;
+      if (const int e = b.wait_until_queued_at_most(lock, Background::kSlots - 1, at)) {
         lock.unlock();
         fail(fmt::format("writing failed after {} bytes", at), e);
       }
@@ -309,14 +315,8 @@ void AtomicFile::drain() {
   if (!background_) return;
   Background& b = *background_;
   std::unique_lock<std::mutex> lock(b.mutex);
-  while (b.queued > 0 && b.error == 0) {
-    b.caller_waits = true;
-    b.changed.wait(lock);
-    b.caller_waits = false;
-  }
-  if (b.error != 0) {
-    const int e = b.error;
-    const std::size_t at = b.error_at;
+  std::size_t at = 0;
+  if (const int e = b.wait_until_queued_at_most(lock, 0, at)) {
     lock.unlock();
     fail(fmt::format("writing failed after {} bytes", at), e);
   }

@@ -20,19 +20,12 @@
 #include "extract/strided.hpp"
 #include "extract/volumes.hpp"
 #include "saddle/extract.hpp"
+#include "mesh_bytes.hpp"
 
 namespace saddle {
 namespace {
 
-void expect_same_bytes(const Mesh& a, const Mesh& b, const std::string& what) {
-  auto same = [](const auto& x, const auto& y) {
-    return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
-  };
-  EXPECT_TRUE(same(a.positions, b.positions)) << what << ": positions";
-  EXPECT_TRUE(same(a.normals, b.normals)) << what << ": normals";
-  EXPECT_TRUE(same(a.values, b.values)) << what << ": values";
-  EXPECT_TRUE(same(a.triangles, b.triangles)) << what << ": triangles";
-}
+using test::expect_same_bytes;
 
 // Cells with a corner >= t and one < t, by looking at every corner of every cell.
 std::uint64_t crossed_cells(const Volume& v, double t) {

@@ -15,6 +15,7 @@
 #include "extract/volumes.hpp"
 #include "saddle/extract.hpp"
 #include "saddle/io.hpp"
+#include "mesh_bytes.hpp"
 
 namespace saddle {
 namespace {
@@ -43,15 +44,7 @@ Volume tied_noise(Index3 dims, std::uint32_t seed) {
   return v;
 }
 
-void expect_same_bytes(const Mesh& a, const Mesh& b, const std::string& what) {
-  auto same = [](const auto& x, const auto& y) {
-    return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
-  };
-  EXPECT_TRUE(same(a.positions, b.positions)) << what << ": positions";
-  EXPECT_TRUE(same(a.normals, b.normals)) << what << ": normals";
-  EXPECT_TRUE(same(a.values, b.values)) << what << ": values";
-  EXPECT_TRUE(same(a.triangles, b.triangles)) << what << ": triangles";
-}
+using test::expect_same_bytes;
 
 TEST(RowSummary, KeepsEveryCellRowThatHoldsACrossedCell) {
   // Sides that are not multiples of a brick, so partial bricks and rows are covered.
