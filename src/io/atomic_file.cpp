@@ -46,6 +46,31 @@ char* bounce_buffer() {
   if (!buffer) buffer = std::make_unique<char[]>(kBounceBytes);
   return buffer.get();
 }
+
+// Hands `size` bytes to the file through the thread's bounce buffer, at most kBounceBytes a call:
+// put(p, n, at) writes up to n bytes from p, `at` being the bytes of this call already written
+// (a write or a pwrite at its offset + at); failed(errno) throws. A zero-byte write makes no
+// progress: the disk is full.
+template <class Put, class Failed>
+void through_bounce(const char* data, std::size_t size, std::size_t& on_disk, Put&& put, Failed&& failed) {
+  char* bounce = bounce_buffer();
+  for (std::size_t at = 0; at < size;) {
+    const std::size_t piece = std::min(size - at, kBounceBytes);
+    std::memcpy(bounce, data + at, piece);
+    for (std::size_t done = 0; done < piece;) {
+      const ssize_t n = put(bounce + done, piece - done, at + done);
+      if (n <= 0) {
+        const int e = n < 0 ? errno : ENOSPC;
+        if (e == EINTR) continue;
+        failed(e);
+      }
+      done += static_cast<std::size_t>(n);
+      on_disk += static_cast<std::size_t>(n);
+    }
+    at += piece;
+  }
+}
+
 // Linux allows 255 bytes per name; the temporary name adds a prefix and a suffix of at most
 // ~40 bytes, so we keep at most this much of the target's own name in it.
 constexpr std::size_t kMaxNameInTemporary = 180;
@@ -437,23 +462,9 @@ void AtomicFile::write_fully(const char* data, std::size_t size) {
     queue_fully(data, size);
     return;
   }
-  char* bounce = bounce_buffer();
-  while (size > 0) {
-    const std::size_t piece = std::min(size, kBounceBytes);
-    std::memcpy(bounce, data, piece);
-    for (std::size_t done = 0; done < piece;) {
-      const ssize_t n = ::write(fd_, bounce + done, piece - done);
-      if (n <= 0) {
-        const int e = n < 0 ? errno : ENOSPC;  // a zero-byte write makes no progress: disk full
-        if (e == EINTR) continue;
-        fail(fmt::format("writing failed after {} bytes", on_disk_), e);
-      }
-      done += static_cast<std::size_t>(n);
-      on_disk_ += static_cast<std::size_t>(n);
-    }
-    data += piece;
-    size -= piece;
-  }
+  through_bounce(
+      data, size, on_disk_, [&](const char* p, std::size_t n, std::size_t) { return ::write(fd_, p, n); },
+      [&](int e) { fail(fmt::format("writing failed after {} bytes", on_disk_), e); });
 }
 
 void AtomicFile::flush_buffer() {
@@ -488,24 +499,10 @@ void AtomicFile::write_at(const void* data, std::size_t size, std::uint64_t offs
   drain();  // the file's bytes in order: the queued appends first
   const char* bytes = static_cast<const char*>(data);
   total_ += size;
-  char* bounce = bounce_buffer();
-  while (size > 0) {
-    const std::size_t piece = std::min(size, kBounceBytes);
-    std::memcpy(bounce, bytes, piece);
-    for (std::size_t done = 0; done < piece;) {
-      const ssize_t n = ::pwrite(fd_, bounce + done, piece - done, static_cast<off_t>(offset + done));
-      if (n <= 0) {
-        const int e = n < 0 ? errno : ENOSPC;
-        if (e == EINTR) continue;
-        fail(fmt::format("writing failed after {} bytes", on_disk_), e);
-      }
-      done += static_cast<std::size_t>(n);
-      on_disk_ += static_cast<std::size_t>(n);
-    }
-    bytes += piece;
-    size -= piece;
-    offset += piece;
-  }
+  through_bounce(
+      bytes, size, on_disk_,
+      [&](const char* p, std::size_t n, std::size_t at) { return ::pwrite(fd_, p, n, static_cast<off_t>(offset + at)); },
+      [&](int e) { fail(fmt::format("writing failed after {} bytes", on_disk_), e); });
   if (observer_) observer_(total_);
 }
 
